@@ -1,0 +1,56 @@
+# One command per task, the same locally and in CI. `make help` lists them.
+SHELL := /bin/bash
+VENV ?= .venv
+PY := $(VENV)/bin/python
+THREADS ?= 2
+OUT ?= out/reproduce
+
+.DEFAULT_GOAL := help
+.PHONY: help venv build reproduce test test-rust test-python test-slow lint fmt bench clean
+
+help: ## List the targets
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 16
+
+$(VENV)/.deps: pyproject.toml
+	python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet "maturin>=1.14,<2" numpy pandas scipy matplotlib pyarrow pytest ruff mypy
+	touch $@
+
+venv: $(VENV)/.deps ## Create the virtualenv with every Python dependency
+
+build: $(VENV)/.deps ## Build the native module (release) into the virtualenv
+	rm -f python/idiorust/_core*.so
+	$(PY) -m pip install --quiet --no-build-isolation --no-deps -e .
+
+reproduce: build ## The main job: reproduce the paper's Tables 5 and 6 into $(OUT)
+	$(VENV)/bin/idiorust reproduce --out $(OUT) --threads $(THREADS)
+
+test: test-rust test-python ## Build everything and run every test (Rust and Python)
+
+test-rust: ## Rust tests of the core and the simulator
+	cargo test --release
+
+test-python: build ## Python tests (slow ones excluded)
+	$(PY) -m pytest
+
+test-slow: build ## Python tests marked slow
+	$(PY) -m pytest -m slow
+
+lint: $(VENV)/.deps ## Formatting and lints: rustfmt, clippy, ruff, mypy
+	cargo fmt --all --check
+	cargo clippy --workspace --all-targets -- -D warnings
+	$(VENV)/bin/ruff check python tests benchmarks scripts
+	$(VENV)/bin/ruff format --check python tests benchmarks scripts
+
+fmt: ## Format Rust and Python sources
+	cargo fmt --all
+	$(VENV)/bin/ruff format python tests benchmarks scripts
+
+bench: build ## Benchmarks (criterion and the Python scripts under benchmarks/)
+	cargo bench -p idio-core
+	cargo bench -p idio-sim
+
+clean: ## Remove build products
+	cargo clean
+	rm -rf $(VENV) python/idiorust/_core*.so

@@ -1,0 +1,282 @@
+//! The controller: one call per control iteration, sensor summary in, motor command out.
+
+use crate::antibody::{self, MotorCommand, N};
+use crate::antigen::{self, AntigenSet, SensorSummary};
+use crate::error::{Error, check_param};
+use crate::network::{self, NetworkParams, initial_concentrations};
+use crate::paratope::Paratope;
+use crate::rl::{self, RlOutcome, RlParams, Selected};
+use crate::rng::{Stream, StreamRng, stream_rng, uniform01};
+use crate::systems::{Alternative, Regime, Selection, System};
+
+/// The default control interval (the paper's "time-loop interval"), seconds.
+pub const DEFAULT_INTERVAL: f64 = 0.5;
+/// Displacement over an interval below this, while commanded to move, is "distance
+/// travelled = 0" (antigen 5), metres.
+pub const DEFAULT_STALL_EPSILON: f64 = 0.01;
+
+/// Everything a controller is built from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerConfig {
+    pub system: System,
+    /// The initial paratope (D1-D3 or any other); it learns during the run.
+    pub paratope: Paratope,
+    /// b, k1, k2 (used by I_D).
+    pub network: NetworkParams,
+    pub rl: RlParams,
+    /// The control interval, seconds.
+    pub interval: f64,
+    /// See [`DEFAULT_STALL_EPSILON`].
+    pub stall_epsilon: f64,
+    /// Replaces Table 4's rule of an R system (for example to sweep its mu rates).
+    pub selection: Option<Selection>,
+}
+
+impl ControllerConfig {
+    /// A configuration with every default of the paper and `docs/model.md`.
+    pub fn new(system: System, paratope: Paratope) -> Self {
+        ControllerConfig {
+            system,
+            paratope,
+            network: NetworkParams::PAPER,
+            rl: RlParams::default(),
+            interval: DEFAULT_INTERVAL,
+            stall_epsilon: DEFAULT_STALL_EPSILON,
+            selection: None,
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), Error> {
+        self.network.validate()?;
+        self.rl.validate()?;
+        self.paratope.validate(self.rl.bounded())?;
+        check_param("interval", self.interval, true)?;
+        if self.interval <= 0.0 {
+            return Err(Error::InvalidParameter { name: "interval", value: self.interval, reason: "must be positive" });
+        }
+        check_param("stall_epsilon", self.stall_epsilon, true)?;
+        if let Some(sel) = &self.selection {
+            if self.system.table4().is_none() {
+                return Err(Error::InvalidParameter {
+                    name: "selection",
+                    value: f64::NAN,
+                    reason: "only R1-R9 take a probabilistic selection rule",
+                });
+            }
+            sel.validate()?;
+        }
+        Ok(())
+    }
+}
+
+/// What happened in one control iteration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IterationRecord {
+    pub presenting: AntigenSet,
+    pub dominant: u8,
+    /// Antibodies by S1 (Eq. 6), best first, ties to the lowest index.
+    pub ranking: [u8; N],
+    pub alpha: u8,
+    /// The antibody executed (beta for I_D, alpha or mu for R1-R9, alpha for RL).
+    pub executed: u8,
+    /// Whether the executed antibody differs from alpha.
+    pub differs: bool,
+    /// Whether antigen 5 (and so possibly 6) presents now.
+    pub stalled: bool,
+    /// Whether the robot is stalled now or was at the previous iteration.
+    pub stall_condition: bool,
+    /// I_D's normalised concentrations after this iteration.
+    pub concentrations: Option<[f64; N]>,
+    /// The RL judgement applied in this iteration to the previous action.
+    pub rl: Option<RlOutcome>,
+    pub command: MotorCommand,
+}
+
+/// A controller: one system, its learning paratope, its concentrations and its seeded
+/// random stream.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    system: System,
+    selection: Option<Selection>,
+    network: NetworkParams,
+    rl: RlParams,
+    interval: f64,
+    stall_epsilon: f64,
+    paratope: Paratope,
+    concentrations: [f64; N],
+    rng: StreamRng,
+    pending: Option<Selected>,
+    last_moved: bool,
+    prev_stalled: bool,
+    prev_success: bool,
+}
+
+impl Controller {
+    /// A controller whose probabilistic choices come from `seed`'s choice stream.
+    pub fn new(config: ControllerConfig, seed: u64) -> Result<Self, Error> {
+        config.validate()?;
+        Ok(Controller {
+            system: config.system,
+            selection: config.selection.or_else(|| config.system.table4()),
+            network: config.network,
+            rl: config.rl,
+            interval: config.interval,
+            stall_epsilon: config.stall_epsilon,
+            paratope: config.paratope,
+            concentrations: initial_concentrations(),
+            rng: stream_rng(seed, Stream::Choice),
+            pending: None,
+            last_moved: false,
+            // At the first iteration the previous action counts as successful and not stalled.
+            prev_stalled: false,
+            prev_success: true,
+        })
+    }
+
+    pub fn system(&self) -> System {
+        self.system
+    }
+
+    /// The paratope as learnt so far.
+    pub fn paratope(&self) -> &Paratope {
+        &self.paratope
+    }
+
+    /// I_D's current concentrations (all 1.0 for the other systems).
+    pub fn concentrations(&self) -> &[f64; N] {
+        &self.concentrations
+    }
+
+    /// One control iteration: scores the previous action from these sensors (Eq. 14),
+    /// detects the antigens, selects an antibody and returns its command.
+    pub fn step(&mut self, summary: &SensorSummary) -> Result<(MotorCommand, IterationRecord), Error> {
+        summary.validate()?;
+        let stalled = self.last_moved && summary.distance_travelled < self.stall_epsilon;
+        let presenting = antigen::detect(summary, stalled);
+        let stall_condition = stalled || self.prev_stalled;
+        let rl = self.pending.take().map(|before| self.learn(&before, summary, presenting));
+        if let Some(outcome) = rl {
+            self.prev_success = outcome.success;
+        }
+        // Exactly one of antigens 3 and 4 always presents, so there is a dominant.
+        let dominant = presenting.dominant().unwrap_or(antigen::OPEN_SPACE);
+        let s1 = network::strength_of_match(&self.paratope, presenting, dominant);
+        let ranking = network::rank(&s1);
+        let alpha = ranking[0];
+        let (executed, concentrations) = match self.system {
+            System::Id => {
+                let step = network::iterate(&self.paratope, &self.concentrations, presenting, dominant, &self.network);
+                self.concentrations = step.concentrations;
+                (step.beta, Some(step.concentrations))
+            }
+            System::Rl => (alpha, None),
+            _ => (self.choose(&ranking, dominant, stall_condition), None),
+        };
+        let command = antibody::action(executed as usize, summary, self.interval);
+        self.pending = Some(Selected {
+            executed,
+            dominant,
+            was_alpha: executed == alpha,
+            in_stall: stalled,
+            z_min: summary.laser.z_min,
+            z_av: summary.laser.z_av,
+            marker: summary.largest_marker(),
+            doors_passed: summary.doors_passed,
+        });
+        self.last_moved = command.moves();
+        self.prev_stalled = stalled;
+        let record = IterationRecord {
+            presenting,
+            dominant,
+            ranking,
+            alpha,
+            executed,
+            differs: executed != alpha,
+            stalled,
+            stall_condition,
+            concentrations,
+            rl,
+            command,
+        };
+        Ok((command, record))
+    }
+
+    /// Scores the last action at the end of a run (it has no next iteration).
+    pub fn finish(&mut self, summary: &SensorSummary) -> Result<Option<RlOutcome>, Error> {
+        summary.validate()?;
+        let stalled = self.last_moved && summary.distance_travelled < self.stall_epsilon;
+        let presenting = antigen::detect(summary, stalled);
+        Ok(self.pending.take().map(|before| self.learn(&before, summary, presenting)))
+    }
+
+    fn learn(&mut self, before: &Selected, after: &SensorSummary, presenting: AntigenSet) -> RlOutcome {
+        let success = rl::judge(before, after, presenting, self.interval, &self.rl);
+        let (e, d) = (before.executed as usize, before.dominant as usize);
+        let p = self.paratope.get(e, d);
+        let tau = self.rl.tau(success, p);
+        self.paratope.set(e, d, (p + tau).max(0.0)); // Eq. (14)
+        RlOutcome {
+            antibody: before.executed,
+            antigen: before.dominant,
+            success,
+            tau,
+            was_alpha: before.was_alpha,
+            in_stall: before.in_stall,
+        }
+    }
+
+    /// R1-R9: alpha, or an alternative mu, by Table 4's regime in force.
+    fn choose(&mut self, ranking: &[u8; N], dominant: u8, stall_condition: bool) -> u8 {
+        let alpha = ranking[0];
+        let Some(selection) = self.selection else { return alpha };
+        let regime: Regime = *selection.regime(self.prev_success, stall_condition);
+        let u = 100.0 * uniform01(&mut self.rng);
+        if u < regime.alpha {
+            return alpha;
+        }
+        match regime.alternative {
+            Alternative::Uniform => self.uniform_other(alpha),
+            Alternative::RlWeighted => {
+                let d = dominant as usize;
+                let total: f64 = (0..N).filter(|&j| j != alpha as usize).map(|j| self.paratope.get(j, d)).sum();
+                if total <= 0.0 {
+                    return self.uniform_other(alpha);
+                }
+                // Renormalising v(x_i) without alpha draws exactly what "redraw until the
+                // pick differs from alpha" draws, in one step that always ends.
+                let mut target = uniform01(&mut self.rng) * total;
+                let mut last = alpha;
+                for j in (0..N).filter(|&j| j != alpha as usize) {
+                    let w = self.paratope.get(j, d);
+                    if w > 0.0 {
+                        last = j as u8;
+                        if target < w {
+                            return j as u8;
+                        }
+                        target -= w;
+                    }
+                }
+                last
+            }
+            Alternative::Ranked(shares) => {
+                let mut r = u - regime.alpha;
+                let mut last = alpha;
+                for (k, &share) in shares.iter().enumerate() {
+                    if share > 0.0 {
+                        last = ranking[k + 1];
+                        if r < share {
+                            return last;
+                        }
+                        r -= share;
+                    }
+                }
+                last // rounding at the top of the range
+            }
+        }
+    }
+
+    fn uniform_other(&mut self, alpha: u8) -> u8 {
+        let k = ((uniform01(&mut self.rng) * (N - 1) as f64) as u8).min(N as u8 - 2);
+        if k >= alpha { k + 1 } else { k }
+    }
+}

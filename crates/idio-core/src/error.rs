@@ -1,0 +1,63 @@
+//! Typed errors: every message says what was wrong and where.
+
+use std::fmt;
+
+/// Everything that can go wrong in idio-core. No input makes the crate panic; bad input
+/// comes back as one of these.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// A paratope (or other matrix) has the wrong number of rows or columns.
+    #[error("{source_name}: wrong shape: expected {expected}, found {found}")]
+    Shape { source_name: String, expected: String, found: String },
+    /// A paratope entry is negative, non-finite or outside the RL scheme's range.
+    #[error("{source_name}: paratope entry P[{antibody}, {antigen}] = {value} is invalid: {reason}")]
+    ParatopeValue { source_name: String, antibody: usize, antigen: usize, value: f64, reason: &'static str },
+    /// A paratope text file could not be parsed.
+    #[error("{source_name}, line {line}: {message}")]
+    Parse { source_name: String, line: usize, message: String },
+    /// A paratope file could not be read.
+    #[error("cannot read paratope file {path}: {message}")]
+    Io { path: String, message: String },
+    /// A paratope name that is neither built in nor a readable file.
+    #[error("unknown paratope {name:?}: expected one of D1, D2, D3 or a path to a 16 x 8 text file")]
+    UnknownParatope { name: String },
+    /// A system name outside ID (I_D), R1..R9, RL.
+    #[error("unknown system {name:?}: expected one of {expected}")]
+    UnknownSystem { name: String, expected: Names },
+    /// A parameter that is non-finite or out of its range.
+    #[error("parameter {name} = {value} is invalid: {reason}")]
+    InvalidParameter { name: &'static str, value: f64, reason: &'static str },
+    /// A concentration that is negative or non-finite.
+    #[error("concentration C[{index}] = {value} is invalid: {reason}")]
+    InvalidConcentration { index: usize, value: f64, reason: &'static str },
+    /// A sensor reading that is non-finite or out of its range.
+    #[error("sensor value {field} = {value} is invalid: {reason}")]
+    InvalidSensor { field: String, value: f64, reason: &'static str },
+    /// An antigen index outside 0..8, or a repeated one.
+    #[error("antigen index {index} is invalid: {reason}")]
+    InvalidAntigen { index: i64, reason: &'static str },
+    /// The network was asked to iterate with no presenting antigen.
+    #[error("no antigen is presenting: the network needs at least one (and a dominant) antigen")]
+    NoAntigen,
+}
+
+/// The list of valid names, printed in error messages.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Names(pub &'static [&'static str]);
+
+impl fmt::Display for Names {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0.join(", "))
+    }
+}
+
+/// Checks that a parameter is finite (and, if `non_negative`, at least zero).
+pub(crate) fn check_param(name: &'static str, value: f64, non_negative: bool) -> Result<(), Error> {
+    if !value.is_finite() {
+        return Err(Error::InvalidParameter { name, value, reason: "must be finite" });
+    }
+    if non_negative && value < 0.0 {
+        return Err(Error::InvalidParameter { name, value, reason: "must not be negative" });
+    }
+    Ok(())
+}

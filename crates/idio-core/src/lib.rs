@@ -1,0 +1,51 @@
+//! # idio-core
+//!
+//! The science of Whitbrook, Aickelin and Garibaldi, *Mimicking the Behaviour of Idiotypic
+//! AIS Robot Controllers Using Probabilistic Systems*: antigens (sensed situations, Table 1),
+//! antibodies (behaviours, Table 2), the fixed idiotope (Table 3), the learning paratope,
+//! the idiotypic network (Eqs. 6-13), the probabilistic systems R1-R9 (Table 4), RL-only,
+//! and the reinforcement learning of Eq. (14).
+//!
+//! No physics and no Python: any Rust robot that can fill in a [`SensorSummary`] can run a
+//! [`Controller`].
+//!
+//! ```
+//! use idio_core::{Controller, ControllerConfig, LaserSummary, Paratope, SensorSummary, System};
+//! let config = ControllerConfig::new(System::Id, Paratope::builtin("D1")?);
+//! let mut controller = Controller::new(config, 42)?;
+//! let ranges = [2.0; 361];
+//! let bearings: Vec<f64> = (0..361).map(|k| (k as f64 - 180.0).to_radians() / 2.0).collect();
+//! let summary = SensorSummary {
+//!     laser: LaserSummary::from_scan(&ranges, &bearings)?,
+//!     e_av: 1.0,
+//!     distance_travelled: 0.0,
+//!     forward_displacement: 0.0,
+//!     markers: vec![],
+//!     doors_passed: 0,
+//! };
+//! let (command, record) = controller.step(&summary)?;
+//! assert_eq!(record.dominant, 3); // open space
+//! assert!(command.linear.is_finite());
+//! # Ok::<(), idio_core::Error>(())
+//! ```
+
+pub mod antibody;
+pub mod antigen;
+pub mod controller;
+pub mod error;
+pub mod idiotope;
+pub mod network;
+pub mod paratope;
+pub mod rl;
+pub mod rng;
+pub mod systems;
+
+pub use antibody::{ANTIBODIES, AntibodyInfo, MAX_SPEED, MotorCommand, N};
+pub use antigen::{ANTIGENS, AntigenInfo, AntigenSet, L, LaserSummary, MarkerObservation, SensorSummary};
+pub use controller::{Controller, ControllerConfig, IterationRecord};
+pub use error::Error;
+pub use idiotope::IDIOTOPE;
+pub use network::{NetworkParams, NetworkStep, network_step};
+pub use paratope::Paratope;
+pub use rl::{RL_RULES, RlOutcome, RlParams, RlScheme, SuccessRule};
+pub use systems::{Alternative, Regime, SYSTEMS, Selection, System, TABLE4};

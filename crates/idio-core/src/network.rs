@@ -1,0 +1,198 @@
+//! The idiotypic network of Section 2: Eqs. (6)-(13) with the project's fixed readings
+//! (`docs/model.md`): G as Eq. (3) defines it, H_i = 1 for competing antibodies
+//! (i != alpha, S1 > 0), the sums of Eqs. (7)-(8) over all L antigens, concentrations
+//! clamped at 0 then rescaled to total N, all reset to 1 if every one reaches 0, and ties
+//! of every argmax to the lowest index.
+
+use crate::antibody::N;
+use crate::antigen::{AntigenSet, L};
+use crate::error::{Error, check_param};
+use crate::idiotope::IDIOTOPE;
+use crate::paratope::Paratope;
+
+/// G for the dominant antigen when the antibody's paratope entry for it is positive.
+pub const G_DOMINANT: f64 = 2.0;
+/// G for every other presenting antigen.
+pub const G_OTHER: f64 = 0.25;
+/// Every concentration starts at (and resets to) this value.
+pub const INITIAL_CONCENTRATION: f64 = 1.0;
+/// The total of all concentrations after Eq. (13)'s normalisation: N clones.
+pub const TOTAL_CONCENTRATION: f64 = N as f64 * INITIAL_CONCENTRATION;
+
+/// The largest magnitude accepted for b, k1 and k2.
+pub const MAX_PARAM_MAGNITUDE: f64 = 1e9;
+
+/// The constants of Eq. (11).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NetworkParams {
+    /// Rate constant b.
+    pub b: f64,
+    /// Suppression-stimulation balance k1.
+    pub k1: f64,
+    /// Natural death rate k2.
+    pub k2: f64,
+}
+
+impl NetworkParams {
+    /// The paper's I_D: b = 80, k1 = 0.65, k2 = 0.05.
+    pub const PAPER: NetworkParams = NetworkParams { b: 80.0, k1: 0.65, k2: 0.05 };
+
+    pub fn validate(&self) -> Result<(), Error> {
+        for (name, value) in [("b", self.b), ("k1", self.k1), ("k2", self.k2)] {
+            check_param(name, value, false)?;
+            // Keeps every concentration finite: after Eq. (13) each is at most N.
+            if value.abs() > MAX_PARAM_MAGNITUDE {
+                return Err(Error::InvalidParameter { name, value, reason: "must be at most 1e9 in magnitude" });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for NetworkParams {
+    fn default() -> Self {
+        NetworkParams::PAPER
+    }
+}
+
+/// Concentrations at the start of a run.
+pub const fn initial_concentrations() -> [f64; N] {
+    [INITIAL_CONCENTRATION; N]
+}
+
+/// Every intermediate of one network iteration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NetworkStep {
+    pub dominant: u8,
+    pub alpha: u8,
+    pub beta: u8,
+    pub s1: [f64; N],
+    pub s2: [f64; N],
+    pub s3: [f64; N],
+    pub sg: [f64; N],
+    /// The normalised concentrations C_{t+1}, total N.
+    pub concentrations: [f64; N],
+}
+
+/// Eq. (6)'s S1 for every antibody: sum_j P[i, j] G(x_i)_j.
+#[inline]
+pub fn strength_of_match(p: &Paratope, presenting: AntigenSet, dominant: u8) -> [f64; N] {
+    let d = dominant as usize;
+    let mut s1 = [0.0; N];
+    for (i, s) in s1.iter_mut().enumerate() {
+        let row = &p.rows()[i];
+        let mut sum = 0.0;
+        for j in presenting.iter() {
+            let j = j as usize;
+            // Eq. (3): G is 0 for the dominant antigen when P[i, d] = 0.
+            let g = if j == d { if row[d] > 0.0 { G_DOMINANT } else { 0.0 } } else { G_OTHER };
+            sum += row[j] * g;
+        }
+        *s = sum;
+    }
+    s1
+}
+
+/// The index of the largest value, ties to the lowest index.
+#[inline]
+pub fn argmax(values: &[f64; N]) -> u8 {
+    let mut best = 0;
+    for i in 1..N {
+        if values[i] > values[best] {
+            best = i;
+        }
+    }
+    best as u8
+}
+
+/// Antibodies ranked by S1, best first, ties to the lowest index.
+#[inline]
+pub fn rank(s1: &[f64; N]) -> [u8; N] {
+    let mut order: [u8; N] = std::array::from_fn(|i| i as u8);
+    // Insertion sort: stable, allocation-free and fast for sixteen entries.
+    for k in 1..N {
+        let mut m = k;
+        while m > 0 && s1[order[m] as usize] > s1[order[m - 1] as usize] {
+            order.swap(m, m - 1);
+            m -= 1;
+        }
+    }
+    order
+}
+
+/// One iteration of the network on explicit inputs. `concentrations` must be finite and
+/// non-negative; `presenting` must hold at least one antigen (its dominant is chosen by
+/// Table 1's priorities).
+pub fn network_step(
+    p: &Paratope,
+    concentrations: &[f64; N],
+    presenting: AntigenSet,
+    params: &NetworkParams,
+) -> Result<NetworkStep, Error> {
+    params.validate()?;
+    for (index, &value) in concentrations.iter().enumerate() {
+        if !value.is_finite() || value < 0.0 {
+            let reason = if value.is_finite() { "must not be negative" } else { "must be finite" };
+            return Err(Error::InvalidConcentration { index, value, reason });
+        }
+    }
+    let dominant = presenting.dominant().ok_or(Error::NoAntigen)?;
+    Ok(iterate(p, concentrations, presenting, dominant, params))
+}
+
+/// The network iteration proper (inputs already validated).
+#[inline]
+pub(crate) fn iterate(
+    p: &Paratope,
+    c: &[f64; N],
+    presenting: AntigenSet,
+    dominant: u8,
+    params: &NetworkParams,
+) -> NetworkStep {
+    let s1 = strength_of_match(p, presenting, dominant);
+    let alpha = argmax(&s1) as usize;
+    let rows = p.rows();
+    let c_alpha = c[alpha];
+    let mut s2 = [0.0; N];
+    let mut s3 = [0.0; N];
+    let mut sg = [0.0; N];
+    let mut next = [0.0; N];
+    let mut total = 0.0;
+    for i in 0..N {
+        // H_i = 1 only for competing antibodies.
+        if i != alpha && s1[i] > 0.0 {
+            let mut sup = 0.0;
+            let mut stim = 0.0;
+            for m in 0..L {
+                sup += rows[alpha][m] * IDIOTOPE[i][m]; // Eq. (7)
+                stim += (1.0 - rows[i][m]) * IDIOTOPE[alpha][m]; // Eq. (8)
+            }
+            let cc = c[i] * c_alpha;
+            s2[i] = sup * cc;
+            s3[i] = stim * cc;
+        }
+        sg[i] = s1[i] - params.k1 * s2[i] + s3[i]; // Eq. (9)
+        let ci = (c[i] + params.b * sg[i] - params.k2 * c[i]).max(0.0); // Eq. (11), clamped
+        next[i] = ci;
+        total += ci;
+    }
+    // Parameters are bounded (see `NetworkParams::validate`), so the total is finite.
+    if total > 0.0 {
+        let scale = TOTAL_CONCENTRATION / total; // Eq. (13), rescaled to N
+        for ci in next.iter_mut() {
+            *ci *= scale;
+        }
+    } else {
+        next = initial_concentrations();
+    }
+    NetworkStep {
+        dominant,
+        alpha: alpha as u8,
+        beta: argmax(&next), // Eq. (12)
+        s1,
+        s2,
+        s3,
+        sg,
+        concentrations: next,
+    }
+}

@@ -1,0 +1,189 @@
+//! The paratope matrix P (N x L): each antibody's RL-learnt match to each antigen.
+
+use crate::antibody::N;
+use crate::antigen::L;
+use crate::error::Error;
+
+/// The built-in initial paratopes D1, D2, D3 (uniform in [0.50, 0.75], generated once by
+/// `scripts/generate_paratopes.py` and kept as data).
+pub const BUILTIN_PARATOPES: [(&str, &str); 3] = [
+    ("D1", include_str!("../data/paratopes/D1.txt")),
+    ("D2", include_str!("../data/paratopes/D2.txt")),
+    ("D3", include_str!("../data/paratopes/D3.txt")),
+];
+
+/// A paratope file larger than this is not a paratope (it would take 16 x 8 numbers).
+const MAX_FILE_BYTES: u64 = 1 << 20;
+
+/// P[antibody][antigen]; entries are finite and non-negative.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Paratope {
+    values: [[f64; L]; N],
+    name: String,
+}
+
+impl Paratope {
+    /// A paratope from rows; `name` names it in error messages and records.
+    pub fn new(name: impl Into<String>, values: [[f64; L]; N]) -> Result<Self, Error> {
+        let p = Paratope { values, name: name.into() };
+        p.validate(false)?;
+        Ok(p)
+    }
+
+    /// A paratope from a flat row-major slice of `rows * cols` values.
+    pub fn from_slice(name: impl Into<String>, data: &[f64], rows: usize, cols: usize) -> Result<Self, Error> {
+        let name = name.into();
+        if rows != N || cols != L || data.len() != N * L {
+            return Err(Error::Shape {
+                source_name: name,
+                expected: format!("{N} x {L} (antibodies x antigens)"),
+                found: format!("{rows} x {cols} with {} values", data.len()),
+            });
+        }
+        let mut values = [[0.0; L]; N];
+        for (i, row) in values.iter_mut().enumerate() {
+            row.copy_from_slice(&data[i * L..(i + 1) * L]);
+        }
+        Paratope::new(name, values)
+    }
+
+    /// A built-in paratope by name (D1, D2, D3; case-insensitive).
+    pub fn builtin(name: &str) -> Result<Self, Error> {
+        let (key, text) = BUILTIN_PARATOPES
+            .iter()
+            .find(|(k, _)| k.eq_ignore_ascii_case(name))
+            .ok_or_else(|| Error::UnknownParatope { name: name.into() })?;
+        Paratope::parse(key, text)
+    }
+
+    /// A built-in name (D1-D3) or a path to a text file.
+    pub fn from_name_or_path(name_or_path: &str) -> Result<Self, Error> {
+        if BUILTIN_PARATOPES.iter().any(|(k, _)| k.eq_ignore_ascii_case(name_or_path)) {
+            return Paratope::builtin(name_or_path);
+        }
+        let path = std::path::Path::new(name_or_path);
+        if !path.is_file() {
+            return Err(Error::UnknownParatope { name: name_or_path.into() });
+        }
+        Paratope::load(path)
+    }
+
+    /// Reads a paratope text file (see [`Paratope::parse`]).
+    pub fn load(path: &std::path::Path) -> Result<Self, Error> {
+        let shown = path.display().to_string();
+        let io = |e: std::io::Error| Error::Io { path: shown.clone(), message: e.to_string() };
+        let len = std::fs::metadata(path).map_err(io)?.len();
+        if len > MAX_FILE_BYTES {
+            return Err(Error::Parse {
+                source_name: shown,
+                line: 0,
+                message: format!("file is {len} bytes, too large for a 16 x 8 paratope"),
+            });
+        }
+        let bytes = std::fs::read(path).map_err(io)?;
+        let text = String::from_utf8(bytes).map_err(|e| Error::Parse {
+            source_name: shown.clone(),
+            line: 0,
+            message: format!("not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()),
+        })?;
+        Paratope::parse(&shown, &text)
+    }
+
+    /// Parses 16 lines of 8 numbers separated by whitespace or commas; `#` starts a comment
+    /// and blank lines are skipped.
+    pub fn parse(source_name: &str, text: &str) -> Result<Self, Error> {
+        let mut values = [[0.0; L]; N];
+        let mut rows = 0;
+        for (line_no, line) in text.lines().enumerate() {
+            let content = line.split('#').next().unwrap_or("").trim();
+            if content.is_empty() {
+                continue;
+            }
+            let perr = |message: String| Error::Parse { source_name: source_name.into(), line: line_no + 1, message };
+            if rows == N {
+                return Err(perr(format!("more than {N} rows (one per antibody)")));
+            }
+            let mut cols = 0;
+            for field in content.split(|c: char| c == ',' || c.is_whitespace()).filter(|f| !f.is_empty()) {
+                if cols == L {
+                    return Err(perr(format!("more than {L} values (one per antigen)")));
+                }
+                values[rows][cols] =
+                    field.parse::<f64>().map_err(|_| perr(format!("value {} {field:?} is not a number", cols + 1)))?;
+                cols += 1;
+            }
+            if cols != L {
+                return Err(perr(format!("{cols} values, expected {L} (one per antigen)")));
+            }
+            rows += 1;
+        }
+        if rows != N {
+            return Err(Error::Shape {
+                source_name: source_name.into(),
+                expected: format!("{N} rows (antibodies) of {L} values (antigens)"),
+                found: format!("{rows} rows"),
+            });
+        }
+        Paratope::new(source_name, values)
+    }
+
+    /// Checks entries are finite and non-negative, and at most 1 when `unit_interval`.
+    pub fn validate(&self, unit_interval: bool) -> Result<(), Error> {
+        for (i, row) in self.values.iter().enumerate() {
+            for (j, &v) in row.iter().enumerate() {
+                let reason = if !v.is_finite() {
+                    "must be finite"
+                } else if v < 0.0 {
+                    "must not be negative"
+                } else if unit_interval && v > 1.0 {
+                    "must be at most 1 under the bounded RL score"
+                } else {
+                    continue;
+                };
+                return Err(Error::ParatopeValue {
+                    source_name: self.name.clone(),
+                    antibody: i,
+                    antigen: j,
+                    value: v,
+                    reason,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    #[inline]
+    pub fn get(&self, antibody: usize, antigen: usize) -> f64 {
+        self.values[antibody][antigen]
+    }
+
+    pub fn rows(&self) -> &[[f64; L]; N] {
+        &self.values
+    }
+
+    /// Sets one entry; the RL update keeps entries non-negative by Eq. (14)'s max.
+    #[inline]
+    pub(crate) fn set(&mut self, antibody: usize, antigen: usize, value: f64) {
+        self.values[antibody][antigen] = value;
+    }
+
+    /// The entries row-major, for export.
+    pub fn to_vec(&self) -> Vec<f64> {
+        self.values.iter().flatten().copied().collect()
+    }
+
+    /// The paratope as text [`Paratope::parse`] reads back.
+    pub fn to_text(&self) -> String {
+        let mut s = String::new();
+        for row in &self.values {
+            let cells: Vec<String> = row.iter().map(|v| format!("{v:.6}")).collect();
+            s.push_str(&cells.join(" "));
+            s.push('\n');
+        }
+        s
+    }
+}

@@ -1,0 +1,156 @@
+//! Reinforcement learning of the paratope (Eq. 14). The paper defers its scheme to an
+//! earlier paper; this is the project's design (`docs/model.md`): success rules by the
+//! dominant antigen at selection time, in one table, and a bounded score.
+
+use crate::antibody::MAX_SPEED;
+use crate::antigen::{self, AntigenSet, L, MarkerObservation, SensorSummary};
+use crate::error::{Error, check_param};
+
+/// How big a reward or penalty is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RlScheme {
+    /// tau = +eta (1 - P) on success, -eta P on failure: P stays inside (0, 1).
+    Bounded { eta: f64 },
+    /// tau = +magnitude on success, -magnitude on failure. Unbounded above: a prototype's
+    /// P grew past 100 and one antibody won every situation. Use with care.
+    Fixed { magnitude: f64 },
+}
+
+/// The default learning rate eta of the bounded scheme.
+pub const DEFAULT_ETA: f64 = 0.1;
+/// Open space counts as a success only with forward progress of at least this fraction
+/// of the distance the fast antibodies (M/2) cover in one interval.
+pub const OPEN_SPACE_PROGRESS_FRACTION: f64 = 0.5;
+
+/// The RL settings of a controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RlParams {
+    pub scheme: RlScheme,
+    /// See [`OPEN_SPACE_PROGRESS_FRACTION`].
+    pub progress_fraction: f64,
+}
+
+impl Default for RlParams {
+    fn default() -> Self {
+        RlParams { scheme: RlScheme::Bounded { eta: DEFAULT_ETA }, progress_fraction: OPEN_SPACE_PROGRESS_FRACTION }
+    }
+}
+
+impl RlParams {
+    pub fn validate(&self) -> Result<(), Error> {
+        match self.scheme {
+            RlScheme::Bounded { eta } => {
+                check_param("eta", eta, true)?;
+                if eta > 1.0 {
+                    return Err(Error::InvalidParameter { name: "eta", value: eta, reason: "must be at most 1" });
+                }
+            }
+            RlScheme::Fixed { magnitude } => check_param("magnitude", magnitude, true)?,
+        }
+        check_param("progress_fraction", self.progress_fraction, true)
+    }
+
+    /// Whether the scheme keeps P in [0, 1] (and so requires it there at the start).
+    pub fn bounded(&self) -> bool {
+        matches!(self.scheme, RlScheme::Bounded { .. })
+    }
+
+    /// The score tau for an action whose paratope entry is `p`.
+    pub fn tau(&self, success: bool, p: f64) -> f64 {
+        match (self.scheme, success) {
+            (RlScheme::Bounded { eta }, true) => eta * (1.0 - p),
+            (RlScheme::Bounded { eta }, false) => -eta * p,
+            (RlScheme::Fixed { magnitude }, true) => magnitude,
+            (RlScheme::Fixed { magnitude }, false) => -magnitude,
+        }
+    }
+}
+
+/// What counts as success after an action chosen under a dominant antigen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SuccessRule {
+    /// 0/1/2: Z_min grew and no stall followed.
+    ObjectNear,
+    /// 3: forward progress of at least `progress_fraction * (M/2) * interval` and no
+    /// obstacle or stall antigen afterwards (slow antibodies must not farm rewards).
+    OpenSpace,
+    /// 4: Z_av grew.
+    Crowded,
+    /// 5/6: the robot is no longer stalled.
+    Stalled,
+    /// 7: the marker is still seen and nearer or more central, or its door was passed.
+    MarkerSeen,
+}
+
+/// The success rule of each dominant antigen: the one table of the project's RL rules.
+pub const RL_RULES: [SuccessRule; L] = [
+    SuccessRule::ObjectNear,
+    SuccessRule::ObjectNear,
+    SuccessRule::ObjectNear,
+    SuccessRule::OpenSpace,
+    SuccessRule::Crowded,
+    SuccessRule::Stalled,
+    SuccessRule::Stalled,
+    SuccessRule::MarkerSeen,
+];
+
+/// What the controller remembers of the situation an action was chosen in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Selected {
+    pub executed: u8,
+    pub dominant: u8,
+    pub was_alpha: bool,
+    pub in_stall: bool,
+    pub z_min: f64,
+    pub z_av: f64,
+    pub marker: Option<MarkerObservation>,
+    pub doors_passed: u32,
+}
+
+/// Whether the action taken in `before` succeeded, judged from the sensors after it.
+pub(crate) fn judge(
+    before: &Selected,
+    after: &SensorSummary,
+    after_antigens: AntigenSet,
+    interval: f64,
+    params: &RlParams,
+) -> bool {
+    let stalled_after = after_antigens.stalled();
+    match RL_RULES[before.dominant as usize] {
+        SuccessRule::ObjectNear => after.laser.z_min > before.z_min && !stalled_after,
+        SuccessRule::OpenSpace => {
+            let needed = params.progress_fraction * (MAX_SPEED / 2.0) * interval;
+            let obstacle = [antigen::OBJECT_LEFT, antigen::OBJECT_CENTRE, antigen::OBJECT_RIGHT]
+                .iter()
+                .any(|&k| after_antigens.contains(k));
+            after.forward_displacement >= needed && !obstacle && !stalled_after
+        }
+        SuccessRule::Crowded => after.laser.z_av > before.z_av,
+        SuccessRule::Stalled => !stalled_after,
+        SuccessRule::MarkerSeen => {
+            if after.doors_passed > before.doors_passed {
+                return true;
+            }
+            match (before.marker, after.largest_marker()) {
+                (Some(b), Some(a)) => a.range < b.range || a.bearing.abs() < b.bearing.abs(),
+                _ => false,
+            }
+        }
+    }
+}
+
+/// The RL judgement of one action, as applied by Eq. (14).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RlOutcome {
+    /// The antibody whose paratope entry was scored.
+    pub antibody: u8,
+    /// The dominant antigen at its selection.
+    pub antigen: u8,
+    pub success: bool,
+    /// The score tau applied.
+    pub tau: f64,
+    /// Whether the antibody was alpha when selected.
+    pub was_alpha: bool,
+    /// Whether the robot was stalled (antigen 5 or 6) when it was selected.
+    pub in_stall: bool,
+}

@@ -1,0 +1,247 @@
+//! The eleven control systems: I_D, the probabilistic R1-R9 of Table 4, and RL-only.
+
+use std::fmt;
+use std::str::FromStr;
+
+use crate::error::{Error, Names};
+
+/// A control system, named as everywhere in the project: `ID` (alias `I_D`), `R1`..`R9`,
+/// `RL`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum System {
+    /// The idiotypic network (Eqs. 6-13); executes beta.
+    Id,
+    R1,
+    R2,
+    R3,
+    R4,
+    R5,
+    R6,
+    R7,
+    R8,
+    R9,
+    /// Reinforcement learning only: always executes alpha.
+    Rl,
+}
+
+/// Every system in the paper's order, RL-only last.
+pub const SYSTEMS: [System; 11] = [
+    System::Id,
+    System::R1,
+    System::R2,
+    System::R3,
+    System::R4,
+    System::R5,
+    System::R6,
+    System::R7,
+    System::R8,
+    System::R9,
+    System::Rl,
+];
+
+const SYSTEM_NAMES: &[&str] = &["ID", "I_D", "R1", "R2", "R3", "R4", "R5", "R6", "R7", "R8", "R9", "RL"];
+
+impl System {
+    /// The canonical name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            System::Id => "ID",
+            System::R1 => "R1",
+            System::R2 => "R2",
+            System::R3 => "R3",
+            System::R4 => "R4",
+            System::R5 => "R5",
+            System::R6 => "R6",
+            System::R7 => "R7",
+            System::R8 => "R8",
+            System::R9 => "R9",
+            System::Rl => "RL",
+        }
+    }
+
+    /// Table 4's selection rule, for R1-R9 only.
+    pub fn table4(self) -> Option<Selection> {
+        let row = match self {
+            System::R1 => 0,
+            System::R2 => 1,
+            System::R3 => 2,
+            System::R4 => 3,
+            System::R5 => 4,
+            System::R6 => 5,
+            System::R7 => 6,
+            System::R8 => 7,
+            System::R9 => 8,
+            System::Id | System::Rl => return None,
+        };
+        Some(TABLE4[row])
+    }
+}
+
+impl fmt::Display for System {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for System {
+    type Err = Error;
+
+    /// Case-insensitive; `I_D` is an alias of `ID`.
+    fn from_str(s: &str) -> Result<Self, Error> {
+        let t = s.trim();
+        if t.eq_ignore_ascii_case("I_D") {
+            return Ok(System::Id);
+        }
+        SYSTEMS
+            .iter()
+            .copied()
+            .find(|sys| sys.name().eq_ignore_ascii_case(t))
+            .ok_or_else(|| Error::UnknownSystem { name: s.into(), expected: Names(SYSTEM_NAMES) })
+    }
+}
+
+/// Which antibody replaces alpha when alpha is rejected.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Alternative {
+    /// Any antibody but alpha, with equal probability (R1).
+    Uniform,
+    /// Any antibody but alpha with probability v(x_i) = P[i, d] / sum_j P[j, d],
+    /// renormalised without alpha (R2's "redraw until it differs").
+    RlWeighted,
+    /// The 2nd, 3rd and 4th best by S1, with these percentages.
+    Ranked([f64; 3]),
+}
+
+/// One row of Table 4: percent chance of alpha, and how the rest is spent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Regime {
+    /// Probability of executing alpha, percent.
+    pub alpha: f64,
+    pub alternative: Alternative,
+}
+
+impl Regime {
+    /// The mu rate of the regime: percent chance of not executing alpha.
+    pub fn mu(&self) -> f64 {
+        100.0 - self.alpha
+    }
+
+    /// A ranked regime with mu percent split 2:1:1 over the 2nd, 3rd and 4th best, as
+    /// Table 4's R5-R9 rows are (useful for sweeping the mu rate).
+    pub fn ranked_with_mu(mu: f64) -> Result<Regime, Error> {
+        crate::error::check_param("mu", mu, true)?;
+        if mu > 100.0 {
+            return Err(Error::InvalidParameter { name: "mu", value: mu, reason: "must be at most 100 (percent)" });
+        }
+        Ok(Regime { alpha: 100.0 - mu, alternative: Alternative::Ranked([mu / 2.0, mu / 4.0, mu / 4.0]) })
+    }
+
+    /// Checks the shares are finite, non-negative and add up to 100%.
+    pub fn validate(&self) -> Result<(), Error> {
+        crate::error::check_param("alpha share", self.alpha, true)?;
+        let mut total = self.alpha;
+        match self.alternative {
+            Alternative::Uniform | Alternative::RlWeighted => total = 100.0,
+            Alternative::Ranked(shares) => {
+                for s in shares {
+                    crate::error::check_param("ranked share", s, true)?;
+                    total += s;
+                }
+            }
+        }
+        if self.alpha > 100.0 || (total - 100.0).abs() > 1e-9 {
+            return Err(Error::InvalidParameter {
+                name: "selection shares",
+                value: total,
+                reason: "alpha and the alternatives must add up to 100 percent",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// When a probabilistic system switches between its regimes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Selection {
+    /// One regime always (R1-R5).
+    Always(Regime),
+    /// R6: by whether RL judged the previous action a success.
+    PreviousSuccess { unsuccessful: Regime, successful: Regime },
+    /// R7-R9: by whether antigen 5 or 6 presents now or presented at the previous iteration.
+    Stall { stalled: Regime, otherwise: Regime },
+}
+
+impl Selection {
+    /// The regime in force.
+    pub fn regime(&self, previous_success: bool, stall_condition: bool) -> &Regime {
+        match self {
+            Selection::Always(r) => r,
+            Selection::PreviousSuccess { unsuccessful, successful } => {
+                if previous_success {
+                    successful
+                } else {
+                    unsuccessful
+                }
+            }
+            Selection::Stall { stalled, otherwise } => {
+                if stall_condition {
+                    stalled
+                } else {
+                    otherwise
+                }
+            }
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), Error> {
+        match self {
+            Selection::Always(r) => r.validate(),
+            Selection::PreviousSuccess { unsuccessful: a, successful: b }
+            | Selection::Stall { stalled: a, otherwise: b } => {
+                a.validate()?;
+                b.validate()
+            }
+        }
+    }
+}
+
+const fn ranked(alpha: f64, second: f64, third: f64, fourth: f64) -> Regime {
+    Regime { alpha, alternative: Alternative::Ranked([second, third, fourth]) }
+}
+
+/// Table 4, rows R1-R9 (percent). The mu column is 100 - alpha.
+#[rustfmt::skip]
+pub const TABLE4: [Selection; 9] = [
+    /* R1 */ Selection::Always(Regime { alpha: 80.0, alternative: Alternative::Uniform }),
+    /* R2 */ Selection::Always(Regime { alpha: 80.0, alternative: Alternative::RlWeighted }),
+    /* R3 */ Selection::Always(ranked(80.0, 20.0, 0.0, 0.0)),
+    /* R4 */ Selection::Always(ranked(80.0, 10.0, 10.0, 0.0)),
+    /* R5 */ Selection::Always(ranked(80.0, 10.0, 5.0, 5.0)),
+    /* R6 */ Selection::PreviousSuccess { unsuccessful: ranked(72.0, 14.0, 7.0, 7.0), successful: ranked(86.0, 7.0, 3.5, 3.5) },
+    /* R7 */ Selection::Stall { stalled: ranked(67.0, 16.5, 8.25, 8.25), otherwise: ranked(85.0, 7.5, 3.75, 3.75) },
+    /* R8 */ Selection::Stall { stalled: ranked(50.0, 25.0, 12.5, 12.5), otherwise: ranked(87.0, 6.5, 3.25, 3.25) },
+    /* R9 */ Selection::Stall { stalled: ranked(25.0, 37.5, 18.75, 18.75), otherwise: ranked(98.0, 1.0, 0.5, 0.5) },
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_alias() {
+        for s in SYSTEMS {
+            assert_eq!(s.name().parse::<System>(), Ok(s));
+        }
+        assert_eq!("I_D".parse::<System>(), Ok(System::Id));
+        assert_eq!("r8".parse::<System>(), Ok(System::R8));
+        let e = "R10".parse::<System>().unwrap_err().to_string();
+        assert!(e.contains("R10") && e.contains("R9") && e.contains("I_D"), "{e}");
+    }
+
+    #[test]
+    fn every_table4_row_adds_up_to_100() {
+        for sel in TABLE4 {
+            sel.validate().unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+}

@@ -1,0 +1,140 @@
+//! The maze file format, version 1: plain serde structs mirroring the TOML text.
+//!
+//! ```toml
+//! format = "idiorust-maze"
+//! version = 1
+//! name = "example"
+//!
+//! [bounds]                 # the region the world lives in; the robot must not be able to leave it
+//! min = [0.0, 0.0]
+//! max = [10.0, 6.0]
+//!
+//! [start]                  # centre of rotation and heading (radians) of the robot
+//! x = 1.0
+//! y = 1.0
+//! heading = 0.0
+//!
+//! [[walls]]                # a wall: centre line from -> to, square ends (extended by thickness/2)
+//! from = [0.0, 0.0]
+//! to = [10.0, 0.0]
+//! thickness = 0.1
+//!
+//! [[boxes]]                # a rectangle: size along, across its heading (radians)
+//! centre = [4.0, 3.0]
+//! size = [1.0, 0.5]
+//! heading = 0.3
+//!
+//! [[polygons]]             # a convex polygon
+//! points = [[6.0, 1.0], [7.0, 1.0], [6.5, 2.0]]
+//!
+//! [[discs]]
+//! centre = [8.0, 4.0]
+//! radius = 0.25
+//!
+//! [[doors]]                # in course order
+//! opening = [[5.0, 2.0], [5.0, 3.0]]        # the two jambs of a gap in the walls
+//! marker = { centre = [5.0, 2.5], size = 0.3 }
+//! closing = { from = [5.0, 1.95], to = [5.0, 3.05], thickness = 0.1 }  # optional
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+/// The value of the `format` key of every maze file.
+pub const FORMAT_NAME: &str = "idiorust-maze";
+/// The format version this crate reads and writes.
+pub const FORMAT_VERSION: i64 = 1;
+
+/// A whole maze file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MazeFile {
+    pub format: String,
+    pub version: i64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    pub bounds: BoundsSpec,
+    pub start: StartSpec,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub walls: Vec<WallSpec>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub boxes: Vec<BoxSpec>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub polygons: Vec<PolygonSpec>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub discs: Vec<DiscSpec>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub doors: Vec<DoorSpec>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundsSpec {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartSpec {
+    pub x: f64,
+    pub y: f64,
+    /// Radians, counter-clockwise from +x.
+    pub heading: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallSpec {
+    pub from: [f64; 2],
+    pub to: [f64; 2],
+    pub thickness: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    pub centre: [f64; 2],
+    /// Length along the heading, width across it.
+    pub size: [f64; 2],
+    /// Radians; 0 when omitted.
+    #[serde(default)]
+    pub heading: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolygonSpec {
+    pub points: Vec<[f64; 2]>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiscSpec {
+    pub centre: [f64; 2],
+    pub radius: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DoorSpec {
+    /// The two jambs of the doorway.
+    pub opening: [[f64; 2]; 2],
+    pub marker: MarkerSpec,
+    /// The wall that closes the doorway once the robot is through; by default the opening
+    /// itself, 0.1 m thick.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub closing: Option<WallSpec>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MarkerSpec {
+    pub centre: [f64; 2],
+    /// Side of the cyan square, metres.
+    pub size: f64,
+}
+
+/// Thickness of a door's default closing wall, metres.
+pub const DEFAULT_CLOSING_THICKNESS: f64 = 0.1;

@@ -1,0 +1,640 @@
+"""Experiment plans as data, and the runner that executes them into a results store.
+
+The paper's protocol (Section 4) is :func:`paper_protocol`; any other experiment is a
+:class:`Plan` built the same way (by hand, or with :func:`plan_from_dict` from a TOML / JSON
+document). A plan is a tuple of :class:`World` cells; each world runs a set of systems on one
+maze, a fixed number of runs per system split over the world's paratopes.
+
+Seeds and common random numbers
+-------------------------------
+Replicate ``k`` of paratope ``p`` in world ``w`` uses the seed :func:`crn_seed` ``(w, p, k)``
+for *every* system of that world, so all systems meet the same start poses and sensor noise
+(common random numbers). The seed does not depend on the system, the number of runs or the
+position of the world in the plan, so a reduced protocol (``--runs K``) is a prefix of the
+full one and shares its stored runs.
+
+The runner (:func:`run_plan`) builds the run requests, skips those whose key is already in the
+store (resume), executes the rest through a :class:`~idiorust.backend.Backend` and commits every
+finished run to the store in its own transaction as soon as it is reported.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+import zlib
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import IO, TYPE_CHECKING, Any, Final
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from idiorust.backend import Backend, Summary
+    from idiorust.store import ResultStore
+
+    _ConfigBase = ValueError
+else:  # join the package's exception tree when the native module is available
+    try:
+        from idiorust.errors import ConfigError as _ConfigBase
+    except ImportError:  # native module not built: plain ValueError
+        _ConfigBase = ValueError
+
+__all__ = [
+    "BASELINE_SYSTEMS",
+    "PARATOPES",
+    "PROBABILISTIC_SYSTEMS",
+    "SYSTEMS",
+    "Params",
+    "Plan",
+    "PlanError",
+    "PlanResult",
+    "Progress",
+    "RunRequest",
+    "World",
+    "crn_seed",
+    "load_plan",
+    "paper_protocol",
+    "plan_from_dict",
+    "run_plan",
+    "split_runs",
+]
+
+#: The idiotypic system, the nine probabilistic systems and the RL-only baseline.
+SYSTEMS: Final = ("ID", "R1", "R2", "R3", "R4", "R5", "R6", "R7", "R8", "R9", "RL")
+PROBABILISTIC_SYSTEMS: Final = tuple(s for s in SYSTEMS if s.startswith("R") and s != "RL")
+BASELINE_SYSTEMS: Final = ("RL",)
+#: The paper's three initial paratope matrices.
+PARATOPES: Final = ("D1", "D2", "D3")
+#: Number of runs per system in each of the paper's worlds.
+PAPER_RUNS: Final = 12
+#: Largest replicate index the seed function encodes.
+MAX_REPLICATES: Final = 1 << 20
+MAX_SEED: Final = (1 << 63) - 1
+
+
+class PlanError(_ConfigBase):
+    """An invalid plan or parameter. A ``ValueError`` (and the package's ``ConfigError`` when
+    the native module is available); the message names the plan, world and field."""
+
+
+def crn_seed(world: str, paratope: str, replicate: int, salt: int = 0) -> int:
+    """The seed of replicate ``replicate`` of paratope ``paratope`` in world ``world``.
+
+    ``seed = crc32(f"{salt}:{world}:{paratope}") * 2**20 + replicate`` (crc32 of the UTF-8
+    text, as :func:`zlib.crc32` computes it), so seeds are stable across Python versions and
+    machines, distinct across (world, paratope) cells and below 2**52 (exact in JSON and
+    float64). It does not depend on the system: that is the common-random-numbers rule.
+    """
+    if isinstance(replicate, bool) or not isinstance(replicate, int):
+        raise PlanError(f"replicate must be an int, got {replicate!r}")
+    if not 0 <= replicate < MAX_REPLICATES:
+        raise PlanError(f"replicate must be in [0, {MAX_REPLICATES}), got {replicate}")
+    cell = zlib.crc32(f"{salt}:{world}:{paratope}".encode())
+    return cell * MAX_REPLICATES + replicate
+
+
+def split_runs(runs: int, parts: int) -> tuple[int, ...]:
+    """Split ``runs`` per system over ``parts`` paratopes as evenly as possible; the earlier
+    paratopes take the remainder (12 over 2 -> (6, 6); 5 over 2 -> (3, 2))."""
+    base, extra = divmod(runs, parts)
+    return tuple(base + (1 if i < extra else 0) for i in range(parts))
+
+
+def _finite(value: object) -> bool:
+    return (
+        isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    )
+
+
+@dataclass(frozen=True)
+class Params:
+    """Controller and simulator parameters of a run (the defaults are the paper's / the
+    project's). ``b``, ``k1`` and ``k2`` only affect I_D."""
+
+    b: float = 80.0
+    k1: float = 0.65
+    k2: float = 0.05
+    eta: float = 0.1
+    rl_scheme: str = "bounded"
+    interval: float = 0.5
+    t_max: float = 1200.0
+    laser_noise: float = 0.01
+    sonar_noise: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("b", "k1", "k2", "eta", "interval", "t_max", "laser_noise", "sonar_noise"):
+            value = getattr(self, name)
+            if not _finite(value):
+                raise PlanError(f"parameter {name!r} must be a finite number, got {value!r}")
+            object.__setattr__(self, name, float(value))
+        checks = (
+            ("b", self.b >= 0, ">= 0"),
+            ("k1", self.k1 >= 0, ">= 0"),
+            ("k2", 0 <= self.k2 < 1, "in [0, 1)"),
+            ("eta", self.eta > 0, "> 0"),
+            ("interval", self.interval > 0, "> 0"),
+            ("t_max", self.t_max > 0, "> 0"),
+            ("laser_noise", self.laser_noise >= 0, ">= 0"),
+            ("sonar_noise", self.sonar_noise >= 0, ">= 0"),
+        )
+        for name, ok, rule in checks:
+            if not ok:
+                raise PlanError(f"parameter {name!r} must be {rule}, got {getattr(self, name)}")
+        if not isinstance(self.rl_scheme, str) or not self.rl_scheme:
+            raise PlanError(f"parameter 'rl_scheme' must be a non-empty string: {self.rl_scheme!r}")
+
+    def as_dict(self) -> dict[str, float | str]:
+        """The parameters as keyword arguments of the native ``RunSpec``."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def with_overrides(self, overrides: Mapping[str, object], where: str = "params") -> Params:
+        """A copy with ``overrides`` applied; unknown names raise :class:`PlanError`."""
+        known = {f.name for f in fields(self)}
+        unknown = sorted(set(overrides) - known)
+        if unknown:
+            raise PlanError(
+                f"{where}: unknown parameter(s) {', '.join(map(repr, unknown))} "
+                f"(known: {', '.join(sorted(known))})"
+            )
+        return replace(self, **overrides)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class RunRequest:
+    """One run of a plan: the spec (maze, system, paratope, seed, params) and its place in the
+    plan (world, replicate, whether it is a baseline reported beside the tables)."""
+
+    world: str
+    maze: str
+    system: str
+    paratope: str
+    replicate: int
+    seed: int
+    params: Params = field(default_factory=Params)
+    baseline: bool = False
+
+    def spec_dict(self) -> dict[str, object]:
+        """The run's spec without its place in the plan (what the store key is made of)."""
+        return {
+            "maze": self.maze,
+            "system": self.system,
+            "paratope": self.paratope,
+            "seed": self.seed,
+            **self.params.as_dict(),
+        }
+
+
+@dataclass(frozen=True)
+class World:
+    """One world (maze) of a plan.
+
+    ``systems`` are the table systems: phi and the good/bad thresholds are computed over their
+    runs. ``baselines`` run the same way but are reported beside the tables. ``runs`` is the
+    number of runs per system, split over ``paratopes`` by :func:`split_runs`. ``best_of``
+    names an earlier world: the best probabilistic system of that world by mean F (chosen from
+    its results) joins this world's systems if it is not already one of them. ``seeds``, when
+    given, replaces :func:`crn_seed`: replicate ``k`` of every paratope uses ``seeds[k]``.
+    """
+
+    name: str
+    maze: str
+    systems: tuple[str, ...]
+    paratopes: tuple[str, ...]
+    runs: int = PAPER_RUNS
+    baselines: tuple[str, ...] = ()
+    best_of: str | None = None
+    seeds: tuple[int, ...] | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("systems", "paratopes", "baselines"):
+            value = getattr(self, name)
+            if isinstance(value, str) or not isinstance(value, Iterable):
+                raise PlanError(f"world {self.name!r}: {name} must be a sequence of names")
+            object.__setattr__(self, name, tuple(value))
+        if self.seeds is not None:
+            object.__setattr__(self, "seeds", tuple(self.seeds))
+
+    def runs_per_paratope(self) -> tuple[int, ...]:
+        """Runs per system for each paratope, in the order of :attr:`paratopes`."""
+        return split_runs(self.runs, len(self.paratopes))
+
+    def seed(self, paratope: str, replicate: int, salt: int = 0) -> int:
+        """The seed of replicate ``replicate`` of ``paratope`` (the same for every system)."""
+        if self.seeds is not None:
+            return self.seeds[replicate]
+        return crn_seed(self.name, paratope, replicate, salt)
+
+    def validate(self, where: str) -> None:
+        here = f"{where}, world {self.name!r}"
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise PlanError(f"{where}: every world needs a non-empty name")
+        if not isinstance(self.maze, str) or not self.maze.strip():
+            raise PlanError(f"{here}: 'maze' must be a maze name or a path")
+        if not self.systems:
+            raise PlanError(f"{here}: 'systems' is empty")
+        for role in ("systems", "baselines"):
+            names: tuple[str, ...] = getattr(self, role)
+            for s in names:
+                if s not in SYSTEMS:
+                    raise PlanError(
+                        f"{here}: unknown system {s!r} in {role} (known: {', '.join(SYSTEMS)})"
+                    )
+            dup = sorted({s for s in names if names.count(s) > 1})
+            if dup:
+                raise PlanError(f"{here}: duplicate system(s) in {role}: {', '.join(dup)}")
+        both = sorted(set(self.systems) & set(self.baselines))
+        if both:
+            raise PlanError(f"{here}: {', '.join(both)} listed as both system and baseline")
+        if not self.paratopes:
+            raise PlanError(f"{here}: 'paratopes' is empty")
+        for p in self.paratopes:
+            if not isinstance(p, str) or not p:
+                raise PlanError(f"{here}: bad paratope {p!r}")
+            if p not in PARATOPES and not Path(p).is_file():
+                raise PlanError(
+                    f"{here}: unknown paratope {p!r} (known: {', '.join(PARATOPES)}, "
+                    "or the path of a paratope file)"
+                )
+        if len(set(self.paratopes)) != len(self.paratopes):
+            raise PlanError(f"{here}: duplicate paratopes {self.paratopes}")
+        if isinstance(self.runs, bool) or not isinstance(self.runs, int) or self.runs < 1:
+            raise PlanError(f"{here}: 'runs' (per system) must be an int >= 1, got {self.runs!r}")
+        if max(self.runs_per_paratope()) > MAX_REPLICATES:
+            raise PlanError(f"{here}: at most {MAX_REPLICATES} runs per paratope")
+        if self.seeds is not None:
+            need = max(self.runs_per_paratope())
+            if len(self.seeds) < need:
+                raise PlanError(
+                    f"{here}: 'seeds' has {len(self.seeds)} entries, {need} needed "
+                    "(one per replicate)"
+                )
+            for s in self.seeds:
+                if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= MAX_SEED:
+                    raise PlanError(f"{here}: seeds must be ints in [0, 2**63), got {s!r}")
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A whole experiment: worlds run in order (a world's ``best_of`` must come earlier)."""
+
+    name: str
+    worlds: tuple[World, ...]
+    params: Params = field(default_factory=Params)
+    seed_salt: int = 0
+
+    def __post_init__(self) -> None:
+        if isinstance(self.worlds, World) or not isinstance(self.worlds, Iterable):
+            raise PlanError(f"plan {self.name!r}: 'worlds' must be a sequence of World")
+        object.__setattr__(self, "worlds", tuple(self.worlds))
+        self.validate()
+
+    def validate(self) -> None:
+        where = f"plan {self.name!r}"
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise PlanError("a plan needs a non-empty name")
+        if not self.worlds:
+            raise PlanError(f"{where}: no worlds")
+        if not isinstance(self.params, Params):
+            raise PlanError(f"{where}: 'params' must be a Params")
+        if isinstance(self.seed_salt, bool) or not isinstance(self.seed_salt, int):
+            raise PlanError(f"{where}: 'seed_salt' must be an int")
+        seen: list[str] = []
+        for w in self.worlds:
+            if not isinstance(w, World):
+                raise PlanError(f"{where}: worlds must be World objects, got {w!r}")
+            w.validate(where)
+            if w.name in seen:
+                raise PlanError(f"{where}: duplicate world name {w.name!r}")
+            if w.best_of is not None and w.best_of not in seen:
+                raise PlanError(
+                    f"{where}, world {w.name!r}: best_of={w.best_of!r} must name an earlier world"
+                )
+            seen.append(w.name)
+
+    def world(self, name: str) -> World:
+        for w in self.worlds:
+            if w.name == name:
+                return w
+        raise KeyError(name)
+
+    def with_runs(self, runs: int) -> Plan:
+        """The same plan with ``runs`` runs per system in every world."""
+        name = self.name if all(w.runs == runs for w in self.worlds) else f"{self.name}-{runs}runs"
+        return replace(self, name=name, worlds=tuple(replace(w, runs=runs) for w in self.worlds))
+
+    def requests(self, world: World, systems: Sequence[str] | None = None) -> list[RunRequest]:
+        """The world's run requests, system-major, then paratope, then replicate. ``systems``
+        defaults to the world's table systems and baselines."""
+        roles: list[tuple[str, bool]]
+        if systems is None:
+            roles = [(s, False) for s in world.systems] + [(s, True) for s in world.baselines]
+        else:
+            roles = [(s, s in world.baselines) for s in systems]
+        out: list[RunRequest] = []
+        for system, baseline in roles:
+            for paratope, n in zip(world.paratopes, world.runs_per_paratope(), strict=True):
+                for k in range(n):
+                    out.append(
+                        RunRequest(
+                            world=world.name,
+                            maze=world.maze,
+                            system=system,
+                            paratope=paratope,
+                            replicate=k,
+                            seed=world.seed(paratope, k, self.seed_salt),
+                            params=self.params,
+                            baseline=baseline,
+                        )
+                    )
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-able description, the inverse of :func:`plan_from_dict`."""
+        worlds = []
+        for w in self.worlds:
+            d: dict[str, Any] = {
+                "name": w.name,
+                "maze": w.maze,
+                "systems": list(w.systems),
+                "paratopes": list(w.paratopes),
+                "runs": w.runs,
+            }
+            if w.baselines:
+                d["baselines"] = list(w.baselines)
+            if w.best_of is not None:
+                d["best_of"] = w.best_of
+            if w.seeds is not None:
+                d["seeds"] = list(w.seeds)
+            worlds.append(d)
+        return {
+            "name": self.name,
+            "seed_salt": self.seed_salt,
+            "params": self.params.as_dict(),
+            "worlds": worlds,
+        }
+
+
+def paper_protocol(runs: int = PAPER_RUNS, params: Params | None = None) -> Plan:
+    """The paper's Section 4 protocol.
+
+    M1 (maze ``m1``): I_D and R1-R9, ``runs`` each (6 from D1 and 6 from D2 at the paper's 12),
+    plus the RL-only baseline's ``runs`` beside them. M2 (maze ``m2``): I_D and R8, and the best
+    probabilistic system of M1 by mean F if that is another one, ``runs`` each from D1 and D3.
+    """
+    plan = Plan(
+        name="paper",
+        params=params if params is not None else Params(),
+        worlds=(
+            World(
+                name="M1",
+                maze="m1",
+                systems=("ID", *PROBABILISTIC_SYSTEMS),
+                paratopes=("D1", "D2"),
+                baselines=BASELINE_SYSTEMS,
+                runs=PAPER_RUNS,
+            ),
+            World(
+                name="M2",
+                maze="m2",
+                systems=("ID", "R8"),
+                paratopes=("D1", "D3"),
+                runs=PAPER_RUNS,
+                best_of="M1",
+            ),
+        ),
+    )
+    return plan if runs == PAPER_RUNS else plan.with_runs(runs)
+
+
+def plan_from_dict(data: Mapping[str, Any], where: str = "plan") -> Plan:
+    """Build a plan from a mapping (a parsed TOML / JSON document)::
+
+        name = "my-study"
+        seed_salt = 0                       # optional
+        [params]                            # optional overrides of Params
+        eta = 0.2
+        [[worlds]]
+        name = "M1"
+        maze = "m1"                         # builtin name or path of a maze file
+        systems = ["ID", "R8"]
+        paratopes = ["D1", "D2"]
+        runs = 12                           # per system, split over the paratopes
+        baselines = ["RL"]                  # optional
+        best_of = "..."                     # optional, an earlier world
+        seeds = [1, 2, 3]                   # optional, replaces the CRN seed function
+    """
+    if not isinstance(data, Mapping):
+        raise PlanError(f"{where}: expected a table / object")
+    known = {"name", "seed_salt", "params", "worlds"}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise PlanError(f"{where}: unknown key(s) {', '.join(unknown)}")
+    name = data.get("name", "plan")
+    params_data = data.get("params", {})
+    if not isinstance(params_data, Mapping):
+        raise PlanError(f"{where}: 'params' must be a table")
+    params = Params().with_overrides(params_data, f"{where}, params")
+    worlds_data = data.get("worlds")
+    if not isinstance(worlds_data, list) or not worlds_data:
+        raise PlanError(f"{where}: 'worlds' must be a non-empty list of tables")
+    world_keys = {f.name for f in fields(World)}
+    worlds = []
+    for i, wd in enumerate(worlds_data):
+        if not isinstance(wd, Mapping):
+            raise PlanError(f"{where}: worlds[{i}] must be a table")
+        bad = sorted(set(wd) - world_keys)
+        if bad:
+            raise PlanError(f"{where}: worlds[{i}]: unknown key(s) {', '.join(bad)}")
+        for required in ("name", "maze", "systems", "paratopes"):
+            if required not in wd:
+                raise PlanError(f"{where}: worlds[{i}] lacks {required!r}")
+        worlds.append(World(**wd))
+    return Plan(name=name, worlds=tuple(worlds), params=params, seed_salt=data.get("seed_salt", 0))
+
+
+def load_plan(path: str | Path) -> Plan:
+    """Read a plan from a ``.toml`` or ``.json`` file (see :func:`plan_from_dict`)."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise PlanError(f"cannot read plan file {str(p)!r}: {exc.strerror}") from exc
+    try:
+        if p.suffix.lower() == ".json":
+            data = json.loads(text)
+        else:
+            import tomllib
+
+            data = tomllib.loads(text)
+    except ValueError as exc:  # JSONDecodeError and TOMLDecodeError are ValueErrors
+        raise PlanError(f"{p}: not a valid plan file: {exc}") from exc
+    return plan_from_dict(data, where=str(p))
+
+
+class Progress:
+    """A plain progress bar on a stream (stderr by default): a single redrawn line on a
+    terminal, a line per tenth of the work otherwise."""
+
+    def __init__(self, total: int, stream: IO[str] | None = None, enabled: bool = True) -> None:
+        self.total = total
+        self.done = 0
+        self.stream = stream if stream is not None else sys.stderr
+        self.enabled = enabled
+        self._start = time.monotonic()
+        self._last_decile = -1
+        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
+
+    def add_total(self, n: int) -> None:
+        self.total += n
+
+    def update(self, n: int = 1) -> None:
+        self.done += n
+        self._draw()
+
+    def _draw(self, final: bool = False) -> None:
+        if not self.enabled:
+            return
+        total = max(self.total, 1)
+        frac = min(self.done / total, 1.0)
+        elapsed = time.monotonic() - self._start
+        eta = elapsed / frac - elapsed if frac > 0 else float("nan")
+        width = 30
+        bar = "#" * int(frac * width) + "." * (width - int(frac * width))
+        eta_text = f"ETA {eta:5.1f} s" if math.isfinite(eta) and not final else ""
+        line = f"[{bar}] {self.done}/{self.total} runs {elapsed:6.1f} s {eta_text}"
+        if self._tty:
+            self.stream.write("\r" + line.ljust(78))
+            if final:
+                self.stream.write("\n")
+        else:
+            decile = int(frac * 10)
+            if decile != self._last_decile or final:
+                self._last_decile = decile
+                self.stream.write(line.rstrip() + "\n")
+        self.stream.flush()
+
+    def close(self) -> None:
+        self._draw(final=True)
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """What :func:`run_plan` returns: one row per run request of the plan (its place in the
+    plan, its spec, its key and its summary) and the systems each world ended up running."""
+
+    plan: Plan
+    frame: pd.DataFrame
+    systems: Mapping[str, tuple[str, ...]]
+    executed: int
+    reused: int
+
+
+def _resolve_best(world: World, rows: list[dict[str, Any]]) -> str | None:
+    """The best probabilistic system of ``world.best_of`` by mean F, from the results."""
+    if world.best_of is None:
+        return None
+    import pandas as pd
+
+    from idiorust.stats import best_probabilistic_system
+
+    frame = pd.DataFrame([r for r in rows if r["world"] == world.best_of])
+    return best_probabilistic_system(frame, world.best_of)
+
+
+def run_plan(
+    plan: Plan,
+    backend: Backend,
+    store: ResultStore,
+    *,
+    threads: int | None = None,
+    progress: Progress | bool = True,
+) -> PlanResult:
+    """Execute ``plan``: every run not yet in ``store`` runs through ``backend`` and is
+    committed as soon as it finishes; stored runs are reused (resume).
+
+    Worlds without ``best_of`` run together in the first stage (so the workers stay busy);
+    a world's ``best_of`` system is resolved from the data of the earlier world and run in a
+    second stage. Interrupting (Ctrl-C, kill) loses no committed run.
+    """
+    plan.validate()
+    stage1: list[RunRequest] = []
+    for world in plan.worlds:
+        stage1.extend(plan.requests(world))
+    bar = progress if isinstance(progress, Progress) else Progress(0, enabled=bool(progress))
+    bar.add_total(len(stage1))
+    store.record_plan(plan.name, plan.to_dict())
+
+    keys: dict[RunRequest, str] = {}
+    summaries: dict[str, Summary] = {}
+    done: list[RunRequest] = []
+    executed = reused = 0
+
+    def execute(requests: list[RunRequest]) -> None:
+        nonlocal executed, reused
+        for r in requests:
+            keys[r] = backend.key(r)
+        summaries.update(store.get_many([keys[r] for r in requests]))
+        todo = [r for r in requests if keys[r] not in summaries]
+        for r in requests:
+            if keys[r] in summaries:
+                store.add_member(plan.name, r, keys[r])
+        reused += len(requests) - len(todo)
+        bar.update(len(requests) - len(todo))
+        if todo:
+            for request, summary in backend.run_batch(todo, threads=threads):
+                store.put(keys[request], request, summary, backend=backend.name, plan=plan.name)
+                summaries[keys[request]] = summary
+                executed += 1
+                bar.update()
+        done.extend(requests)
+
+    systems: dict[str, tuple[str, ...]] = {w.name: w.systems + w.baselines for w in plan.worlds}
+    try:
+        execute(stage1)
+        stage2: list[RunRequest] = []
+        for world in plan.worlds:
+            rows = [_row(r, keys[r], summaries[keys[r]]) for r in done]
+            best = _resolve_best(world, rows)
+            if best is not None and best not in world.systems:
+                systems[world.name] = (*world.systems, best, *world.baselines)
+                stage2.extend(plan.requests(world, [best]))
+        if stage2:
+            bar.add_total(len(stage2))
+            execute(stage2)
+    finally:
+        bar.close()
+
+    import pandas as pd
+
+    world_index = {w.name: i for i, w in enumerate(plan.worlds)}
+
+    def order(r: RunRequest) -> tuple[int, int, int, int]:
+        w = plan.world(r.world)
+        return (
+            world_index[r.world],
+            systems[r.world].index(r.system),
+            w.paratopes.index(r.paratope),
+            r.replicate,
+        )
+
+    done.sort(key=order)
+    frame = pd.DataFrame([_row(r, keys[r], summaries[keys[r]]) for r in done])
+    return PlanResult(plan=plan, frame=frame, systems=systems, executed=executed, reused=reused)
+
+
+def _row(request: RunRequest, key: str, summary: Summary) -> dict[str, Any]:
+    return {
+        "world": request.world,
+        "maze": request.maze,
+        "system": request.system,
+        "baseline": request.baseline,
+        "paratope": request.paratope,
+        "replicate": request.replicate,
+        "seed": request.seed,
+        "key": key,
+        **{k: (float("nan") if v is None else v) for k, v in summary.items()},
+    }
