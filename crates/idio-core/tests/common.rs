@@ -6,13 +6,7 @@ use idio_core::{LaserSummary, MarkerObservation, SensorSummary};
 /// A summary with chosen laser metrics (bearings in degrees) and rear sonar mean.
 pub fn summary(z_min: f64, z_min_deg: f64, z_av: f64, e_av: f64, distance: f64) -> SensorSummary {
     SensorSummary {
-        laser: LaserSummary {
-            z_min,
-            z_min_bearing: z_min_deg.to_radians(),
-            z_av,
-            z_max: 8.0,
-            z_max_bearing: 0.0,
-        },
+        laser: LaserSummary { z_min, z_min_bearing: z_min_deg.to_radians(), z_av, z_max: 8.0, z_max_bearing: 0.0 },
         e_av,
         distance_travelled: distance,
         forward_displacement: distance,

@@ -86,7 +86,15 @@ fn one_iteration_by_hand() {
 }
 
 /// Eqs. (6)-(13) written out naively, straight from the paper, for the later iterations.
-fn reference(p: &Paratope, c: &[f64; 16], presenting: &[usize], d: usize, b: f64, k1: f64, k2: f64) -> ([f64; 16], usize, usize) {
+fn reference(
+    p: &Paratope,
+    c: &[f64; 16],
+    presenting: &[usize],
+    d: usize,
+    b: f64,
+    k1: f64,
+    k2: f64,
+) -> ([f64; 16], usize, usize) {
     let g = |i: usize, j: usize| {
         if !presenting.contains(&j) {
             0.0
