@@ -1,3 +1,4 @@
+#![allow(clippy::unwrap_used)]
 //! One control iteration (antigens, S1-S3, concentrations, selection, RL update) per system.
 
 use criterion::{Criterion, criterion_group, criterion_main};

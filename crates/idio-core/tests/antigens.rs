@@ -1,3 +1,4 @@
+#![allow(clippy::unwrap_used)]
 //! Antigen detection: every row of Table 1, its boundaries, the mirrored sectors, several
 //! antigens at once and the dominant choice.
 

@@ -1,4 +1,5 @@
 #![allow(dead_code)]
+#![allow(clippy::unwrap_used)]
 //! Helpers shared by the integration tests.
 
 use idio_core::{LaserSummary, MarkerObservation, SensorSummary};

@@ -1,3 +1,4 @@
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)]
 //! The idiotypic network against numbers computed by hand.
 //!
 //! The paratope of both worked examples is 0.5 everywhere except:

@@ -1,3 +1,4 @@
+#![allow(clippy::unwrap_used, clippy::needless_range_loop)]
 //! Property tests: the network keeps concentrations finite, non-negative and total N; RL
 //! never drives P negative; the same seed replays the same decisions; bad paratopes are
 //! rejected with errors that say where.

@@ -1,3 +1,4 @@
+#![allow(clippy::unwrap_used)]
 //! Table 4's selection frequencies, measured through `Controller` itself: crafted sensor
 //! summaries with known alpha and 2nd-4th best, learning switched off (eta = 0) so the
 //! ranking stays put, 100,000+ seeded iterations per system, and a chi-square test of the
@@ -104,7 +105,7 @@ fn r1_any_other_with_equal_probability() {
     let shares: Vec<f64> = (0..16).map(|i| if i == alpha as usize { 80.0 } else { 20.0 / 15.0 }).collect();
     assert!(consistent(&counts, &shares), "{counts:?}");
     // R3's row (all 20% on the 2nd best) must be rejected.
-    let mut r3 = vec![0.0; 16];
+    let mut r3 = [0.0; 16];
     r3[alpha as usize] = 80.0;
     r3[recs[0].ranking[1] as usize] = 20.0;
     let swapped: Vec<f64> = r3.iter().map(|&s| if s == 0.0 { 1e-9 } else { s }).collect();
