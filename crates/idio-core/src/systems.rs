@@ -193,6 +193,12 @@ impl Selection {
         }
     }
 
+    /// R7-R9's rule with other stall and free mu rates (percent), each split 2:1:1 over
+    /// the 2nd, 3rd and 4th best as in Table 4: for sweeping the stall mu rate.
+    pub fn stall_with_mu(mu_stall: f64, mu_free: f64) -> Result<Selection, Error> {
+        Ok(Selection::Stall { stalled: Regime::ranked_with_mu(mu_stall)?, otherwise: Regime::ranked_with_mu(mu_free)? })
+    }
+
     pub fn validate(&self) -> Result<(), Error> {
         match self {
             Selection::Always(r) => r.validate(),
@@ -236,6 +242,13 @@ mod tests {
         assert_eq!("r8".parse::<System>(), Ok(System::R8));
         let e = "R10".parse::<System>().unwrap_err().to_string();
         assert!(e.contains("R10") && e.contains("R9") && e.contains("I_D"), "{e}");
+    }
+
+    #[test]
+    fn stall_with_mu_matches_table4_r8() {
+        assert_eq!(Selection::stall_with_mu(50.0, 13.0), Ok(TABLE4[7]));
+        assert!(Selection::stall_with_mu(101.0, 13.0).is_err());
+        assert!(Selection::stall_with_mu(f64::NAN, 13.0).is_err());
     }
 
     #[test]

@@ -1,0 +1,213 @@
+//! Bindings of idio-core: the controllers on their own and the pure network iteration.
+
+use idio_core::network::{self, NetworkParams};
+use idio_core::rl::{RlParams, RlScheme};
+use idio_core::{ControllerConfig, N, Selection, System};
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert;
+use crate::errors::{Error, guard};
+
+/// The learning and selection settings shared by `Controller` and `RunSpec`.
+#[derive(Debug, Clone, Copy)]
+pub struct Settings {
+    pub b: f64,
+    pub k1: f64,
+    pub k2: f64,
+    pub eta: f64,
+    pub rl_magnitude: Option<f64>,
+    pub mu_stall: Option<f64>,
+    pub mu_free: Option<f64>,
+}
+
+impl Settings {
+    pub fn config(
+        &self,
+        system: &str,
+        paratope: &Bound<'_, PyAny>,
+        interval: f64,
+        stall_epsilon: f64,
+    ) -> PyResult<ControllerConfig> {
+        let system: System = system.parse().map_err(Error::from)?;
+        let mut cfg = ControllerConfig::new(system, convert::paratope(paratope)?);
+        cfg.network = NetworkParams { b: self.b, k1: self.k1, k2: self.k2 };
+        cfg.rl = RlParams {
+            scheme: match self.rl_magnitude {
+                Some(magnitude) => RlScheme::Fixed { magnitude },
+                None => RlScheme::Bounded { eta: self.eta },
+            },
+            ..RlParams::default()
+        };
+        cfg.interval = interval;
+        cfg.stall_epsilon = stall_epsilon;
+        cfg.selection = match (self.mu_stall, self.mu_free) {
+            (None, None) => None,
+            (stall, free) => {
+                let Some(Selection::Stall { stalled, otherwise }) = system.table4() else {
+                    return Err(Error::config(format!(
+                        "mu_stall and mu_free apply to R7, R8 and R9 only, not to {system}"
+                    ))
+                    .into());
+                };
+                let stall = stall.unwrap_or(stalled.mu());
+                let free = free.unwrap_or(otherwise.mu());
+                Some(Selection::stall_with_mu(stall, free).map_err(Error::from)?)
+            }
+        };
+        cfg.validate().map_err(Error::from)?;
+        Ok(cfg)
+    }
+}
+
+/// A controller on its own, stepped on sensor summaries (dicts), without the simulator.
+#[pyclass(module = "idiorust._core")]
+#[derive(Debug)]
+pub struct Controller {
+    inner: idio_core::Controller,
+}
+
+#[pymethods]
+impl Controller {
+    #[new]
+    #[pyo3(signature = (system, paratope = None, seed = 0, *, b = 80.0, k1 = 0.65, k2 = 0.05, eta = 0.1,
+        rl_magnitude = None, interval = 0.5, stall_epsilon = 0.01, mu_stall = None, mu_free = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        system: &str,
+        paratope: Option<&Bound<'_, PyAny>>,
+        seed: u64,
+        b: f64,
+        k1: f64,
+        k2: f64,
+        eta: f64,
+        rl_magnitude: Option<f64>,
+        interval: f64,
+        stall_epsilon: f64,
+        mu_stall: Option<f64>,
+        mu_free: Option<f64>,
+    ) -> PyResult<Self> {
+        guard(|| {
+            let default = "D1".into_pyobject(py)?.into_any();
+            let settings = Settings { b, k1, k2, eta, rl_magnitude, mu_stall, mu_free };
+            let cfg = settings.config(system, paratope.unwrap_or(&default), interval, stall_epsilon)?;
+            Ok(Controller { inner: idio_core::Controller::new(cfg, seed).map_err(Error::from)? })
+        })
+    }
+
+    /// One control iteration on a sensor summary; returns the iteration record (its
+    /// "command" is the (linear, angular) motor command).
+    fn step<'py>(&mut self, py: Python<'py>, summary: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
+        guard(|| {
+            let s = convert::sensor_summary(summary)?;
+            let (_, record) = self.inner.step(&s).map_err(Error::from)?;
+            convert::record_dict(py, &record)
+        })
+    }
+
+    #[getter]
+    fn system(&self) -> &'static str {
+        self.inner.system().name()
+    }
+
+    /// The paratope as learnt so far (16 x 8).
+    #[getter]
+    fn paratope<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        convert::paratope_array(py, self.inner.paratope())
+    }
+
+    #[getter]
+    fn concentrations<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.inner.concentrations())
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Controller(system={:?}, paratope={:?})", self.inner.system().name(), self.inner.paratope().name())
+    }
+}
+
+/// One iteration of the idiotypic network (Eqs. 6-13) on explicit inputs.
+#[pyfunction]
+#[pyo3(signature = (paratope, concentrations, presenting, *, b = 80.0, k1 = 0.65, k2 = 0.05))]
+pub fn network_step<'py>(
+    py: Python<'py>,
+    paratope: &Bound<'py, PyAny>,
+    concentrations: &Bound<'py, PyAny>,
+    presenting: &Bound<'py, PyAny>,
+    b: f64,
+    k1: f64,
+    k2: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    guard(|| {
+        let p = convert::paratope(paratope)?;
+        let (c, _) = convert::float_array(concentrations, "concentrations", &[Some(N)])?;
+        let c: [f64; N] = c.try_into().map_err(|_| Error::config("concentrations: expected 16 values"))?;
+        let set = convert::antigen_set(presenting)?;
+        let step = network::network_step(&p, &c, set, &NetworkParams { b, k1, k2 }).map_err(Error::from)?;
+        let d = PyDict::new(py);
+        d.set_item("dominant", step.dominant)?;
+        d.set_item("alpha", step.alpha)?;
+        d.set_item("beta", step.beta)?;
+        d.set_item("S1", PyArray1::from_slice(py, &step.s1))?;
+        d.set_item("S2", PyArray1::from_slice(py, &step.s2))?;
+        d.set_item("S3", PyArray1::from_slice(py, &step.s3))?;
+        d.set_item("Sg", PyArray1::from_slice(py, &step.sg))?;
+        d.set_item("concentrations", PyArray1::from_slice(py, &step.concentrations))?;
+        Ok(d)
+    })
+}
+
+/// The systems' names: ID, R1..R9, RL.
+#[pyfunction]
+pub fn systems() -> Vec<&'static str> {
+    idio_core::SYSTEMS.iter().map(|s| s.name()).collect()
+}
+
+/// The canonical name of a system (accepts the alias I_D and any case).
+#[pyfunction]
+pub fn system_name(name: &str) -> PyResult<&'static str> {
+    guard(|| Ok(name.parse::<System>().map_err(Error::from)?.name()))
+}
+
+/// A paratope (built-in name D1-D3 or a path) as a 16 x 8 array.
+#[pyfunction]
+pub fn load_paratope<'py>(py: Python<'py>, name_or_path: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    guard(|| convert::paratope_array(py, &convert::paratope(name_or_path)?))
+}
+
+/// Table 1 (antigens) as a list of dicts.
+#[pyfunction]
+pub fn antigens<'py>(py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    idio_core::ANTIGENS
+        .iter()
+        .map(|a| {
+            let d = PyDict::new(py);
+            d.set_item("index", a.index)?;
+            d.set_item("name", a.name)?;
+            d.set_item("priority", a.priority)?;
+            d.set_item("condition", a.condition)?;
+            Ok(d)
+        })
+        .collect()
+}
+
+/// Table 2 (antibodies) as a list of dicts; variable turns have angular speed None.
+#[pyfunction]
+pub fn antibodies<'py>(py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    idio_core::ANTIBODIES
+        .iter()
+        .map(|a| {
+            let d = PyDict::new(py);
+            d.set_item("index", a.index)?;
+            d.set_item("name", a.name)?;
+            match a.turn {
+                idio_core::antibody::Turn::Fixed(deg) => d.set_item("angular_deg_s", deg)?,
+                _ => d.set_item("angular_deg_s", py.None())?,
+            }
+            d.set_item("linear_m_s", a.speed.metres_per_second())?;
+            Ok(d)
+        })
+        .collect()
+}

@@ -1,0 +1,60 @@
+"""idiorust: idiotypic immune-network behaviour arbitration for simulated mobile robots.
+
+A reproduction of Whitbrook, Aickelin and Garibaldi, *Mimicking the Behaviour of Idiotypic
+AIS Robot Controllers Using Probabilistic Systems*: the idiotypic network I_D, the
+probabilistic systems R1-R9 and an RL-only baseline, on a simulated Pioneer 3 in maze
+worlds M1 and M2.
+
+The small public API::
+
+    import idiorust
+    maze = idiorust.Maze.load("m1")
+    spec = idiorust.RunSpec(maze, "ID", "D1", seed=3)
+    result = idiorust.run(spec)                  # or idiorust.run_batch([...], threads=2)
+    result.summary["T"], result.summary["sigma"]
+    idiorust.network_step(paratope, concentrations, presenting=[0, 4])
+"""
+
+from __future__ import annotations
+
+from idiorust._core import (
+    Controller,
+    Maze,
+    RunResult,
+    RunSpec,
+    Simulation,
+    __version__,
+    antibodies,
+    antigens,
+    builtin_mazes,
+    load_paratope,
+    network_step,
+    run,
+    run_batch,
+    system_name,
+    systems,
+)
+from idiorust.errors import ConfigError, IdiorustError, InternalError, MazeError, SimulationError
+
+__all__ = [
+    "ConfigError",
+    "Controller",
+    "IdiorustError",
+    "InternalError",
+    "Maze",
+    "MazeError",
+    "RunResult",
+    "RunSpec",
+    "Simulation",
+    "SimulationError",
+    "__version__",
+    "antibodies",
+    "antigens",
+    "builtin_mazes",
+    "load_paratope",
+    "network_step",
+    "run",
+    "run_batch",
+    "system_name",
+    "systems",
+]

@@ -1,0 +1,144 @@
+"""Type stubs of the native module idiorust._core (checked against the build by the tests)."""
+
+from collections.abc import Iterable, Sequence
+from os import PathLike
+from typing import Any, final
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+_ParatopeLike = str | PathLike[str] | npt.ArrayLike
+
+@final
+class Controller:
+    def __new__(
+        cls,
+        system: str,
+        paratope: _ParatopeLike | None = None,
+        seed: int = 0,
+        *,
+        b: float = 80.0,
+        k1: float = 0.65,
+        k2: float = 0.05,
+        eta: float = 0.1,
+        rl_magnitude: float | None = None,
+        interval: float = 0.5,
+        stall_epsilon: float = 0.01,
+        mu_stall: float | None = None,
+        mu_free: float | None = None,
+    ) -> Controller: ...
+    def step(self, summary: dict[str, Any]) -> dict[str, Any]: ...
+    @property
+    def system(self) -> str: ...
+    @property
+    def paratope(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def concentrations(self) -> npt.NDArray[np.float64]: ...
+
+@final
+class Maze:
+    @staticmethod
+    def load(name_or_path: str | PathLike[str]) -> Maze: ...
+    @staticmethod
+    def from_string(text: str, name: str = "<string>") -> Maze: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def doors(self) -> int: ...
+    @property
+    def obstacles(self) -> int: ...
+    def geometry(self) -> dict[str, Any]: ...
+
+@final
+class RunSpec:
+    def __new__(
+        cls,
+        maze: Maze,
+        system: str,
+        paratope: _ParatopeLike | None = None,
+        seed: int = 0,
+        *,
+        b: float = 80.0,
+        k1: float = 0.65,
+        k2: float = 0.05,
+        eta: float = 0.1,
+        rl_magnitude: float | None = None,
+        mu_stall: float | None = None,
+        mu_free: float | None = None,
+        interval: float = 0.5,
+        substep: float = ...,
+        t_max: float = 1200.0,
+        laser_noise: float = 0.01,
+        sonar_noise: float = 0.01,
+        pose_jitter_xy: float = 0.05,
+        pose_jitter_theta: float = ...,
+        stall_epsilon: float = 0.01,
+        log: bool = False,
+    ) -> RunSpec: ...
+    def key(self) -> str: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def system(self) -> str: ...
+
+@final
+class RunResult:
+    @property
+    def summary(self) -> dict[str, Any]: ...
+    @property
+    def log(self) -> dict[str, Any] | None: ...
+
+@final
+class Simulation:
+    def __new__(
+        cls,
+        maze: Maze,
+        seed: int = 0,
+        *,
+        pose: tuple[float, float, float] | None = None,
+        interval: float = 0.5,
+        substep: float = ...,
+        t_max: float = 1200.0,
+        laser_noise: float = 0.01,
+        sonar_noise: float = 0.01,
+        pose_jitter_xy: float = 0.05,
+        pose_jitter_theta: float = ...,
+        stall_epsilon: float = 0.01,
+    ) -> Simulation: ...
+    def reset(self, seed: int = 0, pose: tuple[float, float, float] | None = None) -> None: ...
+    def sense(self) -> dict[str, Any]: ...
+    def step(
+        self, antibody: int | None = None, command: tuple[float, float] | None = None
+    ) -> dict[str, Any]: ...
+    @property
+    def pose(self) -> tuple[float, float, float]: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def doors_passed(self) -> int: ...
+    @property
+    def doors_total(self) -> int: ...
+    @property
+    def completed(self) -> bool: ...
+
+def network_step(
+    paratope: _ParatopeLike,
+    concentrations: npt.ArrayLike,
+    presenting: Iterable[int],
+    *,
+    b: float = 80.0,
+    k1: float = 0.65,
+    k2: float = 0.05,
+) -> dict[str, Any]: ...
+def systems() -> list[str]: ...
+def system_name(name: str) -> str: ...
+def load_paratope(name_or_path: _ParatopeLike) -> npt.NDArray[np.float64]: ...
+def antigens() -> list[dict[str, Any]]: ...
+def antibodies() -> list[dict[str, Any]]: ...
+def builtin_mazes() -> list[str]: ...
+def run(spec: RunSpec) -> RunResult: ...
+def run_batch(specs: Sequence[RunSpec], threads: int | None = None) -> list[RunResult]: ...
