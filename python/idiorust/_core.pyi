@@ -8,6 +8,23 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+__all__ = [
+    "Controller",
+    "Maze",
+    "RunResult",
+    "RunSpec",
+    "Simulation",
+    "__version__",
+    "antibodies",
+    "antigens",
+    "builtin_mazes",
+    "load_paratope",
+    "network_step",
+    "run",
+    "run_batch",
+    "system_name",
+    "systems",
+]
 
 _ParatopeLike = str | PathLike[str] | npt.ArrayLike
 
