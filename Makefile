@@ -14,7 +14,7 @@ help: ## List the targets
 $(VENV)/.deps: pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet "maturin>=1.14,<2" numpy pandas scipy matplotlib pyarrow pytest ruff mypy
+	$(PY) -m pip install --quiet "maturin>=1.14,<2" numpy pandas scipy matplotlib pyarrow pytest ruff mypy pandas-stubs
 	touch $@
 
 venv: $(VENV)/.deps ## Create the virtualenv with every Python dependency
@@ -40,8 +40,11 @@ test-slow: build ## Python tests marked slow
 lint: $(VENV)/.deps ## Formatting and lints: rustfmt, clippy, ruff, mypy
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets -- -D warnings
+	@! cargo tree -p idio-core --edges normal,build | grep -E "rapier|parry|pyo3|numpy" || \
+		{ echo "idio-core must not depend on physics or Python"; exit 1; }
 	$(VENV)/bin/ruff check python tests benchmarks scripts
 	$(VENV)/bin/ruff format --check python tests benchmarks scripts
+	$(VENV)/bin/mypy
 
 fmt: ## Format Rust and Python sources
 	cargo fmt --all

@@ -73,11 +73,11 @@ def test_unknown_names_are_config_errors(open20: idiorust.Maze) -> None:
 def test_maze_errors_name_file_line_and_field(tmp_path: Path) -> None:
     with pytest.raises(idiorust.MazeError):
         idiorust.Maze.from_string("", name="empty.toml")
-    with pytest.raises(idiorust.MazeError, match="garbage.toml"):
+    with pytest.raises(idiorust.MazeError, match=r"garbage\.toml"):
         idiorust.Maze.from_string("\x00\x01\x02 not a maze", name="garbage.toml")
     bad = tmp_path / "bad.toml"
     bad.write_bytes(bytes(range(256)) * 4)
-    with pytest.raises(idiorust.MazeError, match="bad.toml"):
+    with pytest.raises(idiorust.MazeError, match=r"bad\.toml"):
         idiorust.Maze.load(bad)
     with pytest.raises(idiorust.MazeError):
         idiorust.Maze.load(tmp_path / "missing.toml")
@@ -103,7 +103,20 @@ def test_paratope_arrays(open20: idiorust.Maze) -> None:
         idiorust.Controller("ID", [["a"] * 8] * 16)
 
 
-GARBAGE: list[object] = [None, "x", -1, math.nan, math.inf, [], [[]], {}, object(), b"\xff", 10**30, (1, 2)]
+GARBAGE: list[object] = [
+    None,
+    "x",
+    -1,
+    math.nan,
+    math.inf,
+    [],
+    [[]],
+    {},
+    object(),
+    b"\xff",
+    10**30,
+    (1, 2),
+]
 
 
 def test_garbage_never_panics(open20: idiorust.Maze) -> None:
@@ -168,7 +181,15 @@ def numpy_network_step(
     sg = s1 - k1 * s2 + s3
     nxt = np.maximum(c + b * sg - k2 * c, 0.0)
     nxt = np.ones(16) if nxt.sum() == 0 else nxt * 16 / nxt.sum()
-    return {"alpha": alpha, "beta": int(np.argmax(nxt)), "S1": s1, "S2": s2, "S3": s3, "Sg": sg, "c": nxt}
+    return {
+        "alpha": alpha,
+        "beta": int(np.argmax(nxt)),
+        "S1": s1,
+        "S2": s2,
+        "S3": s3,
+        "Sg": sg,
+        "c": nxt,
+    }
 
 
 def test_network_step_against_numpy() -> None:
@@ -183,7 +204,13 @@ def test_network_step_against_numpy() -> None:
         got = idiorust.network_step(p, c, presenting, b=b, k1=k1, k2=k2)
         want = numpy_network_step(p, c, presenting, b, k1, k2)
         assert got["alpha"] == want["alpha"] and got["beta"] == want["beta"]
-        for key, ours in [("S1", "S1"), ("S2", "S2"), ("S3", "S3"), ("Sg", "Sg"), ("concentrations", "c")]:
+        for key, ours in [
+            ("S1", "S1"),
+            ("S2", "S2"),
+            ("S3", "S3"),
+            ("Sg", "Sg"),
+            ("concentrations", "c"),
+        ]:
             arr = got[key]
             assert arr.dtype == np.float64 and arr.shape == (16,)
             np.testing.assert_allclose(arr, want[ours], rtol=1e-12, atol=1e-12)
@@ -206,14 +233,24 @@ def test_controller_step_record() -> None:
         c.step({"z_min": 1.0})
     ranges = np.full(361, 3.0)
     bearings = np.linspace(-math.pi / 2, math.pi / 2, 361)
-    rec = c.step({"laser_ranges": ranges, "laser_bearings": bearings, "e_av": 1.0, "distance_travelled": 0.4})
+    rec = c.step(
+        {"laser_ranges": ranges, "laser_bearings": bearings, "e_av": 1.0, "distance_travelled": 0.4}
+    )
     assert rec["dominant"] == 3
 
 
 def test_run_summary_and_log(open20: idiorust.Maze) -> None:
     res = idiorust.run(idiorust.RunSpec(open20, "ID", "D1", seed=2, t_max=30.0, log=True))
     s = res.summary
-    for key in ("completed", "T", "sigma", "mu_rate", "rl_success_alt", "doors_total", "iterations"):
+    for key in (
+        "completed",
+        "T",
+        "sigma",
+        "mu_rate",
+        "rl_success_alt",
+        "doors_total",
+        "iterations",
+    ):
         assert key in s
     assert isinstance(s["sigma"], int) and isinstance(s["T"], float)
     log = res.log

@@ -16,9 +16,7 @@ module:
 from __future__ import annotations
 
 import hashlib
-import importlib
 import json
-import math
 import os
 import time
 from collections.abc import Iterator, Sequence
@@ -30,6 +28,7 @@ from typing import TYPE_CHECKING, Any, Final, Protocol
 import numpy as np
 
 if TYPE_CHECKING:
+    from idiorust import _core
     from idiorust.experiments import RunRequest
 
 __all__ = [
@@ -119,6 +118,12 @@ class Backend(Protocol):
         """Run one request with the per-iteration log."""
         ...
 
+    def run_logged_many(
+        self, requests: Sequence[RunRequest], threads: int | None = None
+    ) -> list[tuple[Summary, RunLog]]:
+        """:meth:`run_logged` for several requests (in parallel where possible), in order."""
+        ...
+
     def systems(self) -> list[str]: ...
 
     def maze_names(self) -> list[str]: ...
@@ -129,7 +134,7 @@ class Backend(Protocol):
 
 
 class NativeBackend:
-    """The real simulator (``idiorust._core``).
+    """The real simulator (``idiorust._core``, imported when the backend is created).
 
     ``run_batch`` keeps ``threads`` workers busy, each calling the native ``run_batch`` on one
     spec with one thread (the GIL is released inside), so every run is reported (and
@@ -138,34 +143,34 @@ class NativeBackend:
 
     name = "native"
 
-    def __init__(self, core: Any | None = None) -> None:
-        # The native module is typed by its own stub; this layer only needs a few calls.
-        self._core: Any = core if core is not None else importlib.import_module("idiorust._core")
-        self._mazes: dict[str, Any] = {}
+    def __init__(self) -> None:
+        from idiorust import _core
 
-    def _maze(self, maze: str) -> Any:
+        self._core = _core
+        self._mazes: dict[str, _core.Maze] = {}
+
+    def _maze(self, maze: str) -> _core.Maze:
         if maze not in self._mazes:
             self._mazes[maze] = self._core.Maze.load(maze)
         return self._mazes[maze]
 
-    def spec(self, request: RunRequest, log: bool = False) -> Any:
+    def spec(self, request: RunRequest, log: bool = False) -> _core.RunSpec:
         """The native ``RunSpec`` of a request."""
         return self._core.RunSpec(
             self._maze(request.maze),
-            system=request.system,
-            paratope=request.paratope,
-            seed=request.seed,
+            request.system,
+            request.paratope,
+            request.seed,
             log=log,
             **request.params.as_dict(),
         )
 
     def key(self, request: RunRequest) -> str:
-        key: str = self.spec(request).key()
-        return key
+        return self.spec(request).key()
 
-    def _run_one(self, spec: Any) -> Summary:
+    def _run_one(self, spec: _core.RunSpec) -> Summary:
         (result,) = self._core.run_batch([spec], threads=1)
-        return normalise_summary(dict(result.summary))
+        return normalise_summary(result.summary)
 
     def run_batch(
         self, requests: Sequence[RunRequest], threads: int | None = None
@@ -189,21 +194,29 @@ class NativeBackend:
             pool.shutdown(wait=False, cancel_futures=True)
 
     def run_logged(self, request: RunRequest) -> tuple[Summary, RunLog]:
-        result = self._core.run(self.spec(request, log=True))
-        log = result.log
-        return normalise_summary(dict(result.summary)), {
-            k: np.asarray(v) for k, v in (log or {}).items()
-        }
+        return self.run_logged_many([request], threads=1)[0]
+
+    def run_logged_many(
+        self, requests: Sequence[RunRequest], threads: int | None = None
+    ) -> list[tuple[Summary, RunLog]]:
+        specs = [self.spec(r, log=True) for r in requests]
+        out = []
+        for result in self._core.run_batch(specs, threads=threads):
+            log = result.log or {}
+            out.append(
+                (normalise_summary(result.summary), {k: np.asarray(v) for k, v in log.items()})
+            )
+        return out
 
     def systems(self) -> list[str]:
-        return [str(s) for s in self._core.systems()]
+        return list(self._core.systems())
 
     def maze_names(self) -> list[str]:
-        return [str(s) for s in self._core.builtin_mazes()]
+        return list(self._core.builtin_mazes())
 
     def load_maze(self, maze: str) -> MazeInfo:
         m = self._maze(maze)
-        return MazeInfo(name=str(m.name), geometry=dict(m.geometry()))
+        return MazeInfo(name=m.name, geometry=dict(m.geometry()))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -249,8 +262,8 @@ def _fake_geometry(name: str) -> dict[str, Any]:
             }
         )
     obstacles: list[dict[str, Any]] = [
-        {"kind": "box", "center": [4.0, 1.5], "size": [1.0, 0.6], "angle": 0.3},
-        {"kind": "disc", "center": [5.0, 4.5], "radius": 0.4},
+        {"kind": "box", "centre": [4.0, 1.5], "size": [1.0, 0.6], "heading": 0.3},
+        {"kind": "disc", "centre": [5.0, 4.5], "radius": 0.4},
         {"kind": "polygon", "points": [[10.0, 1.0], [11.0, 1.2], [10.4, 2.0]]},
     ]
     return {
@@ -304,12 +317,12 @@ class FakeBackend:
         scale = 1.0 if request.maze == "m1" else 1.4
         t_max = request.params.t_max
         interval = request.params.interval
-        T = float(scale * (200.0 + 20.0 * q + rng.normal(0.0, 25.0)))
-        T = round(max(T, 30.0) / interval) * interval
-        completed = T < t_max
-        T = min(T, t_max)
+        course = float(scale * (200.0 + 20.0 * q + rng.normal(0.0, 25.0)))
+        course = round(max(course, 30.0) / interval) * interval
+        completed = course < t_max
+        course = min(course, t_max)
         sigma = int(max(0, round(scale * (18.0 + 4.0 * q + rng.normal(0.0, 4.0)))))
-        iterations = int(T / interval)
+        iterations = int(course / interval)
         stalled = min(iterations, int(sigma * (2 + rng.integers(0, 4))))
         is_prob = request.system not in ("ID", "RL")
         mu = 0.0 if request.system == "RL" else float(np.clip(rng.normal(0.2, 0.02), 0, 1))
@@ -319,7 +332,7 @@ class FakeBackend:
         doors_total = 2 if request.maze == "m1" else 3
         return {
             "completed": completed,
-            "T": T,
+            "T": course,
             "sigma": sigma,
             "stalled_iterations": stalled,
             "longest_stall": min(stalled, 3 + int(rng.integers(0, 10))),
@@ -335,7 +348,7 @@ class FakeBackend:
             "rl_success_alt_free": float(rng.uniform(0.2, 0.6)) if mu > 0 else float("nan"),
             "rl_success_alpha_stall": float(rng.uniform(0.1, 0.5)) if stalled else float("nan"),
             "rl_success_alpha_free": float(rng.uniform(0.3, 0.7)),
-            "distance": float(T * 0.4),
+            "distance": float(course * 0.4),
             "doors_passed": doors_total if completed else doors_total - 1,
             "doors_total": doors_total,
             "marker_visible_share": float(rng.uniform(0.05, 0.09)),
@@ -373,13 +386,13 @@ class FakeBackend:
         conc *= 16.0 / conc.sum(axis=1, keepdims=True)
         alpha = rng.integers(0, 16, n)
         executed = np.where(rng.random(n) < summary["mu_rate"], conc.argmax(axis=1), alpha)
-        presenting = rng.random((n, 8)) < 0.3
+        presenting = (rng.random((n, 8)) < 0.3) @ (1 << np.arange(8))  # bitmask, as native
         log: RunLog = {
             "t": t,
             "x": x,
             "y": y,
             "theta": theta,
-            "presenting": presenting,
+            "presenting": presenting.astype(np.uint8),
             "dominant": rng.integers(0, 8, n),
             "alpha": alpha,
             "executed": executed,
@@ -387,6 +400,11 @@ class FakeBackend:
             "concentrations": conc,
         }
         return summary, log
+
+    def run_logged_many(
+        self, requests: Sequence[RunRequest], threads: int | None = None
+    ) -> list[tuple[Summary, RunLog]]:
+        return [self.run_logged(r) for r in requests]
 
     def systems(self) -> list[str]:
         return list(_FAKE_QUALITY)
@@ -418,7 +436,3 @@ def get_backend(name: str = "native") -> Backend:
     if name == "fake":
         return FakeBackend.from_env()
     raise ValueError(f"unknown backend {name!r} (known: native, fake)")
-
-
-def _is_nan(value: object) -> bool:
-    return isinstance(value, float) and math.isnan(value)

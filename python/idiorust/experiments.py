@@ -25,23 +25,18 @@ import math
 import sys
 import time
 import zlib
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, Final
+
+from idiorust.errors import ConfigError
 
 if TYPE_CHECKING:
     import pandas as pd
 
     from idiorust.backend import Backend, Summary
     from idiorust.store import ResultStore
-
-    _ConfigBase = ValueError
-else:  # join the package's exception tree when the native module is available
-    try:
-        from idiorust.errors import ConfigError as _ConfigBase
-    except ImportError:  # native module not built: plain ValueError
-        _ConfigBase = ValueError
 
 __all__ = [
     "BASELINE_SYSTEMS",
@@ -76,9 +71,9 @@ MAX_REPLICATES: Final = 1 << 20
 MAX_SEED: Final = (1 << 63) - 1
 
 
-class PlanError(_ConfigBase):
-    """An invalid plan or parameter. A ``ValueError`` (and the package's ``ConfigError`` when
-    the native module is available); the message names the plan, world and field."""
+class PlanError(ConfigError):
+    """An invalid plan or parameter (a :class:`~idiorust.errors.ConfigError`, so also a
+    ``ValueError``); the message names the plan, world and field."""
 
 
 def crn_seed(world: str, paratope: str, replicate: int, salt: int = 0) -> int:
@@ -105,51 +100,75 @@ def split_runs(runs: int, parts: int) -> tuple[int, ...]:
 
 
 def _finite(value: object) -> bool:
-    return (
-        isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-    )
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+#: Parameter rules: name -> (test, rule text). ``None`` values of optional parameters mean
+#: "the native default" and are not passed on.
+_PARAM_RULES: Final[dict[str, tuple[Callable[[float], bool], str]]] = {
+    "b": (lambda x: x >= 0, ">= 0"),
+    "k1": (lambda x: x >= 0, ">= 0"),
+    "k2": (lambda x: 0 <= x < 1, "in [0, 1)"),
+    "eta": (lambda x: x > 0, "> 0"),
+    "rl_magnitude": (lambda x: x > 0, "> 0"),
+    "mu_stall": (lambda x: 0 <= x <= 1, "in [0, 1]"),
+    "mu_free": (lambda x: 0 <= x <= 1, "in [0, 1]"),
+    "interval": (lambda x: x > 0, "> 0"),
+    "substep": (lambda x: x > 0, "> 0"),
+    "t_max": (lambda x: x > 0, "> 0"),
+    "laser_noise": (lambda x: x >= 0, ">= 0"),
+    "sonar_noise": (lambda x: x >= 0, ">= 0"),
+    "pose_jitter_xy": (lambda x: x >= 0, ">= 0"),
+    "pose_jitter_theta": (lambda x: x >= 0, ">= 0"),
+    "stall_epsilon": (lambda x: x >= 0, ">= 0"),
+}
+
+_OPTIONAL_PARAMS: Final = frozenset(
+    {"rl_magnitude", "mu_stall", "mu_free", "substep", "pose_jitter_theta"}
+)
 
 
 @dataclass(frozen=True)
 class Params:
-    """Controller and simulator parameters of a run (the defaults are the paper's / the
-    project's). ``b``, ``k1`` and ``k2`` only affect I_D."""
+    """Controller and simulator parameters of a run: the keyword arguments of the native
+    ``RunSpec`` (the defaults are the paper's and the project's). ``b``, ``k1`` and ``k2``
+    only affect I_D. ``rl_magnitude`` switches from the bounded RL score (default) to a
+    fixed-magnitude one; ``mu_stall`` / ``mu_free`` override R7-R9's mu rates. Optional
+    parameters left at ``None`` take the native default."""
 
     b: float = 80.0
     k1: float = 0.65
     k2: float = 0.05
     eta: float = 0.1
-    rl_scheme: str = "bounded"
+    rl_magnitude: float | None = None
+    mu_stall: float | None = None
+    mu_free: float | None = None
     interval: float = 0.5
+    substep: float | None = None
     t_max: float = 1200.0
     laser_noise: float = 0.01
     sonar_noise: float = 0.01
+    pose_jitter_xy: float = 0.05
+    pose_jitter_theta: float | None = None
+    stall_epsilon: float = 0.01
 
     def __post_init__(self) -> None:
-        for name in ("b", "k1", "k2", "eta", "interval", "t_max", "laser_noise", "sonar_noise"):
-            value = getattr(self, name)
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if value is None and f.name in _OPTIONAL_PARAMS:
+                continue
             if not _finite(value):
-                raise PlanError(f"parameter {name!r} must be a finite number, got {value!r}")
-            object.__setattr__(self, name, float(value))
-        checks = (
-            ("b", self.b >= 0, ">= 0"),
-            ("k1", self.k1 >= 0, ">= 0"),
-            ("k2", 0 <= self.k2 < 1, "in [0, 1)"),
-            ("eta", self.eta > 0, "> 0"),
-            ("interval", self.interval > 0, "> 0"),
-            ("t_max", self.t_max > 0, "> 0"),
-            ("laser_noise", self.laser_noise >= 0, ">= 0"),
-            ("sonar_noise", self.sonar_noise >= 0, ">= 0"),
-        )
-        for name, ok, rule in checks:
-            if not ok:
-                raise PlanError(f"parameter {name!r} must be {rule}, got {getattr(self, name)}")
-        if not isinstance(self.rl_scheme, str) or not self.rl_scheme:
-            raise PlanError(f"parameter 'rl_scheme' must be a non-empty string: {self.rl_scheme!r}")
+                raise PlanError(f"parameter {f.name!r} must be a finite number, got {value!r}")
+            test, rule = _PARAM_RULES[f.name]
+            if not test(float(value)):
+                raise PlanError(f"parameter {f.name!r} must be {rule}, got {value}")
+            object.__setattr__(self, f.name, float(value))
 
-    def as_dict(self) -> dict[str, float | str]:
-        """The parameters as keyword arguments of the native ``RunSpec``."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+    def as_dict(self) -> dict[str, float]:
+        """The parameters as keyword arguments of the native ``RunSpec`` (``None`` omitted)."""
+        return {
+            f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None
+        }
 
     def with_overrides(self, overrides: Mapping[str, object], where: str = "params") -> Params:
         """A copy with ``overrides`` applied; unknown names raise :class:`PlanError`."""
@@ -272,9 +291,9 @@ class World:
                     f"{here}: 'seeds' has {len(self.seeds)} entries, {need} needed "
                     "(one per replicate)"
                 )
-            for s in self.seeds:
-                if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= MAX_SEED:
-                    raise PlanError(f"{here}: seeds must be ints in [0, 2**63), got {s!r}")
+            for seed in self.seeds:
+                if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+                    raise PlanError(f"{here}: seeds must be ints in [0, 2**63), got {seed!r}")
 
 
 @dataclass(frozen=True)
@@ -413,19 +432,19 @@ def paper_protocol(runs: int = PAPER_RUNS, params: Params | None = None) -> Plan
 def plan_from_dict(data: Mapping[str, Any], where: str = "plan") -> Plan:
     """Build a plan from a mapping (a parsed TOML / JSON document)::
 
-        name = "my-study"
-        seed_salt = 0                       # optional
-        [params]                            # optional overrides of Params
-        eta = 0.2
-        [[worlds]]
-        name = "M1"
-        maze = "m1"                         # builtin name or path of a maze file
-        systems = ["ID", "R8"]
-        paratopes = ["D1", "D2"]
-        runs = 12                           # per system, split over the paratopes
-        baselines = ["RL"]                  # optional
-        best_of = "..."                     # optional, an earlier world
-        seeds = [1, 2, 3]                   # optional, replaces the CRN seed function
+    name = "my-study"
+    seed_salt = 0                       # optional
+    [params]                            # optional overrides of Params
+    eta = 0.2
+    [[worlds]]
+    name = "M1"
+    maze = "m1"                         # builtin name or path of a maze file
+    systems = ["ID", "R8"]
+    paratopes = ["D1", "D2"]
+    runs = 12                           # per system, split over the paratopes
+    baselines = ["RL"]                  # optional
+    best_of = "..."                     # optional, an earlier world
+    seeds = [1, 2, 3]                   # optional, replaces the CRN seed function
     """
     if not isinstance(data, Mapping):
         raise PlanError(f"{where}: expected a table / object")
@@ -486,14 +505,16 @@ class Progress:
         self.enabled = enabled
         self._start = time.monotonic()
         self._last_decile = -1
+        self._last_line = ""
         self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
 
     def add_total(self, n: int) -> None:
         self.total += n
 
     def update(self, n: int = 1) -> None:
-        self.done += n
-        self._draw()
+        if n:
+            self.done += n
+            self._draw()
 
     def _draw(self, final: bool = False) -> None:
         if not self.enabled:
@@ -512,8 +533,10 @@ class Progress:
                 self.stream.write("\n")
         else:
             decile = int(frac * 10)
-            if decile != self._last_decile or final:
+            status = f"{self.done}/{self.total}"
+            if decile != self._last_decile or (final and status != self._last_line):
                 self._last_decile = decile
+                self._last_line = status
                 self.stream.write(line.rstrip() + "\n")
         self.stream.flush()
 
@@ -541,8 +564,9 @@ def _resolve_best(world: World, rows: list[dict[str, Any]]) -> str | None:
 
     from idiorust.stats import best_probabilistic_system
 
-    frame = pd.DataFrame([r for r in rows if r["world"] == world.best_of])
-    return best_probabilistic_system(frame, world.best_of)
+    if not rows:
+        return None
+    return best_probabilistic_system(pd.DataFrame(rows), world.best_of)
 
 
 def run_plan(
@@ -578,33 +602,51 @@ def run_plan(
         for r in requests:
             keys[r] = backend.key(r)
         summaries.update(store.get_many([keys[r] for r in requests]))
-        todo = [r for r in requests if keys[r] not in summaries]
+        stored = [r for r in requests if keys[r] in summaries]
+        store.add_members(plan.name, [(r, keys[r]) for r in stored])
+        reused += len(stored)
+        bar.update(len(stored))
+        todo: list[RunRequest] = []
+        twins: dict[str, list[RunRequest]] = {}  # requests with the key of an earlier one
         for r in requests:
             if keys[r] in summaries:
-                store.add_member(plan.name, r, keys[r])
-        reused += len(requests) - len(todo)
-        bar.update(len(requests) - len(todo))
+                continue
+            if keys[r] in twins:
+                twins[keys[r]].append(r)
+            else:
+                twins[keys[r]] = []
+                todo.append(r)
         if todo:
             for request, summary in backend.run_batch(todo, threads=threads):
                 store.put(keys[request], request, summary, backend=backend.name, plan=plan.name)
                 summaries[keys[request]] = summary
                 executed += 1
                 bar.update()
+                for twin in twins.get(keys[request], []):
+                    store.add_member(plan.name, twin, keys[request])
+                    reused += 1
+                    bar.update()
         done.extend(requests)
 
     systems: dict[str, tuple[str, ...]] = {w.name: w.systems + w.baselines for w in plan.worlds}
     try:
         execute(stage1)
-        stage2: list[RunRequest] = []
+        pending: list[RunRequest] = []
         for world in plan.worlds:
-            rows = [_row(r, keys[r], summaries[keys[r]]) for r in done]
+            if world.best_of is None:
+                continue
+            if any(r.world == world.best_of for r in pending):  # a chain of best_of worlds
+                execute(pending)
+                pending = []
+            rows = [_row(r, keys[r], summaries[keys[r]]) for r in done if r.world == world.best_of]
             best = _resolve_best(world, rows)
             if best is not None and best not in world.systems:
                 systems[world.name] = (*world.systems, best, *world.baselines)
-                stage2.extend(plan.requests(world, [best]))
-        if stage2:
-            bar.add_total(len(stage2))
-            execute(stage2)
+                extra = plan.requests(world, [best])
+                bar.add_total(len(extra))
+                pending.extend(extra)
+        if pending:
+            execute(pending)
     finally:
         bar.close()
 
@@ -627,6 +669,8 @@ def run_plan(
 
 
 def _row(request: RunRequest, key: str, summary: Summary) -> dict[str, Any]:
+    from idiorust.backend import SUMMARY_FIELDS
+
     return {
         "world": request.world,
         "maze": request.maze,
@@ -636,5 +680,6 @@ def _row(request: RunRequest, key: str, summary: Summary) -> dict[str, Any]:
         "replicate": request.replicate,
         "seed": request.seed,
         "key": key,
-        **{k: (float("nan") if v is None else v) for k, v in summary.items()},
+        **{k: summary[k] for k in SUMMARY_FIELDS if k in summary},
+        **{k: summary[k] for k in sorted(summary) if k not in SUMMARY_FIELDS},
     }

@@ -37,6 +37,7 @@ from idiorust.paper import (
     SIGNIFICANCE_LEVEL,
     TABLE5,
     TABLE6,
+    paper_implied_phi,
     paper_phi,
     paper_recomputed_f,
 )
@@ -86,12 +87,12 @@ class WorldFitness:
 
     world: str
     runs: int
-    mean_T: float
+    mean_t: float
     mean_sigma: float
     phi: float  # NaN when mean sigma is 0
     sigma_zero: bool
-    mean_F: float
-    p90_F: float
+    mean_f: float
+    p90_f: float
 
 
 def world_fitness(frame: pd.DataFrame) -> dict[str, WorldFitness]:
@@ -100,22 +101,22 @@ def world_fitness(frame: pd.DataFrame) -> dict[str, WorldFitness]:
     out: dict[str, WorldFitness] = {}
     for world in pd.unique(frame["world"]):
         rows = table[table["world"] == world]
-        T = rows["T"].to_numpy(dtype=float)
+        t = rows["T"].to_numpy(dtype=float)
         sigma = rows["sigma"].to_numpy(dtype=float)
-        mean_t, mean_sigma = _mean(T), _mean(sigma)
+        mean_t, mean_sigma = _mean(t), _mean(sigma)
         sigma_zero = bool(rows.shape[0] > 0 and mean_sigma == 0.0)
         phi = float("nan") if sigma_zero or rows.shape[0] == 0 else mean_t / mean_sigma
-        F = T / 2.0 if sigma_zero else (T + phi * sigma) / 2.0
-        p90 = float(np.percentile(F, BAD_PERCENTILE)) if F.size else float("nan")
+        f = t / 2.0 if sigma_zero else (t + phi * sigma) / 2.0
+        p90 = float(np.percentile(f, BAD_PERCENTILE)) if f.size else float("nan")
         out[str(world)] = WorldFitness(
             world=str(world),
             runs=int(rows.shape[0]),
-            mean_T=mean_t,
+            mean_t=mean_t,
             mean_sigma=mean_sigma,
             phi=phi,
             sigma_zero=sigma_zero,
-            mean_F=_mean(F),
-            p90_F=p90,
+            mean_f=_mean(f),
+            p90_f=p90,
         )
     return out
 
@@ -126,13 +127,13 @@ def add_fitness(frame: pd.DataFrame) -> pd.DataFrame:
     worlds = world_fitness(frame)
     phi = out["world"].map(lambda w: worlds[str(w)].phi).astype(float)
     zero = out["world"].map(lambda w: worlds[str(w)].sigma_zero).astype(bool)
-    T = out["T"].astype(float)
+    t = out["T"].astype(float)
     sigma = out["sigma"].astype(float)
     out["phi"] = phi
     out["sigma_zero"] = zero
-    out["F"] = np.where(zero, T / 2.0, (T + phi * sigma) / 2.0)
-    mean_f = out["world"].map(lambda w: worlds[str(w)].mean_F).astype(float)
-    p90 = out["world"].map(lambda w: worlds[str(w)].p90_F).astype(float)
+    out["F"] = np.where(zero, t / 2.0, (t + phi * sigma) / 2.0)
+    mean_f = out["world"].map(lambda w: worlds[str(w)].mean_f).astype(float)
+    p90 = out["world"].map(lambda w: worlds[str(w)].p90_f).astype(float)
     out["good"] = out["F"] < mean_f
     out["bad"] = out["F"] >= p90
     return out
@@ -174,7 +175,7 @@ def best_probabilistic_system(frame: pd.DataFrame, world: str) -> str | None:
     candidates = [s for s in PROBABILISTIC_SYSTEMS if s in means.index]
     if not candidates:
         return None
-    return min(candidates, key=lambda s: (float(means[s]), PROBABILISTIC_SYSTEMS.index(s)))
+    return str(min(candidates, key=lambda s: (float(means[s]), PROBABILISTIC_SYSTEMS.index(s))))
 
 
 def _pct(series: pd.Series) -> float:
@@ -189,28 +190,29 @@ def _mean_col(rows: pd.DataFrame, column: str, scale: float = 1.0) -> float:
     return float(s.mean() * scale) if len(s) else float("nan")
 
 
+def _system_row(world: str, system: str, rows: pd.DataFrame) -> dict[str, object]:
+    return {
+        "world": world,
+        "system": system,
+        "baseline": bool(_baseline_mask(rows).any()),
+        "runs": int(rows.shape[0]),
+        "completed_pct": _pct(rows["completed"]) if "completed" in rows else math.nan,
+        "T": _mean_col(rows, "T"),
+        "sigma": _mean_col(rows, "sigma"),
+        "F": _mean_col(rows, "F"),
+        "mu": _mean_col(rows, "mu_rate", 100.0),
+        "good_pct": _pct(rows["good"]),
+        "bad_pct": _pct(rows["bad"]),
+    }
+
+
 def system_summary(frame: pd.DataFrame) -> pd.DataFrame:
     """Per world and system: runs, completion %, means of T, sigma, F, mu (%) and the good /
     bad shares (%), over our runs."""
     frame = _ensure_fitness(frame)
-    records = []
-    for world, system, rows in _groups(frame):
-        records.append(
-            {
-                "world": world,
-                "system": system,
-                "baseline": bool(_baseline_mask(rows).any()),
-                "runs": int(rows.shape[0]),
-                "completed_pct": _pct(rows["completed"]) if "completed" in rows else math.nan,
-                "T": _mean_col(rows, "T"),
-                "sigma": _mean_col(rows, "sigma"),
-                "F": _mean_col(rows, "F"),
-                "mu": _mean_col(rows, "mu_rate", 100.0),
-                "good_pct": _pct(rows["good"]),
-                "bad_pct": _pct(rows["bad"]),
-            }
-        )
-    return pd.DataFrame.from_records(records)
+    return pd.DataFrame.from_records(
+        [_system_row(world, system, rows) for world, system, rows in _groups(frame)]
+    )
 
 
 def world_table(frame: pd.DataFrame) -> pd.DataFrame:
@@ -229,13 +231,13 @@ def world_table(frame: pd.DataFrame) -> pd.DataFrame:
             {
                 "world": name,
                 "runs": wf.runs,
-                "mean_T": wf.mean_T,
+                "mean_T": wf.mean_t,
                 "mean_sigma": wf.mean_sigma,
                 "phi": wf.phi,
                 "phi_paper_recomputed": ppaper,
                 "sigma_zero": wf.sigma_zero,
-                "mean_F": wf.mean_F,
-                "p90_F": wf.p90_F,
+                "mean_F": wf.mean_f,
+                "p90_F": wf.p90_f,
                 "good": int(rows["good"].sum()),
                 "bad": int(rows["bad"].sum()),
             }
@@ -252,43 +254,31 @@ def table5(frame: pd.DataFrame) -> pd.DataFrame:
     sigma with phi = mean T / mean sigma of its rows) and ``phi_paper_implied`` (the phi that
     the paper's published F implies for that row). Percentages are in %, mu included.
     """
-    summary = system_summary(frame)
     frame = _ensure_fitness(frame)
     records = []
-    for (world, system, rows), (_, srow) in zip(_groups(frame), summary.iterrows(), strict=True):
+    for world, system, rows in _groups(frame):
+        ours = _system_row(world, system, rows)
         paper = TABLE5.get((world, system))
-        if paper is not None:
-            recomputed = paper_recomputed_f(world, system)
-            implied = (2.0 * paper.F - paper.T) / paper.sigma
-        else:
-            recomputed = implied = math.nan
-
-        def p(attr: str, row: object = paper) -> float:
-            return float(getattr(row, attr)) if row is not None else math.nan
-
+        nan = math.nan
         records.append(
             {
-                "world": world,
-                "system": system,
-                "baseline": srow["baseline"],
-                "runs": srow["runs"],
-                "completed_pct": srow["completed_pct"],
+                **{k: ours[k] for k in ("world", "system", "baseline", "runs", "completed_pct")},
                 "stalled_iterations": _mean_col(rows, "stalled_iterations"),
                 "longest_stall": _mean_col(rows, "longest_stall"),
-                "T": srow["T"],
-                "T_paper": p("T"),
-                "sigma": srow["sigma"],
-                "sigma_paper": p("sigma"),
-                "F": srow["F"],
-                "F_paper": p("F"),
-                "F_paper_recomputed": recomputed,
-                "phi_paper_implied": implied,
-                "mu": srow["mu"],
-                "mu_paper": p("mu"),
-                "good_pct": srow["good_pct"],
-                "good_pct_paper": p("good"),
-                "bad_pct": srow["bad_pct"],
-                "bad_pct_paper": p("bad"),
+                "T": ours["T"],
+                "T_paper": paper.T if paper else nan,
+                "sigma": ours["sigma"],
+                "sigma_paper": paper.sigma if paper else nan,
+                "F": ours["F"],
+                "F_paper": paper.F if paper else nan,
+                "F_paper_recomputed": paper_recomputed_f(world, system) if paper else nan,
+                "phi_paper_implied": paper_implied_phi(world, system) if paper else nan,
+                "mu": ours["mu"],
+                "mu_paper": paper.mu if paper else nan,
+                "good_pct": ours["good_pct"],
+                "good_pct_paper": paper.good if paper else nan,
+                "bad_pct": ours["bad_pct"],
+                "bad_pct_paper": paper.bad if paper else nan,
             }
         )
     return pd.DataFrame.from_records(records)
@@ -351,7 +341,9 @@ def significance_level(pvalue: float) -> float:
 
 
 def one_tailed_test(
-    system: Sequence[float] | np.ndarray, reference: Sequence[float] | np.ndarray, *,
+    system: Sequence[float] | np.ndarray,
+    reference: Sequence[float] | np.ndarray,
+    *,
     equal_var: bool = True,
 ) -> TTest:
     """``scipy.stats.ttest_ind(system, reference, alternative="greater", equal_var=...)``
@@ -383,9 +375,7 @@ def significance_tests(frame: pd.DataFrame, reference: str = "ID") -> pd.DataFra
         if system == reference:
             continue
         ref = frame[
-            (frame["world"] == world)
-            & (frame["system"] == reference)
-            & ~_baseline_mask(frame)
+            (frame["world"] == world) & (frame["system"] == reference) & ~_baseline_mask(frame)
         ]
         for metric in METRICS:
             record: dict[str, object] = {"world": world, "system": system, "metric": metric}
@@ -394,7 +384,8 @@ def significance_tests(frame: pd.DataFrame, reference: str = "ID") -> pd.DataFra
                     t = TTest(math.nan, math.nan, math.nan, f"no {reference} runs")
                 else:
                     t = one_tailed_test(
-                        rows[metric].to_numpy(float), ref[metric].to_numpy(float),
+                        rows[metric].to_numpy(float),
+                        ref[metric].to_numpy(float),
                         equal_var=equal_var,
                     )
                 record[f"{name}_t"] = t.statistic
@@ -404,7 +395,16 @@ def significance_tests(frame: pd.DataFrame, reference: str = "ID") -> pd.DataFra
             paper = TABLE6.get((world, system))
             record["paper_level"] = paper.get(metric) if paper is not None else math.nan
             records.append(record)
-    return pd.DataFrame.from_records(records)
+    columns = (
+        ["world", "system", "metric"]
+        + [
+            f"{name}_{what}"
+            for name in ("student", "welch")
+            for what in ("t", "p", "level", "reason")
+        ]
+        + ["paper_level"]
+    )
+    return pd.DataFrame.from_records(records, columns=columns)
 
 
 def table6(frame: pd.DataFrame, reference: str = "ID") -> pd.DataFrame:

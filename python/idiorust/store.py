@@ -22,7 +22,7 @@ import json
 import math
 import sqlite3
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING, Any, Final
@@ -194,6 +194,14 @@ class ResultStore:
         """Record that ``plan`` uses the stored run ``key`` for ``request``."""
         with self._transaction():
             self._add_member(plan, request, key)
+
+    def add_members(self, plan: str, members: Sequence[tuple[RunRequest, str]]) -> None:
+        """:meth:`add_member` for many (request, key) pairs in one transaction."""
+        if not members:
+            return
+        with self._transaction():
+            for request, key in members:
+                self._add_member(plan, request, key)
 
     def record_plan(self, name: str, description: Mapping[str, Any]) -> None:
         """Store (or update) a plan's description."""

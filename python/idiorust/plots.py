@@ -1,0 +1,388 @@
+"""Figures (matplotlib, PNG and SVG), drawn on ``matplotlib.figure.Figure`` objects so that no
+global pyplot state or interactive backend is involved.
+
+* :func:`maze_figure`: a maze (walls, obstacles, doors with their markers, start pose) with
+  robot trajectories, from the native ``Maze.geometry()`` dict and run logs' ``x`` / ``y``.
+* :func:`boxplots_figure`: T, sigma and F per system of one world.
+* :func:`concentrations_figure`: one run's antibody concentrations over time as a heat map,
+  alpha and beta (the argmax of each row) marked.
+* :func:`mu_rates_figure`: mu rates in stall vs free per system, beside the RL success rate
+  of the alternatives to alpha (stall vs free).
+
+Every ``plot_*`` function saves its figure with :func:`save_figure` and returns the files.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+__all__ = [
+    "Trajectory",
+    "boxplots_figure",
+    "concentrations_figure",
+    "maze_figure",
+    "mu_rates_figure",
+    "plot_boxplots",
+    "plot_concentrations",
+    "plot_maze",
+    "plot_mu_rates",
+    "save_figure",
+]
+
+_log = logging.getLogger(__name__)
+
+#: (label, x, y) of one robot course.
+Trajectory = tuple[str, Sequence[float] | np.ndarray, Sequence[float] | np.ndarray]
+
+DEFAULT_FORMATS = ("png", "svg")
+
+
+def save_figure(
+    fig: Figure, path: str | Path, formats: Sequence[str] | None = None, dpi: int = 100
+) -> list[Path]:
+    """Save ``fig``. With ``formats=None``, a path with a suffix is written as it is and a
+    path without one gets ``.png`` and ``.svg``; otherwise one file per format."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    if formats is None:
+        targets = [p] if p.suffix else [p.with_suffix(f".{f}") for f in DEFAULT_FORMATS]
+    else:
+        targets = [p.with_suffix(f".{f.lstrip('.')}") for f in formats]
+    import matplotlib
+
+    # SVG text stays text (smaller, searchable, faster to write).
+    with matplotlib.rc_context({"svg.fonttype": "none"}):
+        for target in targets:
+            fig.savefig(target, dpi=dpi)
+    return targets
+
+
+def _new_figure(width: float, height: float) -> Figure:
+    from matplotlib.figure import Figure
+
+    # No layout engine: constrained / tight layouts cost more than the drawing itself, and
+    # ``idiorust reproduce`` must stay fast. Callers place their axes with subplots_adjust.
+    return Figure(figsize=(width, height))
+
+
+# -- maze ------------------------------------------------------------------------------------
+
+
+def _wall_polygon(x0: float, y0: float, x1: float, y1: float, thickness: float) -> np.ndarray:
+    d = np.array([x1 - x0, y1 - y0], dtype=float)
+    length = float(np.hypot(*d))
+    n = np.array([-d[1], d[0]]) / length if length > 0 else np.array([0.0, 1.0])
+    h = n * max(thickness, 1e-3) / 2.0
+    a, b = np.array([x0, y0]), np.array([x1, y1])
+    return np.array([a + h, b + h, b - h, a - h])
+
+
+def _get(d: Mapping[str, Any], *names: str) -> Any:
+    for name in names:
+        if name in d:
+            return d[name]
+    return None
+
+
+def _box_polygon(obstacle: Mapping[str, Any]) -> np.ndarray | None:
+    """A box given as centre + size (full edge lengths) or centre + half extents, with an
+    optional heading in radians, or as min + max corners."""
+    angle = float(_get(obstacle, "heading", "angle", "theta") or 0.0)
+    centre = _get(obstacle, "centre", "center")
+    size = _get(obstacle, "size")
+    half = _get(obstacle, "half", "half_extents")
+    if "min" in obstacle and "max" in obstacle:
+        (x0, y0), (x1, y1) = obstacle["min"], obstacle["max"]
+        cx, cy, w, h = (x0 + x1) / 2, (y0 + y1) / 2, abs(x1 - x0), abs(y1 - y0)
+    elif centre is not None and (size is not None or half is not None):
+        cx, cy = centre
+        w, h = size if size is not None else (2 * half[0], 2 * half[1])
+    else:
+        return None
+    corners = np.array([[-w, -h], [w, -h], [w, h], [-w, h]], dtype=float) / 2.0
+    c, s = math.cos(angle), math.sin(angle)
+    rot = np.array([[c, -s], [s, c]])
+    return np.asarray(corners @ rot.T + np.array([cx, cy], dtype=float))
+
+
+def draw_maze(ax: Axes, geometry: Mapping[str, Any]) -> None:
+    """Draw a maze geometry on ``ax`` (see :func:`maze_figure`)."""
+    from matplotlib.patches import Circle, FancyArrow, Polygon, Rectangle
+
+    bounds = geometry.get("bounds")
+    if bounds is not None:
+        xmin, ymin, xmax, ymax = (float(v) for v in bounds)
+        ax.add_patch(
+            Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False, ec="0.6", lw=0.5)
+        )
+        pad = 0.02 * max(xmax - xmin, ymax - ymin)
+        ax.set_xlim(xmin - pad, xmax + pad)
+        ax.set_ylim(ymin - pad, ymax + pad)
+    for wall in geometry.get("walls", []):
+        x0, y0, x1, y1, *rest = (float(v) for v in wall)
+        ax.add_patch(Polygon(_wall_polygon(x0, y0, x1, y1, rest[0] if rest else 0.05), fc="k"))
+    for obstacle in geometry.get("obstacles", []):
+        kind = obstacle.get("kind")
+        centre = _get(obstacle, "centre", "center")
+        if kind == "disc" and centre is not None and "radius" in obstacle:
+            ax.add_patch(Circle(tuple(centre), float(obstacle["radius"]), fc="0.35"))
+            continue
+        poly: np.ndarray | None = None
+        if kind == "box":
+            poly = _box_polygon(obstacle)
+        elif kind == "polygon":
+            points = obstacle.get("points", obstacle.get("vertices"))
+            poly = np.asarray(points, dtype=float) if points is not None else None
+        if poly is None or poly.ndim != 2 or poly.shape[0] < 3:
+            _log.info("obstacle not drawn (unknown shape): %r", obstacle)
+            continue
+        ax.add_patch(Polygon(poly, fc="0.35"))
+    for i, door in enumerate(geometry.get("doors", [])):
+        if "opening" in door:
+            x0, y0, x1, y1 = (float(v) for v in door["opening"][:4])
+            ax.plot([x0, x1], [y0, y1], ls="--", color="tab:orange", lw=1.0)
+        if "closing" in door:
+            x0, y0, x1, y1 = (float(v) for v in door["closing"][:4])
+            ax.plot([x0, x1], [y0, y1], ls=":", color="tab:red", lw=1.0)
+        if "marker" in door:
+            mx, my, size = (float(v) for v in door["marker"][:3])
+            ax.add_patch(
+                Rectangle((mx - size / 2, my - size / 2), size, size, fc="cyan", ec="teal", lw=0.5)
+            )
+            ax.annotate(
+                f"door {i + 1}",
+                (mx, my),
+                xytext=(3, 3),
+                textcoords="offset points",
+                fontsize=7,
+                color="teal",
+            )
+    start = geometry.get("start")
+    if start is not None and len(start) >= 2:
+        sx, sy = float(start[0]), float(start[1])
+        theta = float(start[2]) if len(start) > 2 else 0.0
+        ax.add_patch(
+            FancyArrow(
+                sx,
+                sy,
+                0.5 * math.cos(theta),
+                0.5 * math.sin(theta),
+                width=0.08,
+                color="tab:green",
+                length_includes_head=True,
+            )
+        )
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+
+
+def maze_figure(
+    geometry: Mapping[str, Any],
+    trajectories: Sequence[Trajectory] = (),
+    title: str | None = None,
+) -> Figure:
+    """A maze with robot trajectories. Walls are ``[x0, y0, x1, y1, thickness]``; obstacles
+    are ``{"kind": "box", "centre", "size", "heading"}`` (also ``"half"`` for half extents,
+    or ``"min"`` / ``"max"`` corners; ``center`` / ``angle`` spellings accepted),
+    ``{"kind": "disc", "centre", "radius"}`` or ``{"kind": "polygon", "points"}``; doors
+    have an ``"opening"`` segment (dashed), a cyan ``"marker"`` ``[x, y, size]`` and a
+    ``"closing"`` wall (dotted); ``"start"`` is ``[x, y, theta]`` (arrow)."""
+    bounds = geometry.get("bounds", [0, 0, 10, 10])
+    w = max(float(bounds[2]) - float(bounds[0]), 1e-6)
+    h = max(float(bounds[3]) - float(bounds[1]), 1e-6)
+    width = 8.0
+    fig = _new_figure(width, max(2.5, min(10.0, width * h / w + 0.8)))
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.12, top=0.9)
+    ax = fig.add_subplot()
+    draw_maze(ax, geometry)
+    for label, x, y in trajectories:
+        xs, ys = np.asarray(x, float), np.asarray(y, float)
+        (line,) = ax.plot(xs, ys, lw=0.8, alpha=0.85, label=label)
+        if xs.size:  # where the run ended
+            ax.plot(xs[-1:], ys[-1:], ls="none", marker="o", ms=4, color=line.get_color())
+    if trajectories:
+        ax.legend(loc="best", fontsize=7, framealpha=0.85)
+    if title:
+        ax.set_title(title)
+    return fig
+
+
+def plot_maze(
+    geometry: Mapping[str, Any],
+    path: str | Path,
+    trajectories: Sequence[Trajectory] = (),
+    title: str | None = None,
+    formats: Sequence[str] | None = None,
+) -> list[Path]:
+    return save_figure(maze_figure(geometry, trajectories, title), path, formats)
+
+
+# -- per-system distributions ---------------------------------------------------------------
+
+_METRIC_LABELS = {"T": "T (s)", "sigma": "sigma (stalls)", "F": "F"}
+
+
+def boxplots_figure(frame: pd.DataFrame, world: str) -> Figure:
+    """Box plots of T, sigma and F per system of ``world`` (``frame`` needs an ``F`` column,
+    see :func:`idiorust.stats.add_fitness`); baselines are drawn grey."""
+    from idiorust.stats import system_order
+
+    rows = frame[frame["world"] == world]
+    systems = system_order(list(dict.fromkeys(rows["system"])))
+    base: set[str] = (
+        set(rows["system"][rows["baseline"].astype(bool)]) if "baseline" in rows.columns else set()
+    )
+    fig = _new_figure(min(15.0, max(7.0, 0.4 * len(systems) * 3)), 3.2)
+    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.2, top=0.82, wspace=0.25)
+    axes = fig.subplots(1, 3)
+    for ax, metric in zip(axes, ("T", "sigma", "F"), strict=True):
+        data, labels = [], []
+        for s in systems:
+            values = rows.loc[rows["system"] == s, metric].astype(float).dropna().to_numpy()
+            if values.size:
+                data.append(values)
+                labels.append(s)
+        if data:
+            parts = ax.boxplot(data, patch_artist=True, widths=0.6)
+            for patch, label in zip(parts["boxes"], labels, strict=True):
+                patch.set_facecolor("0.8" if label in base else "tab:blue")
+                patch.set_alpha(0.6)
+            ax.set_xticks(range(1, len(labels) + 1))
+            ax.set_xticklabels(labels, rotation=45, fontsize=8)
+        ax.set_title(_METRIC_LABELS[metric])
+        ax.grid(axis="y", alpha=0.3)
+    fig.suptitle(f"{world}: T, sigma and F per system")
+    return fig
+
+
+def plot_boxplots(
+    frame: pd.DataFrame, world: str, path: str | Path, formats: Sequence[str] | None = None
+) -> list[Path]:
+    return save_figure(boxplots_figure(frame, world), path, formats)
+
+
+# -- concentrations -------------------------------------------------------------------------
+
+
+def concentrations_figure(log: Mapping[str, np.ndarray], title: str | None = None) -> Figure:
+    """Heat map of ``log["concentrations"]`` (iterations x 16) over ``log["t"]``, with alpha
+    (``log["alpha"]``, white dots) and beta (argmax of each row, black crosses) marked."""
+    conc = np.asarray(log["concentrations"], dtype=float)
+    if conc.ndim != 2 or conc.shape[0] == 0:
+        raise ValueError(f"concentrations must be a non-empty 2-D array, got shape {conc.shape}")
+    n, m = conc.shape
+    t = np.asarray(log.get("t", np.arange(n)), dtype=float)
+    t0, t1 = (float(t[0]), float(t[-1])) if t.size == n and n > 1 else (0.0, float(n))
+    dt = (t1 - t0) / max(n - 1, 1)
+    fig = _new_figure(9.0, 3.6)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.14, top=0.9)
+    ax = fig.add_subplot()
+    image = ax.imshow(
+        conc.T,
+        aspect="auto",
+        origin="lower",
+        interpolation="nearest",
+        extent=(t0 - dt / 2, t1 + dt / 2, -0.5, m - 0.5),
+        cmap="viridis",
+    )
+    fig.colorbar(image, ax=ax, label="concentration")
+    times = t if t.size == n else np.arange(n, dtype=float)
+    if "alpha" in log:
+        ax.plot(
+            times,
+            np.asarray(log["alpha"]),
+            ls="none",
+            marker="o",
+            ms=2.0,
+            mew=0,
+            c="white",
+            label="alpha",
+            rasterized=True,
+        )
+    ax.plot(
+        times,
+        conc.argmax(axis=1),
+        ls="none",
+        marker="x",
+        ms=2.5,
+        mew=0.6,
+        c="black",
+        label="beta (argmax)",
+        rasterized=True,
+    )
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("antibody")
+    ax.set_yticks(range(m))
+    ax.tick_params(axis="y", labelsize=6)
+    ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
+    if title:
+        ax.set_title(title)
+    return fig
+
+
+def plot_concentrations(
+    log: Mapping[str, np.ndarray],
+    path: str | Path,
+    title: str | None = None,
+    formats: Sequence[str] | None = None,
+) -> list[Path]:
+    return save_figure(concentrations_figure(log, title), path, formats)
+
+
+# -- mu rates -------------------------------------------------------------------------------
+
+
+def mu_rates_figure(frame: pd.DataFrame, world: str) -> Figure:
+    """Per system of ``world``: mean mu rate (%) in stall (now; now or previous iteration)
+    and free, and the RL success rate (%) of the executed antibody when it differs from alpha
+    in stall and free."""
+    from idiorust.stats import mechanism_table
+
+    mech = mechanism_table(frame[frame["world"] == world])
+    systems = list(mech["system"])
+    x = np.arange(len(systems), dtype=float)
+    fig = _new_figure(min(15.0, max(7.0, 0.6 * len(systems) * 2)), 3.4)
+    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.2, top=0.85, wspace=0.25)
+    left, right = fig.subplots(1, 2)
+    panels = (
+        (
+            left,
+            (("mu_stall", "stall"), ("mu_stall_recent", "stall now/prev"), ("mu_free", "free")),
+            "mu rate (%)",
+        ),
+        (
+            right,
+            (("rl_success_alt_stall", "stall"), ("rl_success_alt_free", "free")),
+            "RL success of executed != alpha (%)",
+        ),
+    )
+    for ax, series, label in panels:
+        width = 0.8 / len(series)
+        for i, (column, name) in enumerate(series):
+            values = np.nan_to_num(mech[column].to_numpy(dtype=float), nan=0.0)
+            ax.bar(x + (i - (len(series) - 1) / 2) * width, values, width, label=name)
+        ax.set_xticks(x)
+        ax.set_xticklabels(systems, rotation=45, fontsize=8)
+        ax.set_ylabel(label)
+        ax.grid(axis="y", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"{world}: mu in stall vs free, and what the alternatives earn")
+    return fig
+
+
+def plot_mu_rates(
+    frame: pd.DataFrame, world: str, path: str | Path, formats: Sequence[str] | None = None
+) -> list[Path]:
+    return save_figure(mu_rates_figure(frame, world), path, formats)

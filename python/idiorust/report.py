@@ -1,0 +1,1002 @@
+"""The reproduction report: Tables 5 and 6 ours vs the paper's, the paper's eight findings
+tested one by one with explicit criteria, the plots, and where our results differ.
+
+:func:`classify_findings` applies the criteria (each :class:`Finding` carries its rule as
+text, printed in the report, and as code); :func:`render_report` writes the Markdown;
+:func:`write_outputs` writes everything ``idiorust reproduce`` leaves in its directory.
+
+Common rules of the criteria
+----------------------------
+* A finding needs every system it names in the world with at least :data:`MIN_RUNS` runs;
+  otherwise it is *inconclusive*.
+* "Significant" means a Student's one-tailed level >= 99.0 (the paper's test and threshold);
+  Welch's level is shown beside it. An n/a level (zero variance on both sides) makes a
+  criterion that needs it *inconclusive*, unless another part already fails.
+* "About x%" means within :data:`MU_TOLERANCE` percentage points of x.
+* Findings 1-4 are evaluated on every world running I_D and all of R1-R9 (the paper: M1),
+  finding 5 on every other world running I_D and R8 (the paper: M2), findings 6-8 on every
+  world running the systems they name. A finding whose paper world is absent from our data is
+  reported as inconclusive for that world.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from enum import StrEnum
+from pathlib import Path
+from typing import TYPE_CHECKING, Final
+
+import pandas as pd
+
+from idiorust import stats
+from idiorust.experiments import PROBABILISTIC_SYSTEMS
+from idiorust.paper import (
+    ID_DIFFERENCE_RATE,
+    ID_STALL_DIFFERENCE_RATE,
+    ID_STALL_DIFFERENCE_RATE_APPROX,
+    SIGNIFICANCE_LEVEL,
+    STALL_MU_THEORETICAL,
+    TABLE5,
+    TABLE6,
+    TARGET_MU,
+    paper_implied_phi,
+    paper_phi,
+    significant_pairs,
+)
+
+if TYPE_CHECKING:
+    from idiorust.backend import Backend
+    from idiorust.experiments import PlanResult, RunRequest
+
+__all__ = [
+    "FINDINGS",
+    "MIN_RUNS",
+    "MU_TOLERANCE",
+    "Analysis",
+    "Finding",
+    "FindingResult",
+    "Outputs",
+    "Verdict",
+    "classify_findings",
+    "render_report",
+    "write_outputs",
+]
+
+#: Fewest runs per named system for a finding to be decided.
+MIN_RUNS: Final = 2
+#: "About x%" = within this many percentage points.
+MU_TOLERANCE: Final = 5.0
+TEN_SYSTEMS: Final = ("ID", *PROBABILISTIC_SYSTEMS)
+
+
+class Verdict(StrEnum):
+    HOLDS = "holds"
+    DOES_NOT_HOLD = "does not hold"
+    INCONCLUSIVE = "inconclusive"
+
+
+@dataclass(frozen=True)
+class FindingResult:
+    """One finding on one world."""
+
+    number: int
+    world: str
+    verdict: Verdict
+    ours: str
+    paper: str
+
+
+@dataclass
+class Analysis:
+    """Everything the findings and the report need, computed once from a frame of runs."""
+
+    frame: pd.DataFrame
+    runs: pd.DataFrame = field(init=False)
+    summary: pd.DataFrame = field(init=False)
+    tests: pd.DataFrame = field(init=False)
+    mechanism: pd.DataFrame = field(init=False)
+    worlds: pd.DataFrame = field(init=False)
+    t5: pd.DataFrame = field(init=False)
+    t6: pd.DataFrame = field(init=False)
+    _findings: list[FindingResult] | None = field(init=False, default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        self.runs = stats.add_fitness(self.frame)
+        self.summary = stats.system_summary(self.runs)
+        self.tests = stats.significance_tests(self.runs)
+        self.mechanism = stats.mechanism_table(self.runs)
+        self.worlds = stats.world_table(self.runs)
+        self.t5 = stats.table5(self.runs)
+        self.t6 = stats.table6(self.runs)
+
+    def world_names(self) -> list[str]:
+        return [str(w) for w in pd.unique(self.runs["world"])]
+
+    @property
+    def findings(self) -> list[FindingResult]:
+        """:func:`classify_findings` of this analysis (computed once)."""
+        if self._findings is None:
+            self._findings = classify_findings(self)
+        return self._findings
+
+    def table_systems(self, world: str) -> list[str]:
+        rows = self.summary[(self.summary["world"] == world) & ~self.summary["baseline"]]
+        return [str(s) for s in rows["system"]]
+
+    def runs_of(self, world: str, system: str) -> int:
+        rows = self.summary[(self.summary["world"] == world) & (self.summary["system"] == system)]
+        return int(rows["runs"].iloc[0]) if len(rows) else 0
+
+    def mean(self, world: str, system: str, column: str) -> float:
+        rows = self.summary[(self.summary["world"] == world) & (self.summary["system"] == system)]
+        return float(rows[column].iloc[0]) if len(rows) else math.nan
+
+    def mech(self, world: str, system: str, column: str) -> float:
+        m = self.mechanism
+        rows = m[(m["world"] == world) & (m["system"] == system)]
+        return float(rows[column].iloc[0]) if len(rows) else math.nan
+
+    def level(self, world: str, system: str, metric: str, test: str = "student") -> float:
+        t = self.tests
+        rows = t[(t["world"] == world) & (t["system"] == system) & (t["metric"] == metric)]
+        return float(rows[f"{test}_level"].iloc[0]) if len(rows) else math.nan
+
+    def missing(self, world: str, systems: Sequence[str]) -> list[str]:
+        """Named systems absent from the world's table systems or with too few runs."""
+        present = set(self.table_systems(world))
+        return [s for s in systems if s not in present or self.runs_of(world, s) < MIN_RUNS]
+
+
+def _num(value: object) -> float:
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _f(value: object, digits: int = 1) -> str:
+    """Ours: fixed decimals, ``n/a`` for NaN."""
+    x = _num(value)
+    return "n/a" if math.isnan(x) else f"{x:.{digits}f}"
+
+
+def _g(value: object) -> str:
+    """The paper's: as printed, ``-`` when the paper has no value."""
+    x = _num(value)
+    return "-" if math.isnan(x) else f"{x:g}"
+
+
+def _p(value: object) -> str:
+    """A paper's level: one decimal, ``-`` when the paper has no value."""
+    x = _num(value)
+    return "-" if math.isnan(x) else f"{x:.1f}"
+
+
+Evaluate = Callable[[Analysis, str], tuple[Verdict, str, str]]
+
+
+@dataclass(frozen=True)
+class Finding:
+    number: int
+    claim: str
+    criterion: str
+    paper_world: str | None  # None: every world
+    applies: Callable[[Analysis, str], bool]
+    evaluate: Evaluate
+    needs: tuple[str, ...]
+
+
+def _inconclusive_missing(missing: Sequence[str]) -> tuple[Verdict, str, str]:
+    return (
+        Verdict.INCONCLUSIVE,
+        f"not enough data: {', '.join(missing)} missing or with fewer than {MIN_RUNS} runs",
+        "",
+    )
+
+
+def _has_ten(a: Analysis, world: str) -> bool:
+    return set(TEN_SYSTEMS) <= set(a.table_systems(world))
+
+
+# -- finding 1 -------------------------------------------------------------------------------
+
+
+def _f1(a: Analysis, world: str) -> tuple[Verdict, str, str]:
+    if missing := a.missing(world, TEN_SYSTEMS):
+        return _inconclusive_missing(missing)
+    parts, paper_parts, ok = [], [], True
+    others = [s for s in TEN_SYSTEMS if s != "ID"]
+    for metric in ("T", "sigma", "F"):
+        mine = a.mean(world, "ID", metric)
+        best = min(others, key=lambda s: a.mean(world, s, metric))
+        other = a.mean(world, best, metric)
+        ok = ok and mine < other
+        parts.append(f"{metric}: I_D {_f(mine)} vs best other {best} {_f(other)}")
+        prow = {s: TABLE5.get(("M1", s)) for s in TEN_SYSTEMS}
+        if all(prow.values()):
+            pbest = min(others, key=lambda s: getattr(prow[s], metric))
+            paper_parts.append(
+                f"{metric}: I_D {_g(getattr(prow['ID'], metric))} vs {pbest} "
+                f"{_g(getattr(prow[pbest], metric))}"
+            )
+    verdict = Verdict.HOLDS if ok else Verdict.DOES_NOT_HOLD
+    return verdict, "; ".join(parts), "; ".join(paper_parts)
+
+
+# -- finding 2 -------------------------------------------------------------------------------
+
+
+def _f2(a: Analysis, world: str) -> tuple[Verdict, str, str]:
+    if missing := a.missing(world, TEN_SYSTEMS):
+        return _inconclusive_missing(missing)
+    claimed = significant_pairs("M1")
+    sig = [pair for pair, s in claimed.items() if s]
+    exceptions = [pair for pair, s in claimed.items() if not s]
+    failed, na = [], []
+    for system, metric in sig:
+        level = a.level(world, system, metric)
+        if math.isnan(level):
+            na.append(f"{system} {metric}")
+        elif level < SIGNIFICANCE_LEVEL:
+            failed.append(f"{system} {metric} {_f(level)}")
+    welch_ok = sum(a.level(world, s, m, "welch") >= SIGNIFICANCE_LEVEL for s, m in sig)
+    exc_text = ", ".join(
+        f"{s} {m} {_f(a.level(world, s, m))}"
+        + (" (significant here)" if a.level(world, s, m) >= SIGNIFICANCE_LEVEL else "")
+        for s, m in exceptions
+    )
+    n_ok = len(sig) - len(failed) - len(na)
+    ours = (
+        f"{n_ok} of the {len(sig)} pairs the paper finds significant are significant here "
+        f"(Student; Welch: {welch_ok})"
+    )
+    if failed:
+        ours += f"; not significant: {', '.join(failed)}"
+    if na:
+        ours += f"; n/a: {', '.join(na)}"
+    ours += f"; the paper's exceptions: {exc_text}"
+    paper = "exceptions: " + ", ".join(
+        f"{s} {m} {_p(TABLE6[('M1', s)].get(m))}" for s, m in exceptions
+    )
+    if failed:
+        return Verdict.DOES_NOT_HOLD, ours, paper
+    if na:
+        return Verdict.INCONCLUSIVE, ours, paper
+    return Verdict.HOLDS, ours, paper
+
+
+# -- finding 3 -------------------------------------------------------------------------------
+
+
+def _f3(a: Analysis, world: str) -> tuple[Verdict, str, str]:
+    if missing := a.missing(world, TEN_SYSTEMS):
+        return _inconclusive_missing(missing)
+    good = a.mean(world, "ID", "good_pct")
+    bad = a.mean(world, "ID", "bad_pct")
+    others = [s for s in a.table_systems(world) if s != "ID"]
+    best = max(others, key=lambda s: a.mean(world, s, "good_pct"))
+    best_good = a.mean(world, best, "good_pct")
+    ok = good >= best_good and bad == 0.0
+    tie = " (tied)" if good == best_good else ""
+    ours = (
+        f"I_D good {_f(good, 0)}%, bad {_f(bad, 0)}%; most good runs among the others: "
+        f"{best} {_f(best_good, 0)}%{tie}"
+    )
+    p = TABLE5[("M1", "ID")]
+    paper = f"I_D good {_g(p.good)}%, bad {_g(p.bad)}%"
+    return (Verdict.HOLDS if ok else Verdict.DOES_NOT_HOLD), ours, paper
+
+
+# -- finding 4 -------------------------------------------------------------------------------
+
+
+def _rank_by_f(a: Analysis, world: str) -> list[str]:
+    return sorted(a.table_systems(world), key=lambda s: a.mean(world, s, "F"))
+
+
+def _f4(a: Analysis, world: str) -> tuple[Verdict, str, str]:
+    if missing := a.missing(world, TEN_SYSTEMS):
+        return _inconclusive_missing(missing)
+    best = stats.best_probabilistic_system(a.runs, world)
+    ranking = _rank_by_f(a, world)
+    r8_rank = ranking.index("R8") + 1
+    ours = (
+        f"best probabilistic system by mean F: {best} (F {_f(a.mean(world, str(best), 'F'))});"
+        f" R8 F {_f(a.mean(world, 'R8', 'F'))}, rank {r8_rank} of {len(ranking)} overall"
+    )
+    paper_rank = sorted(TEN_SYSTEMS, key=lambda s: TABLE5[("M1", s)].F)
+    paper = (
+        f"R8 F {_g(TABLE5[('M1', 'R8')].F)}, rank {paper_rank.index('R8') + 1} of {len(paper_rank)}"
+    )
+    return (Verdict.HOLDS if best == "R8" else Verdict.DOES_NOT_HOLD), ours, paper
+
+
+# -- finding 5 -------------------------------------------------------------------------------
+
+
+def _f5(a: Analysis, world: str) -> tuple[Verdict, str, str]:
+    if missing := a.missing(world, ("ID", "R8")):
+        return _inconclusive_missing(missing)
+    levels = {m: a.level(world, "R8", m) for m in ("T", "sigma", "F")}
+    welch = {m: a.level(world, "R8", m, "welch") for m in ("T", "sigma", "F")}
+    id_good, id_bad = a.mean(world, "ID", "good_pct"), a.mean(world, "ID", "bad_pct")
+    r8_good = a.mean(world, "R8", "good_pct")
+    ours = (
+        f"levels T {_f(levels['T'])}, sigma {_f(levels['sigma'])}, F {_f(levels['F'])} "
+        f"(Welch {_f(welch['T'])}, {_f(welch['sigma'])}, {_f(welch['F'])}); I_D good "
+        f"{_f(id_good, 0)}% (R8 {_f(r8_good, 0)}%), bad {_f(id_bad, 0)}%"
+    )
+    pl, pid, pr8 = TABLE6[("M2", "R8")], TABLE5[("M2", "ID")], TABLE5[("M2", "R8")]
+    paper = (
+        f"levels T {_p(pl.T)}, sigma {_p(pl.sigma)}, F {_p(pl.F)}; I_D good {_g(pid.good)}% "
+        f"(R8 {_g(pr8.good)}%), bad {_g(pid.bad)}%"
+    )
+    checks = [
+        levels["sigma"] >= SIGNIFICANCE_LEVEL,
+        levels["F"] >= SIGNIFICANCE_LEVEL,
+        id_bad == 0.0,
+        id_good > r8_good,
+    ]
+    if all(checks):
+        return Verdict.HOLDS, ours, paper
+    if (math.isnan(levels["sigma"]) or math.isnan(levels["F"])) and all(checks[2:]):
+        return Verdict.INCONCLUSIVE, ours, paper
+    return Verdict.DOES_NOT_HOLD, ours, paper
+
+
+# -- finding 6 -------------------------------------------------------------------------------
+
+
+def _f6(a: Analysis, world: str) -> tuple[Verdict, str, str]:
+    systems = [s for s in a.table_systems(world) if s in PROBABILISTIC_SYSTEMS]
+    systems = [s for s in systems if a.runs_of(world, s) >= MIN_RUNS]
+    if not systems:
+        return _inconclusive_missing(["every probabilistic system"])
+    mus = {s: a.mean(world, s, "mu") for s in systems}
+    outside = [s for s, v in mus.items() if math.isnan(v) or abs(v - TARGET_MU) > MU_TOLERANCE]
+    ours = ", ".join(f"{s} {_f(v)}%" for s, v in mus.items())
+    paper_rows = [(s, TABLE5.get((world, s))) for s in systems]
+    paper = ", ".join(f"{s} {_g(r.mu)}%" for s, r in paper_rows if r is not None)
+    if outside:
+        return Verdict.DOES_NOT_HOLD, ours + f" (outside: {', '.join(outside)})", paper
+    return Verdict.HOLDS, ours, paper
+
+
+# -- finding 7 -------------------------------------------------------------------------------
+
+
+def _f7(a: Analysis, world: str) -> tuple[Verdict, str, str]:
+    if missing := a.missing(world, ("ID",)):
+        return _inconclusive_missing(missing)
+    overall = a.mech(world, "ID", "mu")
+    stall = a.mech(world, "ID", "mu_stall")
+    recent = a.mech(world, "ID", "mu_stall_recent")
+    ours = (
+        f"overall {_f(overall)}%, in stall {_f(stall)}% (stalled now or at the previous "
+        f"iteration: {_f(recent)}%)"
+    )
+    prow = TABLE5.get((world, "ID"))
+    paper = (
+        f"overall {_g(prow.mu) if prow else '~' + _g(TARGET_MU)}%, in stall "
+        f"~{_g(ID_STALL_DIFFERENCE_RATE_APPROX)}% ({_g(ID_STALL_DIFFERENCE_RATE)}%)"
+    )
+    if math.isnan(stall):
+        return Verdict.INCONCLUSIVE, ours + " (no stall iterations)", paper
+    ok = (
+        abs(overall - TARGET_MU) <= MU_TOLERANCE
+        and abs(stall - ID_STALL_DIFFERENCE_RATE_APPROX) <= MU_TOLERANCE
+    )
+    return (Verdict.HOLDS if ok else Verdict.DOES_NOT_HOLD), ours, paper
+
+
+# -- finding 8 -------------------------------------------------------------------------------
+
+
+def _f8(a: Analysis, world: str) -> tuple[Verdict, str, str]:
+    trio = ("R7", "R8", "R9")
+    if missing := a.missing(world, trio):
+        return _inconclusive_missing(missing)
+    f = {s: a.mean(world, s, "F") for s in trio}
+    mu = {s: a.mech(world, s, "mu_stall_recent") for s in trio}
+    ours = "; ".join(
+        f"{s} F {_f(f[s])} (stall mu {_f(mu[s])}%, Table 4: {_g(STALL_MU_THEORETICAL[s])}%)"
+        for s in trio
+    )
+    prows = {s: TABLE5.get((world, s)) for s in trio}
+    paper = (
+        "; ".join(f"{s} F {_g(r.F)}" for s, r in prows.items() if r is not None)
+        if all(prows.values())
+        else ""
+    )
+    ok = f["R8"] < f["R7"] < f["R9"]
+    return (Verdict.HOLDS if ok else Verdict.DOES_NOT_HOLD), ours, paper
+
+
+def _with(*systems: str) -> Callable[[Analysis, str], bool]:
+    def applies(a: Analysis, world: str) -> bool:
+        return set(systems) <= set(a.table_systems(world))
+
+    return applies
+
+
+FINDINGS: Final = (
+    Finding(
+        1,
+        "M1: I_D has the lowest mean T, sigma and F of the ten systems.",
+        "holds if I_D's mean T, mean sigma and mean F are each strictly below those of every "
+        "one of R1-R9; does not hold otherwise.",
+        "M1",
+        _has_ten,
+        _f1,
+        TEN_SYSTEMS,
+    ),
+    Finding(
+        2,
+        "M1: I_D is better than every R system at >= 99% on T, sigma and F, except R8 (all "
+        "three), R7 (sigma) and R9 (T).",
+        "holds if every (system, metric) pair with a Table 6 level >= 99% has a Student's "
+        "level >= 99.0 here; does not hold if one of them is below; inconclusive if one is "
+        "n/a. The paper's exceptions are listed with our levels but do not decide the verdict.",
+        "M1",
+        _has_ten,
+        _f2,
+        TEN_SYSTEMS,
+    ),
+    Finding(
+        3,
+        f"M1: I_D has the most good runs (paper {TABLE5[('M1', 'ID')].good:g}%) and no bad runs.",
+        "holds if I_D's share of good runs is at least every other table system's (ties "
+        "allowed, and said) and I_D has no bad run; does not hold otherwise.",
+        "M1",
+        _has_ten,
+        _f3,
+        TEN_SYSTEMS,
+    ),
+    Finding(
+        4,
+        "M1: R8 is the best probabilistic system by mean F (second overall).",
+        "holds if R8 has the lowest mean F of R1-R9 (ties to the earlier system); the overall "
+        "rank is reported; does not hold otherwise.",
+        "M1",
+        _has_ten,
+        _f4,
+        TEN_SYSTEMS,
+    ),
+    Finding(
+        5,
+        f"M2: I_D beats R8 at >= {SIGNIFICANCE_LEVEL:g}% on sigma and F (T almost: "
+        f"{TABLE6[('M2', 'R8')].T:.1f}%); I_D {TABLE5[('M2', 'ID')].good:g}% good, "
+        f"{TABLE5[('M2', 'ID')].bad:g}% bad.",
+        "holds if R8 vs I_D has Student's levels >= 99.0 on sigma and on F, I_D has no bad "
+        "run and a larger share of good runs than R8; inconclusive if a level is n/a and the "
+        "rest holds; does not hold otherwise. The T level is reported.",
+        "M2",
+        lambda a, w: _with("ID", "R8")(a, w) and not _has_ten(a, w),
+        _f5,
+        ("ID", "R8"),
+    ),
+    Finding(
+        6,
+        f"Every R system's observed mu rate is about {TARGET_MU:g}%.",
+        f"holds if every probabilistic system's mean mu rate is within {MU_TOLERANCE:g} "
+        f"points of {TARGET_MU:g}%; does not hold otherwise.",
+        None,
+        lambda a, w: any(s in PROBABILISTIC_SYSTEMS for s in a.table_systems(w)),
+        _f6,
+        (),
+    ),
+    Finding(
+        7,
+        f"I_D's idiotypic difference rate is about {ID_DIFFERENCE_RATE:g}% overall and about "
+        f"{ID_STALL_DIFFERENCE_RATE_APPROX:g}% ({ID_STALL_DIFFERENCE_RATE:g}%) in stall.",
+        f"holds if I_D's mean mu rate is within {MU_TOLERANCE:g} points of {TARGET_MU:g}% "
+        f"and its mean mu rate over stalled iterations (stalled now) within {MU_TOLERANCE:g} "
+        f"points of {ID_STALL_DIFFERENCE_RATE_APPROX:g}%; inconclusive without stall "
+        "iterations; does not hold otherwise.",
+        None,
+        _with("ID"),
+        _f7,
+        ("ID",),
+    ),
+    Finding(
+        8,
+        f"R7 ({STALL_MU_THEORETICAL['R7']:g}% stall mu) is worse than R8 "
+        f"({STALL_MU_THEORETICAL['R8']:g}%), and R9 ({STALL_MU_THEORETICAL['R9']:g}%) is worse "
+        "than both: the stall mu rate has an optimum for these schemes.",
+        "holds if mean F orders R8 < R7 < R9; does not hold otherwise. The observed stall mu "
+        "(stalled now or at the previous iteration, R7-R9's condition) is reported.",
+        None,
+        _with("R7", "R8", "R9"),
+        _f8,
+        ("R7", "R8", "R9"),
+    ),
+)
+
+
+def classify_findings(analysis: Analysis | pd.DataFrame) -> list[FindingResult]:
+    """Every finding on every world it applies to (its paper world always listed)."""
+    a = analysis if isinstance(analysis, Analysis) else Analysis(analysis)
+    worlds = a.world_names()
+    out: list[FindingResult] = []
+    for finding in FINDINGS:
+        if finding.paper_world is not None and finding.paper_world not in worlds:
+            out.append(
+                FindingResult(
+                    finding.number,
+                    finding.paper_world,
+                    Verdict.INCONCLUSIVE,
+                    f"world {finding.paper_world} was not run",
+                    "",
+                )
+            )
+        for world in worlds:
+            applies = finding.applies(a, world)
+            if not applies and world != finding.paper_world:
+                continue
+            if not applies:
+                verdict, ours, paper = _inconclusive_missing(
+                    [s for s in finding.needs if s not in a.table_systems(world)]
+                    or ["the systems it needs"]
+                )
+            else:
+                verdict, ours, paper = finding.evaluate(a, world)
+            out.append(FindingResult(finding.number, world, verdict, ours, paper))
+    return out
+
+
+# -- rendering --------------------------------------------------------------------------------
+
+
+def _md_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    lines = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def _sys_label(system: str, baseline: bool) -> str:
+    return f"{system} (baseline)" if baseline else system
+
+
+def _table5_md(t5: pd.DataFrame) -> str:
+    headers = [
+        "World",
+        "System",
+        "Runs",
+        "Completed %",
+        "T",
+        "T paper",
+        "sigma",
+        "sigma paper",
+        "F",
+        "F paper",
+        "F paper recomputed",
+        "mu %",
+        "mu % paper",
+        "Good %",
+        "Good % paper",
+        "Bad %",
+        "Bad % paper",
+    ]
+    rows = []
+    for r in t5.itertuples(index=False):
+        rows.append(
+            [
+                str(r.world),
+                _sys_label(str(r.system), bool(r.baseline)),
+                str(r.runs),
+                _f(r.completed_pct, 0),
+                _f(r.T),
+                _g(r.T_paper),
+                _f(r.sigma),
+                _g(r.sigma_paper),
+                _f(r.F),
+                _g(r.F_paper),
+                _p(r.F_paper_recomputed),
+                _f(r.mu),
+                _g(r.mu_paper),
+                _f(r.good_pct, 0),
+                _g(r.good_pct_paper),
+                _f(r.bad_pct, 0),
+                _g(r.bad_pct_paper),
+            ]
+        )
+    return _md_table(headers, rows)
+
+
+def _table6_md(t6: pd.DataFrame) -> str:
+    headers = ["World", "System", "T", "T paper", "sigma", "sigma paper", "F", "F paper"]
+    rows = []
+    for r in t6.to_dict("records"):
+        row = [str(r["world"]), str(r["system"])]
+        for m in stats.METRICS:
+            row += [f"{_f(r[m])} ({_f(r[f'{m}_welch'])})", _p(r[f"{m}_paper"])]
+        rows.append(row)
+    return _md_table(headers, rows)
+
+
+def _mechanism_md(mech: pd.DataFrame) -> str:
+    headers = [
+        "World",
+        "System",
+        "Stall share %",
+        "Stalled iterations",
+        "mu %",
+        "mu stall %",
+        "mu stall now/prev %",
+        "mu free %",
+        "RL success alt, stall %",
+        "RL success alt, free %",
+        "RL success alpha, stall %",
+        "RL success alpha, free %",
+    ]
+    rows = [
+        [
+            str(r.world),
+            str(r.system),
+            _f(r.stall_share),
+            _f(r.stalled_iterations),
+            _f(r.mu),
+            _f(r.mu_stall),
+            _f(r.mu_stall_recent),
+            _f(r.mu_free),
+            _f(r.rl_success_alt_stall),
+            _f(r.rl_success_alt_free),
+            _f(r.rl_success_alpha_stall),
+            _f(r.rl_success_alpha_free),
+        ]
+        for r in mech.itertuples(index=False)
+    ]
+    return _md_table(headers, rows)
+
+
+def _worlds_md(worlds: pd.DataFrame) -> str:
+    headers = [
+        "World",
+        "Table runs",
+        "Mean T",
+        "Mean sigma",
+        "phi",
+        "phi paper (recomputed)",
+        "Mean F",
+        "90th pct F",
+        "Good",
+        "Bad",
+    ]
+    rows = []
+    for r in worlds.itertuples(index=False):
+        phi = "undefined (mean sigma = 0: F = T/2)" if r.sigma_zero else _f(r.phi, 3)
+        rows.append(
+            [
+                str(r.world),
+                str(r.runs),
+                _f(r.mean_T),
+                _f(r.mean_sigma),
+                phi,
+                _f(r.phi_paper_recomputed, 3),
+                _f(r.mean_F),
+                _f(r.p90_F),
+                str(r.good),
+                str(r.bad),
+            ]
+        )
+    return _md_table(headers, rows)
+
+
+def differences(a: Analysis, findings: Sequence[FindingResult]) -> list[str]:
+    """Plain statements of where our results differ from the paper's, one per topic."""
+    out: list[str] = []
+    for f in findings:
+        if f.verdict != Verdict.HOLDS:
+            out.append(f"Finding {f.number} {f.verdict} on {f.world}: {f.ours}.")
+    claimed_worlds = {w for w, _ in TABLE6}
+    for world in a.world_names():
+        if world in claimed_worlds:
+            here_only: list[str] = []
+            paper_only: list[str] = []
+            pairs = significant_pairs(world)
+            for (system, metric), paper_sig in pairs.items():
+                level = a.level(world, system, metric)
+                if math.isnan(level) or (level >= SIGNIFICANCE_LEVEL) == paper_sig:
+                    continue
+                paper_level = TABLE6[(world, system)].get(metric)
+                text = f"{system} {metric} ({_f(level)} vs {_p(paper_level)})"
+                (paper_only if paper_sig else here_only).append(text)
+            if here_only or paper_only:
+                parts = []
+                if paper_only:
+                    parts.append(f"significant in the paper only: {', '.join(paper_only)}")
+                if here_only:
+                    parts.append(f"significant here only: {', '.join(here_only)}")
+                out.append(
+                    f"{world}: {len(here_only) + len(paper_only)} of the {len(pairs)} "
+                    f"comparisons with I_D differ in significance from Table 6 (ours vs the "
+                    f"paper's level); {'; '.join(parts)}."
+                )
+        ours_rank = _rank_by_f(a, world)
+        paper_systems = [s for s in ours_rank if (world, s) in TABLE5]
+        if len(paper_systems) >= 2:
+            ours_order = [s for s in ours_rank if s in paper_systems]
+            paper_order = sorted(paper_systems, key=lambda s: TABLE5[(world, s)].F)
+            if ours_order != paper_order:
+                out.append(
+                    f"{world}, ranking by mean F: {' < '.join(ours_order)} here, "
+                    f"{' < '.join(paper_order)} in the paper."
+                )
+        rows = a.summary[(a.summary["world"] == world)]
+        incomplete = [
+            f"{r.system} {_f(_num(r.completed_pct), 0)}%"
+            for r in rows.itertuples(index=False)
+            if _num(r.completed_pct) < 100.0
+        ]
+        if incomplete:
+            out.append(
+                f"{world}: not every run completed the course (completion: "
+                f"{', '.join(incomplete)}); the paper reports no incomplete run. Incomplete "
+                "runs count with T = T_max."
+            )
+    for r in a.worlds.itertuples(index=False):
+        if bool(r.sigma_zero):
+            out.append(f"{r.world}: no stall at all, so phi is undefined and F = T / 2.")
+    return out
+
+
+def _relative(path: Path, base: Path | None) -> Path:
+    return path.relative_to(base) if base is not None and path.is_relative_to(base) else path
+
+
+def render_report(
+    analysis: Analysis | pd.DataFrame,
+    *,
+    plots: Mapping[str, Sequence[Path]] | None = None,
+    base: Path | None = None,
+    meta: Mapping[str, str] | None = None,
+    notes: Sequence[str] = (),
+) -> str:
+    """The report as Markdown. ``plots`` maps a caption to files (links relative to
+    ``base``); ``meta`` adds lines to the header; ``notes`` adds warnings."""
+    a = analysis if isinstance(analysis, Analysis) else Analysis(analysis)
+    findings = a.findings
+    lines: list[str] = ["# Reproduction report: idiotypic vs probabilistic controllers", ""]
+    lines += [
+        "Whitbrook, Aickelin and Garibaldi, *Mimicking the Behaviour of Idiotypic AIS Robot "
+        "Controllers Using Probabilistic Systems*: Tables 5 and 6 recomputed with this "
+        "project's simulator, beside the published values.",
+        "",
+    ]
+    for k, v in (meta or {}).items():
+        lines.append(f"- **{k}**: {v}")
+    if meta:
+        lines.append("")
+    for note in notes:
+        lines.append(f"> **Note**: {note}")
+        lines.append("")
+
+    lines += ["## Worlds, phi and the good / bad thresholds", "", _worlds_md(a.worlds), ""]
+    implied = [paper_implied_phi(w, s) for (w, s) in TABLE5 if w == "M1"]
+    lines += [
+        "F = (T + phi sigma) / 2 with phi = mean T / mean sigma over the world's table runs "
+        "(the RL baseline excluded). Good: F below the world's mean F; bad: F at or above its 90th "
+        "percentile (ties included). The paper's own F cannot all be recomputed from its T "
+        f"and sigma: the phi its rows imply ranges {min(implied):.2f}-{max(implied):.2f} in M1 "
+        f"against mean T / mean sigma = {paper_phi('M1'):.2f}, so Table 5 shows the paper's F "
+        "recomputed beside the published one. Nothing here is tuned to match.",
+        "",
+    ]
+    lines += ["## Table 5: means, mu rate and good / bad runs", "", _table5_md(a.t5), ""]
+    lines += [
+        "T in simulated seconds (incomplete runs count with T = T_max), sigma = stall episodes, "
+        "mu = share of iterations whose executed antibody differs from alpha (for I_D the "
+        "idiotypic difference rate). Percentages are per system.",
+        "",
+    ]
+    lines += [
+        "## Table 6: significant difference levels against I_D",
+        "",
+        _table6_md(a.t6),
+        "",
+        "Level = (1 - p) x 100 of the one-tailed two-sample t-test that the system's mean is "
+        "greater (worse) than I_D's: Student's (the paper's test), Welch's in brackets. "
+        "Significant at >= 99.0; below 50 the system beat I_D; n/a = zero variance on both "
+        "sides or fewer than two runs.",
+        "",
+    ]
+    lines += [
+        "## Mechanism: stall and mu rates, and what the alternatives to alpha earn",
+        "",
+        _mechanism_md(a.mechanism),
+        "",
+        "RL success = share of iterations whose executed antibody was scored a success; "
+        "'alt' = executed antibody != alpha. Means over runs, runs without a sample skipped.",
+        "",
+    ]
+    lines += ["## The paper's findings", ""]
+    lines += [
+        f"General rules: a finding needs every system it names with at least {MIN_RUNS} runs; "
+        f"'significant' = Student's level >= {SIGNIFICANCE_LEVEL:g}; 'about x%' = within "
+        f"{MU_TOLERANCE:g} points.",
+        "",
+    ]
+    for finding in FINDINGS:
+        lines.append(f"{finding.number}. **{finding.claim}**  ")
+        lines.append(f"   *Criterion*: {finding.criterion}")
+        for r in (r for r in findings if r.number == finding.number):
+            paper = f" Paper: {r.paper}." if r.paper else ""
+            lines.append(f"   - **{r.world}: {r.verdict}**. Ours: {r.ours}.{paper}")
+        lines.append("")
+    lines += ["## Where our results differ from the paper's", ""]
+    lines += [
+        "Absolute values are not expected to match: the paper ran Player/Stage 2.0.3 in mazes "
+        "whose figures are missing, and this project's simulator, mazes and RL scheme are "
+        "reconstructions (see the project's docs). The statements below are generated from "
+        "the data.",
+        "",
+    ]
+    diffs = differences(a, findings)
+    lines += [f"- {d}" for d in diffs] if diffs else ["- No difference in the tested claims."]
+    lines.append("")
+    if plots:
+        lines += ["## Plots", ""]
+        for caption, files in plots.items():
+            links = []
+            for p in files:
+                rel = _relative(p, base)
+                links.append(f"[{p.suffix.lstrip('.').upper()}]({rel.as_posix()})")
+            png = next((p for p in files if p.suffix == ".png"), None)
+            lines.append(f"### {caption}")
+            lines.append("")
+            if png is not None:
+                rel = (
+                    png.relative_to(base) if base is not None and png.is_relative_to(base) else png
+                )
+                lines.append(f"![{caption}]({rel.as_posix()})")
+                lines.append("")
+            lines.append(" · ".join(links))
+            lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
+
+
+# -- the reproduce directory ------------------------------------------------------------------
+
+
+def _logged_plots(
+    result: PlanResult, analysis: Analysis, backend: Backend, plot_dir: Path, threads: int | None
+) -> tuple[dict[str, list[Path]], list[str]]:
+    """Maze + trajectories and a concentrations heat map per world, from logged re-runs of
+    replicate 0 of the first paratope (I_D and the world's best probabilistic system), all
+    re-run in one parallel batch."""
+    from idiorust import plots
+
+    out: dict[str, list[Path]] = {}
+    notes: list[str] = []
+    requests: list[RunRequest] = []
+    for world in result.plan.worlds:
+        systems = [s for s in result.systems[world.name] if s not in world.baselines]
+        best = stats.best_probabilistic_system(analysis.runs, world.name)
+        chosen = [s for s in ("ID", best) if s is not None and s in systems]
+        requests += [
+            r
+            for r in result.plan.requests(world, chosen)
+            if r.replicate == 0 and r.paratope == world.paratopes[0]
+        ]
+    logged = backend.run_logged_many(requests, threads) if requests else []
+    stored_t = dict(zip(result.frame["key"], result.frame["T"], strict=True))
+    for world in result.plan.worlds:
+        trajectories = []
+        for request, (summary, log) in zip(requests, logged, strict=True):
+            if request.world != world.name:
+                continue
+            stored = stored_t.get(backend.key(request))
+            if stored is not None and float(stored) != float(summary["T"]):
+                notes.append(
+                    f"the logged re-run of {world.name} {request.system} seed {request.seed} "
+                    f"gave T = {summary['T']} against {float(stored)} stored: runs are not "
+                    "reproducible"
+                )
+            if "x" in log and "y" in log:
+                trajectories.append((f"{request.system} (seed {request.seed})", log["x"], log["y"]))
+            if request.system == "ID" and "concentrations" in log:
+                out[f"{world.name}: I_D concentrations, {request.paratope} seed {request.seed}"] = (
+                    plots.plot_concentrations(
+                        log,
+                        plot_dir / f"{world.name}-ID-concentrations",
+                        title=f"{world.name} I_D {request.paratope} seed {request.seed}",
+                    )
+                )
+        geometry = backend.load_maze(world.maze).geometry
+        out[f"{world.name}: maze {world.maze} with trajectories"] = plots.plot_maze(
+            geometry,
+            plot_dir / f"{world.name}-maze",
+            trajectories,
+            title=f"{world.name} ({world.maze})",
+        )
+    return out, notes
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """What :func:`write_outputs` wrote, and the analysis it wrote it from."""
+
+    files: dict[str, Path]
+    plots: dict[str, list[Path]]
+    analysis: Analysis
+
+
+def write_outputs(
+    result: PlanResult,
+    out_dir: str | Path,
+    *,
+    backend: Backend | None = None,
+    make_plots: bool = True,
+    meta: Mapping[str, str] | None = None,
+    threads: int | None = None,
+) -> Outputs:
+    """Write the CSVs, Parquet, plots and ``report.md`` of a finished plan into ``out_dir``:
+    ``runs.csv`` / ``runs.parquet`` (one row per run, with F, good and bad), ``table5.csv``,
+    ``table6.csv``, ``mechanism.csv``, ``worlds.csv``, ``tests.csv`` (every t-test),
+    ``findings.csv``, ``plots/`` and ``report.md``. The maze and concentration plots come
+    from logged re-runs and need ``backend``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    analysis = Analysis(result.frame)
+    files: dict[str, Path] = {}
+    analysis.runs.to_csv(out / "runs.csv", index=False)
+    analysis.runs.to_parquet(out / "runs.parquet", index=False, engine="pyarrow")
+    files["runs.csv"] = out / "runs.csv"
+    files["runs.parquet"] = out / "runs.parquet"
+    for name, frame in (
+        ("table5", analysis.t5),
+        ("table6", analysis.t6),
+        ("mechanism", analysis.mechanism),
+        ("worlds", analysis.worlds),
+        ("tests", analysis.tests),
+    ):
+        path = out / f"{name}.csv"
+        frame.to_csv(path, index=False)
+        files[path.name] = path
+    findings = analysis.findings
+    fpath = out / "findings.csv"
+    pd.DataFrame([vars(f) | {"verdict": str(f.verdict)} for f in findings]).to_csv(
+        fpath, index=False
+    )
+    files[fpath.name] = fpath
+
+    plot_files: dict[str, list[Path]] = {}
+    notes: list[str] = []
+    if make_plots:
+        from idiorust import plots
+
+        plot_dir = out / "plots"
+        for world in analysis.world_names():
+            plot_files[f"{world}: T, sigma and F per system"] = plots.plot_boxplots(
+                analysis.runs, world, plot_dir / f"{world}-boxplots"
+            )
+            plot_files[f"{world}: mu in stall vs free"] = plots.plot_mu_rates(
+                analysis.runs, world, plot_dir / f"{world}-mu-rates"
+            )
+        if backend is not None:
+            logged, notes = _logged_plots(result, analysis, backend, plot_dir, threads)
+            plot_files.update(logged)
+    info = dict(meta or {})
+    info.setdefault(
+        "Plan",
+        f"{result.plan.name}: "
+        + "; ".join(
+            f"{w.name} = maze {w.maze}, {', '.join(result.systems[w.name])}, {w.runs} runs per "
+            f"system over {', '.join(w.paratopes)}"
+            for w in result.plan.worlds
+        ),
+    )
+    info.setdefault(
+        "Runs",
+        f"{len(result.frame)} ({result.executed} executed now, "
+        f"{result.reused} reused from the store)",
+    )
+    info.setdefault("Generated", _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"))
+    report = render_report(analysis, plots=plot_files, base=out, meta=info, notes=notes)
+    rpath = out / "report.md"
+    rpath.write_text(report, encoding="utf-8")
+    files["report.md"] = rpath
+    return Outputs(files=files, plots=plot_files, analysis=analysis)

@@ -1,0 +1,164 @@
+"""The command line on the fake backend (``--backend fake`` is a hidden, test-only option)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from idiorust.cli import main
+
+FAKE = ["--backend", "fake"]
+
+
+def run_cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    try:
+        code = main(args)
+    except SystemExit as exc:  # argparse: --help, usage errors
+        code = int(exc.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        [],
+        ["reproduce"],
+        ["experiment"],
+        ["run"],
+        ["mazes"],
+        ["mazes", "list"],
+        ["mazes", "show"],
+        ["mazes", "validate"],
+        ["mazes", "render"],
+    ],
+)
+def test_help_everywhere(args: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run_cli([*args, "--help"], capsys)
+    assert code == 0 and out.startswith("usage: idiorust")
+    assert "--backend" not in out  # hidden
+
+
+def test_run_prints_the_summary(capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["run", *FAKE, "--system", "ID", "--maze", "m1", "--paratope", "D1", "--seed", "3"]
+    code, out, _ = run_cli(args, capsys)
+    assert code == 0
+    summary = json.loads(out)
+    assert {"T", "sigma", "completed", "mu_rate", "rl_success_alt_stall"} <= set(summary)
+    again = json.loads(run_cli(args, capsys)[1])
+    assert again == summary  # deterministic
+    other = json.loads(run_cli([*args[:-1], "4"], capsys)[1])
+    assert other != summary
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".npz", ".parquet"])
+def test_run_writes_plot_and_log(
+    tmp_path: Path, suffix: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    log = tmp_path / f"log{suffix}"
+    plot = tmp_path / "course.png"
+    args = ["run", *FAKE, "--system", "R8", "--maze", "m2", "--seed", "1", "--eta", "0.2",
+            "--plot", str(plot), "--log", str(log)]  # fmt: skip
+    code, out, _ = run_cli(args, capsys)
+    assert code == 0 and "T" in json.loads(out)
+    assert plot.read_bytes()[:4] == b"\x89PNG"
+    if suffix == ".npz":
+        arrays = np.load(log)
+        assert arrays["concentrations"].shape[1] == 16
+    else:
+        frame = pd.read_csv(log) if suffix == ".csv" else pd.read_parquet(log)
+        assert {"t", "x", "y", "alpha", "concentrations_15", "presenting"} <= set(frame.columns)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["run", "--system", "R10", "--maze", "m1"], "invalid choice: 'R10'"),
+        (["run", "--system", "ID", "--maze", "nowhere"], "unknown maze 'nowhere'"),
+        (["run", "--system", "ID", "--maze", "m1", "--paratope", "D7"], "unknown paratope"),
+        (["run", "--system", "ID", "--maze", "m1", "--eta", "-1"], "'eta' must be > 0"),
+        (["run", "--system", "ID", "--maze", "m1", "--seed", "x"], "integer seed"),
+        (["run", "--system", "ID", "--maze", "m1", "--log", "l.txt"], "unsupported format"),
+        (["reproduce", "--runs", "0"], "positive integer"),
+        (["reproduce", "--threads", "-2"], "positive integer"),
+        (["experiment", "missing.toml"], "cannot read plan file"),
+        (["mazes", "show", "nowhere"], "unknown maze"),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(
+    args: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code, _, err = run_cli([*args, *FAKE] if args[0] != "frobnicate" else args, capsys)
+    assert code == 2
+    assert err.count("\n") == 1 and message in err and "Traceback" not in err
+    assert err.startswith("idiorust")
+
+
+def test_mazes_commands(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run_cli(["mazes", "list", *FAKE], capsys)
+    assert code == 0 and out.split() == ["m1", "m2"]
+    code, out, _ = run_cli(["mazes", "show", "m1", *FAKE], capsys)
+    shown = json.loads(out)
+    assert code == 0 and shown["name"] == "m1" and "walls" in shown and "doors" in shown
+    good, bad = tmp_path / "good.toml", tmp_path / "bad.toml"
+    good.write_text('name = "g"\n')
+    bad.write_text("name = [")
+    code, out, _ = run_cli(["mazes", "validate", str(good), *FAKE], capsys)
+    assert code == 0 and "ok" in out
+    code, out, _ = run_cli(["mazes", "validate", str(good), str(bad), *FAKE], capsys)
+    assert code == 1 and f"{bad}: invalid" in out
+    code, out, _ = run_cli(["mazes", "render", "m2", "--out", str(tmp_path / "m2"), *FAKE],
+                           capsys)  # fmt: skip
+    assert code == 0
+    assert (tmp_path / "m2.png").stat().st_size > 0 and (tmp_path / "m2.svg").stat().st_size > 0
+
+
+def test_reproduce_end_to_end_and_resume(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out_dir = tmp_path / "out"
+    args = ["reproduce", *FAKE, "--out", str(out_dir), "--runs", "2", "--threads", "2"]
+    code, out, err = run_cli(args, capsys)
+    assert code == 0, err
+    assert "26 executed" in out and "finding 8 (M1):" in out
+    assert "26/26 runs" in err  # progress on stderr
+    report = (out_dir / "report.md").read_text()
+    assert "## Table 5" in report and "fake (synthetic test data" in report
+    assert (out_dir / "results.sqlite").exists()
+    assert (out_dir / "plots" / "M1-maze.svg").stat().st_size > 0
+    code, out, _ = run_cli([*args, "--no-plots", "--quiet"], capsys)
+    assert code == 0 and "0 executed, 26 reused" in out
+
+
+def test_experiment_from_a_plan_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    plan = tmp_path / "plan.toml"
+    plan.write_text(
+        'name = "mine"\n[params]\neta = 0.2\n'
+        '[[worlds]]\nname = "A"\nmaze = "m1"\nsystems = ["ID", "R7", "R8", "R9"]\n'
+        'paratopes = ["D1", "D2"]\nruns = 4\n'
+        '[[worlds]]\nname = "B"\nmaze = "m2"\nsystems = ["ID"]\nparatopes = ["D3"]\n'
+        'runs = 2\nbest_of = "A"\n'
+    )
+    out_dir = tmp_path / "exp"
+    code, out, err = run_cli(
+        ["experiment", str(plan), *FAKE, "--out", str(out_dir), "--no-plots", "--quiet"], capsys
+    )
+    assert code == 0, err
+    assert "20 executed" in out  # 4 x 4 in A, I_D and the best of A (R8) x 2 in B
+    runs = pd.read_csv(out_dir / "runs.csv")
+    assert set(runs[runs["world"] == "B"]["system"]) == {"ID", "R8"}
+    assert "finding 8 (A)" in out
+
+
+def test_python_dash_m_entry_point() -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "idiorust", "--help"], capture_output=True, text=True, check=False
+    )
+    assert proc.returncode == 0 and "reproduce" in proc.stdout
