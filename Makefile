@@ -14,7 +14,7 @@ help: ## List the targets
 $(VENV)/.deps: pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet "maturin>=1.14,<2" numpy pandas scipy matplotlib pyarrow pytest ruff mypy pandas-stubs
+	$(PY) -m pip install --quiet "maturin>=1.14,<2" numpy pandas scipy matplotlib pyarrow pytest ruff mypy pandas-stubs "dask[distributed]>=2024.1"
 	touch $@
 
 venv: $(VENV)/.deps ## Create the virtualenv with every Python dependency

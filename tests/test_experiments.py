@@ -130,7 +130,7 @@ def test_plan_level_validation() -> None:
         ({"t_max": "long"}, "'t_max' must be a finite number"),
         ({"k2": 1.0}, "'k2' must be in"),
         ({"rl_magnitude": 0.0}, "'rl_magnitude' must be > 0"),
-        ({"mu_stall": 1.5}, "'mu_stall' must be in"),
+        ({"mu_stall": 150.0}, "'mu_stall' must be in"),
         ({"speed": 3}, "unknown parameter"),
     ],
 )

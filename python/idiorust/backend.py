@@ -114,6 +114,11 @@ class Backend(Protocol):
         in any order."""
         ...
 
+    def run_all(self, requests: Sequence[RunRequest], threads: int | None = None) -> list[Summary]:
+        """Run the requests in one batch; the summaries in the requests' order (what a Dask
+        worker calls on its batch)."""
+        ...
+
     def run_logged(self, request: RunRequest) -> tuple[Summary, RunLog]:
         """Run one request with the per-iteration log."""
         ...
@@ -192,6 +197,10 @@ class NativeBackend:
                     yield request, fut.result()
         finally:
             pool.shutdown(wait=False, cancel_futures=True)
+
+    def run_all(self, requests: Sequence[RunRequest], threads: int | None = None) -> list[Summary]:
+        specs = [self.spec(r) for r in requests]
+        return [normalise_summary(r.summary) for r in self._core.run_batch(specs, threads=threads)]
 
     def run_logged(self, request: RunRequest) -> tuple[Summary, RunLog]:
         return self.run_logged_many([request], threads=1)[0]
@@ -371,6 +380,11 @@ class FakeBackend:
             self.key(r)  # validate everything first, like the native backend
         for r in requests:
             yield r, self._execute(r)
+
+    def run_all(self, requests: Sequence[RunRequest], threads: int | None = None) -> list[Summary]:
+        for r in requests:
+            self.key(r)
+        return [self._execute(r) for r in requests]
 
     def run_logged(self, request: RunRequest) -> tuple[Summary, RunLog]:
         summary = self._execute(request)

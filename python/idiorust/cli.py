@@ -5,6 +5,8 @@ Commands::
     idiorust reproduce [--out DIR] [--threads N] [--runs K] [--no-plots] [--quiet]
     idiorust experiment PLAN.toml [--out DIR] [--threads N] [--runs K] [--no-plots] [--quiet]
     idiorust run --system ID --maze m1 --paratope D1 --seed 3 [--plot FILE] [--log FILE]
+    idiorust sweep --system ID --maze m1 --b 1,2,5 --k1 0.5:0.7:0.025 [--param NAME=VALUES]
+                   [--runs 12] [--engine dask [--scheduler ADDR]] --out DIR
     idiorust mazes list | show NAME | validate FILE... | render NAME [--out FILE]
 
 Exit codes: 0 success; 1 failure (a simulation error, an invalid maze in ``mazes validate``,
@@ -19,11 +21,12 @@ for the test suite, see :mod:`idiorust.backend`. Its results are not simulations
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, NoReturn
 
@@ -34,6 +37,7 @@ if TYPE_CHECKING:
     import numpy as np
 
     from idiorust.backend import Backend
+    from idiorust.engines import Engine
     from idiorust.experiments import Plan
 
 __all__ = ["build_parser", "main"]
@@ -104,6 +108,47 @@ def _experiment_options(p: argparse.ArgumentParser, default_out: str) -> None:
     )
     p.add_argument("--no-plots", action="store_true", help="skip the plots")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _engine_options(p)
+
+
+def _engine_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("execution engine")
+    g.add_argument(
+        "--engine",
+        choices=("local", "dask"),
+        default="local",
+        help="local: this machine's cores (default); dask: Dask distributed (needs "
+        "idiorust[dask]), a LocalCluster unless --scheduler is given",
+    )
+    g.add_argument(
+        "--scheduler",
+        metavar="ADDR",
+        default=None,
+        help="Dask scheduler address, e.g. tcp://head:8786 (SSH, SLURM, Kubernetes clusters)",
+    )
+    g.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=None,
+        help="worker processes of the local Dask cluster (default: one per core)",
+    )
+    g.add_argument(
+        "--batch-size",
+        type=_positive_int,
+        default=None,
+        help="runs per Dask task (default: about 16 batches per worker thread, <= 16)",
+    )
+
+
+def _make_engine(args: argparse.Namespace) -> Engine:
+    from idiorust.engines import get_engine
+
+    options: dict[str, Any] = {}
+    if args.engine == "dask":
+        options = {"n_workers": args.workers, "batch_size": args.batch_size}
+    elif args.workers is not None or args.batch_size is not None:
+        raise UsageError("--workers and --batch-size apply to --engine dask only")
+    return get_engine(args.engine, args.scheduler, **options)
 
 
 def _param_options(p: argparse.ArgumentParser) -> None:
@@ -170,6 +215,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _param_options(p)
 
+    _sweep_parser(sub, common)
+
     p = sub.add_parser(
         "mazes",
         help="list, show, validate and render mazes",
@@ -204,7 +251,119 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _sweep_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+    from idiorust.sweep import CLI_AXES
+
+    p = sub.add_parser(
+        "sweep",
+        parents=[common],
+        help="sweep parameters of one system over a grid (heat maps, report)",
+        description="Run one system on one maze over the Cartesian product of parameter "
+        "values; write DIR/runs.csv (one row per run), DIR/cells.csv (one row per cell), heat "
+        "maps of mean F and of the mu rate (the idiotypic difference rate for ID), "
+        "DIR/report.md and DIR/results.sqlite. A value list is a,b,c or an inclusive "
+        "start:stop:step. Rerunning resumes.",
+    )
+    p.add_argument("--system", required=True, choices=SYSTEMS, help="controller")
+    p.add_argument("--maze", default="m1", help="builtin maze name or maze file (m1)")
+    g = p.add_argument_group("swept parameters (VALUES: a,b,c or start:stop:step)")
+    for name in CLI_AXES:
+        g.add_argument(
+            f"--{name.replace('_', '-')}",
+            dest=f"axis_{name}",
+            metavar="VALUES",
+            default=None,
+            help=f"values of {name}" + (" (percent)" if name.startswith("mu_") else ""),
+        )
+    g.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUES",
+        help="sweep any numeric parameter (repeatable), e.g. --param t_max=600,1200",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=X",
+        help="fix a parameter for every cell (repeatable), e.g. --set t_max=600",
+    )
+    p.add_argument("--runs", type=_positive_int, default=12, help="runs per cell (12)")
+    p.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over (D1,D2)")
+    p.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
+    p.add_argument("--name", default=None, help="sweep name in the store")
+    p.add_argument("--out", type=Path, required=True, help="output directory")
+    p.add_argument("--threads", type=_positive_int, default=None, help="local worker threads")
+    p.add_argument("--no-plots", action="store_true", help="skip the plots")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _engine_options(p)
+
+
+def _cmd_sweep(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
+    from idiorust.experiments import Progress
+    from idiorust.sweep import (
+        CLI_AXES,
+        SweepError,
+        parse_paratopes,
+        spec_from_options,
+        summary_lines,
+        sweep,
+    )
+
+    axes = [(n, getattr(args, f"axis_{n}")) for n in CLI_AXES if getattr(args, f"axis_{n}")]
+    for text in args.param:
+        name, sep, values = text.partition("=")
+        if not sep:
+            raise SweepError(f"--param: expected NAME=VALUES, got {text!r}")
+        axes.append((name.strip().replace("-", "_"), values))
+    fixed: dict[str, float] = {}
+    for text in args.set:
+        name, sep, value = text.partition("=")
+        name = name.strip().replace("-", "_")
+        try:
+            fixed[name] = float(value)
+        except ValueError:
+            raise SweepError(f"--set: expected NAME=NUMBER, got {text!r}") from None
+        if not sep:
+            raise SweepError(f"--set: expected NAME=NUMBER, got {text!r}")
+    spec = spec_from_options(
+        system=args.system,
+        maze=args.maze,
+        axes=axes,
+        runs=args.runs,
+        paratopes=parse_paratopes(args.paratopes),
+        fixed=fixed,
+        seed_salt=args.seed_salt,
+        name=args.name,
+    )
+    backend.load_maze(spec.maze)
+    engine = _make_engine(args)  # dask missing: a clear error before anything runs
+    with engine_scope(engine):
+        result = sweep(
+            spec,
+            args.out,
+            backend=backend,
+            engine=engine,
+            threads=args.threads,
+            progress=Progress(0, stream=err, enabled=not args.quiet, unit="cells"),
+            make_plots=not args.no_plots,
+        )
+    for line in summary_lines(result):
+        print(line)
+    return 0
+
+
 # -- commands --------------------------------------------------------------------------------
+
+
+@contextlib.contextmanager
+def engine_scope(engine: Engine) -> Iterator[Engine]:
+    """Close the engine (and any cluster it started) on the way out."""
+    try:
+        yield engine
+    finally:
+        engine.close()
 
 
 def _experiment(args: argparse.Namespace, plan: Plan, backend: Backend, err: IO[str]) -> int:
@@ -216,15 +375,17 @@ def _experiment(args: argparse.Namespace, plan: Plan, backend: Backend, err: IO[
         plan = plan.with_runs(args.runs)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
-    with ResultStore(out / "results.sqlite") as store:
+    engine = _make_engine(args)
+    with engine_scope(engine), ResultStore(out / "results.sqlite") as store:
         result = run_plan(
             plan,
             backend,
             store,
             threads=args.threads,
             progress=Progress(0, stream=err, enabled=not args.quiet),
+            engine=engine,
         )
-    meta = {"Backend": backend.name}
+    meta = {"Backend": backend.name, "Engine": engine.describe()}
     if backend.name == "fake":
         meta["Backend"] = "fake (synthetic test data, not simulation results)"
     outputs = write_outputs(
@@ -379,6 +540,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "reproduce": _cmd_reproduce,
         "experiment": _cmd_experiment,
         "run": _cmd_run,
+        "sweep": _cmd_sweep,
         "mazes": _cmd_mazes,
     }
     prog = f"{PROG} {args.command}"

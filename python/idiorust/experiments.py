@@ -36,6 +36,7 @@ if TYPE_CHECKING:
     import pandas as pd
 
     from idiorust.backend import Backend, Summary
+    from idiorust.engines import Engine
     from idiorust.store import ResultStore
 
 __all__ = [
@@ -51,6 +52,7 @@ __all__ = [
     "RunRequest",
     "World",
     "crn_seed",
+    "execute_requests",
     "load_plan",
     "paper_protocol",
     "plan_from_dict",
@@ -111,8 +113,8 @@ _PARAM_RULES: Final[dict[str, tuple[Callable[[float], bool], str]]] = {
     "k2": (lambda x: 0 <= x < 1, "in [0, 1)"),
     "eta": (lambda x: x > 0, "> 0"),
     "rl_magnitude": (lambda x: x > 0, "> 0"),
-    "mu_stall": (lambda x: 0 <= x <= 1, "in [0, 1]"),
-    "mu_free": (lambda x: 0 <= x <= 1, "in [0, 1]"),
+    "mu_stall": (lambda x: 0 <= x <= 100, "in [0, 100] (percent)"),
+    "mu_free": (lambda x: 0 <= x <= 100, "in [0, 100] (percent)"),
     "interval": (lambda x: x > 0, "> 0"),
     "substep": (lambda x: x > 0, "> 0"),
     "t_max": (lambda x: x > 0, "> 0"),
@@ -133,7 +135,8 @@ class Params:
     """Controller and simulator parameters of a run: the keyword arguments of the native
     ``RunSpec`` (the defaults are the paper's and the project's). ``b``, ``k1`` and ``k2``
     only affect I_D. ``rl_magnitude`` switches from the bounded RL score (default) to a
-    fixed-magnitude one; ``mu_stall`` / ``mu_free`` override R7-R9's mu rates. Optional
+    fixed-magnitude one; ``mu_stall`` / ``mu_free`` override R7-R9's mu rates (percent, as in
+    Table 4: R8 is 50 / 13). Optional
     parameters left at ``None`` take the native default."""
 
     b: float = 80.0
@@ -498,8 +501,15 @@ class Progress:
     """A plain progress bar on a stream (stderr by default): a single redrawn line on a
     terminal, a line per tenth of the work otherwise."""
 
-    def __init__(self, total: int, stream: IO[str] | None = None, enabled: bool = True) -> None:
+    def __init__(
+        self,
+        total: int,
+        stream: IO[str] | None = None,
+        enabled: bool = True,
+        unit: str = "runs",
+    ) -> None:
         self.total = total
+        self.unit = unit
         self.done = 0
         self.stream = stream if stream is not None else sys.stderr
         self.enabled = enabled
@@ -526,7 +536,7 @@ class Progress:
         width = 30
         bar = "#" * int(frac * width) + "." * (width - int(frac * width))
         eta_text = f"ETA {eta:5.1f} s" if math.isfinite(eta) and not final else ""
-        line = f"[{bar}] {self.done}/{self.total} runs {elapsed:6.1f} s {eta_text}"
+        line = f"[{bar}] {self.done}/{self.total} {self.unit} {elapsed:6.1f} s {eta_text}"
         if self._tty:
             self.stream.write("\r" + line.ljust(78))
             if final:
@@ -569,6 +579,70 @@ def _resolve_best(world: World, rows: list[dict[str, Any]]) -> str | None:
     return best_probabilistic_system(pd.DataFrame(rows), world.best_of)
 
 
+def execute_requests(
+    requests: Sequence[RunRequest],
+    backend: Backend,
+    store: ResultStore,
+    *,
+    plan: str,
+    engine: Engine | None = None,
+    threads: int | None = None,
+    on_done: Callable[[RunRequest, str, Summary], None] | None = None,
+) -> tuple[int, int]:
+    """Run every request whose key is not in ``store`` through ``engine`` (default: the local
+    engine) and commit each run in its own transaction as soon as the engine reports it;
+    requests already stored (or sharing the key of an earlier request) are reused. Every
+    request is recorded as a member of ``plan``. ``on_done(request, key, summary)`` is called
+    once per request, stored or executed. All keys are computed (so every spec is validated)
+    before anything runs. Returns ``(executed, reused)``.
+    """
+    from idiorust.engines import LocalEngine
+
+    runner = engine if engine is not None else LocalEngine()
+    keys = [backend.key(r) for r in requests]
+    stored = store.get_many(keys)
+    members = [(r, k) for r, k in zip(requests, keys, strict=True) if k in stored]
+    store.add_members(plan, members)
+    reused = len(members)
+    if on_done is not None:
+        for r, k in members:
+            on_done(r, k, stored[k])
+    stored_keys = set(stored)
+    del members, stored
+    todo: list[RunRequest] = []
+    todo_keys: dict[RunRequest, str] = {}
+    twins: dict[str, list[RunRequest]] = {}  # requests with the key of an earlier one
+    for r, k in zip(requests, keys, strict=True):
+        if k in stored_keys:
+            continue
+        if k in twins:
+            twins[k].append(r)
+        else:
+            twins[k] = []
+            todo.append(r)
+            todo_keys[r] = k
+    executed = 0
+    if todo:
+        stream = runner.run(backend, todo, threads=threads)
+        try:
+            for request, summary in stream:
+                key = todo_keys[request]
+                store.put(key, request, summary, backend=backend.name, plan=plan)
+                executed += 1
+                if on_done is not None:
+                    on_done(request, key, summary)
+                for twin in twins.get(key, []):
+                    store.add_member(plan, twin, key)
+                    reused += 1
+                    if on_done is not None:
+                        on_done(twin, key, summary)
+        finally:
+            close = getattr(stream, "close", None)
+            if close is not None:  # stop the engine's work now (cancel pending batches)
+                close()
+    return executed, reused
+
+
 def run_plan(
     plan: Plan,
     backend: Backend,
@@ -576,9 +650,11 @@ def run_plan(
     *,
     threads: int | None = None,
     progress: Progress | bool = True,
+    engine: Engine | None = None,
 ) -> PlanResult:
-    """Execute ``plan``: every run not yet in ``store`` runs through ``backend`` and is
-    committed as soon as it finishes; stored runs are reused (resume).
+    """Execute ``plan``: every run not yet in ``store`` runs through ``engine`` (default: the
+    local engine, i.e. ``backend``'s own batch path) and is committed as soon as it finishes;
+    stored runs are reused (resume).
 
     Worlds without ``best_of`` run together in the first stage (so the workers stay busy);
     a world's ``best_of`` system is resolved from the data of the earlier world and run in a
@@ -597,35 +673,24 @@ def run_plan(
     done: list[RunRequest] = []
     executed = reused = 0
 
+    def collect(request: RunRequest, key: str, summary: Summary) -> None:
+        keys[request] = key
+        summaries[key] = summary
+        bar.update()
+
     def execute(requests: list[RunRequest]) -> None:
         nonlocal executed, reused
-        for r in requests:
-            keys[r] = backend.key(r)
-        summaries.update(store.get_many([keys[r] for r in requests]))
-        stored = [r for r in requests if keys[r] in summaries]
-        store.add_members(plan.name, [(r, keys[r]) for r in stored])
-        reused += len(stored)
-        bar.update(len(stored))
-        todo: list[RunRequest] = []
-        twins: dict[str, list[RunRequest]] = {}  # requests with the key of an earlier one
-        for r in requests:
-            if keys[r] in summaries:
-                continue
-            if keys[r] in twins:
-                twins[keys[r]].append(r)
-            else:
-                twins[keys[r]] = []
-                todo.append(r)
-        if todo:
-            for request, summary in backend.run_batch(todo, threads=threads):
-                store.put(keys[request], request, summary, backend=backend.name, plan=plan.name)
-                summaries[keys[request]] = summary
-                executed += 1
-                bar.update()
-                for twin in twins.get(keys[request], []):
-                    store.add_member(plan.name, twin, keys[request])
-                    reused += 1
-                    bar.update()
+        ran, shared = execute_requests(
+            requests,
+            backend,
+            store,
+            plan=plan.name,
+            engine=engine,
+            threads=threads,
+            on_done=collect,
+        )
+        executed += ran
+        reused += shared
         done.extend(requests)
 
     systems: dict[str, tuple[str, ...]] = {w.name: w.systems + w.baselines for w in plan.worlds}

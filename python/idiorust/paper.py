@@ -17,6 +17,8 @@ from types import MappingProxyType
 from typing import Final
 
 __all__ = [
+    "EARLIER_OPTIMAL_B",
+    "EARLIER_OPTIMAL_K1",
     "ID_DIFFERENCE_RATE",
     "ID_STALL_DIFFERENCE_RATE",
     "ID_STALL_DIFFERENCE_RATE_APPROX",
@@ -155,3 +157,10 @@ def significant_pairs(world: str) -> dict[tuple[str, str], bool]:
         for metric in ("T", "sigma", "F"):
             out[(system, metric)] = levels.get(metric) >= SIGNIFICANCE_LEVEL
     return out
+
+
+#: The earlier study's best region of the idiotypic network's parameters (the paper, Section 3:
+#: the best performance for b between about 40 and 160 and k1 between 0.575 and 0.650, with an
+#: idiotypic difference rate of about :data:`ID_DIFFERENCE_RATE` percent). Inclusive bounds.
+EARLIER_OPTIMAL_B: Final = (40.0, 160.0)
+EARLIER_OPTIMAL_K1: Final = (0.575, 0.650)

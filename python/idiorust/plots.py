@@ -8,6 +8,8 @@ global pyplot state or interactive backend is involved.
   alpha and beta (the argmax of each row) marked.
 * :func:`mu_rates_figure`: mu rates in stall vs free per system, beside the RL success rate
   of the alternatives to alpha (stall vs free).
+* :func:`heatmap_figure`: a value over a two-parameter grid (a sweep's cells), with an
+  optional rectangle outlined (the earlier study's optimal region).
 
 Every ``plot_*`` function saves its figure with :func:`save_figure` and returns the files.
 """
@@ -31,10 +33,12 @@ __all__ = [
     "Trajectory",
     "boxplots_figure",
     "concentrations_figure",
+    "heatmap_figure",
     "maze_figure",
     "mu_rates_figure",
     "plot_boxplots",
     "plot_concentrations",
+    "plot_heatmap",
     "plot_maze",
     "plot_mu_rates",
     "save_figure",
@@ -386,3 +390,88 @@ def plot_mu_rates(
     frame: pd.DataFrame, world: str, path: str | Path, formats: Sequence[str] | None = None
 ) -> list[Path]:
     return save_figure(mu_rates_figure(frame, world), path, formats)
+
+
+# -- sweeps ----------------------------------------------------------------------------------
+
+
+def _value_label(value: float) -> str:
+    return f"{value:.6g}"
+
+
+def heatmap_figure(
+    values: np.ndarray,
+    x_values: Sequence[float],
+    y_values: Sequence[float],
+    *,
+    x_label: str,
+    y_label: str,
+    title: str,
+    colour_label: str,
+    region: tuple[tuple[float, float], tuple[float, float]] | None = None,
+    region_label: str = "earlier study's optimal region",
+) -> Figure:
+    """``values[i, j]`` at ``(x_values[j], y_values[i])`` as a heat map on categorical axes
+    (so log-spaced grids get equal cells), each cell annotated. ``region`` = ``((x0, x1),
+    (y0, y1))``, inclusive bounds in parameter units: the cells inside it are outlined."""
+    from matplotlib.patches import Rectangle
+
+    grid = np.asarray(values, dtype=float)
+    fig = _new_figure(1.6 + 0.75 * len(x_values), 1.4 + 0.42 * len(y_values))
+    fig.subplots_adjust(left=0.14, right=0.95, bottom=0.16, top=0.88)
+    ax = fig.add_subplot(1, 1, 1)
+    masked = np.ma.masked_invalid(grid)
+    image = ax.imshow(masked, origin="lower", aspect="auto", cmap="viridis")
+    fig.colorbar(image, ax=ax, label=colour_label)
+    ax.set_xticks(range(len(x_values)))
+    ax.set_xticklabels([_value_label(v) for v in x_values], fontsize=8)
+    ax.set_yticks(range(len(y_values)))
+    ax.set_yticklabels([_value_label(v) for v in y_values], fontsize=8)
+    ax.set_xlabel(x_label)
+    ax.set_ylabel(y_label)
+    ax.set_title(title, fontsize=10)
+    finite = grid[np.isfinite(grid)]
+    middle = float(np.mean([finite.min(), finite.max()])) if finite.size else 0.0
+    for i in range(grid.shape[0]):
+        for j in range(grid.shape[1]):
+            if math.isfinite(grid[i, j]):
+                ax.text(
+                    j,
+                    i,
+                    f"{grid[i, j]:.3g}",
+                    ha="center",
+                    va="center",
+                    fontsize=6,
+                    color="white" if grid[i, j] < middle else "black",
+                )
+    if region is not None:
+        (x0, x1), (y0, y1) = region
+        tol = 1e-9
+        cols = [j for j, v in enumerate(x_values) if x0 - tol <= v <= x1 + tol]
+        rows = [i for i, v in enumerate(y_values) if y0 - tol <= v <= y1 + tol]
+        if cols and rows:
+            ax.add_patch(
+                Rectangle(
+                    (min(cols) - 0.5, min(rows) - 0.5),
+                    max(cols) - min(cols) + 1,
+                    max(rows) - min(rows) + 1,
+                    fill=False,
+                    edgecolor="red",
+                    linewidth=2.0,
+                    label=region_label,
+                )
+            )
+            ax.legend(loc="upper left", bbox_to_anchor=(0.0, 1.13), fontsize=7, frameon=False)
+    return fig
+
+
+def plot_heatmap(
+    path: str | Path,
+    values: np.ndarray,
+    x_values: Sequence[float],
+    y_values: Sequence[float],
+    formats: Sequence[str] | None = None,
+    **options: Any,
+) -> list[Path]:
+    """:func:`heatmap_figure` saved with :func:`save_figure`."""
+    return save_figure(heatmap_figure(values, x_values, y_values, **options), path, formats)

@@ -1,0 +1,382 @@
+"""Execution engines: where the runs of a plan or a sweep are carried out.
+
+The runner (:func:`idiorust.experiments.execute_requests`, used by ``run_plan`` and the
+sweeps) hands an :class:`Engine` the requests that are not yet in the results store and
+commits each ``(request, summary)`` the engine yields, as soon as it is yielded. Two engines:
+
+* :class:`LocalEngine` (default): the backend's own batch path on this machine's cores
+  (for the native backend, worker threads calling the Rust ``run_batch`` with the GIL
+  released).
+* :class:`DaskEngine`: Dask distributed. Without an address it starts a ``LocalCluster`` of
+  worker processes; with one (``tcp://host:8786``) it uses any running scheduler, so the same
+  command runs on a laptop, an SSH cluster, SLURM (dask-jobqueue) or Kubernetes. The
+  requests travel as batches of plain, picklable :class:`~idiorust.experiments.RunRequest`
+  data (never native objects); each worker builds the native specs and runs its batch in one
+  Rust ``run_batch`` call (GIL released). Batches come back with
+  ``distributed.as_completed``, so every finished batch is committed while the others run and
+  an interrupted sweep resumes from the store. A worker that dies takes only the batch it was
+  running with it: the scheduler reschedules that batch on another worker (and ``retries``
+  re-runs a batch whose task raised); the store deduplicates by key, so a re-run batch never
+  stores a run twice.
+
+Both engines produce identical summaries for identical requests (runs are deterministic in
+their spec; the worker's spec keys are checked against the client's). Dask is an optional
+extra: ``pip install 'idiorust[dask]'``; without it the local engine works and asking for the
+dask engine raises a :class:`~idiorust.errors.ConfigError` saying so.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import uuid
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import TYPE_CHECKING, Any, Final, Protocol
+
+from idiorust.errors import ConfigError, IdiorustError
+
+if TYPE_CHECKING:
+    from idiorust.backend import Backend, Summary
+    from idiorust.experiments import RunRequest
+
+__all__ = [
+    "DASK_MISSING",
+    "ENGINES",
+    "BatchOutcome",
+    "DaskEngine",
+    "Engine",
+    "LocalEngine",
+    "dask_available",
+    "get_engine",
+    "run_batch_task",
+]
+
+#: The engine names the command line accepts.
+ENGINES: Final = ("local", "dask")
+#: The message of the error raised when the dask engine is asked for without dask.
+DASK_MISSING: Final = (
+    "the dask engine needs Dask distributed: install idiorust[dask] (pip install 'idiorust[dask]')"
+)
+#: Largest automatic batch (runs per task).
+MAX_AUTO_BATCH: Final = 16
+
+
+class Engine(Protocol):
+    """Runs requests through a backend and yields each ``(request, summary)`` as it
+    finishes, in any order. ``close`` releases whatever the engine started."""
+
+    name: str
+
+    def run(
+        self, backend: Backend, requests: Sequence[RunRequest], threads: int | None = None
+    ) -> Iterator[tuple[RunRequest, Summary]]: ...
+
+    def describe(self) -> str:
+        """One line for reports and logs."""
+        ...
+
+    def close(self) -> None: ...
+
+
+class LocalEngine:
+    """This machine's cores: the backend's own ``run_batch`` (``threads`` workers)."""
+
+    name = "local"
+
+    def run(
+        self, backend: Backend, requests: Sequence[RunRequest], threads: int | None = None
+    ) -> Iterator[tuple[RunRequest, Summary]]:
+        return backend.run_batch(requests, threads=threads)
+
+    def describe(self) -> str:
+        return "local"
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self) -> LocalEngine:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+
+def dask_available() -> bool:
+    """Whether ``distributed`` can be imported."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _distributed() -> Any:
+    """The ``distributed`` module (untyped, hence ``Any``)."""
+    import importlib
+
+    try:
+        return importlib.import_module("distributed")
+    except ImportError as exc:
+        raise ConfigError(DASK_MISSING) from exc
+
+
+# -- the worker side ----------------------------------------------------------------------------
+
+#: A backend as plain data: its name and its constructor options.
+BackendConfig = tuple[str, tuple[tuple[str, Any], ...]]
+
+_WORKER_BACKENDS: dict[BackendConfig, Backend] = {}
+
+
+def _backend_config(backend: Backend) -> BackendConfig:
+    from idiorust.backend import FakeBackend, NativeBackend
+
+    if isinstance(backend, NativeBackend):
+        return ("native", ())
+    if isinstance(backend, FakeBackend):
+        log = str(backend.exec_log) if backend.exec_log is not None else None
+        return ("fake", (("delay", backend.delay), ("exec_log", log)))
+    raise ConfigError(f"the dask engine cannot ship backend {backend.name!r} to its workers")
+
+
+def _worker_backend(config: BackendConfig) -> Backend:
+    backend = _WORKER_BACKENDS.get(config)
+    if backend is None:
+        from idiorust.backend import FakeBackend, NativeBackend
+
+        name, options = config
+        if name == "native":
+            backend = NativeBackend()
+        elif name == "fake":
+            backend = FakeBackend(**dict(options))
+        else:
+            raise ConfigError(f"unknown backend {name!r}")
+        _WORKER_BACKENDS[config] = backend
+    return backend
+
+
+@dataclass(frozen=True)
+class BatchOutcome:
+    """What a worker sends back for one batch: its process id, the spec keys it computed and
+    the summaries, both in the batch's order."""
+
+    pid: int
+    keys: tuple[str, ...]
+    summaries: tuple[Summary, ...]
+
+
+def run_batch_task(
+    config: BackendConfig,
+    requests: Sequence[RunRequest],
+    threads: int = 1,
+    die_once: str | None = None,
+) -> BatchOutcome:
+    """The task a Dask worker runs: one batch, in one native ``run_batch`` call.
+
+    ``die_once`` is a test hook (fault injection): the path of a marker file. If the marker
+    does not exist yet, the worker runs the first half of the batch, creates the marker and
+    kills its own process (``os._exit``), as a crashing node would; the retried attempt finds
+    the marker and runs normally.
+    """
+    backend = _worker_backend(config)
+    keys = tuple(backend.key(r) for r in requests)
+    if die_once is not None and not Path(die_once).exists():
+        backend.run_all(requests[: max(1, len(requests) // 2)], threads=threads)
+        Path(die_once).write_text(f"{os.getpid()}\n", encoding="utf-8")
+        os._exit(17)
+    summaries = tuple(backend.run_all(requests, threads=threads))
+    return BatchOutcome(pid=os.getpid(), keys=keys, summaries=summaries)
+
+
+# -- the client side ----------------------------------------------------------------------------
+
+
+class DaskEngine:
+    """Dask distributed: a ``LocalCluster`` (no ``scheduler``) or a running scheduler.
+
+    ``n_workers`` / ``threads_per_worker`` shape the local cluster (default: one single-thread
+    worker process per core). ``batch_size`` is the number of runs per task (default: about
+    16 batches per worker thread, at most 16 runs each); ``task_threads`` the Rust threads
+    of one batch (1: the worker's threads are the parallelism). ``retries`` re-runs a batch
+    whose task raised; a batch whose worker died is rescheduled by the scheduler (up to
+    ``distributed.scheduler.allowed-failures`` times). ``client`` uses an existing
+    ``distributed.Client`` (not closed by :meth:`close`).
+
+    ``die_once`` is a test hook: ``(marker_file, batch_index)`` makes the worker running that
+    batch die mid-batch on its first attempt (see :func:`run_batch_task`).
+
+    After a run, :attr:`batch_pids` holds the worker process id that finished each batch.
+    """
+
+    name = "dask"
+
+    def __init__(
+        self,
+        scheduler: str | None = None,
+        *,
+        n_workers: int | None = None,
+        threads_per_worker: int = 1,
+        batch_size: int | None = None,
+        task_threads: int = 1,
+        retries: int = 2,
+        client: Any = None,
+        die_once: tuple[str | Path, int] | None = None,
+    ) -> None:
+        if not dask_available():
+            raise ConfigError(DASK_MISSING)
+        for label, value, low in (
+            ("n_workers", n_workers, 1),
+            ("threads_per_worker", threads_per_worker, 1),
+            ("batch_size", batch_size, 1),
+            ("task_threads", task_threads, 1),
+            ("retries", retries, 0),
+        ):
+            if value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ConfigError(f"dask engine: {label} must be an int >= {low}, got {value!r}")
+        if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
+            raise ConfigError(f"dask engine: bad scheduler address {scheduler!r}")
+        self.scheduler = scheduler
+        self.n_workers = n_workers
+        self.threads_per_worker = threads_per_worker
+        self.batch_size = batch_size
+        self.task_threads = task_threads
+        self.retries = retries
+        self.die_once = (str(die_once[0]), int(die_once[1])) if die_once is not None else None
+        self._client: Any = client
+        self._own_client = client is None
+        self._cluster: Any = None
+        self.batch_pids: list[int] = []
+
+    # -- lifecycle ----------------------------------------------------------------------------
+
+    @property
+    def client(self) -> Any:
+        """The ``distributed.Client`` (the cluster is started on first use)."""
+        if self._client is None:
+            dist = _distributed()
+            if self.scheduler is None:
+                self._cluster = dist.LocalCluster(
+                    n_workers=self.n_workers or (os.cpu_count() or 1),
+                    threads_per_worker=self.threads_per_worker,
+                    processes=True,
+                    dashboard_address=":0",
+                )
+                self._client = dist.Client(self._cluster)
+            else:
+                try:
+                    self._client = dist.Client(self.scheduler, timeout="30s")
+                except (OSError, TimeoutError) as exc:
+                    raise IdiorustError(
+                        f"cannot reach the Dask scheduler at {self.scheduler}: {exc}"
+                    ) from exc
+        return self._client
+
+    def describe(self) -> str:
+        where = self.scheduler or "LocalCluster"
+        return f"dask ({where})"
+
+    def close(self) -> None:
+        if self._own_client and self._client is not None:
+            self._client.close()
+            self._client = None
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+    def __enter__(self) -> DaskEngine:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    # -- running ------------------------------------------------------------------------------
+
+    def _batch_size(self, n: int) -> int:
+        if self.batch_size is not None:
+            return self.batch_size
+        try:
+            slots = int(sum(self.client.nthreads().values()))
+        except Exception:  # a scheduler without workers yet (adaptive): small batches
+            slots = 0
+        slots = max(slots, 1)
+        return max(1, min(MAX_AUTO_BATCH, math.ceil(n / (16 * slots))))
+
+    def run(
+        self, backend: Backend, requests: Sequence[RunRequest], threads: int | None = None
+    ) -> Iterator[tuple[RunRequest, Summary]]:
+        if not requests:
+            return
+        as_completed = _distributed().as_completed
+        config = _backend_config(backend)
+        expected = [backend.key(r) for r in requests]  # invalid specs fail before any work
+        client = self.client
+        size = self._batch_size(len(requests))
+        token = uuid.uuid4().hex[:12]
+        futures: dict[Any, tuple[int, int]] = {}
+        for i, start in enumerate(range(0, len(requests), size)):
+            batch = list(requests[start : start + size])
+            die = self.die_once[0] if self.die_once is not None and self.die_once[1] == i else None
+            fut = client.submit(
+                run_batch_task,
+                config,
+                batch,
+                self.task_threads,
+                die,
+                key=f"idiorust-batch-{token}-{i}",
+                retries=self.retries,
+                pure=False,
+            )
+            futures[fut] = (start, len(batch))
+        try:
+            for fut in as_completed(list(futures)):
+                start, count = futures.pop(fut)
+                try:
+                    outcome: BatchOutcome = fut.result()
+                except IdiorustError:
+                    raise
+                except Exception as exc:  # KilledWorker, CancelledError, a worker's bug
+                    raise IdiorustError(
+                        f"a batch of {count} runs failed on the Dask cluster: "
+                        f"{type(exc).__name__}: {exc}"
+                    ) from exc
+                fut.release()
+                if list(outcome.keys) != expected[start : start + count]:
+                    raise IdiorustError(
+                        "a Dask worker computed different spec keys than the client (a "
+                        "different maze or paratope file, or another idiorust version, on "
+                        "the worker?)"
+                    )
+                self.batch_pids.append(outcome.pid)
+                for j, summary in enumerate(outcome.summaries):
+                    yield requests[start + j], summary
+        finally:
+            if futures:
+                client.cancel(list(futures))
+
+
+def get_engine(name: str = "local", scheduler: str | None = None, **options: Any) -> Engine:
+    """``"local"`` or ``"dask"`` (``scheduler``: a Dask scheduler address; none: a
+    LocalCluster). Raises :class:`ConfigError` for unknown names and for dask without
+    dask installed."""
+    if name == "local":
+        if scheduler is not None:
+            raise ConfigError("--scheduler applies to the dask engine only (use --engine dask)")
+        return LocalEngine()
+    if name == "dask":
+        return DaskEngine(scheduler, **options)
+    raise ConfigError(f"unknown engine {name!r} (known: {', '.join(ENGINES)})")

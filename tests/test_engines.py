@@ -1,0 +1,190 @@
+"""Execution engines: the local engine and the Dask engine on a LocalCluster of two worker
+processes (identical results, work spread over processes, a killed worker's batch retried,
+resume after an interruption, a clear error without dask)."""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from idiorust.backend import FakeBackend, NativeBackend, Summary
+from idiorust.engines import DASK_MISSING, DaskEngine, LocalEngine, get_engine
+from idiorust.errors import ConfigError
+from idiorust.experiments import (
+    Params,
+    Plan,
+    RunRequest,
+    World,
+    execute_requests,
+    run_plan,
+)
+from idiorust.store import ResultStore
+
+SHORT = Params(t_max=30.0)
+
+
+def small_plan(runs: int = 8, systems: tuple[str, ...] = ("ID", "R8")) -> Plan:
+    return Plan(
+        "engines",
+        (World("M1", "m1", systems, ("D1", "D2"), runs=runs),),
+        params=SHORT,
+    )
+
+
+def same(a: Summary, b: Summary) -> bool:
+    if set(a) != set(b):
+        return False
+    for k, v in a.items():
+        w = b[k]
+        if isinstance(v, float) and isinstance(w, float) and math.isnan(v) and math.isnan(w):
+            continue
+        if v != w:
+            return False
+    return True
+
+
+@pytest.fixture(scope="module")
+def client() -> Iterator[Any]:
+    distributed = pytest.importorskip("distributed")
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
+        ) as cluster,
+        distributed.Client(cluster) as c,
+    ):
+        yield c
+
+
+def test_get_engine() -> None:
+    assert isinstance(get_engine(), LocalEngine)
+    with pytest.raises(ConfigError, match="unknown engine"):
+        get_engine("spark")
+    with pytest.raises(ConfigError, match="dask engine only"):
+        get_engine("local", "tcp://somewhere:8786")
+
+
+def test_dask_missing_is_a_clear_config_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr("idiorust.engines.dask_available", lambda: False)
+    with pytest.raises(ConfigError, match=r"install idiorust\[dask\]"):
+        DaskEngine()
+    with pytest.raises(ConfigError) as info:
+        get_engine("dask")
+    assert str(info.value) == DASK_MISSING
+
+
+def test_bad_engine_options(client: Any) -> None:
+    with pytest.raises(ConfigError, match="batch_size"):
+        DaskEngine(client=client, batch_size=0)
+    with pytest.raises(ConfigError, match="n_workers"):
+        DaskEngine(n_workers=True)
+
+
+def test_dask_matches_local_on_the_simulator(client: Any, tmp_path: Path) -> None:
+    backend = NativeBackend()
+    plan = small_plan()
+    with ResultStore(tmp_path / "local.sqlite") as store:
+        local = run_plan(plan, backend, store, progress=False, threads=2)
+    engine = DaskEngine(client=client, batch_size=2)
+    with ResultStore(tmp_path / "dask.sqlite") as store:
+        remote = run_plan(plan, backend, store, progress=False, engine=engine)
+        stored = store.get_many(list(remote.frame["key"]))
+    assert local.executed == remote.executed == 16
+    assert list(local.frame["key"]) == list(remote.frame["key"])
+    assert local.frame.equals(remote.frame)
+    local_by_key = {r["key"]: r for r in local.frame.to_dict("records")}
+    for key, summary in stored.items():
+        assert same({k: local_by_key[key][k] for k in summary}, summary)
+    # the work ran in (at least) two worker processes, none of them this one
+    assert len(engine.batch_pids) == 8
+    assert len(set(engine.batch_pids)) >= 2
+    assert os.getpid() not in engine.batch_pids
+
+
+def fake_requests(n: int) -> list[RunRequest]:
+    plan = Plan("fake", (World("M1", "m1", ("ID",), ("D1",), runs=n),))
+    return plan.requests(plan.worlds[0])
+
+
+def test_killed_worker_costs_only_its_batch(client: Any, tmp_path: Path) -> None:
+    log = tmp_path / "exec.log"
+    marker = tmp_path / "died"
+    backend = FakeBackend(delay=0.02, exec_log=log)
+    requests = fake_requests(16)
+    keys = {backend.key(r) for r in requests}
+    seen: list[str] = []
+    engine = DaskEngine(client=client, batch_size=4, retries=1, die_once=(marker, 1))
+    with ResultStore(tmp_path / "store.sqlite") as store:
+        executed, reused = execute_requests(
+            requests,
+            backend,
+            store,
+            plan="kill",
+            engine=engine,
+            on_done=lambda r, k, s: seen.append(k),
+        )
+        assert store.keys() == keys and len(store) == 16
+    assert marker.exists()  # a worker really died mid-batch
+    assert (executed, reused) == (16, 0)
+    assert sorted(seen) == sorted(keys)  # every run reported once: nothing lost or doubled
+    lines = log.read_text().splitlines()
+    # the dead worker had finished half its batch (2 runs), which ran again on the retry
+    assert len(lines) == 16 + 2
+    assert len(engine.batch_pids) == 4
+
+
+def test_interrupted_sweep_resumes(client: Any, tmp_path: Path) -> None:
+    backend = FakeBackend(delay=0.01)
+    requests = fake_requests(24)
+    committed = 0
+
+    def stop_after_five(request: RunRequest, key: str, summary: Summary) -> None:
+        nonlocal committed
+        committed += 1
+        if committed == 5:
+            raise KeyboardInterrupt
+
+    path = tmp_path / "store.sqlite"
+    engine = DaskEngine(client=client, batch_size=1)
+    with ResultStore(path) as store, pytest.raises(KeyboardInterrupt):
+        execute_requests(requests, backend, store, plan="p", engine=engine, on_done=stop_after_five)
+    with ResultStore(path) as store:
+        assert len(store) == 5
+        executed, reused = execute_requests(
+            requests, backend, store, plan="p", engine=DaskEngine(client=client)
+        )
+        assert (executed, reused) == (19, 5)
+        assert len(store) == 24
+        # a third pass executes nothing
+        assert execute_requests(requests, backend, store, plan="p", engine=LocalEngine()) == (
+            0,
+            24,
+        )
+
+
+def test_bad_spec_rejected_before_any_work(client: Any, tmp_path: Path) -> None:
+    log = tmp_path / "exec.log"
+    backend = FakeBackend(exec_log=log)
+    good = fake_requests(3)
+    bad = RunRequest("M1", "m1", "XX", "D1", 0, 1)
+    engine = DaskEngine(client=client)
+    with ResultStore(tmp_path / "s.sqlite") as store, pytest.raises(ConfigError, match="XX"):
+        execute_requests([*good, bad], backend, store, plan="p", engine=engine)
+    assert not log.exists()
+    assert engine.batch_pids == []
+
+
+def test_engine_owns_and_closes_its_local_cluster(tmp_path: Path) -> None:
+    pytest.importorskip("distributed")
+    with DaskEngine(n_workers=1) as engine:
+        backend = FakeBackend()
+        with ResultStore(tmp_path / "s.sqlite") as store:
+            assert execute_requests(fake_requests(2), backend, store, plan="p", engine=engine)
+        cluster = engine._cluster
+        assert cluster is not None
+    assert engine._cluster is None and engine._client is None
+    assert cluster.status.name == "closed"
