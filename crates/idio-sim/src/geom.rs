@@ -24,10 +24,7 @@ impl RobotPose {
     #[inline]
     pub fn transform(&self, local: [f64; 2]) -> [f64; 2] {
         let (s, c) = self.theta.sin_cos();
-        [
-            self.x + c * local[0] - s * local[1],
-            self.y + s * local[0] + c * local[1],
-        ]
+        [self.x + c * local[0] - s * local[1], self.y + s * local[0] + c * local[1]]
     }
 
     /// A world point in the robot frame.

@@ -33,10 +33,7 @@ impl Grid {
     #[inline]
     pub fn centre(&self, i: usize) -> [f64; 2] {
         let (ix, iy) = (i % self.nx, i / self.nx);
-        [
-            self.min[0] + (ix as f64 + 0.5) * self.cell,
-            self.min[1] + (iy as f64 + 0.5) * self.cell,
-        ]
+        [self.min[0] + (ix as f64 + 0.5) * self.cell, self.min[1] + (iy as f64 + 0.5) * self.cell]
     }
 
     /// The cell holding `p`, if inside the grid.

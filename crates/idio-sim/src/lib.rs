@@ -1,1 +1,32 @@
-//! Placeholder: the simulator is being written.
+//! # idio-sim
+//!
+//! A Stage-faithful simulated Pioneer 3 on Rapier2d: the robot of Whitbrook et al. (laser,
+//! rear sonars, marker camera), Stage's collision semantics, maze worlds with doors that
+//! close behind the robot, and an episode runner that puts an `idio-core` controller in the
+//! loop and runs thousands of times faster than real time.
+
+pub mod batch;
+pub mod camera;
+pub mod episode;
+pub mod error;
+pub mod geom;
+pub mod grid;
+pub mod key;
+pub mod laser;
+pub mod maze;
+pub mod motion;
+mod noise;
+pub mod robot;
+pub mod scenario;
+pub mod sim;
+pub mod solvability;
+pub mod sonar;
+pub mod world;
+
+pub use batch::run_batch;
+pub use episode::{RunLog, RunOutput, RunSpec, RunSummary, run};
+pub use error::{MazeError, MazeErrorKind, SimError};
+pub use geom::RobotPose;
+pub use key::spec_key;
+pub use maze::Maze;
+pub use sim::{SimParams, Simulation, StepOutcome};

@@ -17,6 +17,15 @@ pub const BODY_OFFSET: f64 = -0.04;
 /// Radius of the smallest disc about the centre of rotation that holds the footprint.
 pub const CIRCUMSCRIBED_RADIUS: f64 = 0.308;
 
+/// Clearance every accepted pose keeps from the geometry, metres. Sweeps then always start
+/// clear of contact, so a robot that has stopped against a wall can always back away.
+pub const SKIN: f64 = 1e-3;
+
+/// The footprint grown by [`SKIN`] on every side.
+pub fn footprint_with_skin() -> Cuboid {
+    Cuboid::new(vec2(LENGTH / 2.0 + SKIN, WIDTH / 2.0 + SKIN))
+}
+
 /// The footprint as a parry shape, centred on its own frame.
 pub fn footprint_shape() -> Cuboid {
     Cuboid::new(vec2(LENGTH / 2.0, WIDTH / 2.0))

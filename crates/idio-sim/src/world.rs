@@ -12,20 +12,21 @@ use std::fmt;
 
 use rapier2d::math::{Pose, Real, Vector};
 use rapier2d::parry::bounding_volume::Aabb;
-use rapier2d::parry::partitioning::{Bvh, BvhBuildStrategy};
-use rapier2d::parry::query::details::ShapeCastOptions;
-use rapier2d::parry::query::{DefaultQueryDispatcher, NonlinearRigidMotion, QueryDispatcher, Ray};
+use rapier2d::parry::bounding_volume::BoundingVolume;
+use rapier2d::parry::partitioning::{Bvh, BvhBuildStrategy, BvhNode};
+use rapier2d::parry::query::{DefaultQueryDispatcher, QueryDispatcher, Ray};
 use rapier2d::parry::shape::{Cuboid, Shape};
 use rapier2d::prelude::{
-    Collider, ColliderBuilder, ColliderHandle, ColliderSet, QueryFilter, QueryFilterFlags,
-    QueryPipeline, RigidBodySet,
+    Collider, ColliderBuilder, ColliderHandle, ColliderSet, QueryFilter, QueryPipeline, RigidBodySet,
 };
 
-use crate::geom::{RobotPose, vec2};
+use crate::geom::{RobotPose, normalize_angle, vec2};
 use crate::maze::{Door, SolidShape};
 use crate::robot;
 
 static DISPATCHER: DefaultQueryDispatcher = DefaultQueryDispatcher;
+/// Advancement steps a sweep may take against one collider before it counts as touching.
+const MAX_ADVANCEMENT_STEPS: usize = 256;
 const DISPATCHER_REF: &DefaultQueryDispatcher = &DISPATCHER;
 
 /// A door's marker as the camera sees it: a square, sensor-only.
@@ -50,6 +51,8 @@ pub struct World {
     closed: Vec<bool>,
     markers: Vec<MarkerGeom>,
     footprint: Cuboid,
+    /// The footprint grown by [`robot::SKIN`] on every side.
+    footprint_skin: Cuboid,
 }
 
 impl fmt::Debug for World {
@@ -67,16 +70,15 @@ impl fmt::Debug for World {
 /// rejects before a world is built).
 pub(crate) fn collider_for(shape: &SolidShape) -> Option<Collider> {
     let c = match shape {
-        SolidShape::Rect { centre, half, heading } => {
-            ColliderBuilder::cuboid(half[0] as Real, half[1] as Real)
-                .position(Pose::new(vec2(centre[0], centre[1]), *heading as Real))
-        }
+        SolidShape::Rect { centre, half, heading } => ColliderBuilder::cuboid(half[0] as Real, half[1] as Real)
+            .position(Pose::new(vec2(centre[0], centre[1]), *heading as Real)),
         SolidShape::Polygon { points } => {
             let pts: Vec<Vector> = points.iter().map(|p| vec2(p[0], p[1])).collect();
             ColliderBuilder::convex_hull(&pts)?
         }
-        SolidShape::Disc { centre, radius } => ColliderBuilder::ball(*radius as Real)
-            .position(Pose::new(vec2(centre[0], centre[1]), 0.0)),
+        SolidShape::Disc { centre, radius } => {
+            ColliderBuilder::ball(*radius as Real).position(Pose::new(vec2(centre[0], centre[1]), 0.0))
+        }
     };
     Some(c.build())
 }
@@ -104,21 +106,13 @@ impl World {
         for d in doors {
             let half = d.marker_size / 2.0;
             let c = ColliderBuilder::cuboid(half as Real, half as Real)
-                .position(Pose::new(
-                    vec2(d.marker_centre[0], d.marker_centre[1]),
-                    d.heading as Real,
-                ))
+                .position(Pose::new(vec2(d.marker_centre[0], d.marker_centre[1]), d.heading as Real))
                 .sensor(true)
                 .build();
             let handle = colliders.insert(c);
-            markers.push(MarkerGeom {
-                handle,
-                centre: d.marker_centre,
-                half_size: half,
-                heading: d.heading,
-            });
+            markers.push(MarkerGeom { handle, centre: d.marker_centre, half_size: half, heading: d.heading });
         }
-        let bvh = Bvh::from_iter(BvhBuildStrategy::Binned, leaves.iter().copied());
+        let bvh = Bvh::from_iter(BvhBuildStrategy::Ploc, leaves.iter().copied());
         Some(World {
             colliders,
             bodies: RigidBodySet::new(),
@@ -128,10 +122,13 @@ impl World {
             closing,
             markers,
             footprint: robot::footprint_shape(),
+            footprint_skin: robot::footprint_with_skin(),
         })
     }
 
-    /// The pipeline over the solids in the world (markers are sensors and never in it).
+    /// The pipeline over the solids in the world. The markers (sensors) and the closing walls
+    /// of open doors are never in its tree, so it needs no filter (an empty filter is also
+    /// the cheapest per leaf).
     #[inline]
     pub fn query(&self) -> QueryPipeline<'_> {
         QueryPipeline {
@@ -139,7 +136,7 @@ impl World {
             bvh: &self.bvh,
             bodies: &self.bodies,
             colliders: &self.colliders,
-            filter: QueryFilter::from(QueryFilterFlags::EXCLUDE_SENSORS),
+            filter: QueryFilter::default(),
         }
     }
 
@@ -171,7 +168,7 @@ impl World {
         }
         self.closed[door] = true;
         self.leaves.push(self.closing[door]);
-        self.bvh = Bvh::from_iter(BvhBuildStrategy::Binned, self.leaves.iter().copied());
+        self.bvh = Bvh::from_iter(BvhBuildStrategy::Ploc, self.leaves.iter().copied());
     }
 
     /// The closing wall of a door as a collider.
@@ -181,10 +178,37 @@ impl World {
     }
 
     /// Distance along a ray to the first solid, within `max`.
+    ///
+    /// The pipeline's tree is walked best-first with parry's `find_best`, as its `cast_ray`
+    /// does, but the node test uses the ray's precomputed inverse direction (the slab test
+    /// parry uses in 3D): in 2D parry divides by the direction at every node, which was
+    /// most of the cost of a scan. Leaves are cast exactly on the colliders' shapes.
     #[inline]
     pub fn cast_ray(&self, q: &QueryPipeline<'_>, origin: [f64; 2], dir: [f64; 2], max: f64) -> Option<f64> {
         let ray = Ray::new(vec2(origin[0], origin[1]), vec2(dir[0], dir[1]));
-        q.cast_ray(&ray, max as Real, true).map(|(_, t)| t as f64)
+        let max = max as Real;
+        let inv = Vector::new(1.0 / ray.dir.x, 1.0 / ray.dir.y);
+        let o = ray.origin;
+        let hit = q.bvh.find_best(
+            max,
+            |node: &BvhNode, _best: Real| {
+                let (lo, hi) = (node.mins(), node.maxs());
+                let (t1x, t2x) = ((lo.x - o.x) * inv.x, (hi.x - o.x) * inv.x);
+                let (t1y, t2y) = ((lo.y - o.y) * inv.y, (hi.y - o.y) * inv.y);
+                // Plain comparisons compile to single min/max instructions; a NaN (a ray on
+                // a slab's plane) only makes the test conservative, the leaf test is exact.
+                let (nx, fx) = if t1x < t2x { (t1x, t2x) } else { (t2x, t1x) };
+                let (ny, fy) = if t1y < t2y { (t1y, t2y) } else { (t2y, t1y) };
+                let tmin = if nx > ny { nx } else { ny };
+                let tmax = if fx < fy { fx } else { fy };
+                if tmax >= tmin && tmax >= 0.0 { tmin } else { Real::MAX }
+            },
+            |leaf: u32, best: Real| {
+                let (co, _) = q.colliders.get_unknown_gen(leaf)?;
+                co.shape().cast_ray(co.position(), &ray, best, true)
+            },
+        );
+        hit.and_then(|(_, t)| (t < max).then_some(t as f64))
     }
 
     /// Whether the footprint at `pose` overlaps any solid.
@@ -193,46 +217,76 @@ impl World {
         q.intersect_shape(robot::footprint_pose(pose), &self.footprint).next().is_some()
     }
 
+    /// Whether the footprint at `pose` keeps at least [`robot::SKIN`] from every solid: the
+    /// invariant of every pose the robot is allowed to take.
+    pub fn footprint_clear(&self, pose: &RobotPose) -> bool {
+        let q = self.query();
+        q.intersect_shape(robot::footprint_pose(pose), &self.footprint_skin).next().is_none()
+    }
+
     /// Distance from `p` to the nearest solid, if one is within `max`.
     pub fn distance_to_solids(&self, p: [f64; 2], max: f64) -> Option<f64> {
         let q = self.query();
         let point = vec2(p[0], p[1]);
-        q.project_point(point, max as Real, true).map(|(_, proj)| {
-            if proj.is_inside { 0.0 } else { (proj.point - point).length() as f64 }
-        })
+        q.project_point(point, max as Real, true)
+            .map(|(_, proj)| if proj.is_inside { 0.0 } else { (proj.point - point).length() as f64 })
     }
 
-    /// Whether moving the footprint from `from` to `to` (a straight path of the centre of
-    /// rotation while turning at a constant rate) touches any solid.
+    /// Whether moving the footprint from `from` to `to` (the centre of rotation along the
+    /// chord while the heading turns at a constant rate) comes within half the skin of any
+    /// solid.
+    ///
+    /// Conservative advancement: no point of the footprint moves faster than
+    /// |displacement| + circumscribed radius x |turn| per unit of the motion's time, so the
+    /// footprint can advance by its current distance over that bound without touching
+    /// anything. This never misses a contact, turning or not (parry's nonlinear shape cast
+    /// reports contacts at 1-2 mm separation, which would jam a robot at a wall).
     pub fn sweep_hits(&self, from: &RobotPose, to: &RobotPose) -> bool {
-        let q = self.query();
+        let dtheta = normalize_angle(to.theta - from.theta);
+        let (dx, dy) = (to.x - from.x, to.y - from.y);
+        let bound = dx.hypot(dy) + robot::CIRCUMSCRIBED_RADIUS * dtheta.abs();
+        if bound == 0.0 {
+            return false;
+        }
+        let hit = 0.5 * robot::SKIN;
         let start = robot::footprint_pose(from);
-        let dtheta = crate::geom::normalize_angle(to.theta - from.theta);
-        let motion = NonlinearRigidMotion::new(
-            start,
-            // The footprint turns about the centre of rotation, which sits at +0.04 m in the
-            // footprint's own frame.
-            vec2(-robot::BODY_OFFSET, 0.0),
-            vec2(to.x - from.x, to.y - from.y),
-            dtheta as Real,
-        );
-        q.cast_shape_nonlinear(&motion, &self.footprint as &dyn Shape, 0.0, 1.0, true).is_some()
+        let end = robot::footprint_pose(to);
+        let sweep = self
+            .footprint
+            .compute_aabb(&start)
+            .merged(&self.footprint.compute_aabb(&end))
+            .loosened((robot::CIRCUMSCRIBED_RADIUS * dtheta.abs()) as Real + robot::SKIN as Real);
+        let q = self.query();
+        for (_, collider) in q.intersect_aabb_conservative(sweep) {
+            let mut t = 0.0f64;
+            for _ in 0..MAX_ADVANCEMENT_STEPS {
+                let p = RobotPose::new(from.x + t * dx, from.y + t * dy, from.theta + t * dtheta);
+                let d = DISPATCHER_REF
+                    .distance(
+                        &robot::footprint_pose(&p).inv_mul(collider.position()),
+                        &self.footprint,
+                        collider.shape(),
+                    )
+                    .map_or(0.0, |r| r.distance as f64);
+                if d < hit {
+                    return true;
+                }
+                t += d / bound;
+                if t >= 1.0 {
+                    break;
+                }
+            }
+            if t < 1.0 {
+                // Grazing for longer than the step budget: stop, as if touching.
+                return true;
+            }
+        }
+        false
     }
 
     /// Whether the footprint at `pose` overlaps a given collider.
     pub fn footprint_overlaps_collider(&self, pose: &RobotPose, collider: &Collider) -> bool {
         let pos12 = robot::footprint_pose(pose).inv_mul(collider.position());
-        DISPATCHER_REF
-            .intersection_test(&pos12, &self.footprint, collider.shape())
-            .map_or(true, |hit| hit.intersecting)
-    }
-
-    /// Linear shape cast of the footprint (kept for benchmarks against the nonlinear one).
-    pub fn linear_sweep_hits(&self, from: &RobotPose, to: &RobotPose) -> bool {
-        let q = self.query();
-        let opts = ShapeCastOptions::with_max_time_of_impact(1.0);
-        q.cast_shape(&robot::footprint_pose(from), vec2(to.x - from.x, to.y - from.y), &self.footprint, opts)
-            .is_some()
-            || self.footprint_overlaps(to)
+        DISPATCHER_REF.intersection_test(&pos12, &self.footprint, collider.shape()).map_or(true, |hit| hit.intersecting)
     }
 }

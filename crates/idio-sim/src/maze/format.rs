@@ -37,7 +37,7 @@
 //! closing = { from = [5.0, 1.95], to = [5.0, 3.05], thickness = 0.1 }  # optional
 //! ```
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
 
 /// The value of the `format` key of every maze file.
 pub const FORMAT_NAME: &str = "idiorust-maze";
@@ -71,7 +71,9 @@ pub struct MazeFile {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoundsSpec {
+    #[serde(deserialize_with = "point")]
     pub min: [f64; 2],
+    #[serde(deserialize_with = "point")]
     pub max: [f64; 2],
 }
 
@@ -87,7 +89,9 @@ pub struct StartSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WallSpec {
+    #[serde(deserialize_with = "point")]
     pub from: [f64; 2],
+    #[serde(deserialize_with = "point")]
     pub to: [f64; 2],
     pub thickness: f64,
 }
@@ -95,8 +99,10 @@ pub struct WallSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoxSpec {
+    #[serde(deserialize_with = "point")]
     pub centre: [f64; 2],
     /// Length along the heading, width across it.
+    #[serde(deserialize_with = "point")]
     pub size: [f64; 2],
     /// Radians; 0 when omitted.
     #[serde(default)]
@@ -106,12 +112,14 @@ pub struct BoxSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PolygonSpec {
+    #[serde(deserialize_with = "points")]
     pub points: Vec<[f64; 2]>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DiscSpec {
+    #[serde(deserialize_with = "point")]
     pub centre: [f64; 2],
     pub radius: f64,
 }
@@ -120,6 +128,7 @@ pub struct DiscSpec {
 #[serde(deny_unknown_fields)]
 pub struct DoorSpec {
     /// The two jambs of the doorway.
+    #[serde(deserialize_with = "segment")]
     pub opening: [[f64; 2]; 2],
     pub marker: MarkerSpec,
     /// The wall that closes the doorway once the robot is through; by default the opening
@@ -131,6 +140,7 @@ pub struct DoorSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MarkerSpec {
+    #[serde(deserialize_with = "point")]
     pub centre: [f64; 2],
     /// Side of the cyan square, metres.
     pub size: f64,
@@ -138,3 +148,26 @@ pub struct MarkerSpec {
 
 /// Thickness of a door's default closing wall, metres.
 pub const DEFAULT_CLOSING_THICKNESS: f64 = 0.1;
+
+/// A point must have exactly two coordinates (serde's arrays would ignore a third).
+fn to_point<E: serde::de::Error>(v: &[f64]) -> Result<[f64; 2], E> {
+    match v {
+        [x, y] => Ok([*x, *y]),
+        _ => Err(E::invalid_length(v.len(), &"a point [x, y] of two numbers")),
+    }
+}
+
+fn point<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+    to_point(&Vec::<f64>::deserialize(d)?)
+}
+
+fn points<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[f64; 2]>, D::Error> {
+    Vec::<Vec<f64>>::deserialize(d)?.iter().map(|p| to_point(p)).collect()
+}
+
+fn segment<'de, D: Deserializer<'de>>(d: D) -> Result<[[f64; 2]; 2], D::Error> {
+    match Vec::<Vec<f64>>::deserialize(d)?.as_slice() {
+        [a, b] => Ok([to_point(a)?, to_point(b)?]),
+        other => Err(serde::de::Error::invalid_length(other.len(), &"two jambs [[x, y], [x, y]]")),
+    }
+}

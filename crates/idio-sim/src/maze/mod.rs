@@ -36,10 +36,19 @@ pub const BOUNDARY_GRID: f64 = 0.05;
 #[derive(Debug, Clone, PartialEq)]
 pub enum SolidShape {
     /// A rectangle: centre, half extents along and across `heading` (radians).
-    Rect { centre: [f64; 2], half: [f64; 2], heading: f64 },
+    Rect {
+        centre: [f64; 2],
+        half: [f64; 2],
+        heading: f64,
+    },
     /// A convex polygon.
-    Polygon { points: Vec<[f64; 2]> },
-    Disc { centre: [f64; 2], radius: f64 },
+    Polygon {
+        points: Vec<[f64; 2]>,
+    },
+    Disc {
+        centre: [f64; 2],
+        radius: f64,
+    },
 }
 
 impl SolidShape {
@@ -130,9 +139,8 @@ impl Maze {
     pub fn load(path: impl AsRef<Path>) -> Result<Maze, MazeError> {
         let path = path.as_ref();
         let name = path.display().to_string();
-        let io_err = |e: std::io::Error| {
-            MazeError::new(MazeErrorKind::Io, &name, None, None, format!("cannot read: {e}"))
-        };
+        let io_err =
+            |e: std::io::Error| MazeError::new(MazeErrorKind::Io, &name, None, None, format!("cannot read: {e}"));
         let file = File::open(path).map_err(io_err)?;
         let meta = file.metadata().map_err(io_err)?;
         if meta.is_dir() {
@@ -382,8 +390,12 @@ impl Validator<'_> {
         self.point(&path.key("to"), w.to)?;
         self.positive(&path.key("thickness"), w.thickness)?;
         let len = (w.to[0] - w.from[0]).hypot(w.to[1] - w.from[1]);
-        if !(len > 0.0) {
-            return Err(self.err(MazeErrorKind::NonPositive, &path.key("to"), "a wall must have a positive length (`from` equals `to`)".into()));
+        if len <= 0.0 {
+            return Err(self.err(
+                MazeErrorKind::NonPositive,
+                &path.key("to"),
+                "a wall must have a positive length (`from` equals `to`)".into(),
+            ));
         }
         Ok(SolidShape::from_wall(w))
     }
@@ -395,7 +407,11 @@ impl Validator<'_> {
         let min = self.point(&bp.key("min"), spec.bounds.min)?;
         let max = self.point(&bp.key("max"), spec.bounds.max)?;
         if !(max[0] > min[0] && max[1] > min[1]) {
-            return Err(self.err(MazeErrorKind::NonPositive, &bp.key("max"), format!("bounds must have a positive size: max {max:?} is not above min {min:?}")));
+            return Err(self.err(
+                MazeErrorKind::NonPositive,
+                &bp.key("max"),
+                format!("bounds must have a positive size: max {max:?} is not above min {min:?}"),
+            ));
         }
         // Start.
         let sp = root.key("start");
@@ -434,7 +450,11 @@ impl Validator<'_> {
                     format!("a polygon needs at least 3 points forming a strictly convex shape with positive area (found {} points)", poly.points.len()),
                 ));
             }
-            solids.push(Solid { shape: SolidShape::Polygon { points: poly.points.clone() }, kind: SolidKind::Polygon, index: i });
+            solids.push(Solid {
+                shape: SolidShape::Polygon { points: poly.points.clone() },
+                kind: SolidKind::Polygon,
+                index: i,
+            });
         }
         for (i, d) in spec.discs.iter().enumerate() {
             let p = root.key("discs").index(i);
@@ -449,8 +469,12 @@ impl Validator<'_> {
             let a = self.point(&p.key("opening").index(0), d.opening[0])?;
             let b = self.point(&p.key("opening").index(1), d.opening[1])?;
             let width = (b[0] - a[0]).hypot(b[1] - a[1]);
-            if !(width > 0.0) {
-                return Err(self.err(MazeErrorKind::NonPositive, &p.key("opening"), "a door's two jambs must differ".into()));
+            if width <= 0.0 {
+                return Err(self.err(
+                    MazeErrorKind::NonPositive,
+                    &p.key("opening"),
+                    "a door's two jambs must differ".into(),
+                ));
             }
             let marker_centre = self.point(&p.key("marker").key("centre"), d.marker.centre)?;
             let marker_size = self.positive(&p.key("marker").key("size"), d.marker.size)?;
@@ -469,7 +493,10 @@ impl Validator<'_> {
                 return Err(self.err(
                     MazeErrorKind::DoorOrder,
                     &p.key("opening"),
-                    format!("cannot tell the door's sides apart: the {} lies on the line of its opening", if i == 0 { "start pose" } else { "previous door" }),
+                    format!(
+                        "cannot tell the door's sides apart: the {} lies on the line of its opening",
+                        if i == 0 { "start pose" } else { "previous door" }
+                    ),
                 ));
             }
             doors.push(Door {
@@ -489,13 +516,20 @@ impl Validator<'_> {
 
         // The start pose: inside the bounds and clear of every solid.
         if !(start.x > min[0] && start.x < max[0] && start.y > min[1] && start.y < max[1]) {
-            return Err(self.err(MazeErrorKind::StartOutside, &sp, format!("the start ({}, {}) is outside the bounds", start.x, start.y)));
+            return Err(self.err(
+                MazeErrorKind::StartOutside,
+                &sp,
+                format!("the start ({}, {}) is outside the bounds", start.x, start.y),
+            ));
         }
-        if world.footprint_overlaps(&start) {
+        if !world.footprint_clear(&start) {
             return Err(self.err(
                 MazeErrorKind::StartOverlaps,
                 &sp,
-                format!("the robot's footprint at the start ({}, {}, heading {}) overlaps the geometry", start.x, start.y, start.theta),
+                format!(
+                    "the robot's footprint at the start ({}, {}, heading {}) overlaps the geometry",
+                    start.x, start.y, start.theta
+                ),
             ));
         }
 
@@ -522,7 +556,10 @@ impl Validator<'_> {
                     return Err(self.err(
                         MazeErrorKind::DoorNotInGap,
                         &p.key("opening"),
-                        format!("the opening is blocked by geometry at ({:.3}, {:.3}): a door must lie in a gap", q[0], q[1]),
+                        format!(
+                            "the opening is blocked by geometry at ({:.3}, {:.3}): a door must lie in a gap",
+                            q[0], q[1]
+                        ),
                     ));
                 }
             }

@@ -84,9 +84,7 @@ impl<'a> SpanIndex<'a> {
         let mut table: Option<&DeTable<'a>> = Some(root.get_ref());
         for seg in &path.0 {
             let next: Option<&Spanned<DeValue<'a>>> = match (seg, table, value) {
-                (Seg::Key(k), Some(t), _) => {
-                    t.iter().find(|(key, _)| key.get_ref().as_ref() == *k).map(|(_, v)| v)
-                }
+                (Seg::Key(k), Some(t), _) => t.iter().find(|(key, _)| key.get_ref().as_ref() == *k).map(|(_, v)| v),
                 (Seg::Index(i), _, Some(DeValue::Array(a))) => a.get(*i),
                 _ => None,
             };
@@ -111,38 +109,52 @@ impl<'a> SpanIndex<'a> {
     }
 }
 
-fn descend_table(t: &DeTable<'_>, at: usize, out: &mut String) {
+/// Searches every entry, not only those whose span holds the offset: the span toml gives
+/// an array of tables does not cover its tables' bodies.
+fn descend_table(t: &DeTable<'_>, at: usize, out: &mut String) -> bool {
     for (k, v) in t.iter() {
         let ks = k.span();
-        let vs = v.span();
         let in_key = ks.start <= at && at < ks.end.max(ks.start + 1);
+        let mut sub = String::new();
+        let found_below = !in_key && descend_value(v.get_ref(), at, &mut sub);
+        let vs = v.span();
         let in_value = vs.start <= at && at < vs.end;
-        if in_key || in_value {
-            if !out.is_empty() {
+        if in_key || found_below || (in_value && !matches!(v.get_ref(), DeValue::Table(_) | DeValue::Array(_))) {
+            if !out.is_empty() && !sub.starts_with('[') {
                 out.push('.');
             }
             out.push_str(k.get_ref());
-            if in_value && !in_key {
-                descend_value(v.get_ref(), at, out);
+            if !sub.is_empty() {
+                if !sub.starts_with('[') {
+                    out.push('.');
+                }
+                out.push_str(&sub);
             }
-            return;
+            return true;
         }
     }
+    false
 }
 
-fn descend_value(v: &DeValue<'_>, at: usize, out: &mut String) {
+fn descend_value(v: &DeValue<'_>, at: usize, out: &mut String) -> bool {
     match v {
         DeValue::Table(t) => descend_table(t, at, out),
         DeValue::Array(a) => {
             for (i, item) in a.iter().enumerate() {
+                let mut sub = String::new();
                 let s = item.span();
-                if s.start <= at && at < s.end {
+                let inside = s.start <= at && at < s.end;
+                if descend_value(item.get_ref(), at, &mut sub) || inside {
                     out.push_str(&format!("[{i}]"));
-                    descend_value(item.get_ref(), at, out);
-                    return;
+                    if !sub.is_empty() {
+                        out.push('.');
+                        out.push_str(&sub);
+                    }
+                    return true;
                 }
             }
+            false
         }
-        _ => {}
+        _ => false,
     }
 }

@@ -1,0 +1,306 @@
+//! The episode runner: an `idio-core` controller driving the simulated robot through a maze.
+//!
+//! Each iteration reads the sensors, lets the controller score the previous action (RL)
+//! and pick the next, then drives that action for one control interval in fixed physics
+//! sub-steps. A run ends when the last door is passed or at the timeout. A run is a pure
+//! function of its [`RunSpec`]: the seed drives the start-pose jitter, the sensor noise
+//! and the controller's choices, each from its own stream.
+
+use std::sync::Arc;
+
+use idio_core::{
+    Controller, ControllerConfig, IterationRecord, NetworkParams, Paratope, RlOutcome, RlParams, Selection, System,
+};
+use serde::{Serialize, Serializer};
+
+use crate::error::SimError;
+use crate::maze::Maze;
+use crate::sim::{SimParams, Simulation};
+
+/// Everything one run is a function of.
+#[derive(Debug, Clone)]
+pub struct RunSpec {
+    /// The maze, shared between runs.
+    pub maze: Arc<Maze>,
+    pub system: System,
+    /// The initial paratope.
+    pub paratope: Paratope,
+    pub seed: u64,
+    pub network: NetworkParams,
+    pub rl: RlParams,
+    /// Replaces Table 4's selection rule of an R system (parameter sweeps).
+    pub selection: Option<Selection>,
+    pub sim: SimParams,
+    /// Keep the per-iteration log.
+    pub log: bool,
+}
+
+impl RunSpec {
+    /// A run with every default of the paper.
+    pub fn new(maze: Arc<Maze>, system: System, paratope: Paratope, seed: u64) -> RunSpec {
+        RunSpec {
+            maze,
+            system,
+            paratope,
+            seed,
+            network: NetworkParams::PAPER,
+            rl: RlParams::default(),
+            selection: None,
+            sim: SimParams::default(),
+            log: false,
+        }
+    }
+}
+
+/// A run's summary. Rates are shares in [0, 1]; a rate without any sample is NaN (null in
+/// JSON). "Stall" means antigen 5 or 6 presents at the iteration ("stalled now"); "recent"
+/// means stalled now or at the previous iteration (R7-R9's condition); "free" is every
+/// iteration not stalled now.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RunSummary {
+    pub completed: bool,
+    /// Seconds to complete the course; `t_max` when incomplete.
+    #[serde(rename = "T")]
+    pub t: f64,
+    /// Stall episodes: maximal runs of consecutive iterations with antigen 5 or 6.
+    pub sigma: u32,
+    pub stalled_iterations: u32,
+    pub longest_stall: u32,
+    pub iterations: u32,
+    /// Share of iterations whose executed antibody differs from alpha (for I_D the
+    /// idiotypic difference rate).
+    #[serde(serialize_with = "nan_as_null")]
+    pub mu_rate: f64,
+    #[serde(serialize_with = "nan_as_null")]
+    pub mu_rate_stall: f64,
+    #[serde(serialize_with = "nan_as_null")]
+    pub mu_rate_stall_recent: f64,
+    #[serde(serialize_with = "nan_as_null")]
+    pub mu_rate_free: f64,
+    /// stalled_iterations / iterations.
+    #[serde(serialize_with = "nan_as_null")]
+    pub stall_share: f64,
+    /// RL success rate of the executed antibody when it was alpha.
+    #[serde(serialize_with = "nan_as_null")]
+    pub rl_success_alpha: f64,
+    /// RL success rate of the executed antibody when it was not alpha.
+    #[serde(serialize_with = "nan_as_null")]
+    pub rl_success_alt: f64,
+    #[serde(serialize_with = "nan_as_null")]
+    pub rl_success_alt_stall: f64,
+    #[serde(serialize_with = "nan_as_null")]
+    pub rl_success_alt_free: f64,
+    #[serde(serialize_with = "nan_as_null")]
+    pub rl_success_alpha_stall: f64,
+    #[serde(serialize_with = "nan_as_null")]
+    pub rl_success_alpha_free: f64,
+    /// Path length of the centre of rotation, metres.
+    pub distance: f64,
+    pub doors_passed: u32,
+    pub doors_total: u32,
+    /// Share of iterations at which the camera saw a marker.
+    #[serde(serialize_with = "nan_as_null")]
+    pub marker_visible_share: f64,
+}
+
+fn nan_as_null<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+    if v.is_finite() { s.serialize_f64(*v) } else { s.serialize_none() }
+}
+
+/// The per-iteration log, one entry per control iteration, as struct-of-arrays.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct RunLog {
+    /// Simulated time at which the iteration read its sensors, seconds.
+    pub time: Vec<f64>,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub theta: Vec<f64>,
+    /// Presenting antigens, bit k = antigen k.
+    pub presenting: Vec<u8>,
+    pub dominant: Vec<u8>,
+    pub alpha: Vec<u8>,
+    pub executed: Vec<u8>,
+    /// The RL score applied at this iteration to the previous action (NaN at the first).
+    pub tau: Vec<f64>,
+    /// I_D's 16 concentrations after the iteration, row-major (empty for other systems).
+    pub concentrations: Vec<f64>,
+}
+
+impl RunLog {
+    fn with_capacity(n: usize, id: bool) -> RunLog {
+        RunLog {
+            time: Vec::with_capacity(n),
+            x: Vec::with_capacity(n),
+            y: Vec::with_capacity(n),
+            theta: Vec::with_capacity(n),
+            presenting: Vec::with_capacity(n),
+            dominant: Vec::with_capacity(n),
+            alpha: Vec::with_capacity(n),
+            executed: Vec::with_capacity(n),
+            tau: Vec::with_capacity(n),
+            concentrations: Vec::with_capacity(if id { 16 * n } else { 0 }),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.time.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.time.is_empty()
+    }
+}
+
+/// What a run returns.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunOutput {
+    pub summary: RunSummary,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub log: Option<RunLog>,
+}
+
+/// Running counts behind a [`RunSummary`].
+#[derive(Debug, Clone, Copy, Default)]
+struct Tally {
+    iterations: u32,
+    stalled: u32,
+    sigma: u32,
+    current_stall: u32,
+    longest_stall: u32,
+    differs: u32,
+    differs_stall: u32,
+    differs_recent: u32,
+    recent: u32,
+    marker_seen: u32,
+    /// [was_alpha][in_stall] -> (successes, judged).
+    rl: [[(u32, u32); 2]; 2],
+}
+
+impl Tally {
+    fn iteration(&mut self, rec: &IterationRecord, marker_seen: bool) {
+        self.iterations += 1;
+        let stalled = rec.presenting.stalled();
+        if stalled {
+            self.stalled += 1;
+            if self.current_stall == 0 {
+                self.sigma += 1;
+            }
+            self.current_stall += 1;
+            self.longest_stall = self.longest_stall.max(self.current_stall);
+        } else {
+            self.current_stall = 0;
+        }
+        if rec.differs {
+            self.differs += 1;
+            if stalled {
+                self.differs_stall += 1;
+            }
+            if rec.stall_condition {
+                self.differs_recent += 1;
+            }
+        }
+        if rec.stall_condition {
+            self.recent += 1;
+        }
+        if marker_seen {
+            self.marker_seen += 1;
+        }
+        if let Some(o) = rec.rl {
+            self.judged(&o);
+        }
+    }
+
+    fn judged(&mut self, o: &RlOutcome) {
+        let cell = &mut self.rl[o.was_alpha as usize][o.in_stall as usize];
+        cell.0 += o.success as u32;
+        cell.1 += 1;
+    }
+
+    fn summary(&self, completed: bool, t: f64, distance: f64, doors_passed: u32, doors_total: u32) -> RunSummary {
+        let rate = |a: u32, b: u32| if b == 0 { f64::NAN } else { a as f64 / b as f64 };
+        let sum = |cells: &[(u32, u32)]| cells.iter().fold((0, 0), |acc, c| (acc.0 + c.0, acc.1 + c.1));
+        let [alt, alpha] = self.rl;
+        let (alt_all, alpha_all) = (sum(&alt), sum(&alpha));
+        let free = self.iterations - self.stalled;
+        RunSummary {
+            completed,
+            t,
+            sigma: self.sigma,
+            stalled_iterations: self.stalled,
+            longest_stall: self.longest_stall,
+            iterations: self.iterations,
+            mu_rate: rate(self.differs, self.iterations),
+            mu_rate_stall: rate(self.differs_stall, self.stalled),
+            mu_rate_stall_recent: rate(self.differs_recent, self.recent),
+            mu_rate_free: rate(self.differs - self.differs_stall, free),
+            stall_share: rate(self.stalled, self.iterations),
+            rl_success_alpha: rate(alpha_all.0, alpha_all.1),
+            rl_success_alt: rate(alt_all.0, alt_all.1),
+            rl_success_alt_stall: rate(alt[1].0, alt[1].1),
+            rl_success_alt_free: rate(alt[0].0, alt[0].1),
+            rl_success_alpha_stall: rate(alpha[1].0, alpha[1].1),
+            rl_success_alpha_free: rate(alpha[0].0, alpha[0].1),
+            distance,
+            doors_passed,
+            doors_total,
+            marker_visible_share: rate(self.marker_seen, self.iterations),
+        }
+    }
+}
+
+/// The number of control iterations that fit in `t_max`.
+fn max_iterations(params: &SimParams) -> u64 {
+    let n = params.t_max / params.interval;
+    let r = n.round();
+    if (n - r).abs() < 1e-9 { r as u64 } else { n.ceil() as u64 }
+}
+
+/// Runs one episode.
+pub fn run(spec: &RunSpec) -> Result<RunOutput, SimError> {
+    let mut sim = Simulation::new(Arc::clone(&spec.maze), spec.sim, spec.seed)?;
+    let mut config = ControllerConfig::new(spec.system, spec.paratope.clone());
+    config.network = spec.network;
+    config.rl = spec.rl;
+    config.selection = spec.selection;
+    config.interval = spec.sim.interval;
+    config.stall_epsilon = spec.sim.stall_epsilon;
+    let mut controller = Controller::new(config, spec.seed)?;
+
+    let limit = max_iterations(&spec.sim);
+    let mut log = spec.log.then(|| RunLog::with_capacity(limit.min(1 << 20) as usize, spec.system == System::Id));
+    let mut tally = Tally::default();
+    for _ in 0..limit {
+        let pose = sim.pose();
+        let time = sim.time();
+        let summary = sim.sense()?;
+        let marker_seen = !summary.markers.is_empty();
+        let (command, rec) = controller.step(summary)?;
+        tally.iteration(&rec, marker_seen);
+        if let Some(log) = log.as_mut() {
+            log.time.push(time);
+            log.x.push(pose.x);
+            log.y.push(pose.y);
+            log.theta.push(pose.theta);
+            log.presenting.push(rec.presenting.bits());
+            log.dominant.push(rec.dominant);
+            log.alpha.push(rec.alpha);
+            log.executed.push(rec.executed);
+            log.tau.push(rec.rl.map_or(f64::NAN, |o| o.tau));
+            if let Some(c) = rec.concentrations {
+                log.concentrations.extend_from_slice(&c);
+            }
+        }
+        if sim.step(command)?.completed {
+            break;
+        }
+    }
+    // The last action is scored too: it has no next iteration to do it.
+    let summary = sim.sense()?;
+    if let Some(o) = controller.finish(summary)? {
+        tally.judged(&o);
+    }
+    let completed = sim.completed();
+    let t = sim.completed_at().unwrap_or(spec.sim.t_max);
+    let summary = tally.summary(completed, t, sim.path_length(), sim.doors_passed(), sim.doors_total());
+    Ok(RunOutput { summary, log })
+}

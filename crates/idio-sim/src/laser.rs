@@ -1,0 +1,86 @@
+//! The SICK laser of Stage's `sick.inc`: 361 samples over 180 degrees, 0-8 m, mounted
+//! 0.13 m ahead of the centre of rotation. Sample 0 looks to the robot's right (-90 deg),
+//! sample 360 to its left; a ray that hits nothing reads exactly the maximum range.
+
+use rand_chacha::ChaCha8Rng;
+use rapier2d::prelude::QueryPipeline;
+
+use crate::geom::RobotPose;
+use crate::noise;
+use crate::world::World;
+
+/// Laser geometry; the defaults are Stage's SICK LMS200 on the Pioneer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LaserConfig {
+    /// Mount position ahead of the centre of rotation, metres.
+    pub mount_x: f64,
+    pub samples: usize,
+    /// Field of view, radians, centred on the heading.
+    pub fov: f64,
+    /// Maximum range, metres (the reading when nothing is hit).
+    pub range: f64,
+}
+
+impl Default for LaserConfig {
+    fn default() -> Self {
+        LaserConfig { mount_x: 0.13, samples: 361, fov: std::f64::consts::PI, range: 8.0 }
+    }
+}
+
+/// A laser with its bearing table and its last scan.
+#[derive(Debug, Clone)]
+pub struct Laser {
+    config: LaserConfig,
+    bearings: Vec<f64>,
+    /// (cos, sin) of each bearing: a scan rotates these instead of calling sin/cos per ray.
+    dirs: Vec<[f64; 2]>,
+    ranges: Vec<f64>,
+}
+
+impl Laser {
+    pub fn new(config: LaserConfig) -> Laser {
+        let n = config.samples.max(1);
+        let step = if n > 1 { config.fov / (n - 1) as f64 } else { 0.0 };
+        let bearings: Vec<f64> =
+            (0..n).map(|i| if n > 1 { -config.fov / 2.0 + i as f64 * step } else { 0.0 }).collect();
+        let dirs = bearings.iter().map(|b| [b.cos(), b.sin()]).collect();
+        Laser { config, ranges: vec![config.range; n], bearings, dirs }
+    }
+
+    pub fn config(&self) -> &LaserConfig {
+        &self.config
+    }
+
+    /// Bearings of the samples in the robot frame, radians, ascending (right to left).
+    pub fn bearings(&self) -> &[f64] {
+        &self.bearings
+    }
+
+    /// The last scan, one range per bearing.
+    pub fn ranges(&self) -> &[f64] {
+        &self.ranges
+    }
+
+    /// Casts every ray afresh from `pose`; `noise` adds Gaussian range noise to hits.
+    pub fn scan(
+        &mut self,
+        world: &World,
+        q: &QueryPipeline<'_>,
+        pose: &RobotPose,
+        mut noise: Option<(&mut ChaCha8Rng, f64)>,
+    ) {
+        let origin = pose.transform([self.config.mount_x, 0.0]);
+        let (s, c) = pose.theta.sin_cos();
+        let max = self.config.range;
+        for (r, d) in self.ranges.iter_mut().zip(&self.dirs) {
+            let dir = [c * d[0] - s * d[1], s * d[0] + c * d[1]];
+            *r = match world.cast_ray(q, origin, dir, max) {
+                Some(t) => match noise.as_mut() {
+                    Some((rng, sigma)) => noise::perturb(t, max, *sigma, rng),
+                    None => t,
+                },
+                None => max,
+            };
+        }
+    }
+}

@@ -1,0 +1,44 @@
+//! The `bench-open20` scenario of issue 3, for timing beside other simulators: the robot
+//! starts at (2, 2, 0.5) and drives a scripted 1 m circle (v = 0.5 m/s, w = 0.5 rad/s),
+//! stopping only if blocked; every 0.1 s step moves it and casts every ray of a 181-beam,
+//! 180 degree, 8 m laser afresh.
+
+use std::sync::Arc;
+
+use idio_core::MotorCommand;
+
+use crate::error::SimError;
+use crate::laser::LaserConfig;
+use crate::maze::Maze;
+use crate::sim::{SimParams, Simulation};
+
+/// The scenario's step, seconds (Stage's `interval_sim 100`).
+pub const STEP: f64 = 0.1;
+/// The scripted command.
+pub const COMMAND: MotorCommand = MotorCommand { linear: 0.5, angular: 0.5 };
+
+/// Simulation parameters of the scenario: one motion sub-step per 0.1 s step (as Stage
+/// moves once per update), a 181-beam laser, no noise.
+pub fn params() -> SimParams {
+    SimParams {
+        interval: STEP,
+        substep: STEP,
+        laser: LaserConfig { samples: 181, ..LaserConfig::default() },
+        ..SimParams::exact()
+    }
+}
+
+/// A simulation set up for the scenario.
+pub fn open20(maze: Arc<Maze>) -> Result<Simulation, SimError> {
+    let mut sim = Simulation::new(maze, params(), 0)?;
+    sim.reset(0, Some(crate::RobotPose::new(2.0, 2.0, 0.5)))?;
+    Ok(sim)
+}
+
+/// One step: move for 0.1 s, then cast the laser. Returns the sum of the ranges (so the work
+/// cannot be optimised away).
+#[inline]
+pub fn step(sim: &mut Simulation) -> Result<f64, SimError> {
+    sim.step(COMMAND)?;
+    Ok(sim.scan_laser().iter().sum())
+}

@@ -1,0 +1,454 @@
+//! The step-wise simulation: one robot in one maze, driven one control interval at a time.
+//!
+//! [`Simulation`] is what the episode runner and the Python bindings drive: reset it with a
+//! seed (and optionally a pose), read the sensors without moving, then step one interval
+//! with a motor command or an antibody.
+
+use std::sync::Arc;
+
+use idio_core::rng::{Stream, StreamRng, stream_rng, uniform01};
+use idio_core::{LaserSummary, MotorCommand, SensorSummary};
+
+use crate::camera::{Camera, CameraConfig};
+use crate::error::SimError;
+use crate::geom::{RobotPose, normalize_angle, projection_parameter};
+use crate::laser::{Laser, LaserConfig};
+use crate::maze::Maze;
+use crate::motion::{arc_step, clear_for, substeps};
+use crate::robot;
+use crate::sonar::RearSonars;
+use crate::world::World;
+
+/// A door closes only once every footprint corner is this far beyond its closing wall.
+pub const DOOR_CLEARANCE: f64 = 0.01;
+/// Start-pose draws that overlap the geometry are redrawn up to this many times before the
+/// maze's exact start is used.
+const JITTER_ATTEMPTS: usize = 64;
+
+/// Simulation parameters (defaults from `decisions.md`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimParams {
+    /// Control interval, seconds.
+    pub interval: f64,
+    /// Longest physics sub-step, seconds; each interval is cut into equal sub-steps.
+    pub substep: f64,
+    /// Timeout, seconds: an incomplete run ends here with T = t_max.
+    pub t_max: f64,
+    /// Laser range noise, Gaussian sigma, metres (0 turns it off).
+    pub laser_noise: f64,
+    /// Sonar range noise, Gaussian sigma, metres (0 turns it off).
+    pub sonar_noise: f64,
+    /// Start-pose jitter, uniform +- metres in x and in y.
+    pub pose_jitter_xy: f64,
+    /// Start-heading jitter, uniform +- radians.
+    pub pose_jitter_theta: f64,
+    /// Displacement below this over an interval is "distance travelled = 0", metres.
+    pub stall_epsilon: f64,
+    pub laser: LaserConfig,
+    pub camera: CameraConfig,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        SimParams {
+            interval: 0.5,
+            substep: 1.0 / 60.0,
+            t_max: 1200.0,
+            laser_noise: 0.01,
+            sonar_noise: 0.01,
+            pose_jitter_xy: 0.05,
+            pose_jitter_theta: 3f64.to_radians(),
+            stall_epsilon: 0.01,
+            laser: LaserConfig::default(),
+            camera: CameraConfig::default(),
+        }
+    }
+}
+
+impl SimParams {
+    /// No noise and no jitter: a run is then a function of the maze and the command stream.
+    pub fn exact() -> Self {
+        SimParams { laser_noise: 0.0, sonar_noise: 0.0, pose_jitter_xy: 0.0, pose_jitter_theta: 0.0, ..Self::default() }
+    }
+
+    pub fn validate(&self) -> Result<(), SimError> {
+        let positive = [("interval", self.interval), ("substep", self.substep), ("t_max", self.t_max)];
+        for (name, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SimError::InvalidParam { name, value, reason: "must be positive and finite" });
+            }
+        }
+        let non_negative = [
+            ("laser_noise", self.laser_noise),
+            ("sonar_noise", self.sonar_noise),
+            ("pose_jitter_xy", self.pose_jitter_xy),
+            ("pose_jitter_theta", self.pose_jitter_theta),
+            ("stall_epsilon", self.stall_epsilon),
+            ("laser.mount_x", self.laser.mount_x),
+            ("camera.mount_x", self.camera.mount_x),
+        ];
+        for (name, value) in non_negative {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(SimError::InvalidParam { name, value, reason: "must be finite and not negative" });
+            }
+        }
+        if self.t_max / self.interval > 1e8 {
+            return Err(SimError::InvalidParam { name: "t_max", value: self.t_max, reason: "more than 1e8 intervals" });
+        }
+        if self.interval / self.substep > 1e6 {
+            return Err(SimError::InvalidParam {
+                name: "substep",
+                value: self.substep,
+                reason: "more than 1e6 sub-steps an interval",
+            });
+        }
+        for (name, value) in [("laser.fov", self.laser.fov), ("camera.fov", self.camera.fov)] {
+            if !(value.is_finite() && value > 0.0 && value <= std::f64::consts::TAU) {
+                return Err(SimError::InvalidParam { name, value, reason: "must be in (0, 2 pi]" });
+            }
+        }
+        for (name, value) in [("laser.range", self.laser.range), ("camera.range", self.camera.range)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SimError::InvalidParam { name, value, reason: "must be positive and finite" });
+            }
+        }
+        for (name, value) in [("laser.samples", self.laser.samples), ("camera.columns", self.camera.columns)] {
+            if value == 0 || value > 100_000 {
+                return Err(SimError::InvalidParam { name, value: value as f64, reason: "must be in 1..=100000" });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What one interval did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepOutcome {
+    /// A sub-step was rejected: the robot stood for the rest of the interval.
+    pub blocked: bool,
+    /// |displacement| of the centre of rotation over the interval, metres.
+    pub distance: f64,
+    /// The displacement projected on the heading at the interval's start, metres.
+    pub forward: f64,
+    /// Path length of the centre of rotation, metres.
+    pub path: f64,
+    /// Doors closed behind the robot during the interval.
+    pub doors_closed: u32,
+    /// The last door was passed in this interval.
+    pub completed: bool,
+    /// Simulated seconds spent (the interval, or less when the course was completed).
+    pub duration: f64,
+}
+
+/// One robot in one maze.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    maze: Arc<Maze>,
+    params: SimParams,
+    world: World,
+    laser: Laser,
+    sonars: RearSonars,
+    camera: Camera,
+    noise: StreamRng,
+    pose: RobotPose,
+    time: f64,
+    doors_passed: u32,
+    /// The centre of rotation has crossed the next door's opening (and not crossed back).
+    entered: bool,
+    completed_at: Option<f64>,
+    path_length: f64,
+    last: StepOutcome,
+    summary: SensorSummary,
+    substeps: usize,
+    dt: f64,
+}
+
+impl Simulation {
+    /// A simulation reset with `seed` to the maze's (jittered) start.
+    pub fn new(maze: Arc<Maze>, params: SimParams, seed: u64) -> Result<Simulation, SimError> {
+        params.validate()?;
+        let (n, dt) = substeps(params.interval, params.substep);
+        let mut sim = Simulation {
+            world: maze.world().clone(),
+            maze,
+            laser: Laser::new(params.laser),
+            sonars: RearSonars::default(),
+            camera: Camera::new(params.camera),
+            noise: stream_rng(seed, Stream::SensorNoise),
+            pose: RobotPose::default(),
+            time: 0.0,
+            doors_passed: 0,
+            entered: false,
+            completed_at: None,
+            path_length: 0.0,
+            last: StepOutcome::default(),
+            summary: SensorSummary {
+                laser: LaserSummary { z_min: 0.0, z_min_bearing: 0.0, z_av: 0.0, z_max: 0.0, z_max_bearing: 0.0 },
+                e_av: 0.0,
+                distance_travelled: 0.0,
+                forward_displacement: 0.0,
+                markers: Vec::with_capacity(8),
+                doors_passed: 0,
+            },
+            substeps: n,
+            dt,
+            params,
+        };
+        sim.reset(seed, None)?;
+        Ok(sim)
+    }
+
+    /// Back to time 0 with every door open: at `pose` if given (no jitter), else at the
+    /// maze's start jittered from `seed`'s start-pose stream. Sensor noise restarts from
+    /// `seed`'s own stream.
+    pub fn reset(&mut self, seed: u64, pose: Option<RobotPose>) -> Result<(), SimError> {
+        self.world = self.maze.world().clone();
+        self.noise = stream_rng(seed, Stream::SensorNoise);
+        self.pose = match pose {
+            Some(p) => {
+                if !p.is_finite() || !self.world.footprint_clear(&p) {
+                    return Err(SimError::PoseBlocked { x: p.x, y: p.y, theta: p.theta });
+                }
+                RobotPose { theta: normalize_angle(p.theta), ..p }
+            }
+            None => self.jittered_start(seed),
+        };
+        self.time = 0.0;
+        self.doors_passed = 0;
+        self.entered = false;
+        self.completed_at = None;
+        self.path_length = 0.0;
+        self.last = StepOutcome::default();
+        Ok(())
+    }
+
+    /// Moves the robot to `pose` without touching the clock, the doors or the noise stream
+    /// (a teleport: the next summary reports no displacement).
+    pub fn place(&mut self, pose: RobotPose) -> Result<(), SimError> {
+        if !pose.is_finite() || !self.world.footprint_clear(&pose) {
+            return Err(SimError::PoseBlocked { x: pose.x, y: pose.y, theta: pose.theta });
+        }
+        self.pose = RobotPose { theta: normalize_angle(pose.theta), ..pose };
+        self.entered = false;
+        self.last = StepOutcome::default();
+        Ok(())
+    }
+
+    fn jittered_start(&self, seed: u64) -> RobotPose {
+        let s = self.maze.start;
+        let (jxy, jth) = (self.params.pose_jitter_xy, self.params.pose_jitter_theta);
+        if jxy == 0.0 && jth == 0.0 {
+            return s;
+        }
+        let mut rng = stream_rng(seed, Stream::StartPose);
+        for _ in 0..JITTER_ATTEMPTS {
+            let dx = (2.0 * uniform01(&mut rng) - 1.0) * jxy;
+            let dy = (2.0 * uniform01(&mut rng) - 1.0) * jxy;
+            let dth = (2.0 * uniform01(&mut rng) - 1.0) * jth;
+            let p = RobotPose::new(s.x + dx, s.y + dy, normalize_angle(s.theta + dth));
+            if self.world.footprint_clear(&p) {
+                return p;
+            }
+        }
+        s
+    }
+
+    pub fn maze(&self) -> &Arc<Maze> {
+        &self.maze
+    }
+
+    pub fn params(&self) -> &SimParams {
+        &self.params
+    }
+
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    pub fn pose(&self) -> RobotPose {
+        self.pose
+    }
+
+    /// Simulated seconds since the reset.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    pub fn doors_passed(&self) -> u32 {
+        self.doors_passed
+    }
+
+    pub fn doors_total(&self) -> u32 {
+        self.maze.doors.len() as u32
+    }
+
+    /// Whether door `k` has been closed behind the robot.
+    pub fn door_closed(&self, k: usize) -> bool {
+        self.world.door_closed(k)
+    }
+
+    /// The time the last door was passed, once it has been.
+    pub fn completed_at(&self) -> Option<f64> {
+        self.completed_at
+    }
+
+    pub fn completed(&self) -> bool {
+        self.completed_at.is_some()
+    }
+
+    /// Path length of the centre of rotation since the reset, metres.
+    pub fn path_length(&self) -> f64 {
+        self.path_length
+    }
+
+    /// What the last interval did.
+    pub fn last_step(&self) -> &StepOutcome {
+        &self.last
+    }
+
+    /// Sub-steps per interval and their length, seconds.
+    pub fn substeps(&self) -> (usize, f64) {
+        (self.substeps, self.dt)
+    }
+
+    /// Reads every sensor at the current pose without moving (drawing fresh noise) and
+    /// returns the controller's summary.
+    pub fn sense(&mut self) -> Result<&SensorSummary, SimError> {
+        let q = self.world.query();
+        let pose = self.pose;
+        let ln = self.params.laser_noise;
+        self.laser.scan(&self.world, &q, &pose, (ln > 0.0).then_some((&mut self.noise, ln)));
+        let sn = self.params.sonar_noise;
+        self.sonars.scan(&self.world, &q, &pose, (sn > 0.0).then_some((&mut self.noise, sn)));
+        let world = &self.world;
+        self.camera.observe(world, &q, &pose, |k| !world.door_closed(k), &mut self.summary.markers);
+        self.summary.laser = LaserSummary::from_scan(self.laser.ranges(), self.laser.bearings())?;
+        self.summary.e_av = self.sonars.mean();
+        self.summary.distance_travelled = self.last.distance;
+        self.summary.forward_displacement = self.last.forward;
+        self.summary.doors_passed = self.doors_passed;
+        Ok(&self.summary)
+    }
+
+    /// Casts the laser alone (no noise drawn for the sonars, no camera): the ranges at the
+    /// current pose. For benchmarks and laser-only users.
+    pub fn scan_laser(&mut self) -> &[f64] {
+        let q = self.world.query();
+        let ln = self.params.laser_noise;
+        self.laser.scan(&self.world, &q, &self.pose, (ln > 0.0).then_some((&mut self.noise, ln)));
+        self.laser.ranges()
+    }
+
+    /// The summary of the last [`Simulation::sense`].
+    pub fn summary(&self) -> &SensorSummary {
+        &self.summary
+    }
+
+    /// The last laser scan (robot frame; see [`Laser::bearings`]).
+    pub fn laser(&self) -> &Laser {
+        &self.laser
+    }
+
+    pub fn sonars(&self) -> &RearSonars {
+        &self.sonars
+    }
+
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// Executes antibody `index`'s action (computed from the last sensed summary) for one
+    /// interval.
+    pub fn step_antibody(&mut self, index: usize) -> Result<StepOutcome, SimError> {
+        if index >= idio_core::N {
+            return Err(SimError::InvalidAntibody(index));
+        }
+        let cmd = idio_core::antibody::action(index, &self.summary, self.params.interval);
+        self.step(cmd)
+    }
+
+    /// Drives `cmd` for one control interval (less if the course completes in it).
+    pub fn step(&mut self, cmd: MotorCommand) -> Result<StepOutcome, SimError> {
+        for (name, value) in [("linear", cmd.linear), ("angular", cmd.angular)] {
+            if !value.is_finite() {
+                return Err(SimError::InvalidParam { name, value, reason: "a motor command must be finite" });
+            }
+        }
+        let start = self.pose;
+        let mut out = StepOutcome::default();
+        if self.completed_at.is_some() {
+            self.last = out;
+            return Ok(out);
+        }
+        let (v, w) = (cmd.linear, cmd.angular);
+        let moving = v != 0.0 || w != 0.0;
+        let mut clear = moving && clear_for(&self.world, &self.pose, v, self.params.interval);
+        let mut steps_done = self.substeps;
+        if moving {
+            for s in 0..self.substeps {
+                let next = arc_step(&self.pose, v, w, self.dt);
+                if !clear && (!self.world.footprint_clear(&next) || self.world.sweep_hits(&self.pose, &next)) {
+                    out.blocked = true;
+                    break;
+                }
+                let prev = self.pose;
+                self.pose = next;
+                out.path += (next.x - prev.x).hypot(next.y - prev.y);
+                if self.track_doors(&prev) {
+                    out.doors_closed += 1;
+                    if self.doors_passed as usize == self.maze.doors.len() {
+                        out.completed = true;
+                        steps_done = s + 1;
+                        break;
+                    }
+                    let remaining = (self.substeps - s - 1) as f64 * self.dt;
+                    clear = clear_for(&self.world, &self.pose, v, remaining);
+                }
+            }
+        }
+        out.duration = if out.completed { steps_done as f64 * self.dt } else { self.params.interval };
+        self.time += out.duration;
+        if out.completed {
+            self.completed_at = Some(self.time);
+        }
+        let (dx, dy) = (self.pose.x - start.x, self.pose.y - start.y);
+        out.distance = dx.hypot(dy);
+        out.forward = dx * start.theta.cos() + dy * start.theta.sin();
+        self.path_length += out.path;
+        self.last = out;
+        Ok(out)
+    }
+
+    /// Door bookkeeping after a sub-step from `prev` to the current pose: notes the centre
+    /// crossing the next doorway and closes the door once the footprint is clear of it.
+    fn track_doors(&mut self, prev: &RobotPose) -> bool {
+        let k = self.doors_passed as usize;
+        let Some(door) = self.maze.doors.get(k) else { return false };
+        let (a, b) = ([prev.x, prev.y], [self.pose.x, self.pose.y]);
+        let (da, db) = (door.far_distance(a), door.far_distance(b));
+        if (da <= 0.0) != (db <= 0.0) {
+            let t = da / (da - db);
+            let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+            let s = projection_parameter(door.opening[0], door.opening[1], p);
+            if (-0.01..=1.01).contains(&s) {
+                self.entered = db > 0.0;
+            }
+        }
+        if !self.entered {
+            return false;
+        }
+        let beyond = door.closing_half_thickness + DOOR_CLEARANCE;
+        if robot::footprint_corners(&self.pose).iter().any(|c| door.far_distance(*c) <= beyond) {
+            return false;
+        }
+        let overlaps =
+            self.world.closing_collider(k).is_none_or(|c| self.world.footprint_overlaps_collider(&self.pose, c));
+        if overlaps {
+            return false;
+        }
+        self.world.close_door(k);
+        self.doors_passed += 1;
+        self.entered = false;
+        true
+    }
+}
