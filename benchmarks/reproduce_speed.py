@@ -68,6 +68,10 @@ def main() -> None:
         start = time.perf_counter()
         results = idiorust.run_batch(specs, threads=args.threads)
         native = time.perf_counter() - start
+        # Warm up the runner's imports (pandas, pyarrow) on a tiny plan: the overhead that
+        # matters is per batch, not the one-time import.
+        with ResultStore(root / "warm.sqlite") as store:
+            run_plan(plan.with_runs(2), backend, store, threads=args.threads, progress=False)
         start = time.perf_counter()
         with ResultStore(root / "runner.sqlite") as store:
             run_plan(plan, backend, store, threads=args.threads, progress=False)

@@ -12,20 +12,6 @@ use crate::convert;
 use crate::core::Settings;
 use crate::errors::{Error, guard};
 
-/// The mazes shipped with idiorust, by name.
-const BUILTIN_MAZES: [&str; 4] = ["m1", "m2", "bench-open20", "bench-open240"];
-
-fn builtin_path(name: &str) -> Option<std::path::PathBuf> {
-    let key = name.strip_suffix(".toml").unwrap_or(name);
-    if !BUILTIN_MAZES.contains(&key) {
-        return None;
-    }
-    let dir = std::env::var_os("IDIORUST_MAZES")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../mazes"));
-    Some(dir.join(format!("{key}.toml")))
-}
-
 /// A validated maze world.
 #[pyclass(module = "idiorust._core", frozen)]
 #[derive(Debug, Clone)]
@@ -40,8 +26,11 @@ impl Maze {
     fn load(py: Python<'_>, name_or_path: std::path::PathBuf) -> PyResult<Maze> {
         guard(|| {
             let name = name_or_path.to_string_lossy().into_owned();
-            let path = builtin_path(&name).unwrap_or(name_or_path);
-            let maze = py.detach(|| SimMaze::load(&path)).map_err(Error::from)?;
+            let maze = match idio_sim::builtin::builtin(&name) {
+                Some(maze) => maze,
+                None => py.detach(|| SimMaze::load(&name_or_path)),
+            }
+            .map_err(Error::from)?;
             Ok(Maze { inner: Arc::new(maze) })
         })
     }
@@ -144,7 +133,7 @@ fn rect_as_segment(centre: [f64; 2], half: [f64; 2], heading: f64) -> [f64; 5] {
 /// The built-in maze names.
 #[pyfunction]
 pub fn builtin_mazes() -> Vec<&'static str> {
-    BUILTIN_MAZES.to_vec()
+    idio_sim::builtin::builtin_names().collect()
 }
 
 #[allow(clippy::too_many_arguments)]

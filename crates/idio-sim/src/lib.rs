@@ -6,6 +6,7 @@
 //! loop and runs thousands of times faster than real time.
 
 pub mod batch;
+pub mod builtin;
 pub mod camera;
 pub mod episode;
 pub mod error;

@@ -1,0 +1,45 @@
+//! The mazes shipped with idiorust, compiled in so they are there wherever the library is
+//! (a wheel, a binary), by name.
+
+use crate::error::MazeError;
+use crate::maze::Maze;
+
+/// (name, TOML text) of every built-in maze.
+pub const BUILTIN_MAZES: [(&str, &str); 4] = [
+    ("m1", include_str!("../../../mazes/m1.toml")),
+    ("m2", include_str!("../../../mazes/m2.toml")),
+    ("bench-open20", include_str!("../../../mazes/bench-open20.toml")),
+    ("bench-open240", include_str!("../../../mazes/bench-open240.toml")),
+];
+
+/// The built-in names.
+pub fn builtin_names() -> impl Iterator<Item = &'static str> {
+    BUILTIN_MAZES.iter().map(|(name, _)| *name)
+}
+
+/// A built-in maze by name (`m1`, `m2`, `bench-open20`, `bench-open240`), if there is one.
+pub fn builtin(name: &str) -> Option<Result<Maze, MazeError>> {
+    BUILTIN_MAZES.iter().find(|(n, _)| *n == name).map(|(n, text)| Maze::from_toml_str(text, &format!("{n}.toml")))
+}
+
+/// A built-in maze by name, or else a maze file at that path.
+pub fn load(name_or_path: &str) -> Result<Maze, MazeError> {
+    builtin(name_or_path).unwrap_or_else(|| Maze::load(name_or_path))
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn every_builtin_is_the_file_in_mazes() {
+        for (name, text) in BUILTIN_MAZES {
+            let path = format!("{}/../../mazes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+            assert_eq!(std::fs::read_to_string(&path).unwrap(), text, "{name}");
+            assert!(builtin(name).unwrap().is_ok(), "{name}");
+        }
+        assert!(builtin("m3").is_none());
+        assert!(load("m3").is_err());
+    }
+}
