@@ -33,9 +33,9 @@ import uuid
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from types import TracebackType
 from typing import TYPE_CHECKING, Any, Final, Protocol
 
+from idiorust._closing import Closing
 from idiorust.errors import ConfigError, IdiorustError
 
 if TYPE_CHECKING:
@@ -81,7 +81,7 @@ class Engine(Protocol):
     def close(self) -> None: ...
 
 
-class LocalEngine:
+class LocalEngine(Closing):
     """This machine's cores: the backend's own ``run_batch`` (``threads`` workers)."""
 
     name = "local"
@@ -96,17 +96,6 @@ class LocalEngine:
 
     def close(self) -> None:
         pass
-
-    def __enter__(self) -> LocalEngine:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
 
 def dask_available() -> bool:
@@ -199,7 +188,7 @@ def run_batch_task(
 # -- the client side ----------------------------------------------------------------------------
 
 
-class DaskEngine:
+class DaskEngine(Closing):
     """Dask distributed: a ``LocalCluster`` (no ``scheduler``) or a running scheduler.
 
     ``n_workers`` / ``threads_per_worker`` shape the local cluster (default: one single-thread
@@ -292,17 +281,6 @@ class DaskEngine:
         if self._cluster is not None:
             self._cluster.close()
             self._cluster = None
-
-    def __enter__(self) -> DaskEngine:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     # -- running ------------------------------------------------------------------------------
 

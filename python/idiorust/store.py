@@ -27,6 +27,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING, Any, Final
 
+from idiorust._closing import Closing
 from idiorust.backend import SUMMARY_FIELDS, Summary, normalise_summary
 
 if TYPE_CHECKING:
@@ -83,7 +84,7 @@ def _decode(text: str) -> Summary:
     return normalise_summary(json.loads(text))
 
 
-class ResultStore:
+class ResultStore(Closing):
     """The results store at ``path`` (created if missing). Use as a context manager."""
 
     def __init__(self, path: str | Path, *, durable: bool = False) -> None:
@@ -130,17 +131,6 @@ class ResultStore:
 
     def close(self) -> None:
         self._db.close()
-
-    def __enter__(self) -> ResultStore:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     # -- writing ----------------------------------------------------------------------------
 

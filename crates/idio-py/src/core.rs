@@ -23,15 +23,20 @@ pub struct Settings {
 }
 
 impl Settings {
+    /// The controller configuration; the paratope defaults to D1.
     pub fn config(
         &self,
         system: &str,
-        paratope: &Bound<'_, PyAny>,
+        paratope: Option<&Bound<'_, PyAny>>,
         interval: f64,
         stall_epsilon: f64,
     ) -> PyResult<ControllerConfig> {
         let system: System = system.parse().map_err(Error::from)?;
-        let mut cfg = ControllerConfig::new(system, convert::paratope(paratope)?);
+        let paratope = match paratope {
+            Some(p) => convert::paratope(p)?,
+            None => idio_core::Paratope::builtin("D1").map_err(Error::from)?,
+        };
+        let mut cfg = ControllerConfig::new(system, paratope);
         cfg.network = NetworkParams { b: self.b, k1: self.k1, k2: self.k2 };
         cfg.rl = RlParams {
             scheme: match self.rl_magnitude {
@@ -75,7 +80,6 @@ impl Controller {
         rl_magnitude = None, interval = 0.5, stall_epsilon = 0.01, mu_stall = None, mu_free = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        py: Python<'_>,
         system: &str,
         paratope: Option<&Bound<'_, PyAny>>,
         seed: u64,
@@ -90,9 +94,8 @@ impl Controller {
         mu_free: Option<f64>,
     ) -> PyResult<Self> {
         guard(|| {
-            let default = "D1".into_pyobject(py)?.into_any();
             let settings = Settings { b, k1, k2, eta, rl_magnitude, mu_stall, mu_free };
-            let cfg = settings.config(system, paratope.unwrap_or(&default), interval, stall_epsilon)?;
+            let cfg = settings.config(system, paratope, interval, stall_epsilon)?;
             Ok(Controller { inner: idio_core::Controller::new(cfg, seed).map_err(Error::from)? })
         })
     }

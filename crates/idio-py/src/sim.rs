@@ -179,7 +179,6 @@ impl RunSpec {
         stall_epsilon = 0.01, log = false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        py: Python<'_>,
         maze: &Maze,
         system: &str,
         paratope: Option<&Bound<'_, PyAny>>,
@@ -202,8 +201,6 @@ impl RunSpec {
         log: bool,
     ) -> PyResult<Self> {
         guard(|| {
-            let default = "D1".into_pyobject(py)?.into_any();
-            let paratope = paratope.unwrap_or(&default);
             let settings = Settings { b, k1, k2, eta, rl_magnitude, mu_stall, mu_free };
             let cfg = settings.config(system, paratope, interval, stall_epsilon)?;
             let sim = sim_params(
