@@ -47,7 +47,7 @@ def test_reproduce_reduced_protocol(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert pngs and all(p.stat().st_size > 0 for p in pngs)
     # Rerunning reuses every stored run.
     code, out, _ = run_cli(args, capsys)
-    assert code == 0 and "(0 executed, 28 reused)" in out
+    assert code == 0 and f"(0 executed, {len(runs)} reused)" in out
 
 
 def test_run_with_plot_and_log(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
