@@ -30,6 +30,7 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, Final
 
+from idiorust import _core
 from idiorust.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -130,6 +131,10 @@ _OPTIONAL_PARAMS: Final = frozenset(
 )
 
 
+# The defaults live once, in the Rust crates (the paper's values and the project's).
+_NATIVE: Final[dict[str, float]] = _core.defaults()
+
+
 @dataclass(frozen=True)
 class Params:
     """Controller and simulator parameters of a run: the keyword arguments of the native
@@ -139,21 +144,21 @@ class Params:
     Table 4: R8 is 50 / 13). Optional
     parameters left at ``None`` take the native default."""
 
-    b: float = 80.0
-    k1: float = 0.65
-    k2: float = 0.05
-    eta: float = 0.1
+    b: float = _NATIVE["b"]
+    k1: float = _NATIVE["k1"]
+    k2: float = _NATIVE["k2"]
+    eta: float = _NATIVE["eta"]
     rl_magnitude: float | None = None
     mu_stall: float | None = None
     mu_free: float | None = None
-    interval: float = 0.5
+    interval: float = _NATIVE["interval"]
     substep: float | None = None
-    t_max: float = 1200.0
-    laser_noise: float = 0.01
-    sonar_noise: float = 0.01
-    pose_jitter_xy: float = 0.05
+    t_max: float = _NATIVE["t_max"]
+    laser_noise: float = _NATIVE["laser_noise"]
+    sonar_noise: float = _NATIVE["sonar_noise"]
+    pose_jitter_xy: float = _NATIVE["pose_jitter_xy"]
     pose_jitter_theta: float | None = None
-    stall_epsilon: float = 0.01
+    stall_epsilon: float = _NATIVE["stall_epsilon"]
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -1,7 +1,8 @@
 //! Bindings of idio-core: the controllers on their own and the pure network iteration.
 
+use idio_core::controller::{DEFAULT_INTERVAL, DEFAULT_STALL_EPSILON};
 use idio_core::network::{self, NetworkParams};
-use idio_core::rl::{RlParams, RlScheme};
+use idio_core::rl::{DEFAULT_ETA, RlParams, RlScheme};
 use idio_core::{ControllerConfig, N, Selection, System};
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -76,8 +77,9 @@ pub struct Controller {
 #[pymethods]
 impl Controller {
     #[new]
-    #[pyo3(signature = (system, paratope = None, seed = 0, *, b = 80.0, k1 = 0.65, k2 = 0.05, eta = 0.1,
-        rl_magnitude = None, interval = 0.5, stall_epsilon = 0.01, mu_stall = None, mu_free = None))]
+    #[pyo3(signature = (system, paratope = None, seed = 0, *, b = NetworkParams::PAPER.b, k1 = NetworkParams::PAPER.k1,
+        k2 = NetworkParams::PAPER.k2, eta = DEFAULT_ETA, rl_magnitude = None, interval = DEFAULT_INTERVAL,
+        stall_epsilon = DEFAULT_STALL_EPSILON, mu_stall = None, mu_free = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         system: &str,
@@ -133,7 +135,8 @@ impl Controller {
 
 /// One iteration of the idiotypic network (Eqs. 6-13) on explicit inputs.
 #[pyfunction]
-#[pyo3(signature = (paratope, concentrations, presenting, *, b = 80.0, k1 = 0.65, k2 = 0.05))]
+#[pyo3(signature = (paratope, concentrations, presenting, *, b = NetworkParams::PAPER.b, k1 = NetworkParams::PAPER.k1,
+    k2 = NetworkParams::PAPER.k2))]
 pub fn network_step<'py>(
     py: Python<'py>,
     paratope: &Bound<'py, PyAny>,
@@ -213,4 +216,25 @@ pub fn antibodies<'py>(py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
             Ok(d)
         })
         .collect()
+}
+
+/// The default of every numeric parameter of `RunSpec`, from the Rust crates (the paper's
+/// values and the project's; each is defined once, there).
+#[pyfunction]
+pub fn defaults<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    let sim = idio_sim::SimParams::default();
+    let d = PyDict::new(py);
+    d.set_item("b", NetworkParams::PAPER.b)?;
+    d.set_item("k1", NetworkParams::PAPER.k1)?;
+    d.set_item("k2", NetworkParams::PAPER.k2)?;
+    d.set_item("eta", DEFAULT_ETA)?;
+    d.set_item("interval", sim.interval)?;
+    d.set_item("substep", sim.substep)?;
+    d.set_item("t_max", sim.t_max)?;
+    d.set_item("laser_noise", sim.laser_noise)?;
+    d.set_item("sonar_noise", sim.sonar_noise)?;
+    d.set_item("pose_jitter_xy", sim.pose_jitter_xy)?;
+    d.set_item("pose_jitter_theta", sim.pose_jitter_theta)?;
+    d.set_item("stall_epsilon", sim.stall_epsilon)?;
+    Ok(d)
 }

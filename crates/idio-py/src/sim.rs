@@ -8,9 +8,15 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+use idio_core::NetworkParams;
+use idio_core::rl::DEFAULT_ETA;
+
 use crate::convert;
 use crate::core::Settings;
 use crate::errors::{Error, guard};
+
+/// The simulator's defaults, for the signatures below.
+const D: SimParams = SimParams::DEFAULT;
 
 /// A validated maze world.
 #[pyclass(module = "idiorust._core", frozen)]
@@ -173,10 +179,11 @@ pub struct RunSpec {
 #[pymethods]
 impl RunSpec {
     #[new]
-    #[pyo3(signature = (maze, system, paratope = None, seed = 0, *, b = 80.0, k1 = 0.65, k2 = 0.05, eta = 0.1,
-        rl_magnitude = None, mu_stall = None, mu_free = None, interval = 0.5, substep = 1.0 / 60.0, t_max = 1200.0,
-        laser_noise = 0.01, sonar_noise = 0.01, pose_jitter_xy = 0.05, pose_jitter_theta = 3.0f64.to_radians(),
-        stall_epsilon = 0.01, log = false))]
+    #[pyo3(signature = (maze, system, paratope = None, seed = 0, *, b = NetworkParams::PAPER.b,
+        k1 = NetworkParams::PAPER.k1, k2 = NetworkParams::PAPER.k2, eta = DEFAULT_ETA, rl_magnitude = None,
+        mu_stall = None, mu_free = None, interval = D.interval, substep = D.substep, t_max = D.t_max,
+        laser_noise = D.laser_noise, sonar_noise = D.sonar_noise, pose_jitter_xy = D.pose_jitter_xy,
+        pose_jitter_theta = D.pose_jitter_theta, stall_epsilon = D.stall_epsilon, log = false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         maze: &Maze,
@@ -365,9 +372,9 @@ fn pose_of(pose: Option<(f64, f64, f64)>) -> Option<RobotPose> {
 #[pymethods]
 impl Simulation {
     #[new]
-    #[pyo3(signature = (maze, seed = 0, *, pose = None, interval = 0.5, substep = 1.0 / 60.0, t_max = 1200.0,
-        laser_noise = 0.01, sonar_noise = 0.01, pose_jitter_xy = 0.05, pose_jitter_theta = 3.0f64.to_radians(),
-        stall_epsilon = 0.01))]
+    #[pyo3(signature = (maze, seed = 0, *, pose = None, interval = D.interval, substep = D.substep, t_max = D.t_max,
+        laser_noise = D.laser_noise, sonar_noise = D.sonar_noise, pose_jitter_xy = D.pose_jitter_xy,
+        pose_jitter_theta = D.pose_jitter_theta, stall_epsilon = D.stall_epsilon))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         maze: &Maze,

@@ -24,9 +24,14 @@ pub struct CameraConfig {
     pub columns: usize,
 }
 
+impl CameraConfig {
+    /// Stage's ptz + blobfinder as `decisions.md` sets them.
+    pub const DEFAULT: CameraConfig = CameraConfig { mount_x: 0.0, fov: 60f64.to_radians(), range: 8.0, columns: 80 };
+}
+
 impl Default for CameraConfig {
     fn default() -> Self {
-        CameraConfig { mount_x: 0.0, fov: 60f64.to_radians(), range: 8.0, columns: 80 }
+        CameraConfig::DEFAULT
     }
 }
 

@@ -21,9 +21,14 @@ pub struct LaserConfig {
     pub range: f64,
 }
 
+impl LaserConfig {
+    /// Stage's SICK defaults, mounted as `decisions.md` sets.
+    pub const DEFAULT: LaserConfig = LaserConfig { mount_x: 0.13, samples: 361, fov: std::f64::consts::PI, range: 8.0 };
+}
+
 impl Default for LaserConfig {
     fn default() -> Self {
-        LaserConfig { mount_x: 0.13, samples: 361, fov: std::f64::consts::PI, range: 8.0 }
+        LaserConfig::DEFAULT
     }
 }
 

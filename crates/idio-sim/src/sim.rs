@@ -48,20 +48,25 @@ pub struct SimParams {
     pub camera: CameraConfig,
 }
 
+impl SimParams {
+    /// Every default of `decisions.md` (control interval, sub-step, timeout, noise, jitter).
+    pub const DEFAULT: SimParams = SimParams {
+        interval: idio_core::controller::DEFAULT_INTERVAL,
+        substep: 1.0 / 60.0,
+        t_max: 1200.0,
+        laser_noise: 0.01,
+        sonar_noise: 0.01,
+        pose_jitter_xy: 0.05,
+        pose_jitter_theta: 3f64.to_radians(),
+        stall_epsilon: idio_core::controller::DEFAULT_STALL_EPSILON,
+        laser: LaserConfig::DEFAULT,
+        camera: CameraConfig::DEFAULT,
+    };
+}
+
 impl Default for SimParams {
     fn default() -> Self {
-        SimParams {
-            interval: 0.5,
-            substep: 1.0 / 60.0,
-            t_max: 1200.0,
-            laser_noise: 0.01,
-            sonar_noise: 0.01,
-            pose_jitter_xy: 0.05,
-            pose_jitter_theta: 3f64.to_radians(),
-            stall_epsilon: 0.01,
-            laser: LaserConfig::default(),
-            camera: CameraConfig::default(),
-        }
+        SimParams::DEFAULT
     }
 }
 
