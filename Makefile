@@ -31,8 +31,8 @@ test: test-rust test-python ## Build everything and run every test (Rust and Pyt
 test-rust: ## Rust tests of the core and the simulator
 	cargo test --release
 
-test-python: build ## Python tests (slow ones excluded)
-	$(PY) -m pytest
+test-python: build ## Python tests (slow ones excluded; optional dependencies required)
+	IDIORUST_REQUIRE_OPTIONAL=1 $(PY) -m pytest
 
 test-slow: build ## Python tests marked slow
 	$(PY) -m pytest -m slow

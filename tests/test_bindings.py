@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +38,21 @@ def free_summary(**overrides: object) -> dict[str, object]:
     return s
 
 
+def test_fixed_rl_score_warns(open20: idiorust.Maze) -> None:
+    with pytest.warns(UserWarning, match="no upper bound"):
+        idiorust.RunSpec(open20, "ID", rl_magnitude=0.1)
+    with pytest.raises(idiorust.ConfigError, match="at most 1000"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        idiorust.Controller("ID", rl_magnitude=1e308)
+
+
+def test_defaults_come_from_rust() -> None:
+    d = idiorust.defaults()
+    assert (d["b"], d["k1"], d["k2"]) == (80.0, 0.65, 0.05)
+    assert d["interval"] == 0.5 and d["t_max"] == 1200.0
+    assert math.isclose(d["pose_jitter_theta"], math.radians(3.0))
+
+
 def test_tables_and_names() -> None:
     assert idiorust.systems() == ["ID", *[f"R{k}" for k in range(1, 10)], "RL"]
     assert idiorust.system_name("I_D") == "ID"
@@ -53,6 +69,11 @@ def test_error_tree() -> None:
         assert issubclass(cls, idiorust.IdiorustError) and issubclass(cls, ValueError)
     assert issubclass(idiorust.SimulationError, idiorust.IdiorustError)
     assert issubclass(idiorust.InternalError, idiorust.IdiorustError)
+
+
+def test_a_rust_panic_arrives_as_internal_error() -> None:
+    with pytest.raises(idiorust.InternalError, match="deliberate panic"):
+        _core._panic_for_tests()
 
 
 def test_unknown_names_are_config_errors(open20: idiorust.Maze) -> None:
@@ -144,11 +165,42 @@ def test_garbage_never_panics(open20: idiorust.Maze) -> None:
         lambda g: idiorust.Simulation(open20).reset(0, g),
         lambda g: idiorust.Simulation(open20).step(antibody=g),
         lambda g: idiorust.Simulation(open20).step(command=g),
+        lambda g: idiorust.Simulation(g),
+        lambda g: idiorust.Simulation(open20, pose=g),
+        lambda g: idiorust.system_name(g),
+        lambda g: idiorust.run_batch([], threads=g),
+        lambda g: idiorust.Maze.from_string("x", name=g),
+        lambda g: idiorust.Controller("ID", eta=g),
+        lambda g: idiorust.Controller("R8", mu_stall=g),
+        lambda g: idiorust.Controller("ID", interval=g),
+        lambda g: idiorust.Controller("ID", stall_epsilon=g),
+        lambda g: idiorust.Controller("ID", seed=g),
     ]
+    options = [
+        "eta",
+        "rl_magnitude",
+        "mu_free",
+        "interval",
+        "substep",
+        "t_max",
+        "laser_noise",
+        "sonar_noise",
+        "pose_jitter_xy",
+        "pose_jitter_theta",
+        "stall_epsilon",
+        "log",
+    ]
+    for name in options:
+        system = "R7" if name == "mu_free" else "ID"
+        entry_points.append(lambda g, n=name, s=system: idiorust.RunSpec(open20, s, **{n: g}))
+    for name in ("interval", "substep", "t_max", "laser_noise", "pose_jitter_theta"):
+        entry_points.append(lambda g, n=name: idiorust.Simulation(open20, **{n: g}))
     for k, call in enumerate(entry_points):
         for g in GARBAGE:
             try:
-                call(g)
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # rl_magnitude's warning is not the point here
+                    call(g)
             except (idiorust.IdiorustError, TypeError, ValueError, OverflowError) as e:
                 assert not isinstance(e, idiorust.InternalError), f"entry point {k} with {g!r}: {e}"
             except BaseException as e:  # a PanicException derives from BaseException

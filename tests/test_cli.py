@@ -37,6 +37,7 @@ def run_cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, s
         ["mazes", "show"],
         ["mazes", "validate"],
         ["mazes", "render"],
+        ["sweep"],
     ],
 )
 def test_help_everywhere(args: list[str], capsys: pytest.CaptureFixture[str]) -> None:

@@ -65,3 +65,23 @@ def test_run_with_plot_and_log(tmp_path: Path, capsys: pytest.CaptureFixture[str
 def test_unknown_system_is_a_clean_error(capsys: pytest.CaptureFixture[str]) -> None:
     code, _, err = run_cli(["run", "--system", "R10", "--maze", "m1"], capsys)
     assert code == 2 and "R10" in err and "Traceback" not in err
+
+
+def test_mazes_commands_on_the_real_mazes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code, out, err = run_cli(["mazes", "list"], capsys)
+    assert code == 0, err
+    for name in ("m1", "m2", "bench-open20", "bench-open240"):
+        assert name in out
+    code, out, err = run_cli(["mazes", "show", "m2"], capsys)
+    assert code == 0 and "m2" in out, err
+    code, out, err = run_cli(["mazes", "validate", "m1", "m2"], capsys)
+    assert code == 0, err
+    bad = tmp_path / "bad.toml"
+    bad.write_text('format = "idiorust-maze"\nversion = 1\n')
+    code, out, err = run_cli(["mazes", "validate", str(bad)], capsys)
+    assert code != 0 and "bad.toml" in out + err and "Traceback" not in out + err
+    out_png = tmp_path / "m1.png"
+    code, _, err = run_cli(["mazes", "render", "m1", "--out", str(out_png)], capsys)
+    assert code == 0 and out_png.stat().st_size > 0, err

@@ -24,6 +24,7 @@ from idiorust.experiments import (
     run_plan,
 )
 from idiorust.store import ResultStore
+from optional import require
 
 SHORT = Params(t_max=30.0)
 
@@ -50,7 +51,7 @@ def same(a: Summary, b: Summary) -> bool:
 
 @pytest.fixture(scope="module")
 def client() -> Iterator[Any]:
-    distributed = pytest.importorskip("distributed")
+    distributed = require("distributed")
     with (
         distributed.LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
@@ -179,7 +180,7 @@ def test_bad_spec_rejected_before_any_work(client: Any, tmp_path: Path) -> None:
 
 
 def test_engine_owns_and_closes_its_local_cluster(tmp_path: Path) -> None:
-    pytest.importorskip("distributed")
+    require("distributed")
     with DaskEngine(n_workers=1) as engine:
         backend = FakeBackend()
         with ResultStore(tmp_path / "s.sqlite") as store:

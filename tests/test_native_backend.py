@@ -4,14 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pytest
-
-core = pytest.importorskip("idiorust._core")
-
-import idiorust.errors as core_errors  # noqa: E402
-from idiorust.backend import SUMMARY_FIELDS, NativeBackend  # noqa: E402
-from idiorust.experiments import SYSTEMS, Params, RunRequest, paper_protocol  # noqa: E402
-from idiorust.store import ResultStore  # noqa: E402
+from idiorust import _core as core
+from idiorust.backend import SUMMARY_FIELDS, NativeBackend
+from idiorust.experiments import SYSTEMS, Params, RunRequest, paper_protocol
+from idiorust.store import ResultStore
 
 SHORT = Params(t_max=20.0)
 
@@ -62,9 +58,6 @@ def test_protocol_specs_are_accepted() -> None:
     backend = NativeBackend()
     plan = paper_protocol(runs=2)
     for world in plan.worlds:
-        try:
-            backend.load_maze(world.maze)
-        except core_errors.MazeError as exc:  # the simulator's own tests own the mazes
-            pytest.skip(f"maze {world.maze} does not load yet: {exc}")
+        backend.load_maze(world.maze)
         for r in plan.requests(world):
             backend.spec(r)

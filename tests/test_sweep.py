@@ -20,6 +20,7 @@ from idiorust.sweep import (
     parse_values,
     sweep,
 )
+from optional import require
 
 
 def run_cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
@@ -302,7 +303,7 @@ def test_cli_dask_without_dask(
 
 
 def test_cli_sweep_on_dask(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    pytest.importorskip("distributed")
+    require("distributed")
     base = ["sweep", "--system", "ID", "--b", "5,80", "--k1", "0.6,0.65", "--runs", "2"]
     base += ["--set", "t_max=20", "--quiet"]
     code, _, err = run_cli([*base, "--out", str(tmp_path / "local")], capsys)

@@ -82,8 +82,10 @@ impl AntigenSet {
         self.0
     }
 
-    pub fn insert(&mut self, antigen: u8) {
-        self.0 |= 1 << antigen;
+    /// Adds an antigen known to be in range (the detection's own constants).
+    pub(crate) fn insert(&mut self, antigen: u8) {
+        debug_assert!((antigen as usize) < L);
+        self.0 |= 1 << (antigen & 7);
     }
 
     pub const fn contains(self, antigen: u8) -> bool {

@@ -212,7 +212,7 @@ impl Controller {
     fn learn(&mut self, before: &Selected, after: &SensorSummary, presenting: AntigenSet) -> RlOutcome {
         let success = rl::judge(before, after, presenting, self.interval, &self.rl);
         let (e, d) = (before.executed as usize, before.dominant as usize);
-        let p = self.paratope.get(e, d);
+        let p = self.paratope.at(e, d);
         let tau = self.rl.tau(success, p);
         self.paratope.set(e, d, (p + tau).max(0.0)); // Eq. (14)
         RlOutcome {
@@ -238,7 +238,7 @@ impl Controller {
             Alternative::Uniform => self.uniform_other(alpha),
             Alternative::RlWeighted => {
                 let d = dominant as usize;
-                let total: f64 = (0..N).filter(|&j| j != alpha as usize).map(|j| self.paratope.get(j, d)).sum();
+                let total: f64 = (0..N).filter(|&j| j != alpha as usize).map(|j| self.paratope.at(j, d)).sum();
                 if total <= 0.0 {
                     return self.uniform_other(alpha);
                 }
@@ -247,7 +247,7 @@ impl Controller {
                 let mut target = uniform01(&mut self.rng) * total;
                 let mut last = alpha;
                 for j in (0..N).filter(|&j| j != alpha as usize) {
-                    let w = self.paratope.get(j, d);
+                    let w = self.paratope.at(j, d);
                     if w > 0.0 {
                         last = j as u8;
                         if target < w {

@@ -156,8 +156,15 @@ impl Paratope {
         &self.name
     }
 
+    /// P[antibody, antigen], or `None` outside 16 x 8.
     #[inline]
-    pub fn get(&self, antibody: usize, antigen: usize) -> f64 {
+    pub fn get(&self, antibody: usize, antigen: usize) -> Option<f64> {
+        self.values.get(antibody)?.get(antigen).copied()
+    }
+
+    /// P[antibody, antigen] for indices the crate produced itself (always in range).
+    #[inline]
+    pub(crate) fn at(&self, antibody: usize, antigen: usize) -> f64 {
         self.values[antibody][antigen]
     }
 

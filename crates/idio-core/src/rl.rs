@@ -16,6 +16,13 @@ pub enum RlScheme {
     Fixed { magnitude: f64 },
 }
 
+/// The largest score the fixed-magnitude scheme accepts.
+pub const MAX_FIXED_MAGNITUDE: f64 = 1e3;
+
+/// The warning every user of the fixed-magnitude scheme should see.
+pub const FIXED_SCHEME_WARNING: &str = "the fixed-magnitude RL score has no upper bound: P can grow without limit \
+     and one antibody win every situation (a prototype's P grew past 100); the bounded score is the default";
+
 /// The default learning rate eta of the bounded scheme.
 pub const DEFAULT_ETA: f64 = 0.1;
 /// Open space counts as a success only with forward progress of at least this fraction
@@ -45,7 +52,17 @@ impl RlParams {
                     return Err(Error::InvalidParameter { name: "eta", value: eta, reason: "must be at most 1" });
                 }
             }
-            RlScheme::Fixed { magnitude } => check_param("magnitude", magnitude, true)?,
+            RlScheme::Fixed { magnitude } => {
+                check_param("magnitude", magnitude, true)?;
+                // Keeps P finite over any run (at most 1e8 intervals): P <= 1e3 x 1e8.
+                if magnitude > MAX_FIXED_MAGNITUDE {
+                    return Err(Error::InvalidParameter {
+                        name: "magnitude",
+                        value: magnitude,
+                        reason: "must be at most 1000",
+                    });
+                }
+            }
         }
         check_param("progress_fraction", self.progress_fraction, true)
     }

@@ -100,12 +100,12 @@ fn reference(
         if !presenting.contains(&j) {
             0.0
         } else if j == d {
-            if p.get(i, d) > 0.0 { 2.0 } else { 0.0 }
+            if p.get(i, d).unwrap() > 0.0 { 2.0 } else { 0.0 }
         } else {
             0.25
         }
     };
-    let s1: Vec<f64> = (0..16).map(|i| (0..8).map(|j| p.get(i, j) * g(i, j)).sum()).collect();
+    let s1: Vec<f64> = (0..16).map(|i| (0..8).map(|j| p.get(i, j).unwrap() * g(i, j)).sum()).collect();
     let mut alpha = 0;
     for i in 0..16 {
         if s1[i] > s1[alpha] {
@@ -115,8 +115,8 @@ fn reference(
     let mut next = [0.0; 16];
     for i in 0..16 {
         let h = if i != alpha && s1[i] > 0.0 { 1.0 } else { 0.0 };
-        let s2: f64 = (0..8).map(|m| p.get(alpha, m) * IDIOTOPE[i][m] * h * c[i] * c[alpha]).sum();
-        let s3: f64 = (0..8).map(|m| (1.0 - p.get(i, m)) * IDIOTOPE[alpha][m] * h * c[i] * c[alpha]).sum();
+        let s2: f64 = (0..8).map(|m| p.get(alpha, m).unwrap() * IDIOTOPE[i][m] * h * c[i] * c[alpha]).sum();
+        let s3: f64 = (0..8).map(|m| (1.0 - p.get(i, m).unwrap()) * IDIOTOPE[alpha][m] * h * c[i] * c[alpha]).sum();
         next[i] = (c[i] + b * (s1[i] - k1 * s2 + s3) - k2 * c[i]).max(0.0);
     }
     let total: f64 = next.iter().sum();

@@ -14,6 +14,20 @@ use idio_core::{
 
 const ITERATIONS: usize = 120_000;
 
+/// Table 4 of the paper, written out again here (percent of alpha, 2nd, 3rd, 4th best) so
+/// that a swapped or mistyped row in the code fails these tests.
+const R3: [f64; 4] = [80.0, 20.0, 0.0, 0.0];
+const R4: [f64; 4] = [80.0, 10.0, 10.0, 0.0];
+const R5: [f64; 4] = [80.0, 10.0, 5.0, 5.0];
+const R6_UNSUCCESSFUL: [f64; 4] = [72.0, 14.0, 7.0, 7.0];
+const R6_SUCCESSFUL: [f64; 4] = [86.0, 7.0, 3.5, 3.5];
+const R7_STALL: [f64; 4] = [67.0, 16.5, 8.25, 8.25];
+const R7_OTHERWISE: [f64; 4] = [85.0, 7.5, 3.75, 3.75];
+const R8_STALL: [f64; 4] = [50.0, 25.0, 12.5, 12.5];
+const R8_OTHERWISE: [f64; 4] = [87.0, 6.5, 3.25, 3.25];
+const R9_STALL: [f64; 4] = [25.0, 37.5, 18.75, 18.75];
+const R9_OTHERWISE: [f64; 4] = [98.0, 1.0, 0.5, 0.5];
+
 /// Chi-square critical values at p = 0.001 for 1..=15 degrees of freedom.
 const CHI2_CRIT_0001: [f64; 15] =
     [10.83, 13.82, 16.27, 18.47, 20.52, 22.46, 24.32, 26.12, 27.88, 29.59, 31.26, 32.91, 34.53, 36.12, 37.70];
@@ -63,12 +77,9 @@ fn consistent(counts: &[u64], shares: &[f64]) -> bool {
     df == 0 || stat < CHI2_CRIT_0001[df - 1]
 }
 
-/// Shares over ranks 0..4 (alpha, 2nd, 3rd, 4th) of a ranked Table 4 regime.
-fn ranked_shares(r: &idio_core::Regime) -> Vec<f64> {
-    match r.alternative {
-        idio_core::Alternative::Ranked(s) => vec![r.alpha, s[0], s[1], s[2], 0.0],
-        _ => panic!("not a ranked regime"),
-    }
+/// Shares over ranks 0..4 (alpha, 2nd, 3rd, 4th, any other) of a Table 4 row.
+fn ranked_shares(row: &[f64; 4]) -> Vec<f64> {
+    vec![row[0], row[1], row[2], row[3], 0.0]
 }
 
 fn rank_counts<'a>(records: impl Iterator<Item = &'a IterationRecord>) -> Vec<u64> {
@@ -117,8 +128,9 @@ fn r2_follows_v_renormalised_without_alpha() {
     let recs = run(System::R2, |_| free(), ITERATIONS);
     let p = paratope();
     let alpha = recs[0].alpha as usize;
-    let total: f64 = (0..16).filter(|&j| j != alpha).map(|j| p.get(j, 3)).sum();
-    let shares: Vec<f64> = (0..16).map(|i| if i == alpha { 80.0 } else { 20.0 * p.get(i, 3) / total }).collect();
+    let total: f64 = (0..16).filter(|&j| j != alpha).map(|j| p.get(j, 3).unwrap()).sum();
+    let shares: Vec<f64> =
+        (0..16).map(|i| if i == alpha { 80.0 } else { 20.0 * p.get(i, 3).unwrap() / total }).collect();
     let mut counts = vec![0u64; 16];
     for r in &recs {
         counts[r.executed as usize] += 1;
@@ -130,22 +142,35 @@ fn r2_follows_v_renormalised_without_alpha() {
 }
 
 #[test]
+fn the_code_holds_table4() {
+    let ranked = |row: [f64; 4]| idio_core::Regime {
+        alpha: row[0],
+        alternative: idio_core::Alternative::Ranked([row[1], row[2], row[3]]),
+    };
+    use idio_core::Selection::{Always, PreviousSuccess, Stall};
+    assert_eq!(TABLE4[2], Always(ranked(R3)));
+    assert_eq!(TABLE4[3], Always(ranked(R4)));
+    assert_eq!(TABLE4[4], Always(ranked(R5)));
+    assert_eq!(TABLE4[5], PreviousSuccess { unsuccessful: ranked(R6_UNSUCCESSFUL), successful: ranked(R6_SUCCESSFUL) });
+    assert_eq!(TABLE4[6], Stall { stalled: ranked(R7_STALL), otherwise: ranked(R7_OTHERWISE) });
+    assert_eq!(TABLE4[7], Stall { stalled: ranked(R8_STALL), otherwise: ranked(R8_OTHERWISE) });
+    assert_eq!(TABLE4[8], Stall { stalled: ranked(R9_STALL), otherwise: ranked(R9_OTHERWISE) });
+}
+
+#[test]
 fn r3_r4_r5_ranked_alternatives() {
-    for (system, row) in [(System::R3, 2), (System::R4, 3), (System::R5, 4)] {
+    for (system, row, wrong) in [(System::R3, R3, R4), (System::R4, R4, R5), (System::R5, R5, R4)] {
         let counts = rank_counts(run(system, |_| free(), ITERATIONS).iter());
-        let idio_core::Selection::Always(regime) = TABLE4[row] else { panic!() };
-        assert!(consistent(&counts, &ranked_shares(&regime)), "{system}: {counts:?}");
+        assert!(consistent(&counts, &ranked_shares(&row)), "{system}: {counts:?}");
         // The neighbouring row must not fit.
-        let other = if row == 4 { 3 } else { row + 1 };
-        let idio_core::Selection::Always(wrong) = TABLE4[other] else { panic!() };
         let wrong: Vec<f64> = ranked_shares(&wrong).iter().map(|&s| s.max(1e-9)).collect();
-        assert!(!consistent(&counts, &wrong), "{system} fits row {other}");
+        assert!(!consistent(&counts, &wrong), "{system} fits the neighbouring row");
     }
 }
 
 #[test]
 fn r6_by_previous_success() {
-    let idio_core::Selection::PreviousSuccess { unsuccessful, successful } = TABLE4[5] else { panic!() };
+    let (unsuccessful, successful) = (R6_UNSUCCESSFUL, R6_SUCCESSFUL);
     // Open space with full forward progress: every previous action was a success.
     let ok = run(System::R6, |_| free(), ITERATIONS);
     assert!(ok.iter().skip(1).all(|r| r.rl.unwrap().success));
@@ -166,8 +191,12 @@ fn r6_by_previous_success() {
 fn r7_r8_r9_by_stall_now_or_at_the_previous_iteration() {
     // Pattern: stalled, free (stalled only at the previous iteration), free, free.
     let pattern = |k: usize| if k % 4 == 0 && k > 0 { stalled() } else { free() };
-    for (system, row) in [(System::R7, 6), (System::R8, 7), (System::R9, 8)] {
-        let idio_core::Selection::Stall { stalled: st, otherwise } = TABLE4[row] else { panic!() };
+    let rows = [
+        (System::R7, R7_STALL, R7_OTHERWISE, R8_STALL),
+        (System::R8, R8_STALL, R8_OTHERWISE, R9_STALL),
+        (System::R9, R9_STALL, R9_OTHERWISE, R8_STALL),
+    ];
+    for (system, st, otherwise, neighbour) in rows {
         let recs = run(system, pattern, 4 * ITERATIONS / 2);
         let now: Vec<&IterationRecord> = recs.iter().filter(|r| r.stalled).collect();
         let previous: Vec<&IterationRecord> = recs.iter().filter(|r| !r.stalled && r.stall_condition).collect();
@@ -185,10 +214,8 @@ fn r7_r8_r9_by_stall_now_or_at_the_previous_iteration() {
             assert!(!consistent(&counts, &ranked_shares(wrong)), "{system} {name} fits the other regime");
         }
         // And the neighbouring system's stall row must not fit this one's stall counts.
-        let neighbour = if row == 8 { 7 } else { row + 1 };
-        let idio_core::Selection::Stall { stalled: nst, .. } = TABLE4[neighbour] else { panic!() };
         let counts = rank_counts(now.iter().copied());
-        assert!(!consistent(&counts, &ranked_shares(&nst)), "{system} fits row {neighbour}");
+        assert!(!consistent(&counts, &ranked_shares(&neighbour)), "{system} fits a neighbour's stall row");
     }
 }
 
@@ -196,6 +223,13 @@ fn r7_r8_r9_by_stall_now_or_at_the_previous_iteration() {
 fn rl_only_and_id_are_deterministic_systems() {
     let recs = run(System::Rl, |_| free(), 1000);
     assert!(recs.iter().all(|r| r.executed == r.alpha && !r.differs));
-    let recs = run(System::Id, |k| if k % 3 == 0 { stalled() } else { free() }, 1000);
+    let stream = |k: usize| if k % 3 == 0 { stalled() } else { free() };
+    let recs = run(System::Id, stream, 1000);
     assert!(recs.iter().all(|r| r.concentrations.is_some()));
+    // No random choice in I_D: another seed replays the same decisions.
+    let mut cfg = ControllerConfig::new(System::Id, paratope());
+    cfg.rl = RlParams { scheme: RlScheme::Bounded { eta: 0.0 }, ..RlParams::default() };
+    let mut other = Controller::new(cfg, 99).unwrap();
+    let again: Vec<IterationRecord> = (0..1000).map(|k| other.step(&stream(k)).unwrap().1).collect();
+    assert_eq!(recs, again);
 }

@@ -46,6 +46,12 @@ impl Settings {
             },
             ..RlParams::default()
         };
+        if self.rl_magnitude.is_some() {
+            Python::attach(|py| {
+                let message = std::ffi::CString::new(idio_core::rl::FIXED_SCHEME_WARNING).unwrap_or_default();
+                PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &message, 2)
+            })?;
+        }
         cfg.interval = interval;
         cfg.stall_epsilon = stall_epsilon;
         cfg.selection = match (self.mu_stall, self.mu_free) {
@@ -237,4 +243,10 @@ pub fn defaults<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("pose_jitter_theta", sim.pose_jitter_theta)?;
     d.set_item("stall_epsilon", sim.stall_epsilon)?;
     Ok(d)
+}
+
+/// Panics inside the guard, so the tests can see a Rust panic arrive as `InternalError`.
+#[pyfunction(name = "_panic_for_tests")]
+pub fn panic_for_tests() -> PyResult<()> {
+    guard(|| -> PyResult<()> { panic!("a deliberate panic, for the tests") })
 }

@@ -11,7 +11,9 @@ use pyo3::prelude::*;
 #[pymodule(name = "_core", gil_used = false)]
 mod _core {
     #[pymodule_export]
-    use crate::core::{Controller, antibodies, antigens, defaults, load_paratope, network_step, system_name, systems};
+    use crate::core::{
+        Controller, antibodies, antigens, defaults, load_paratope, network_step, panic_for_tests, system_name, systems,
+    };
     #[pymodule_export]
     use crate::sim::{Maze, RunResult, RunSpec, Simulation, builtin_mazes, run, run_batch};
 

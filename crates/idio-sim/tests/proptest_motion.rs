@@ -14,7 +14,15 @@ use proptest::prelude::*;
 fn mazes() -> &'static Vec<Arc<Maze>> {
     static MAZES: OnceLock<Vec<Arc<Maze>>> = OnceLock::new();
     MAZES.get_or_init(|| {
-        ["m1.toml", "m2.toml", "bench-open20.toml", "bench-open240.toml"].iter().map(|n| common::load(n)).collect()
+        // Every maze in mazes/, so a new world is covered without touching this test.
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../mazes");
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .filter_map(|e| e.ok()?.file_name().into_string().ok())
+            .filter(|n| n.ends_with(".toml"))
+            .collect();
+        names.sort();
+        names.iter().map(|n| common::load(n)).collect()
     })
 }
 
@@ -33,11 +41,11 @@ proptest! {
 
     #[test]
     fn never_overlapping_never_outside(
-        maze in 0usize..4,
+        maze in 0usize..64,
         seed in 0u64..1000,
         commands in prop::collection::vec(command(), 1..120),
     ) {
-        let m = &mazes()[maze];
+        let m = &mazes()[maze % mazes().len()];
         let mut sim = Simulation::new(Arc::clone(m), SimParams::default(), seed).unwrap();
         let b = m.bounds;
         for c in commands {
