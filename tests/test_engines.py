@@ -133,8 +133,8 @@ def test_killed_worker_costs_only_its_batch(client: Any, tmp_path: Path) -> None
     assert (executed, reused) == (16, 0)
     assert sorted(seen) == sorted(keys)  # every run reported once: nothing lost or doubled
     lines = log.read_text().splitlines()
-    # the dead worker had finished half its batch (2 runs), which ran again on the retry
-    assert len(lines) == 16 + 2
+    # the dead worker had finished half its batch (2 runs): the retry ran only the other 2
+    assert len(lines) == 16
     assert len(engine.batch_pids) == 4
 
 

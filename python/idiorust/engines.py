@@ -27,8 +27,10 @@ dask engine raises a :class:`~idiorust.errors.ConfigError` saying so.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
+import time
 import uuid
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -154,35 +156,70 @@ def _worker_backend(config: BackendConfig) -> Backend:
 
 @dataclass(frozen=True)
 class BatchOutcome:
-    """What a worker sends back for one batch: its process id, the spec keys it computed and
-    the summaries, both in the batch's order."""
+    """What a worker sends back when a batch is done: its process id and the spec keys it
+    computed, in the batch's order. The summaries travel separately, one by one, as each run
+    finishes (see :func:`run_batch_task`)."""
 
     pid: int
     keys: tuple[str, ...]
-    summaries: tuple[Summary, ...]
+
+
+def _progress_name(channel: str, batch_index: int) -> str:
+    return f"{channel}-done-{batch_index}"
+
+
+def _read_progress(progress: Any) -> set[int]:
+    """The runs of a batch the client has recorded as finished (none before the first)."""
+    try:
+        return set(progress.get(timeout=0))
+    except Exception:  # never set
+        return set()
 
 
 def run_batch_task(
     config: BackendConfig,
     requests: Sequence[RunRequest],
+    channel: str,
+    batch_index: int,
     threads: int = 1,
     die_once: str | None = None,
 ) -> BatchOutcome:
-    """The task a Dask worker runs: one batch, in one native ``run_batch`` call.
+    """The task a Dask worker runs: one batch, run by run.
+
+    Each finished run is put on the Dask queue ``channel`` at once, so the client commits it
+    while the batch goes on; the client records it in the batch's progress variable. A retried
+    attempt, after its worker died, reads that variable and runs only the runs not yet
+    reported: a crash costs only the unfinished runs.
 
     ``die_once`` is a test hook (fault injection): the path of a marker file. If the marker
     does not exist yet, the worker runs the first half of the batch, creates the marker and
     kills its own process (``os._exit``), as a crashing node would; the retried attempt finds
     the marker and runs normally.
     """
+    dist = _distributed()
     backend = _worker_backend(config)
     keys = tuple(backend.key(r) for r in requests)
-    if die_once is not None and not Path(die_once).exists():
-        backend.run_all(requests[: max(1, len(requests) // 2)], threads=threads)
-        Path(die_once).write_text(f"{os.getpid()}\n", encoding="utf-8")
-        os._exit(17)
-    summaries = tuple(backend.run_all(requests, threads=threads))
-    return BatchOutcome(pid=os.getpid(), keys=keys, summaries=summaries)
+    queue = dist.Queue(channel)
+    progress = dist.Variable(_progress_name(channel, batch_index))
+    done = _read_progress(progress)
+    dying = die_once is not None and not Path(die_once).exists()
+    stop_after = max(1, len(requests) // 2)
+    for j, request in enumerate(requests):
+        if j in done:
+            continue
+        (summary,) = backend.run_all([request], threads=threads)
+        queue.put((batch_index, j, keys[j], summary))
+        done.add(j)
+        if dying and len(done) == stop_after:
+            Path(str(die_once)).write_text(f"{os.getpid()}\n", encoding="utf-8")
+            # Die once the client has recorded what this attempt finished (as a node that
+            # crashes some time after its last result would); a crash before that costs the
+            # runs the client had not yet recorded, which are re-run and reported once.
+            deadline = time.monotonic() + 10.0
+            while len(_read_progress(progress)) < len(done) and time.monotonic() < deadline:
+                time.sleep(0.01)
+            os._exit(17)
+    return BatchOutcome(pid=os.getpid(), keys=keys)
 
 
 # -- the client side ----------------------------------------------------------------------------
@@ -299,52 +336,97 @@ class DaskEngine(Closing):
     ) -> Iterator[tuple[RunRequest, Summary]]:
         if not requests:
             return
-        as_completed = _distributed().as_completed
+        dist = _distributed()
         config = _backend_config(backend)
         expected = [backend.key(r) for r in requests]  # invalid specs fail before any work
         client = self.client
         size = self._batch_size(len(requests))
-        token = uuid.uuid4().hex[:12]
+        channel = f"idiorust-{uuid.uuid4().hex[:12]}"
+        queue = dist.Queue(channel, client=client)
         futures: dict[Any, tuple[int, int]] = {}
+        progress: dict[int, Any] = {}
         for i, start in enumerate(range(0, len(requests), size)):
             batch = list(requests[start : start + size])
+            progress[i] = dist.Variable(_progress_name(channel, i), client=client)
+            progress[i].set([])  # so an attempt never waits on an unset variable
             die = self.die_once[0] if self.die_once is not None and self.die_once[1] == i else None
             fut = client.submit(
                 run_batch_task,
                 config,
                 batch,
+                channel,
+                i,
                 self.task_threads,
                 die,
-                key=f"idiorust-batch-{token}-{i}",
+                key=f"{channel}-batch-{i}",
                 retries=self.retries,
                 pure=False,
             )
-            futures[fut] = (start, len(batch))
-        try:
-            for fut in as_completed(list(futures)):
-                start, count = futures.pop(fut)
-                try:
-                    outcome: BatchOutcome = fut.result()
-                except IdiorustError:
-                    raise
-                except Exception as exc:  # KilledWorker, CancelledError, a worker's bug
-                    raise IdiorustError(
-                        f"a batch of {count} runs failed on the Dask cluster: "
-                        f"{type(exc).__name__}: {exc}"
-                    ) from exc
-                fut.release()
-                if list(outcome.keys) != expected[start : start + count]:
+            futures[fut] = (i, start)
+        starts = {i: start for i, start in futures.values()}
+        received: set[tuple[int, int]] = set()
+        done_in: dict[int, list[int]] = {i: [] for i in starts}
+
+        def drain() -> Iterator[tuple[RunRequest, Summary]]:
+            fresh: list[tuple[int, Summary]] = []
+            touched: set[int] = set()
+            for i, j, key, summary in queue.get(batch=True):
+                if (i, j) in received:  # a retry re-ran a run whose record it missed
+                    continue
+                index = starts[i] + j
+                if key != expected[index]:
                     raise IdiorustError(
                         "a Dask worker computed different spec keys than the client (a "
                         "different maze or paratope file, or another idiorust version, on "
                         "the worker?)"
                     )
-                self.batch_pids.append(outcome.pid)
-                for j, summary in enumerate(outcome.summaries):
-                    yield requests[start + j], summary
+                received.add((i, j))
+                done_in[i].append(j)
+                touched.add(i)
+                fresh.append((index, summary))
+            # One progress record per batch and drain (not per run): fewer scheduler messages.
+            for i in touched:
+                progress[i].set(sorted(done_in[i]))
+            for index, summary in fresh:
+                yield requests[index], summary
+
+        try:
+            pending = set(futures)
+            while pending:
+                try:
+                    finished, pending = dist.wait(
+                        pending, timeout=0.1, return_when="FIRST_COMPLETED"
+                    )
+                except TimeoutError:  # nothing finished yet: collect what has streamed in
+                    finished = set()
+                yield from drain()
+                for fut in finished:
+                    i, start = futures.pop(fut)
+                    try:
+                        outcome: BatchOutcome = fut.result()
+                    except IdiorustError:
+                        raise
+                    except Exception as exc:  # KilledWorker, CancelledError, a worker's bug
+                        raise IdiorustError(
+                            f"batch {i} of the Dask run failed: {type(exc).__name__}: {exc}"
+                        ) from exc
+                    fut.release()
+                    if list(outcome.keys) != expected[start : start + len(outcome.keys)]:
+                        raise IdiorustError(
+                            "a Dask worker computed different spec keys than the client"
+                        )
+                    self.batch_pids.append(outcome.pid)
+            yield from drain()  # every put is acknowledged before its task returns
+            if len(received) != len(requests):
+                raise IdiorustError(
+                    f"the Dask run reported {len(received)} of {len(requests)} runs"
+                )
         finally:
             if futures:
                 client.cancel(list(futures))
+            for variable in progress.values():
+                with contextlib.suppress(Exception):
+                    variable.delete()
 
 
 def get_engine(name: str = "local", scheduler: str | None = None, **options: Any) -> Engine:
