@@ -189,3 +189,74 @@ def test_engine_owns_and_closes_its_local_cluster(tmp_path: Path) -> None:
         assert cluster is not None
     assert engine._cluster is None and engine._client is None
     assert cluster.status.name == "closed"
+
+
+def test_sigkill_of_a_dask_sweep_loses_and_repeats_nothing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Kill a running ``sweep --engine dask`` (client, scheduler and workers: the whole
+    process group, as a closed terminal would), rerun it, and find every run stored once."""
+    import os
+    import signal
+    import sqlite3
+    import subprocess
+    import sys
+    import time
+
+    require("distributed")
+    out = tmp_path / "out"
+    db = out / "results.sqlite"
+    log1, log2 = tmp_path / "exec1.log", tmp_path / "exec2.log"
+    env = {
+        **os.environ,
+        "IDIORUST_FAKE_DELAY": "0.05",
+        "IDIORUST_FAKE_EXEC_LOG": str(log1),
+        "PYTHONPATH": os.pathsep.join(sys.path),
+    }
+    args = ["sweep", "--backend", "fake", "--system", "ID", "--b", "5,80", "--k1", "0.6,0.65",
+            "--runs", "6", "--out", str(out), "--quiet", "--no-plots"]  # fmt: skip
+    cmd = [sys.executable, "-m", "idiorust", *args, "--engine", "dask", "--workers", "2"]
+
+    def count() -> int:
+        if not db.exists():
+            return 0
+        try:
+            con = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5)
+            try:
+                return int(con.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
+            finally:
+                con.close()
+        except sqlite3.Error:
+            return 0
+
+    proc = subprocess.Popen(
+        cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
+    try:
+        deadline = time.monotonic() + 90
+        while count() < 5:
+            assert proc.poll() is None, "the sweep ended before it could be killed"
+            assert time.monotonic() < deadline, "the sweep did not start"
+            time.sleep(0.02)
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    with ResultStore(db) as store:
+        before = store.keys()
+    total = 4 * 6
+    assert 5 <= len(before) < total
+
+    monkeypatch.setenv("IDIORUST_FAKE_DELAY", "0")
+    monkeypatch.setenv("IDIORUST_FAKE_EXEC_LOG", str(log2))
+    from idiorust.cli import main
+
+    assert main(args) == 0
+    with ResultStore(db) as store:
+        after = store.keys()
+    executed_again = log2.read_text().splitlines()
+    assert len(after) == total  # nothing lost
+    assert len(executed_again) == total - len(before)  # nothing repeated
+    assert not set(executed_again) & before
