@@ -30,6 +30,7 @@ test: test-rust test-python ## Build everything and run every test (Rust and Pyt
 
 test-rust: ## Rust tests of the core and the simulator
 	cargo test --release
+	cargo test --release -p idio-sim --features count-allocations --test allocations
 
 test-python: build ## Python tests (slow ones excluded; optional dependencies required)
 	IDIORUST_REQUIRE_OPTIONAL=1 $(PY) -m pytest
@@ -40,6 +41,7 @@ test-slow: build ## Python tests marked slow
 lint: $(VENV)/.deps ## Formatting and lints: rustfmt, clippy, ruff, mypy
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets -- -D warnings
+	cargo clippy -p idio-sim --all-targets --features count-allocations -- -D warnings
 	@! cargo tree -p idio-core --edges normal,build | grep -E "rapier|parry|pyo3|numpy" || \
 		{ echo "idio-core must not depend on physics or Python"; exit 1; }
 	$(VENV)/bin/ruff check python tests benchmarks scripts
