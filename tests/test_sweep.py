@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -315,3 +317,75 @@ def test_cli_sweep_on_dask(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     local = (tmp_path / "local" / "runs.csv").read_bytes()
     assert local == (tmp_path / "dask" / "runs.csv").read_bytes()
     assert "dask (LocalCluster)" in (tmp_path / "dask" / "report.md").read_text()
+
+
+# -- the report's verdicts on crafted data -------------------------------------------------------
+
+
+def _crafted(
+    f_inside: float, f_outside: float, noise: float, mu: dict[tuple[float, float], float]
+) -> tuple[Any, pd.DataFrame, pd.DataFrame]:
+    """A 3 x 3 (b, k1) grid with one cell (b 80, k1 0.6) inside the earlier study's region,
+    six runs a cell with F around ``f_inside`` / ``f_outside``, and mu rates per cell."""
+    from idiorust.sweep import _in_region
+
+    spec = SweepSpec("ID", {"b": "20,80,320", "k1": "0.5,0.6,0.7"}, runs=6)
+    rng = np.random.default_rng(1)
+    runs, cells = [], []
+    for b in (20.0, 80.0, 320.0):
+        for k1 in (0.5, 0.6, 0.7):
+            inside = _in_region(b, k1)
+            f = rng.normal(f_inside if inside else f_outside, noise, 6)
+            runs += [{"b": b, "k1": k1, "F": x} for x in f]
+            label = f"b={b:g},k1={k1:g}"
+            cells.append(
+                {
+                    "b": b,
+                    "k1": k1,
+                    "cell": label,
+                    "label": label,
+                    "in_region": inside,
+                    "F_mean": float(f.mean()),
+                    "mu_pct": mu[(b, k1)],
+                    "mu_stall_pct": 2 * mu[(b, k1)],
+                }
+            )
+    return spec, pd.DataFrame(runs), pd.DataFrame(cells)
+
+
+def _flat_mu(rate_inside: float) -> dict[tuple[float, float], float]:
+    # The rate follows k1 only (flat in b), and equals rate_inside at k1 = 0.6.
+    grid = [(b, k1) for b in (20.0, 80.0, 320.0) for k1 in (0.5, 0.6, 0.7)]
+    return {(b, k1): rate_inside + 100 * (0.6 - k1) for b, k1 in grid}
+
+
+def test_region_findings_holds() -> None:
+    from idiorust.sweep import region_findings
+
+    spec, runs, cells = _crafted(100.0, 300.0, 10.0, _flat_mu(21.0))
+    region, rate, axis = region_findings(spec, runs, cells)
+    assert region.startswith("**Optimal region (b 40..160, k1 0.575..0.65): holds.**")
+    assert "**~20% idiotypic difference rate in the region: holds**" in rate
+    assert "**The b axis is flat above b = 10**" in axis
+
+
+def test_region_findings_does_not_hold() -> None:
+    from idiorust.sweep import region_findings
+
+    mu = {(b, k1): 40.0 + b / 10 for b in (20.0, 80.0, 320.0) for k1 in (0.5, 0.6, 0.7)}
+    spec, runs, cells = _crafted(300.0, 100.0, 10.0, mu)
+    region, rate, axis = region_findings(spec, runs, cells)
+    assert "holds.**" not in region and ": does not hold.**" in region
+    assert "rate in the region: does not hold**" in rate
+    assert "**The b axis is not flat above b = 10**" in axis
+
+
+def test_region_findings_inconclusive_when_the_region_is_best_but_not_significant() -> None:
+    from idiorust.sweep import region_findings
+
+    spec, runs, cells = _crafted(195.0, 200.0, 60.0, _flat_mu(21.0))
+    best = cells.sort_values("F_mean").iloc[0]
+    if not best["in_region"]:  # make the region's cell the grid's best
+        cells.loc[cells["in_region"], "F_mean"] = float(cells["F_mean"].min()) - 1.0
+    region, _, _ = region_findings(spec, runs, cells)
+    assert ": inconclusive.**" in region

@@ -220,6 +220,16 @@ fn doors_must_lie_in_a_wall_gap() {
 }
 
 #[test]
+fn a_start_on_the_line_of_the_first_door_is_a_door_order_error() {
+    // The start stands in the first doorway itself (clear of both jambs): from which side
+    // it comes cannot be told, and nothing else is wrong with the maze.
+    let text = replace("x = 1.0\ny = 2.0\nheading = 0.0", "x = 4.0\ny = 2.0\nheading = 0.0");
+    let e = parse(&text).unwrap_err();
+    assert_eq!(e.kind, MazeErrorKind::DoorOrder, "{e}");
+    assert!(e.to_string().contains("start pose") && e.to_string().contains("doors[0].opening"), "{e}");
+}
+
+#[test]
 fn files_that_are_not_mazes() {
     expect("", MazeErrorKind::Empty, None, None);
     expect("  \n\t\n", MazeErrorKind::Empty, None, None);
