@@ -26,6 +26,7 @@ import argparse
 import json
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -104,6 +105,9 @@ def main() -> int:
     p.add_argument("--memory-engine", choices=("local", "dask"), default="dask")
     p.add_argument("--skip-dask", action="store_true")
     p.add_argument("--skip-memory", action="store_true")
+    p.add_argument(
+        "--repeat", type=int, default=3, help="alternating local/dask pairs (medians reported)"
+    )
     p.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.child:
@@ -114,14 +118,21 @@ def main() -> int:
         common += ["--threads", str(args.threads)]
     if args.workers:
         common += ["--workers", str(args.workers)]
-    local = measure([*common, "--engine", "local"])
-    if not args.skip_dask:
-        dask = measure([*common, "--engine", "dask"])
-        slow = dask["wall_s"] / local["wall_s"] - 1
-        slow_run = dask["wall_without_startup_s"] / local["wall_s"] - 1
+    # Alternate the engines and report medians: a shared 2-core machine is noisy.
+    locals_, dasks = [], []
+    for _ in range(max(1, args.repeat)):
+        locals_.append(measure([*common, "--engine", "local"]))
+        if not args.skip_dask:
+            dasks.append(measure([*common, "--engine", "dask"]))
+    local = sorted(locals_, key=lambda r: float(r["wall_s"]))[len(locals_) // 2]
+    if dasks:
+        med = statistics.median
+        local_wall = med(float(r["wall_s"]) for r in locals_)
+        slow = med(float(r["wall_s"]) for r in dasks) / local_wall - 1
+        slow_run = med(float(r["wall_without_startup_s"]) for r in dasks) / local_wall - 1
         print(
-            f"dask vs local: {100 * slow:+.1f}% wall ({100 * slow_run:+.1f}% without the "
-            "cluster start-up; target <= +15%)"
+            f"dask vs local, medians of {len(dasks)}: {100 * slow:+.1f}% wall "
+            f"({100 * slow_run:+.1f}% without the cluster start-up; target <= +15%)"
         )
     if not args.skip_memory:
         mem = ["--maze", args.maze, "--t-max", str(args.memory_t_max)]

@@ -136,7 +136,7 @@ def _engine_options(p: argparse.ArgumentParser) -> None:
         "--batch-size",
         type=_positive_int,
         default=None,
-        help="runs per Dask task (default: about 16 batches per worker thread, <= 16)",
+        help="runs per Dask task (default: guided, shrinking batches)",
     )
 
 

@@ -63,7 +63,8 @@ DASK_MISSING: Final = (
     "the dask engine needs Dask distributed: install idiorust[dask] (pip install 'idiorust[dask]')"
 )
 #: Largest automatic batch (runs per task).
-MAX_AUTO_BATCH: Final = 16
+#: Guided batches: each takes 1 / (GUIDED_SHARE x worker threads) of the remaining runs.
+GUIDED_SHARE: Final = 4
 
 
 class Engine(Protocol):
@@ -321,15 +322,30 @@ class DaskEngine(Closing):
 
     # -- running ------------------------------------------------------------------------------
 
-    def _batch_size(self, n: int) -> int:
+    def _batch_sizes(self, n: int) -> list[int]:
+        """The sizes of the batches ``n`` runs are cut into, in submission order.
+
+        With ``batch_size`` set, all equal. Otherwise guided: each batch takes a quarter of
+        the remaining runs' share per worker thread, so the batches shrink towards the end and
+        the last ones (a run or two) keep every worker busy to the finish, however long the
+        runs are (they last 50-1200 simulated seconds); the count of tasks stays about
+        ``4 x threads x ln(n)``. Large early batches lose nothing when a worker dies: every
+        finished run is reported as it finishes.
+        """
         if self.batch_size is not None:
-            return self.batch_size
+            return [min(self.batch_size, n - k) for k in range(0, n, self.batch_size)]
         try:
             slots = int(sum(self.client.nthreads().values()))
         except Exception:  # a scheduler without workers yet (adaptive): small batches
             slots = 0
         slots = max(slots, 1)
-        return max(1, min(MAX_AUTO_BATCH, math.ceil(n / (16 * slots))))
+        sizes: list[int] = []
+        remaining = n
+        while remaining > 0:
+            size = max(1, math.ceil(remaining / (GUIDED_SHARE * slots)))
+            sizes.append(size)
+            remaining -= size
+        return sizes
 
     def run(
         self, backend: Backend, requests: Sequence[RunRequest], threads: int | None = None
@@ -340,12 +356,13 @@ class DaskEngine(Closing):
         config = _backend_config(backend)
         expected = [backend.key(r) for r in requests]  # invalid specs fail before any work
         client = self.client
-        size = self._batch_size(len(requests))
+        sizes = self._batch_sizes(len(requests))
         channel = f"idiorust-{uuid.uuid4().hex[:12]}"
         queue = dist.Queue(channel, client=client)
         futures: dict[Any, tuple[int, int]] = {}
         progress: dict[int, Any] = {}
-        for i, start in enumerate(range(0, len(requests), size)):
+        offsets = [sum(sizes[:k]) for k in range(len(sizes))]
+        for i, (start, size) in enumerate(zip(offsets, sizes, strict=True)):
             batch = list(requests[start : start + size])
             progress[i] = dist.Variable(_progress_name(channel, i), client=client)
             progress[i].set([])  # so an attempt never waits on an unset variable
