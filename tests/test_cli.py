@@ -11,18 +11,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from idiorust.cli import main
+from helpers import run_cli
 
 FAKE = ["--backend", "fake"]
-
-
-def run_cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
-    try:
-        code = main(args)
-    except SystemExit as exc:  # argparse: --help, usage errors
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.mark.parametrize(

@@ -8,16 +8,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from idiorust.cli import main
-
-
-def run_cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
-    try:
-        code = main(args)
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
+from helpers import run_cli
 
 
 def test_reproduce_reduced_protocol(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -12,6 +12,7 @@ from typing import Any
 
 import pytest
 
+from helpers import count_runs
 from idiorust.backend import FakeBackend, NativeBackend, Summary
 from idiorust.engines import DASK_MISSING, DaskEngine, LocalEngine, get_engine
 from idiorust.errors import ConfigError
@@ -198,7 +199,6 @@ def test_sigkill_of_a_dask_sweep_loses_and_repeats_nothing(
     process group, as a closed terminal would), rerun it, and find every run stored once."""
     import os
     import signal
-    import sqlite3
     import subprocess
     import sys
     import time
@@ -217,24 +217,12 @@ def test_sigkill_of_a_dask_sweep_loses_and_repeats_nothing(
             "--runs", "6", "--out", str(out), "--quiet", "--no-plots"]  # fmt: skip
     cmd = [sys.executable, "-m", "idiorust", *args, "--engine", "dask", "--workers", "2"]
 
-    def count() -> int:
-        if not db.exists():
-            return 0
-        try:
-            con = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5)
-            try:
-                return int(con.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
-            finally:
-                con.close()
-        except sqlite3.Error:
-            return 0
-
     proc = subprocess.Popen(
         cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
     )
     try:
         deadline = time.monotonic() + 90
-        while count() < 5:
+        while count_runs(db) < 5:
             assert proc.poll() is None, "the sweep ended before it could be killed"
             assert time.monotonic() < deadline, "the sweep did not start"
             time.sleep(0.02)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import os
 import signal
-import sqlite3
 import subprocess
 import sys
 import time
@@ -14,6 +13,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from helpers import count_runs
 from idiorust.backend import FakeBackend
 from idiorust.cli import main
 from idiorust.experiments import RunRequest, paper_protocol
@@ -64,20 +64,6 @@ def test_load_and_export(tmp_path: Path) -> None:
         assert store.plans() == {"p": {"name": "p", "v": 2}}
 
 
-def _count(path: Path) -> int:
-    if not path.exists():
-        return 0
-    try:
-        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=5)
-        try:
-            (n,) = db.execute("SELECT COUNT(*) FROM runs").fetchone()
-        finally:
-            db.close()
-        return int(n)
-    except sqlite3.OperationalError:  # schema not created yet
-        return 0
-
-
 def _lines(path: Path) -> list[str]:
     return path.read_text().splitlines() if path.exists() else []
 
@@ -99,7 +85,7 @@ def test_sigkill_mid_experiment_loses_and_repeats_nothing(
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         deadline = time.monotonic() + 60
-        while _count(db) < 5:
+        while count_runs(db) < 5:
             assert proc.poll() is None, proc.stderr.read() if proc.stderr else ""
             assert time.monotonic() < deadline, "the experiment did not start"
             time.sleep(0.02)

@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from helpers import run_cli
 from idiorust.backend import FakeBackend, NativeBackend
-from idiorust.cli import main
 from idiorust.errors import ConfigError
 from idiorust.experiments import Params, crn_seed
 from idiorust.plots import heatmap_figure
@@ -23,16 +23,6 @@ from idiorust.sweep import (
     sweep,
 )
 from optional import require
-
-
-def run_cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
-    try:
-        code = main(args)
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
-
 
 # -- value lists ----------------------------------------------------------------------------
 
