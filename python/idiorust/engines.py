@@ -28,6 +28,7 @@ dask engine raises a :class:`~idiorust.errors.ConfigError` saying so.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import math
 import os
 import time
@@ -361,7 +362,7 @@ class DaskEngine(Closing):
         queue = dist.Queue(channel, client=client)
         futures: dict[Any, tuple[int, int]] = {}
         progress: dict[int, Any] = {}
-        offsets = [sum(sizes[:k]) for k in range(len(sizes))]
+        offsets = [0, *itertools.accumulate(sizes)][:-1]
         for i, (start, size) in enumerate(zip(offsets, sizes, strict=True)):
             batch = list(requests[start : start + size])
             progress[i] = dist.Variable(_progress_name(channel, i), client=client)

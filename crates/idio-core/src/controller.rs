@@ -165,7 +165,7 @@ impl Controller {
         let alpha = ranking[0];
         let (executed, concentrations) = match self.system {
             System::Id => {
-                let step = network::iterate(&self.paratope, &self.concentrations, presenting, dominant, &self.network);
+                let step = network::iterate(&self.paratope, &self.concentrations, dominant, s1, &self.network);
                 self.concentrations = step.concentrations;
                 (step.beta, Some(step.concentrations))
             }

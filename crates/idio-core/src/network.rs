@@ -137,19 +137,12 @@ pub fn network_step(
         }
     }
     let dominant = presenting.dominant().ok_or(Error::NoAntigen)?;
-    Ok(iterate(p, concentrations, presenting, dominant, params))
+    Ok(iterate(p, concentrations, dominant, strength_of_match(p, presenting, dominant), params))
 }
 
-/// The network iteration proper (inputs already validated).
+/// The network iteration proper, from the S1 of Eq. (6) already computed (inputs validated).
 #[inline]
-pub(crate) fn iterate(
-    p: &Paratope,
-    c: &[f64; N],
-    presenting: AntigenSet,
-    dominant: u8,
-    params: &NetworkParams,
-) -> NetworkStep {
-    let s1 = strength_of_match(p, presenting, dominant);
+pub(crate) fn iterate(p: &Paratope, c: &[f64; N], dominant: u8, s1: [f64; N], params: &NetworkParams) -> NetworkStep {
     let alpha = argmax(&s1) as usize;
     let rows = p.rows();
     let c_alpha = c[alpha];

@@ -7,12 +7,12 @@ use pyo3::types::{PyDict, PyList};
 
 use crate::errors::Error;
 
-/// Any array-like as a float64 array with its shape, checked against `shape` (None = any).
+/// Any array-like as a contiguous float64 array with its shape, checked against `shape` (None = any).
 pub fn float_array(value: &Bound<'_, PyAny>, what: &str, shape: &[Option<usize>]) -> PyResult<(Vec<f64>, Vec<usize>)> {
     let py = value.py();
     let np = py.import("numpy")?;
     let arr = np
-        .call_method1("asarray", (value, "float64"))
+        .call_method1("ascontiguousarray", (value, "float64"))
         .map_err(|e| Error::config(format!("{what}: cannot be read as an array of floats ({e})")))?;
     let arr = arr.cast_into::<PyArrayDyn<f64>>().map_err(|_| Error::config(format!("{what}: not a float array")))?;
     let dims: Vec<usize> = arr.shape().to_vec();
@@ -21,7 +21,8 @@ pub fn float_array(value: &Bound<'_, PyAny>, what: &str, shape: &[Option<usize>]
         let want: Vec<String> = shape.iter().map(|s| s.map_or("n".into(), |s| s.to_string())).collect();
         return Err(Error::config(format!("{what}: expected shape ({}), got {dims:?}", want.join(", "))).into());
     }
-    let data = arr.readonly().as_slice().map(<[f64]>::to_vec).unwrap_or_else(|_| arr.to_vec().unwrap_or_default());
+    // Contiguous by construction, so the slice is always there.
+    let data = arr.readonly().as_slice().map_err(|e| Error::config(format!("{what}: {e}")))?.to_vec();
     if let Some((k, v)) = data.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         return Err(Error::config(format!("{what}: element {k} is {v}, every value must be finite")).into());
     }
