@@ -11,13 +11,14 @@ commits each ``(request, summary)`` the engine yields, as soon as it is yielded.
   worker processes; with one (``tcp://host:8786``) it uses any running scheduler, so the same
   command runs on a laptop, an SSH cluster, SLURM (dask-jobqueue) or Kubernetes. The
   requests travel as batches of plain, picklable :class:`~idiorust.experiments.RunRequest`
-  data (never native objects); each worker builds the native specs and runs its batch in one
-  Rust ``run_batch`` call (GIL released). Batches come back with
-  ``distributed.as_completed``, so every finished batch is committed while the others run and
-  an interrupted sweep resumes from the store. A worker that dies takes only the batch it was
-  running with it: the scheduler reschedules that batch on another worker (and ``retries``
-  re-runs a batch whose task raised); the store deduplicates by key, so a re-run batch never
-  stores a run twice.
+  data (never native objects); each worker builds the native specs and runs its batch
+  through the backend's streaming ``run_batch`` (GIL released in Rust). Every finished run
+  streams back at once as a Dask event (the worker's batched stream, no round trip per run)
+  and is committed while the batch goes on, so an interrupted sweep resumes from the store;
+  the batch's result repeats its runs, so a lost event loses nothing. A worker that dies
+  costs only the runs the client had not yet recorded: the scheduler reschedules its batch
+  on another worker (and ``retries`` re-runs a batch whose task raised), the new attempt
+  skips what the client recorded, and the store deduplicates by key.
 
 Both engines produce identical summaries for identical requests (runs are deterministic in
 their spec; the worker's spec keys are checked against the client's). Dask is an optional
@@ -27,10 +28,13 @@ dask engine raises a :class:`~idiorust.errors.ConfigError` saying so.
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import itertools
 import math
 import os
+import pickle
+import threading
 import time
 import uuid
 from collections.abc import Iterator, Sequence
@@ -63,9 +67,29 @@ ENGINES: Final = ("local", "dask")
 DASK_MISSING: Final = (
     "the dask engine needs Dask distributed: install idiorust[dask] (pip install 'idiorust[dask]')"
 )
-#: Largest automatic batch (runs per task).
 #: Guided batches: each takes 1 / (GUIDED_SHARE x worker threads) of the remaining runs.
 GUIDED_SHARE: Final = 4
+#: Dask settings for the LocalCluster this engine starts itself (a running scheduler keeps its
+#: own). A sweep is a few long CPU-bound tasks on cores that the workers, the scheduler and
+#: the client share: the per-task statistical profiler (a stack sample every 10 ms), the 20 ms
+#: event-loop tick and the 0.5 s system monitor cost a few per cent of those cores and serve
+#: only the dashboard.
+#: A worker publishes its finished runs at most this often: a run that finishes later than
+#: this after the last publication goes out at once, quicker ones are gathered (a timer sends
+#: them if no other run finishes). Runs of a few tens of milliseconds would otherwise cost a
+#: message apiece on the worker, the scheduler and the client, several per cent of the cores;
+#: a worker that dies loses at most this long of finished runs, which are re-run.
+STREAM_SECONDS: Final = 0.2
+#: How often the client collects the runs that have streamed in while no batch finished. Each
+#: collection is a few scheduler round trips; half a second keeps the store current without
+#: taking the workers' cores.
+POLL_SECONDS: Final = 0.5
+LOCAL_CLUSTER_CONFIG: Final = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
 
 
 class Engine(Protocol):
@@ -158,12 +182,16 @@ def _worker_backend(config: BackendConfig) -> Backend:
 
 @dataclass(frozen=True)
 class BatchOutcome:
-    """What a worker sends back when a batch is done: its process id and the spec keys it
-    computed, in the batch's order. The summaries travel separately, one by one, as each run
-    finishes (see :func:`run_batch_task`)."""
+    """What a worker sends back when a batch is done: its process id, the spec keys it
+    computed (in the batch's order) and every ``(index in batch, summary)`` this attempt ran.
+
+    The same summaries also stream to the client one by one as each run finishes (see
+    :func:`run_batch_task`); those are what the store commits early. The copies here make the
+    outcome complete on its own, so a streamed message that never arrived loses nothing."""
 
     pid: int
     keys: tuple[str, ...]
+    runs: tuple[tuple[int, Summary], ...]
 
 
 def _progress_name(channel: str, batch_index: int) -> str:
@@ -178,6 +206,56 @@ def _read_progress(progress: Any) -> set[int]:
         return set()
 
 
+class _RunStream:
+    """A worker's finished runs, published on the Dask topic ``channel`` as events (the
+    worker's batched stream to the scheduler, which forwards them to the subscribed client:
+    no round trip per run), at most one event every :data:`STREAM_SECONDS`."""
+
+    def __init__(self, worker: Any, channel: str) -> None:
+        self._worker = worker
+        self._channel = channel
+        self._lock = threading.Lock()
+        self._buffer: list[tuple[int, int, str, Summary]] = []
+        self._last = -math.inf
+        self._timer = False
+        self._closed = False
+
+    def publish(self, item: tuple[int, int, str, Summary]) -> None:
+        with self._lock:
+            self._buffer.append(item)
+            wait = self._last + STREAM_SECONDS - time.monotonic()
+            if wait <= 0:
+                self._flush()
+            elif not self._timer:
+                self._timer = True
+                loop = self._worker.loop
+                loop.add_callback(loop.call_later, wait, self._timed_flush)
+
+    def _timed_flush(self) -> None:
+        with self._lock:
+            self._timer = False
+            if not self._closed:
+                self._flush()
+
+    def _flush(self) -> None:  # with the lock held
+        if self._buffer:
+            # One bytes object per event: Dask sizes and msgpacks it at once, where summary
+            # dicts would be walked key by key on every hop.
+            self._worker.log_event(self._channel, pickle.dumps(self._buffer))
+            self._buffer = []
+        self._last = time.monotonic()
+
+    def flush(self) -> None:
+        with self._lock:
+            self._flush()
+
+    def close(self) -> None:
+        """Stop publishing: what is left travels in the batch's outcome."""
+        with self._lock:
+            self._closed = True
+            self._buffer = []
+
+
 def run_batch_task(
     config: BackendConfig,
     requests: Sequence[RunRequest],
@@ -188,10 +266,11 @@ def run_batch_task(
 ) -> BatchOutcome:
     """The task a Dask worker runs: one batch, run by run.
 
-    Each finished run is put on the Dask queue ``channel`` at once, so the client commits it
-    while the batch goes on; the client records it in the batch's progress variable. A retried
-    attempt, after its worker died, reads that variable and runs only the runs not yet
-    reported: a crash costs only the unfinished runs.
+    Finished runs stream to the client as they finish (:class:`_RunStream`), so the client
+    commits them while the batch goes on and records them in the batch's progress variable.
+    A retried attempt, after its worker died, reads that variable and runs only the runs not
+    yet recorded: a crash costs only the runs the client had not heard of (the unfinished
+    ones and at most :data:`STREAM_SECONDS` of finished ones).
 
     ``die_once`` is a test hook (fault injection): the path of a marker file. If the marker
     does not exist yet, the worker runs the first half of the batch, creates the marker and
@@ -201,27 +280,35 @@ def run_batch_task(
     dist = _distributed()
     backend = _worker_backend(config)
     keys = tuple(backend.key(r) for r in requests)
-    queue = dist.Queue(channel)
     progress = dist.Variable(_progress_name(channel, batch_index))
     done = _read_progress(progress)
     dying = die_once is not None and not Path(die_once).exists()
     stop_after = max(1, len(requests) // 2)
-    for j, request in enumerate(requests):
-        if j in done:
-            continue
-        (summary,) = backend.run_all([request], threads=threads)
-        queue.put((batch_index, j, keys[j], summary))
-        done.add(j)
-        if dying and len(done) == stop_after:
-            Path(str(die_once)).write_text(f"{os.getpid()}\n", encoding="utf-8")
-            # Die once the client has recorded what this attempt finished (as a node that
-            # crashes some time after its last result would); a crash before that costs the
-            # runs the client had not yet recorded, which are re-run and reported once.
-            deadline = time.monotonic() + 10.0
-            while len(_read_progress(progress)) < len(done) and time.monotonic() < deadline:
-                time.sleep(0.01)
-            os._exit(17)
-    return BatchOutcome(pid=os.getpid(), keys=keys)
+    todo = [j for j in range(len(requests)) if j not in done]
+    slots: dict[int, list[int]] = {}
+    for j in reversed(todo):  # the same request object twice: one slot each
+        slots.setdefault(id(requests[j]), []).append(j)
+    ran: list[tuple[int, Summary]] = []
+    stream = _RunStream(dist.get_worker(), channel)
+    try:
+        for request, summary in backend.run_batch([requests[j] for j in todo], threads=threads):
+            j = slots[id(request)].pop()
+            stream.publish((batch_index, j, keys[j], summary))
+            ran.append((j, summary))
+            done.add(j)
+            if dying and len(done) == stop_after:
+                stream.flush()
+                Path(str(die_once)).write_text(f"{os.getpid()}\n", encoding="utf-8")
+                # Die once the client has recorded what this attempt finished (as a node that
+                # crashes some time after its last result would); a crash before that costs
+                # the runs the client had not yet recorded, which are re-run and reported once.
+                deadline = time.monotonic() + 10.0
+                while len(_read_progress(progress)) < len(done) and time.monotonic() < deadline:
+                    time.sleep(0.01)
+                os._exit(17)
+    finally:
+        stream.close()
+    return BatchOutcome(pid=os.getpid(), keys=keys, runs=tuple(ran))
 
 
 # -- the client side ----------------------------------------------------------------------------
@@ -293,13 +380,17 @@ class DaskEngine(Closing):
         if self._client is None:
             dist = _distributed()
             if self.scheduler is None:
-                self._cluster = dist.LocalCluster(
-                    n_workers=self.n_workers or (os.cpu_count() or 1),
-                    threads_per_worker=self.threads_per_worker,
-                    processes=True,
-                    dashboard_address=":0",
-                )
-                self._client = dist.Client(self._cluster)
+                import dask
+
+                # Worker processes copy the configuration when they start.
+                with dask.config.set(LOCAL_CLUSTER_CONFIG):
+                    self._cluster = dist.LocalCluster(
+                        n_workers=self.n_workers or (os.cpu_count() or 1),
+                        threads_per_worker=self.threads_per_worker,
+                        processes=True,
+                        dashboard_address=":0",
+                    )
+                    self._client = dist.Client(self._cluster)
             else:
                 try:
                     self._client = dist.Client(self.scheduler, timeout="30s")
@@ -359,92 +450,119 @@ class DaskEngine(Closing):
         client = self.client
         sizes = self._batch_sizes(len(requests))
         channel = f"idiorust-{uuid.uuid4().hex[:12]}"
-        queue = dist.Queue(channel, client=client)
+        # Filled on the client's event-loop thread, emptied on this one (deque is thread-safe).
+        inbox: collections.deque[Any] = collections.deque()
+        client.subscribe_topic(channel, lambda event: inbox.append(event[1]))
         futures: dict[Any, tuple[int, int]] = {}
         progress: dict[int, Any] = {}
         offsets = [0, *itertools.accumulate(sizes)][:-1]
-        for i, (start, size) in enumerate(zip(offsets, sizes, strict=True)):
-            batch = list(requests[start : start + size])
-            progress[i] = dist.Variable(_progress_name(channel, i), client=client)
-            progress[i].set([])  # so an attempt never waits on an unset variable
-            die = self.die_once[0] if self.die_once is not None and self.die_once[1] == i else None
-            fut = client.submit(
-                run_batch_task,
-                config,
-                batch,
-                channel,
-                i,
-                self.task_threads,
-                die,
-                key=f"{channel}-batch-{i}",
-                retries=self.retries,
-                pure=False,
-            )
-            futures[fut] = (i, start)
-        starts = {i: start for i, start in futures.values()}
-        received: set[tuple[int, int]] = set()
-        done_in: dict[int, list[int]] = {i: [] for i in starts}
-
-        def drain() -> Iterator[tuple[RunRequest, Summary]]:
-            fresh: list[tuple[int, Summary]] = []
-            touched: set[int] = set()
-            for i, j, key, summary in queue.get(batch=True):
-                if (i, j) in received:  # a retry re-ran a run whose record it missed
-                    continue
-                index = starts[i] + j
-                if key != expected[index]:
-                    raise IdiorustError(
-                        "a Dask worker computed different spec keys than the client (a "
-                        "different maze or paratope file, or another idiorust version, on "
-                        "the worker?)"
-                    )
-                received.add((i, j))
-                done_in[i].append(j)
-                touched.add(i)
-                fresh.append((index, summary))
-            # One progress record per batch and drain (not per run): fewer scheduler messages.
-            for i in touched:
-                progress[i].set(sorted(done_in[i]))
-            for index, summary in fresh:
-                yield requests[index], summary
-
         try:
-            pending = set(futures)
-            while pending:
-                try:
-                    finished, pending = dist.wait(
-                        pending, timeout=0.1, return_when="FIRST_COMPLETED"
-                    )
-                except TimeoutError:  # nothing finished yet: collect what has streamed in
-                    finished = set()
-                yield from drain()
-                for fut in finished:
-                    i, start = futures.pop(fut)
-                    try:
-                        outcome: BatchOutcome = fut.result()
-                    except IdiorustError:
-                        raise
-                    except Exception as exc:  # KilledWorker, CancelledError, a worker's bug
-                        raise IdiorustError(
-                            f"batch {i} of the Dask run failed: {type(exc).__name__}: {exc}"
-                        ) from exc
-                    fut.release()
-                    if list(outcome.keys) != expected[start : start + len(outcome.keys)]:
-                        raise IdiorustError(
-                            "a Dask worker computed different spec keys than the client"
-                        )
-                    self.batch_pids.append(outcome.pid)
-            yield from drain()  # every put is acknowledged before its task returns
-            if len(received) != len(requests):
-                raise IdiorustError(
-                    f"the Dask run reported {len(received)} of {len(requests)} runs"
+            for i, (start, size) in enumerate(zip(offsets, sizes, strict=True)):
+                batch = list(requests[start : start + size])
+                progress[i] = dist.Variable(_progress_name(channel, i), client=client)
+                progress[i].set([])  # so an attempt never waits on an unset variable
+                die = (
+                    self.die_once[0]
+                    if self.die_once is not None and self.die_once[1] == i
+                    else None
                 )
+                fut = client.submit(
+                    run_batch_task,
+                    config,
+                    batch,
+                    channel,
+                    i,
+                    self.task_threads,
+                    die,
+                    key=f"{channel}-batch-{i}",
+                    retries=self.retries,
+                    pure=False,
+                )
+                futures[fut] = (i, start)
+            yield from self._collect(requests, expected, futures, progress, inbox)
         finally:
+            with contextlib.suppress(Exception):
+                client.unsubscribe_topic(channel)
             if futures:
                 client.cancel(list(futures))
             for variable in progress.values():
                 with contextlib.suppress(Exception):
                     variable.delete()
+
+    def _collect(
+        self,
+        requests: Sequence[RunRequest],
+        expected: list[str],
+        futures: dict[Any, tuple[int, int]],
+        progress: dict[int, Any],
+        inbox: collections.deque[Any],
+    ) -> Iterator[tuple[RunRequest, Summary]]:
+        """Yields every run once, from the streamed events or, for any the stream missed,
+        from the finished batch's outcome; records progress for retried attempts."""
+        dist = _distributed()
+        starts = {i: start for i, start in futures.values()}
+        received: set[tuple[int, int]] = set()
+        done_in: dict[int, list[int]] = {i: [] for i in starts}
+
+        def accept(i: int, j: int, key: str, summary: Summary) -> RunRequest | None:
+            if (i, j) in received:  # a retry re-ran a run, or the outcome repeats an event
+                return None
+            index = starts[i] + j
+            if key != expected[index]:
+                raise IdiorustError(
+                    "a Dask worker computed different spec keys than the client (a "
+                    "different maze or paratope file, or another idiorust version, on "
+                    "the worker?)"
+                )
+            received.add((i, j))
+            done_in[i].append(j)
+            return requests[index]
+
+        def drain() -> Iterator[tuple[RunRequest, Summary]]:
+            fresh: list[tuple[RunRequest, Summary]] = []
+            touched: set[int] = set()
+            while inbox:
+                for i, j, key, summary in pickle.loads(inbox.popleft()):
+                    request = accept(i, j, key, summary)
+                    if request is not None:
+                        touched.add(i)
+                        fresh.append((request, summary))
+            # One progress record per batch and drain (not per run): fewer scheduler messages.
+            for i in touched:
+                progress[i].set(sorted(done_in[i]))
+            yield from fresh
+
+        pending = set(futures)
+        while pending:
+            try:
+                finished, pending = dist.wait(
+                    pending, timeout=POLL_SECONDS, return_when="FIRST_COMPLETED"
+                )
+            except TimeoutError:  # nothing finished yet: collect what has streamed in
+                finished = set()
+            yield from drain()
+            for fut in finished:
+                i, start = futures.pop(fut)
+                try:
+                    outcome: BatchOutcome = fut.result()
+                except IdiorustError:
+                    raise
+                except Exception as exc:  # KilledWorker, CancelledError, a worker's bug
+                    raise IdiorustError(
+                        f"batch {i} of the Dask run failed: {type(exc).__name__}: {exc}"
+                    ) from exc
+                fut.release()
+                if list(outcome.keys) != expected[start : start + len(outcome.keys)]:
+                    raise IdiorustError(
+                        "a Dask worker computed different spec keys than the client"
+                    )
+                self.batch_pids.append(outcome.pid)
+                for j, summary in outcome.runs:
+                    request = accept(i, j, outcome.keys[j], summary)
+                    if request is not None:
+                        yield request, summary
+        if len(received) != len(requests):
+            raise IdiorustError(f"the Dask run reported {len(received)} of {len(requests)} runs")
 
 
 def get_engine(name: str = "local", scheduler: str | None = None, **options: Any) -> Engine:
