@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import os
+import pickle
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -14,7 +15,14 @@ import pytest
 
 from helpers import count_runs
 from idiorust.backend import FakeBackend, NativeBackend, Summary
-from idiorust.engines import DASK_MISSING, DaskEngine, LocalEngine, get_engine
+from idiorust.engines import (
+    DASK_MISSING,
+    STREAM_SECONDS,
+    DaskEngine,
+    LocalEngine,
+    _RunStream,
+    get_engine,
+)
 from idiorust.errors import ConfigError
 from idiorust.experiments import (
     Params,
@@ -137,6 +145,82 @@ def test_killed_worker_costs_only_its_batch(client: Any, tmp_path: Path) -> None
     # the dead worker had finished half its batch (2 runs): the retry ran only the other 2
     assert len(lines) == 16
     assert len(engine.batch_pids) == 4
+
+
+def test_runs_stream_in_before_their_batch_ends(client: Any, tmp_path: Path) -> None:
+    log = tmp_path / "exec.log"
+    backend = FakeBackend(delay=0.5, exec_log=log)
+    finished_at_first_commit: list[int] = []
+
+    def on_done(request: RunRequest, key: str, summary: Summary) -> None:
+        if not finished_at_first_commit:
+            finished_at_first_commit.append(len(log.read_text().splitlines()))
+
+    engine = DaskEngine(client=client, batch_size=4)
+    with ResultStore(tmp_path / "s.sqlite") as store:
+        execute_requests(fake_requests(4), backend, store, plan="p", engine=engine, on_done=on_done)
+        assert len(store) == 4
+    # one batch of four runs: the first was stored while the batch still ran
+    assert finished_at_first_commit[0] < 4
+
+
+def test_a_lost_stream_loses_nothing(
+    client: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The runs' events never reach the client: every run still arrives once, from its
+    batch's outcome."""
+    monkeypatch.setattr(client, "subscribe_topic", lambda topic, handler: None)
+    backend = FakeBackend()
+    requests = fake_requests(12)
+    seen: list[str] = []
+    engine = DaskEngine(client=client, batch_size=4)
+    with ResultStore(tmp_path / "s.sqlite") as store:
+        executed, _ = execute_requests(
+            requests, backend, store, plan="p", engine=engine,
+            on_done=lambda r, k, s: seen.append(k),
+        )  # fmt: skip
+        assert len(store) == 12
+    assert executed == 12
+    assert sorted(seen) == sorted(backend.key(r) for r in requests)
+
+
+class _Loop:
+    """A worker's event loop, as the run stream uses it: callbacks at once, timers by hand."""
+
+    def __init__(self) -> None:
+        self.timers: list[Any] = []
+
+    def add_callback(self, fn: Any, *args: Any) -> None:
+        fn(*args)
+
+    def call_later(self, delay: float, fn: Any) -> None:
+        assert 0 < delay <= STREAM_SECONDS
+        self.timers.append(fn)
+
+
+class _Worker:
+    def __init__(self) -> None:
+        self.loop = _Loop()
+        self.events: list[tuple[str, list[Any]]] = []
+
+    def log_event(self, topic: str, msg: bytes) -> None:
+        self.events.append((topic, pickle.loads(msg)))
+
+
+def test_run_stream_coalesces_quick_runs() -> None:
+    worker = _Worker()
+    stream = _RunStream(worker, "topic")
+    stream.publish((0, 0, "k0", {"T": 1.0}))  # the first run goes out at once
+    assert worker.events == [("topic", [(0, 0, "k0", {"T": 1.0})])]
+    stream.publish((0, 1, "k1", {"T": 2.0}))  # quicker ones wait for one timer
+    stream.publish((0, 2, "k2", {"T": 3.0}))
+    assert len(worker.events) == 1 and len(worker.loop.timers) == 1
+    worker.loop.timers.pop()()
+    assert worker.events[1] == ("topic", [(0, 1, "k1", {"T": 2.0}), (0, 2, "k2", {"T": 3.0})])
+    stream.publish((0, 3, "k3", {"T": 4.0}))
+    stream.close()  # the rest travels in the batch's outcome
+    worker.loop.timers.pop()()
+    assert len(worker.events) == 2
 
 
 def test_interrupted_sweep_resumes(client: Any, tmp_path: Path) -> None:
