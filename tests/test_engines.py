@@ -208,19 +208,39 @@ class _Worker:
 
 
 def test_run_stream_coalesces_quick_runs() -> None:
+    now = [100.0]
     worker = _Worker()
-    stream = _RunStream(worker, "topic")
+    stream = _RunStream(worker, "topic", clock=lambda: now[0])
     stream.publish((0, 0, "k0", {"T": 1.0}))  # the first run goes out at once
     assert worker.events == [("topic", [(0, 0, "k0", {"T": 1.0})])]
+    now[0] += STREAM_SECONDS / 4
     stream.publish((0, 1, "k1", {"T": 2.0}))  # quicker ones wait for one timer
     stream.publish((0, 2, "k2", {"T": 3.0}))
     assert len(worker.events) == 1 and len(worker.loop.timers) == 1
+    now[0] += STREAM_SECONDS
     worker.loop.timers.pop()()
     assert worker.events[1] == ("topic", [(0, 1, "k1", {"T": 2.0}), (0, 2, "k2", {"T": 3.0})])
-    stream.publish((0, 3, "k3", {"T": 4.0}))
+    now[0] += 2 * STREAM_SECONDS
+    stream.publish((0, 3, "k3", {"T": 4.0}))  # a slow run goes out at once
+    assert len(worker.events) == 3 and not worker.loop.timers
+    now[0] += STREAM_SECONDS / 4
+    stream.publish((0, 4, "k4", {"T": 5.0}))
     stream.close()  # the rest travels in the batch's outcome
     worker.loop.timers.pop()()
-    assert len(worker.events) == 2
+    assert len(worker.events) == 3
+
+
+def test_a_run_leaves_no_event_topic_behind(client: Any, tmp_path: Path) -> None:
+    def topics() -> set[str]:
+        names = client.run_on_scheduler(lambda dask_scheduler: list(dask_scheduler._broker._topics))
+        return {t for t in names if t.startswith("idiorust-")}
+
+    before = topics()
+    engine = DaskEngine(client=client, batch_size=2)
+    with ResultStore(tmp_path / "s.sqlite") as store:
+        assert execute_requests(fake_requests(4), FakeBackend(), store, plan="p", engine=engine)
+    assert topics() <= before  # the scheduler dropped the sweep's topic
+    assert not [t for t in client._event_handlers if t.startswith("idiorust-")]
 
 
 def test_interrupted_sweep_resumes(client: Any, tmp_path: Path) -> None:

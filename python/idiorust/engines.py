@@ -37,7 +37,7 @@ import pickle
 import threading
 import time
 import uuid
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final, Protocol
@@ -69,26 +69,24 @@ DASK_MISSING: Final = (
 )
 #: Guided batches: each takes 1 / (GUIDED_SHARE x worker threads) of the remaining runs.
 GUIDED_SHARE: Final = 4
+#: A worker publishes its finished runs at most this often: a run that finishes later than
+#: this after the last publication goes out at once, quicker ones are gathered (a timer sends
+#: them if no other run finishes). Runs of a few tens of milliseconds would otherwise cost a
+#: message apiece on the worker, the scheduler and the client, several per cent of the cores.
+STREAM_SECONDS: Final = 0.2
+#: How often the client collects (and records, for retried batches) the runs that have
+#: streamed in while no batch finished. Each record is a scheduler round trip; half a second
+#: keeps the store current without taking the workers' cores.
+POLL_SECONDS: Final = 0.5
 #: Dask settings for the LocalCluster this engine starts itself (a running scheduler keeps its
 #: own). A sweep is a few long CPU-bound tasks on cores that the workers, the scheduler and
 #: the client share: the per-task statistical profiler (a stack sample every 10 ms), the 20 ms
 #: event-loop tick and the 0.5 s system monitor cost a few per cent of those cores and serve
-#: only the dashboard.
-#: A worker publishes its finished runs at most this often: a run that finishes later than
-#: this after the last publication goes out at once, quicker ones are gathered (a timer sends
-#: them if no other run finishes). Runs of a few tens of milliseconds would otherwise cost a
-#: message apiece on the worker, the scheduler and the client, several per cent of the cores;
-#: a worker that dies loses at most this long of finished runs, which are re-run.
-STREAM_SECONDS: Final = 0.2
-#: How often the client collects the runs that have streamed in while no batch finished. Each
-#: collection is a few scheduler round trips; half a second keeps the store current without
-#: taking the workers' cores.
-POLL_SECONDS: Final = 0.5
+#: only the dashboard. (The 0.1 s memory monitor stays: the nanny's memory limit relies on it.)
 LOCAL_CLUSTER_CONFIG: Final = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "1s",
     "distributed.admin.system-monitor.interval": "5s",
-    "distributed.worker.memory.monitor-interval": "1s",
 }
 
 
@@ -211,9 +209,12 @@ class _RunStream:
     worker's batched stream to the scheduler, which forwards them to the subscribed client:
     no round trip per run), at most one event every :data:`STREAM_SECONDS`."""
 
-    def __init__(self, worker: Any, channel: str) -> None:
+    def __init__(
+        self, worker: Any, channel: str, clock: Callable[[], float] = time.monotonic
+    ) -> None:
         self._worker = worker
         self._channel = channel
+        self._clock = clock
         self._lock = threading.Lock()
         self._buffer: list[tuple[int, int, str, Summary]] = []
         self._last = -math.inf
@@ -223,7 +224,7 @@ class _RunStream:
     def publish(self, item: tuple[int, int, str, Summary]) -> None:
         with self._lock:
             self._buffer.append(item)
-            wait = self._last + STREAM_SECONDS - time.monotonic()
+            wait = self._last + STREAM_SECONDS - self._clock()
             if wait <= 0:
                 self._flush()
             elif not self._timer:
@@ -243,7 +244,7 @@ class _RunStream:
             # dicts would be walked key by key on every hop.
             self._worker.log_event(self._channel, pickle.dumps(self._buffer))
             self._buffer = []
-        self._last = time.monotonic()
+            self._last = self._clock()
 
     def flush(self) -> None:
         with self._lock:
@@ -269,8 +270,9 @@ def run_batch_task(
     Finished runs stream to the client as they finish (:class:`_RunStream`), so the client
     commits them while the batch goes on and records them in the batch's progress variable.
     A retried attempt, after its worker died, reads that variable and runs only the runs not
-    yet recorded: a crash costs only the runs the client had not heard of (the unfinished
-    ones and at most :data:`STREAM_SECONDS` of finished ones).
+    yet recorded: a crash costs only the runs the client had not recorded (the unfinished
+    ones and those finished in the last :data:`STREAM_SECONDS` + :data:`POLL_SECONDS` or
+    so).
 
     ``die_once`` is a test hook (fault injection): the path of a marker file. If the marker
     does not exist yet, the worker runs the first half of the batch, creates the marker and
@@ -318,8 +320,8 @@ class DaskEngine(Closing):
     """Dask distributed: a ``LocalCluster`` (no ``scheduler``) or a running scheduler.
 
     ``n_workers`` / ``threads_per_worker`` shape the local cluster (default: one single-thread
-    worker process per core). ``batch_size`` is the number of runs per task (default: about
-    16 batches per worker thread, at most 16 runs each); ``task_threads`` the Rust threads
+    worker process per core). ``batch_size`` is the number of runs per task (default: guided
+    sizes, see :meth:`_batch_sizes`); ``task_threads`` the Rust threads
     of one batch (1: the worker's threads are the parallelism). ``retries`` re-runs a batch
     whose task raised; a batch whose worker died is rescheduled by the scheduler (up to
     ``distributed.scheduler.allowed-failures`` times). ``client`` uses an existing
@@ -481,13 +483,36 @@ class DaskEngine(Closing):
                 futures[fut] = (i, start)
             yield from self._collect(requests, expected, futures, progress, inbox)
         finally:
-            with contextlib.suppress(Exception):
-                client.unsubscribe_topic(channel)
+            self._forget_topic(client, channel)
             if futures:
                 client.cancel(list(futures))
             for variable in progress.values():
                 with contextlib.suppress(Exception):
                     variable.delete()
+
+    @staticmethod
+    def _forget_topic(client: Any, channel: str) -> None:
+        """Drop the sweep's event topic on both ends: ``unsubscribe_topic`` leaves the handler
+        on the client and the topic (up to 1,000 events) on the scheduler, which would pile up
+        sweep after sweep on a long-lived cluster. Best effort: the two private attributes are
+        looked up defensively, and a scheduler that cannot run the cleanup keeps the topic."""
+
+        def drop(dask_scheduler: Any) -> bool:
+            topics = getattr(getattr(dask_scheduler, "_broker", None), "_topics", None)
+            if not isinstance(topics, dict):
+                return False
+            topics.pop(channel, None)  # its subscription with it
+            return True
+
+        try:
+            dropped = bool(client.run_on_scheduler(drop))
+        except Exception:
+            dropped = False
+        if not dropped:
+            with contextlib.suppress(Exception):
+                client.unsubscribe_topic(channel)
+        with contextlib.suppress(Exception):
+            getattr(client, "_event_handlers", {}).pop(channel, None)
 
     def _collect(
         self,
