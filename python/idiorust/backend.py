@@ -102,6 +102,8 @@ class Backend(Protocol):
     """What the runner, the CLI and the report need from a simulator."""
 
     name: str
+    #: How reports name the backend.
+    label: str
 
     def key(self, request: RunRequest) -> str:
         """The store key of the request's spec (the same spec gives the same key)."""
@@ -112,11 +114,6 @@ class Backend(Protocol):
     ) -> Iterator[tuple[RunRequest, Summary]]:
         """Run the requests, yielding each (request, summary) as soon as it has finished,
         in any order."""
-        ...
-
-    def run_all(self, requests: Sequence[RunRequest], threads: int | None = None) -> list[Summary]:
-        """Run the requests in one batch; the summaries in the requests' order (what a Dask
-        worker calls on its batch)."""
         ...
 
     def run_logged(self, request: RunRequest) -> tuple[Summary, RunLog]:
@@ -147,6 +144,7 @@ class NativeBackend:
     """
 
     name = "native"
+    label = "native"
 
     def __init__(self) -> None:
         from idiorust import _core
@@ -197,10 +195,6 @@ class NativeBackend:
                     yield request, fut.result()
         finally:
             pool.shutdown(wait=False, cancel_futures=True)
-
-    def run_all(self, requests: Sequence[RunRequest], threads: int | None = None) -> list[Summary]:
-        specs = [self.spec(r) for r in requests]
-        return [normalise_summary(r.summary) for r in self._core.run_batch(specs, threads=threads)]
 
     def run_logged(self, request: RunRequest) -> tuple[Summary, RunLog]:
         return self.run_logged_many([request], threads=1)[0]
@@ -292,12 +286,12 @@ class FakeBackend:
     """
 
     name = "fake"
+    label = "fake (synthetic test data, not simulation results)"
     mazes: Final = ("m1", "m2")
 
     def __init__(self, delay: float = 0.0, exec_log: str | Path | None = None) -> None:
         self.delay = delay
         self.exec_log = Path(exec_log) if exec_log is not None else None
-        self.executed = 0
 
     @classmethod
     def from_env(cls) -> FakeBackend:
@@ -367,7 +361,6 @@ class FakeBackend:
         if self.delay > 0:
             time.sleep(self.delay)
         summary = self.summary(request)
-        self.executed += 1
         if self.exec_log is not None:
             with self.exec_log.open("a", encoding="utf-8") as fh:
                 fh.write(self.key(request).replace("\n", " ") + "\n")
@@ -380,11 +373,6 @@ class FakeBackend:
             self.key(r)  # validate everything first, like the native backend
         for r in requests:
             yield r, self._execute(r)
-
-    def run_all(self, requests: Sequence[RunRequest], threads: int | None = None) -> list[Summary]:
-        for r in requests:
-            self.key(r)
-        return [self._execute(r) for r in requests]
 
     def run_logged(self, request: RunRequest) -> tuple[Summary, RunLog]:
         summary = self._execute(request)

@@ -26,10 +26,11 @@ import json
 import math
 import os
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, NoReturn
 
+from idiorust.engines import ENGINES
 from idiorust.errors import IdiorustError
 from idiorust.experiments import PARATOPES, SYSTEMS, Params, PlanError
 
@@ -115,7 +116,7 @@ def _engine_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("execution engine")
     g.add_argument(
         "--engine",
-        choices=("local", "dask"),
+        choices=ENGINES,
         default="local",
         help="local: this machine's cores (default); dask: Dask distributed (needs "
         "idiorust[dask]), a LocalCluster unless --scheduler is given",
@@ -319,14 +320,12 @@ def _cmd_sweep(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         axes.append((name.strip().replace("-", "_"), values))
     fixed: dict[str, float] = {}
     for text in args.set:
-        name, sep, value = text.partition("=")
+        name, _, value = text.partition("=")
         name = name.strip().replace("-", "_")
         try:
             fixed[name] = float(value)
         except ValueError:
             raise SweepError(f"--set: expected NAME=NUMBER, got {text!r}") from None
-        if not sep:
-            raise SweepError(f"--set: expected NAME=NUMBER, got {text!r}")
     spec = spec_from_options(
         system=args.system,
         maze=args.maze,
@@ -339,7 +338,7 @@ def _cmd_sweep(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
     )
     backend.load_maze(spec.maze)
     engine = _make_engine(args)  # dask missing: a clear error before anything runs
-    with engine_scope(engine):
+    with contextlib.closing(engine):
         result = sweep(
             spec,
             args.out,
@@ -357,15 +356,6 @@ def _cmd_sweep(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
 # -- commands --------------------------------------------------------------------------------
 
 
-@contextlib.contextmanager
-def engine_scope(engine: Engine) -> Iterator[Engine]:
-    """Close the engine (and any cluster it started) on the way out."""
-    try:
-        yield engine
-    finally:
-        engine.close()
-
-
 def _experiment(args: argparse.Namespace, plan: Plan, backend: Backend, err: IO[str]) -> int:
     from idiorust.experiments import Progress, run_plan
     from idiorust.report import write_outputs
@@ -376,7 +366,7 @@ def _experiment(args: argparse.Namespace, plan: Plan, backend: Backend, err: IO[
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     engine = _make_engine(args)
-    with engine_scope(engine), ResultStore(out / "results.sqlite") as store:
+    with contextlib.closing(engine), ResultStore(out / "results.sqlite") as store:
         result = run_plan(
             plan,
             backend,
@@ -385,9 +375,7 @@ def _experiment(args: argparse.Namespace, plan: Plan, backend: Backend, err: IO[
             progress=Progress(0, stream=err, enabled=not args.quiet),
             engine=engine,
         )
-    meta = {"Backend": backend.name, "Engine": engine.describe()}
-    if backend.name == "fake":
-        meta["Backend"] = "fake (synthetic test data, not simulation results)"
+    meta = {"Backend": backend.label, "Engine": engine.describe()}
     outputs = write_outputs(
         result,
         out,

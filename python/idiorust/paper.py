@@ -17,6 +17,7 @@ from types import MappingProxyType
 from typing import Final
 
 __all__ = [
+    "ABOUT_TOLERANCE",
     "EARLIER_OPTIMAL_B",
     "EARLIER_OPTIMAL_K1",
     "ID_DIFFERENCE_RATE",
@@ -113,6 +114,9 @@ STALL_MU_THEORETICAL: Final = MappingProxyType({"R7": 33.0, "R8": 50.0, "R9": 75
 
 #: Significance threshold of the paper ("significant at the 99% level only").
 SIGNIFICANCE_LEVEL: Final = 99.0
+#: How this reproduction reads the paper's "about x %" and "approximately x %": within this
+#: many percentage points.
+ABOUT_TOLERANCE: Final = 5.0
 
 
 def paper_worlds() -> tuple[str, ...]:

@@ -32,8 +32,10 @@ from typing import TYPE_CHECKING, Final
 import pandas as pd
 
 from idiorust import stats
+from idiorust._markdown import md_table
 from idiorust.experiments import PROBABILISTIC_SYSTEMS
 from idiorust.paper import (
+    ABOUT_TOLERANCE,
     ID_DIFFERENCE_RATE,
     ID_STALL_DIFFERENCE_RATE,
     ID_STALL_DIFFERENCE_RATE_APPROX,
@@ -68,7 +70,7 @@ __all__ = [
 #: Fewest runs per named system for a finding to be decided.
 MIN_RUNS: Final = 2
 #: "About x%" = within this many percentage points.
-MU_TOLERANCE: Final = 5.0
+MU_TOLERANCE: Final = ABOUT_TOLERANCE
 TEN_SYSTEMS: Final = ("ID", *PROBABILISTIC_SYSTEMS)
 
 
@@ -110,7 +112,7 @@ class Analysis:
         self.mechanism = stats.mechanism_table(self.runs)
         self.worlds = stats.world_table(self.runs)
         self.t5 = stats.table5(self.runs)
-        self.t6 = stats.table6(self.runs)
+        self.t6 = stats.table6_from_tests(self.tests)
 
     def world_names(self) -> list[str]:
         return [str(w) for w in pd.unique(self.runs["world"])]
@@ -209,13 +211,13 @@ def _f1(a: Analysis, world: str) -> tuple[Verdict, str, str]:
         return _inconclusive_missing(missing)
     parts, paper_parts, ok = [], [], True
     others = [s for s in TEN_SYSTEMS if s != "ID"]
+    prow = {s: TABLE5.get(("M1", s)) for s in TEN_SYSTEMS}
     for metric in ("T", "sigma", "F"):
         mine = a.mean(world, "ID", metric)
         best = min(others, key=lambda s: a.mean(world, s, metric))
         other = a.mean(world, best, metric)
         ok = ok and mine < other
         parts.append(f"{metric}: I_D {_f(mine)} vs best other {best} {_f(other)}")
-        prow = {s: TABLE5.get(("M1", s)) for s in TEN_SYSTEMS}
         if all(prow.values()):
             pbest = min(others, key=lambda s: getattr(prow[s], metric))
             paper_parts.append(
@@ -550,12 +552,6 @@ def classify_findings(analysis: Analysis | pd.DataFrame) -> list[FindingResult]:
 # -- rendering --------------------------------------------------------------------------------
 
 
-def _md_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    lines = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines)
-
-
 def _sys_label(system: str, baseline: bool) -> str:
     return f"{system} (baseline)" if baseline else system
 
@@ -603,7 +599,7 @@ def _table5_md(t5: pd.DataFrame) -> str:
                 _g(r.bad_pct_paper),
             ]
         )
-    return _md_table(headers, rows)
+    return md_table(headers, rows)
 
 
 def _table6_md(t6: pd.DataFrame) -> str:
@@ -614,7 +610,7 @@ def _table6_md(t6: pd.DataFrame) -> str:
         for m in stats.METRICS:
             row += [f"{_f(r[m])} ({_f(r[f'{m}_welch'])})", _p(r[f"{m}_paper"])]
         rows.append(row)
-    return _md_table(headers, rows)
+    return md_table(headers, rows)
 
 
 def _mechanism_md(mech: pd.DataFrame) -> str:
@@ -649,7 +645,7 @@ def _mechanism_md(mech: pd.DataFrame) -> str:
         ]
         for r in mech.itertuples(index=False)
     ]
-    return _md_table(headers, rows)
+    return md_table(headers, rows)
 
 
 def _worlds_md(worlds: pd.DataFrame) -> str:
@@ -682,7 +678,7 @@ def _worlds_md(worlds: pd.DataFrame) -> str:
                 str(r.bad),
             ]
         )
-    return _md_table(headers, rows)
+    return md_table(headers, rows)
 
 
 def differences(a: Analysis, findings: Sequence[FindingResult]) -> list[str]:
@@ -848,10 +844,7 @@ def render_report(
             lines.append(f"### {caption}")
             lines.append("")
             if png is not None:
-                rel = (
-                    png.relative_to(base) if base is not None and png.is_relative_to(base) else png
-                )
-                lines.append(f"![{caption}]({rel.as_posix()})")
+                lines.append(f"![{caption}]({_relative(png, base).as_posix()})")
                 lines.append("")
             lines.append(" · ".join(links))
             lines.append("")

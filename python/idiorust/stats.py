@@ -56,6 +56,7 @@ __all__ = [
     "system_summary",
     "table5",
     "table6",
+    "table6_from_tests",
     "world_fitness",
     "world_table",
 ]
@@ -413,7 +414,11 @@ def table6(frame: pd.DataFrame, reference: str = "ID") -> pd.DataFrame:
     Columns ``world, system`` and, per metric ``m`` in (T, sigma, F): ``m`` (Student's level,
     the paper's test), ``m_welch`` and ``m_paper``. NaN means n/a (ours) or absent (paper).
     """
-    tests = significance_tests(frame, reference)
+    return table6_from_tests(significance_tests(frame, reference))
+
+
+def table6_from_tests(tests: pd.DataFrame) -> pd.DataFrame:
+    """:func:`table6` from :func:`significance_tests` already computed."""
     records: list[dict[str, object]] = []
     for (world, system), rows in tests.groupby(["world", "system"], sort=False):
         record: dict[str, object] = {"world": world, "system": system}

@@ -36,6 +36,7 @@ from decimal import Decimal, InvalidOperation
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final, cast
 
+from idiorust._markdown import md_table
 from idiorust.experiments import (
     PARATOPES,
     SYSTEMS,
@@ -47,7 +48,13 @@ from idiorust.experiments import (
     execute_requests,
     split_runs,
 )
-from idiorust.paper import EARLIER_OPTIMAL_B, EARLIER_OPTIMAL_K1, ID_DIFFERENCE_RATE
+from idiorust.paper import (
+    ABOUT_TOLERANCE,
+    EARLIER_OPTIMAL_B,
+    EARLIER_OPTIMAL_K1,
+    ID_DIFFERENCE_RATE,
+    SIGNIFICANCE_LEVEL,
+)
 
 if TYPE_CHECKING:
     import numpy as np
@@ -78,10 +85,6 @@ MAX_CELLS: Final = 100_000
 STALL_SYSTEMS: Final = ("R7", "R8", "R9")
 #: Parameters that only the idiotypic network reads.
 NETWORK_PARAMS: Final = ("b", "k1", "k2")
-#: "About x %": within this many percentage points (as in the reproduction's report).
-RATE_TOLERANCE: Final = 5.0
-#: Region test: significant at this one-tailed level (percent), as the paper's tables.
-REGION_LEVEL: Final = 99.0
 
 _SWEEPABLE: Final = tuple(f.name for f in fields(Params))
 
@@ -370,12 +373,11 @@ def run_sweep(
     from idiorust.backend import SUMMARY_FIELDS
 
     requests = spec.requests()
-    for r in requests[:1]:
-        backend.load_maze(r.maze)  # a bad maze fails before anything else
+    backend.load_maze(spec.maze)  # a bad maze fails before anything else
     index = {r: i for i, r in enumerate(requests)}
     values = np.full((len(requests), len(SUMMARY_FIELDS)), np.nan)
     columns = list(SUMMARY_FIELDS)
-    per_cell = sum(split_runs(spec.runs, len(spec.paratopes)))
+    per_cell = spec.runs  # the paratopes split a cell's runs between them
     remaining: dict[str, int] = {}
     for r in requests:
         remaining[r.world] = remaining.get(r.world, 0) + 1
@@ -537,9 +539,7 @@ def sweep(
     finally:
         if owned is not None:
             owned.close()
-    info = {"Backend": runner.name, "Engine": chosen.describe(), **(meta or {})}
-    if runner.name == "fake":
-        info["Backend"] = "fake (synthetic test data, not simulation results)"
+    info = {"Backend": runner.label, "Engine": chosen.describe(), **(meta or {})}
     return write_sweep_outputs(
         spec, frame, target, executed=executed, reused=reused, make_plots=make_plots, meta=info
     )
@@ -613,12 +613,6 @@ def _num(value: float, digits: int = 1) -> str:
     return "n/a" if not math.isfinite(value) else f"{value:.{digits}f}"
 
 
-def _md_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(lines)
-
-
 def region_findings(spec: SweepSpec, runs: pd.DataFrame, cells: pd.DataFrame) -> list[str]:
     """The report's paragraphs on the earlier study's optimal region, its ~20 % rate and the
     b axis; empty unless the sweep has both ``b`` and ``k1`` axes."""
@@ -641,7 +635,7 @@ def region_findings(spec: SweepSpec, runs: pd.DataFrame, cells: pd.DataFrame) ->
     reason = f"; {test.reason}" if test.reason else ""
     if not test.available:
         verdict = "inconclusive"
-    elif test.level >= REGION_LEVEL:
+    elif test.level >= SIGNIFICANCE_LEVEL:
         verdict = "holds"
     elif best["in_region"]:
         verdict = "inconclusive"
@@ -652,8 +646,8 @@ def region_findings(spec: SweepSpec, runs: pd.DataFrame, cells: pd.DataFrame) ->
         f"{_num(float(inside_cells['F_mean'].mean()))} ({len(inside_cells)} cells, "
         f"{int(mask.sum())} runs) against {_num(float(outside_cells['F_mean'].mean()))} "
         f"outside; Welch's one-tailed test that the runs outside are worse: level "
-        f"{_num(test.level)}% (holds at >= {REGION_LEVEL:g}%; does not hold if the region's best "
-        f"cell is not the grid's best and the level is below that{reason}). "
+        f"{_num(test.level)}% (holds at >= {SIGNIFICANCE_LEVEL:g}%; does not hold if the "
+        f"region's best cell is not the grid's best and the level is below that{reason}). "
         f"The best cell by mean F is {best['label']} (F {_num(float(best['F_mean']))}), "
         f"{'inside' if best['in_region'] else 'outside'} the region; the region's best cell "
         f"ranks {int(cells['F_mean'].rank(method='min')[inside_cells.index].min())} of "
@@ -662,11 +656,11 @@ def region_findings(spec: SweepSpec, runs: pd.DataFrame, cells: pd.DataFrame) ->
     rate_in = float(inside_cells["mu_pct"].mean())
     lo, hi = float(inside_cells["mu_pct"].min()), float(inside_cells["mu_pct"].max())
     stall_in = float(inside_cells["mu_stall_pct"].mean())
-    holds = math.isfinite(rate_in) and abs(rate_in - ID_DIFFERENCE_RATE) <= RATE_TOLERANCE
+    holds = math.isfinite(rate_in) and abs(rate_in - ID_DIFFERENCE_RATE) <= ABOUT_TOLERANCE
     what = "idiotypic difference rate" if spec.system == "ID" else "mu rate"
     out.append(
         f"**~{ID_DIFFERENCE_RATE:g}% {what} in the region: "
-        f"{'holds' if holds else 'does not hold'}** (within {RATE_TOLERANCE:g} points): "
+        f"{'holds' if holds else 'does not hold'}** (within {ABOUT_TOLERANCE:g} points): "
         f"{_pct(rate_in)} on average over the region's cells (range {_pct(lo)}..{_pct(hi)}), "
         f"{_pct(stall_in)} in stall."
     )
@@ -770,7 +764,7 @@ def render_sweep_report(
                 _num(float(c["mu_free_pct"])),
             ]
         )
-    lines += [_md_table(headers, rows), ""]
+    lines += [md_table(headers, rows), ""]
     plots = [p for name, p in files.items() if name.endswith(".png")]
     if plots:
         lines += ["## Plots", ""]
