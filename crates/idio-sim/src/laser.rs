@@ -66,26 +66,15 @@ impl Laser {
         &self.ranges
     }
 
-    /// Casts every ray afresh from `pose`; `noise` adds Gaussian range noise to hits.
-    pub fn scan(
-        &mut self,
-        world: &World,
-        q: &QueryPipeline<'_>,
-        pose: &RobotPose,
-        mut noise: Option<(&mut ChaCha8Rng, f64)>,
-    ) {
+    /// Casts every ray afresh from `pose`, with Gaussian range noise of deviation `sigma` on
+    /// hits (none, and nothing drawn, at 0).
+    pub fn scan(&mut self, world: &World, q: &QueryPipeline<'_>, pose: &RobotPose, rng: &mut ChaCha8Rng, sigma: f64) {
         let origin = pose.transform([self.config.mount_x, 0.0]);
         let (s, c) = pose.theta.sin_cos();
         let max = self.config.range;
         for (r, d) in self.ranges.iter_mut().zip(&self.dirs) {
             let dir = [c * d[0] - s * d[1], s * d[0] + c * d[1]];
-            *r = match world.cast_ray(q, origin, dir, max) {
-                Some(t) => match noise.as_mut() {
-                    Some((rng, sigma)) => noise::perturb(t, max, *sigma, rng),
-                    None => t,
-                },
-                None => max,
-            };
+            *r = noise::reading(world.cast_ray(q, origin, dir, max), max, sigma, rng);
         }
     }
 }

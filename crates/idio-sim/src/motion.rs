@@ -1,8 +1,9 @@
 //! Differential-drive motion with Stage's collision semantics.
 //!
 //! The robot moves in fixed sub-steps along the exact arc of its command. Each sub-step is
-//! swept against the world with a nonlinear shape cast of the footprint (translation and
-//! rotation together), so nothing tunnels at any speed; a sub-step that would touch an
+//! swept against the world by conservative advancement of the footprint
+//! ([`World::sweep_hits`](crate::world::World::sweep_hits): translation and rotation
+//! together), so nothing tunnels at any speed; a sub-step that would touch an
 //! obstacle is rejected, the robot stays where it was and stands for the rest of the
 //! interval. It never slides along a wall.
 

@@ -10,3 +10,10 @@ use rand_chacha::ChaCha8Rng;
 pub fn perturb(t: f64, max: f64, sigma: f64, rng: &mut ChaCha8Rng) -> f64 {
     if sigma > 0.0 { (t + sigma * standard_normal(rng)).clamp(0.0, max) } else { t }
 }
+
+/// One range reading: the hit distance `hit` with noise (see [`perturb`]), or `max` when the
+/// ray hit nothing.
+#[inline]
+pub fn reading(hit: Option<f64>, max: f64, sigma: f64, rng: &mut ChaCha8Rng) -> f64 {
+    hit.map_or(max, |t| perturb(t, max, sigma, rng))
+}

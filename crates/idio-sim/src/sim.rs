@@ -321,10 +321,8 @@ impl Simulation {
     pub fn sense(&mut self) -> Result<&SensorSummary, SimError> {
         let q = self.world.query();
         let pose = self.pose;
-        let ln = self.params.laser_noise;
-        self.laser.scan(&self.world, &q, &pose, (ln > 0.0).then_some((&mut self.noise, ln)));
-        let sn = self.params.sonar_noise;
-        self.sonars.scan(&self.world, &q, &pose, (sn > 0.0).then_some((&mut self.noise, sn)));
+        self.laser.scan(&self.world, &q, &pose, &mut self.noise, self.params.laser_noise);
+        self.sonars.scan(&self.world, &q, &pose, &mut self.noise, self.params.sonar_noise);
         let world = &self.world;
         self.camera.observe(world, &q, &pose, |k| !world.door_closed(k), &mut self.summary.markers);
         self.summary.laser = LaserSummary::from_scan(self.laser.ranges(), self.laser.bearings())?;
@@ -339,8 +337,7 @@ impl Simulation {
     /// current pose. For benchmarks and laser-only users.
     pub fn scan_laser(&mut self) -> &[f64] {
         let q = self.world.query();
-        let ln = self.params.laser_noise;
-        self.laser.scan(&self.world, &q, &self.pose, (ln > 0.0).then_some((&mut self.noise, ln)));
+        self.laser.scan(&self.world, &q, &self.pose, &mut self.noise, self.params.laser_noise);
         self.laser.ranges()
     }
 

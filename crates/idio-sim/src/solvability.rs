@@ -48,15 +48,7 @@ pub fn check(maze: &Maze) -> Solvability {
     let mut reached_counts = Vec::new();
     let mut seeds: Vec<usize> = grid.cell_of([maze.start.x, maze.start.y]).into_iter().collect();
     for (k, door) in maze.doors.iter().enumerate() {
-        let mut free = base.clone();
-        for (j, cells) in door_masks.iter().enumerate() {
-            if j != k {
-                for &c in cells {
-                    free[c] = false;
-                }
-            }
-        }
-        let reached = grid.flood(&seeds, &free);
+        let reached = grid.flood(&seeds, &blocked(&base, &door_masks, Some(k)));
         reached_counts.push(reached.iter().filter(|&&x| x).count());
         // Through the door: cells beyond the closing wall far enough for the footprint.
         let beyond = r + door.closing_half_thickness + SOLVABILITY_GRID;
@@ -66,14 +58,21 @@ pub fn check(maze: &Maze) -> Solvability {
         }
     }
     // The last room (the only one when there are no doors).
-    let mut free = base;
-    for cells in &door_masks {
-        for &c in cells {
-            free[c] = false;
+    reached_counts.push(grid.flood(&seeds, &blocked(&base, &door_masks, None)).iter().filter(|&&x| x).count());
+    Solvability { reached: reached_counts, blocked_at: None, free_area_fraction }
+}
+
+/// The free cells `base` with every door's closing cells taken away, but door `open`'s.
+fn blocked(base: &[bool], door_masks: &[Vec<usize>], open: Option<usize>) -> Vec<bool> {
+    let mut free = base.to_vec();
+    for (j, cells) in door_masks.iter().enumerate() {
+        if Some(j) != open {
+            for &c in cells {
+                free[c] = false;
+            }
         }
     }
-    reached_counts.push(grid.flood(&seeds, &free).iter().filter(|&&x| x).count());
-    Solvability { reached: reached_counts, blocked_at: None, free_area_fraction }
+    free
 }
 
 /// The grid cells within `r` of door `k`'s closing wall.

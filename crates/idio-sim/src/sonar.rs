@@ -56,23 +56,13 @@ impl RearSonars {
         self.ranges.iter().sum::<f64>() / REAR_SONARS as f64
     }
 
-    pub fn scan(
-        &mut self,
-        world: &World,
-        q: &QueryPipeline<'_>,
-        pose: &RobotPose,
-        mut noise: Option<(&mut ChaCha8Rng, f64)>,
-    ) {
+    /// Casts the eight rays from `pose`, with Gaussian range noise of deviation `sigma` on
+    /// hits (none, and nothing drawn, at 0).
+    pub fn scan(&mut self, world: &World, q: &QueryPipeline<'_>, pose: &RobotPose, rng: &mut ChaCha8Rng, sigma: f64) {
         for (r, m) in self.ranges.iter_mut().zip(&self.mounts) {
             let p = pose.compose(*m);
             let (s, c) = p.theta.sin_cos();
-            *r = match world.cast_ray(q, [p.x, p.y], [c, s], self.range) {
-                Some(t) => match noise.as_mut() {
-                    Some((rng, sigma)) => noise::perturb(t, self.range, *sigma, rng),
-                    None => t,
-                },
-                None => self.range,
-            };
+            *r = noise::reading(world.cast_ray(q, [p.x, p.y], [c, s], self.range), self.range, sigma, rng);
         }
     }
 }

@@ -27,7 +27,6 @@ use crate::robot;
 static DISPATCHER: DefaultQueryDispatcher = DefaultQueryDispatcher;
 /// Advancement steps a sweep may take against one collider before it counts as touching.
 const MAX_ADVANCEMENT_STEPS: usize = 256;
-const DISPATCHER_REF: &DefaultQueryDispatcher = &DISPATCHER;
 
 /// A door's marker as the camera sees it: a square, sensor-only.
 #[derive(Debug, Clone, Copy)]
@@ -261,7 +260,7 @@ impl World {
             let mut t = 0.0f64;
             for _ in 0..MAX_ADVANCEMENT_STEPS {
                 let p = RobotPose::new(from.x + t * dx, from.y + t * dy, from.theta + t * dtheta);
-                let d = DISPATCHER_REF
+                let d = DISPATCHER
                     .distance(
                         &robot::footprint_pose(&p).inv_mul(collider.position()),
                         &self.footprint,
@@ -287,6 +286,6 @@ impl World {
     /// Whether the footprint at `pose` overlaps a given collider.
     pub fn footprint_overlaps_collider(&self, pose: &RobotPose, collider: &Collider) -> bool {
         let pos12 = robot::footprint_pose(pose).inv_mul(collider.position());
-        DISPATCHER_REF.intersection_test(&pos12, &self.footprint, collider.shape()).map_or(true, |hit| hit.intersecting)
+        DISPATCHER.intersection_test(&pos12, &self.footprint, collider.shape()).map_or(true, |hit| hit.intersecting)
     }
 }

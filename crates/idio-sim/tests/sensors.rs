@@ -88,21 +88,28 @@ fn each_rear_sonar_sees_its_own_wall() {
 
 /// A 10 m room split by a wall at x = 6 with a doorway at y 4.5..5.5 and its marker.
 fn marker_room(start: (f64, f64, f64), extra: &str) -> String {
+    split_room(10.0, 6.0, start, extra)
+}
+
+/// A `size` m room split by a wall at x = `wall_x` with a doorway at y 4.5..5.5 and its
+/// marker.
+fn split_room(size: f64, wall_x: f64, start: (f64, f64, f64), extra: &str) -> String {
+    let top = size + 0.05;
     room(
-        10.0,
+        size,
         start,
         &format!(
             r#"[[walls]]
-from = [6.0, -0.05]
-to = [6.0, 4.45]
+from = [{wall_x:?}, -0.05]
+to = [{wall_x:?}, 4.45]
 thickness = 0.1
 [[walls]]
-from = [6.0, 5.55]
-to = [6.0, 10.05]
+from = [{wall_x:?}, 5.55]
+to = [{wall_x:?}, {top:?}]
 thickness = 0.1
 [[doors]]
-opening = [[6.0, 4.5], [6.0, 5.5]]
-marker = {{ centre = [6.0, 5.0], size = 0.3 }}
+opening = [[{wall_x:?}, 4.5], [{wall_x:?}, 5.5]]
+marker = {{ centre = [{wall_x:?}, 5.0], size = 0.3 }}
 {extra}"#
         ),
     )
@@ -152,22 +159,7 @@ fn camera_misses_markers_out_of_view_occluded_or_too_far() {
     assert_eq!(s.markers.len(), 1);
     assert!(s.markers[0].bearing < 0.0, "the lower half stays visible: {:?}", s.markers);
     // Beyond 8 m: not seen.
-    let far = room(
-        20.0,
-        (1.0, 5.0, 0.0),
-        r#"[[walls]]
-from = [10.0, -0.05]
-to = [10.0, 4.45]
-thickness = 0.1
-[[walls]]
-from = [10.0, 5.55]
-to = [10.0, 20.05]
-thickness = 0.1
-[[doors]]
-opening = [[10.0, 4.5], [10.0, 5.5]]
-marker = { centre = [10.0, 5.0], size = 0.3 }
-"#,
-    );
+    let far = split_room(20.0, 10.0, (1.0, 5.0, 0.0), "");
     let m = maze(&far);
     let mut sim = sim_at(&m, RobotPose::new(1.0, 5.0, 0.0));
     assert!(sim.sense().unwrap().markers.is_empty());

@@ -102,59 +102,46 @@ impl<'a> SpanIndex<'a> {
     /// The deepest field whose value or key holds `span` (toml reports deserialisation
     /// errors with a span only).
     pub fn path_at(&self, span: &Range<usize>) -> String {
-        let Some(root) = self.root.as_ref() else { return String::new() };
-        let mut out = String::new();
-        descend_table(root.get_ref(), span.start, &mut out);
-        out
+        self.root.as_ref().and_then(|root| descend_table(root.get_ref(), span.start)).unwrap_or_default()
     }
 }
 
+/// The dotted path, below `t`, of the deepest field whose key or value holds offset `at`.
 /// Searches every entry, not only those whose span holds the offset: the span toml gives
 /// an array of tables does not cover its tables' bodies.
-fn descend_table(t: &DeTable<'_>, at: usize, out: &mut String) -> bool {
+fn descend_table(t: &DeTable<'_>, at: usize) -> Option<String> {
     for (k, v) in t.iter() {
         let ks = k.span();
         let in_key = ks.start <= at && at < ks.end.max(ks.start + 1);
-        let mut sub = String::new();
-        let found_below = !in_key && descend_value(v.get_ref(), at, &mut sub);
+        let below = if in_key { None } else { descend_value(v.get_ref(), at) };
         let vs = v.span();
         let in_value = vs.start <= at && at < vs.end;
-        if in_key || found_below || (in_value && !matches!(v.get_ref(), DeValue::Table(_) | DeValue::Array(_))) {
-            if !out.is_empty() && !sub.starts_with('[') {
-                out.push('.');
-            }
-            out.push_str(k.get_ref());
-            if !sub.is_empty() {
+        if in_key || below.is_some() || (in_value && !matches!(v.get_ref(), DeValue::Table(_) | DeValue::Array(_))) {
+            let mut path = k.get_ref().to_string();
+            if let Some(sub) = below.filter(|sub| !sub.is_empty()) {
                 if !sub.starts_with('[') {
-                    out.push('.');
+                    path.push('.');
                 }
-                out.push_str(&sub);
+                path.push_str(&sub);
             }
-            return true;
+            return Some(path);
         }
     }
-    false
+    None
 }
 
-fn descend_value(v: &DeValue<'_>, at: usize, out: &mut String) -> bool {
+fn descend_value(v: &DeValue<'_>, at: usize) -> Option<String> {
     match v {
-        DeValue::Table(t) => descend_table(t, at, out),
-        DeValue::Array(a) => {
-            for (i, item) in a.iter().enumerate() {
-                let mut sub = String::new();
-                let s = item.span();
-                let inside = s.start <= at && at < s.end;
-                if descend_value(item.get_ref(), at, &mut sub) || inside {
-                    out.push_str(&format!("[{i}]"));
-                    if !sub.is_empty() {
-                        out.push('.');
-                        out.push_str(&sub);
-                    }
-                    return true;
-                }
-            }
-            false
-        }
-        _ => false,
+        DeValue::Table(t) => descend_table(t, at),
+        DeValue::Array(a) => a.iter().enumerate().find_map(|(i, item)| {
+            let below = descend_value(item.get_ref(), at);
+            let s = item.span();
+            let inside = s.start <= at && at < s.end;
+            (below.is_some() || inside).then(|| match below {
+                Some(sub) if !sub.is_empty() => format!("[{i}].{sub}"),
+                _ => format!("[{i}]"),
+            })
+        }),
+        _ => None,
     }
 }
