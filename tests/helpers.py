@@ -3,7 +3,9 @@ that another process is writing."""
 
 from __future__ import annotations
 
+import os
 import sqlite3
+import sys
 from pathlib import Path
 
 import pytest
@@ -34,3 +36,14 @@ def count_runs(path: Path) -> int:
         return int(n)
     except sqlite3.OperationalError:  # schema not created yet
         return 0
+
+
+def fake_cli_env(exec_log: Path, delay: float = 0.05) -> dict[str, str]:
+    """The environment of a CLI subprocess on the fake backend: each run takes ``delay``
+    seconds and appends its key to ``exec_log``; the subprocess imports what this one does."""
+    return {
+        **os.environ,
+        "IDIORUST_FAKE_DELAY": str(delay),
+        "IDIORUST_FAKE_EXEC_LOG": str(exec_log),
+        "PYTHONPATH": os.pathsep.join(sys.path),
+    }

@@ -13,7 +13,7 @@ from typing import Any
 
 import pytest
 
-from helpers import count_runs
+from helpers import count_runs, fake_cli_env
 from idiorust.backend import FakeBackend, NativeBackend, Summary
 from idiorust.engines import (
     DASK_MISSING,
@@ -311,12 +311,7 @@ def test_sigkill_of_a_dask_sweep_loses_and_repeats_nothing(
     out = tmp_path / "out"
     db = out / "results.sqlite"
     log1, log2 = tmp_path / "exec1.log", tmp_path / "exec2.log"
-    env = {
-        **os.environ,
-        "IDIORUST_FAKE_DELAY": "0.05",
-        "IDIORUST_FAKE_EXEC_LOG": str(log1),
-        "PYTHONPATH": os.pathsep.join(sys.path),
-    }
+    env = fake_cli_env(log1)
     args = ["sweep", "--backend", "fake", "--system", "ID", "--b", "5,80", "--k1", "0.6,0.65",
             "--runs", "6", "--out", str(out), "--quiet", "--no-plots"]  # fmt: skip
     cmd = [sys.executable, "-m", "idiorust", *args, "--engine", "dask", "--workers", "2"]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 import signal
 import subprocess
 import sys
@@ -13,7 +12,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from helpers import count_runs
+from helpers import count_runs, fake_cli_env
 from idiorust.backend import FakeBackend
 from idiorust.cli import main
 from idiorust.experiments import RunRequest, paper_protocol
@@ -74,12 +73,7 @@ def test_sigkill_mid_experiment_loses_and_repeats_nothing(
     out = tmp_path / "out"
     db = out / "results.sqlite"
     log1, log2 = tmp_path / "exec1.log", tmp_path / "exec2.log"
-    env = {
-        **os.environ,
-        "IDIORUST_FAKE_DELAY": "0.05",
-        "IDIORUST_FAKE_EXEC_LOG": str(log1),
-        "PYTHONPATH": os.pathsep.join(sys.path),
-    }
+    env = fake_cli_env(log1)
     cmd = [sys.executable, "-m", "idiorust", "reproduce", "--backend", "fake", "--runs", "2",
            "--out", str(out), "--quiet", "--no-plots"]  # fmt: skip
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
