@@ -571,17 +571,15 @@ class PlanResult:
     reused: int
 
 
-def _resolve_best(world: World, rows: list[dict[str, Any]]) -> str | None:
-    """The best probabilistic system of ``world.best_of`` by mean F, from the results."""
-    if world.best_of is None:
-        return None
+def _resolve_best(best_of: str, rows: list[dict[str, Any]]) -> str | None:
+    """The best probabilistic system of world ``best_of`` by mean F, from its rows."""
     import pandas as pd
 
     from idiorust.stats import best_probabilistic_system
 
     if not rows:
         return None
-    return best_probabilistic_system(pd.DataFrame(rows), world.best_of)
+    return best_probabilistic_system(pd.DataFrame(rows), best_of)
 
 
 def execute_requests(
@@ -709,7 +707,7 @@ def run_plan(
                 execute(pending)
                 pending = []
             rows = [_row(r, keys[r], summaries[keys[r]]) for r in done if r.world == world.best_of]
-            best = _resolve_best(world, rows)
+            best = _resolve_best(world.best_of, rows)
             if best is not None and best not in world.systems:
                 systems[world.name] = (*world.systems, best, *world.baselines)
                 extra = plan.requests(world, [best])
