@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, Final
 
 from idiorust import _core
+from idiorust._files import MAX_PLAN_BYTES, read_text_capped
 from idiorust.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -486,10 +487,7 @@ def plan_from_dict(data: Mapping[str, Any], where: str = "plan") -> Plan:
 def load_plan(path: str | Path) -> Plan:
     """Read a plan from a ``.toml`` or ``.json`` file (see :func:`plan_from_dict`)."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise PlanError(f"cannot read plan file {str(p)!r}: {exc.strerror}") from exc
+    text = read_text_capped(p, MAX_PLAN_BYTES, "plan file", PlanError)
     try:
         if p.suffix.lower() == ".json":
             data = json.loads(text)
