@@ -15,6 +15,26 @@ pub const BUILTIN_PARATOPES: [(&str, &str); 3] = [
 /// A paratope file larger than this is not a paratope (it would take 16 x 8 numbers).
 const MAX_FILE_BYTES: u64 = 1 << 20;
 
+/// The fields of `content`, the non-blank text of `line` before any `#` (so it starts where
+/// `line`'s leading blanks end), each with its 1-based character column in `line`.
+fn fields<'a>(line: &str, content: &'a str) -> Vec<(usize, &'a str)> {
+    let offset = line.len() - line.trim_start().len();
+    let mut out = Vec::new();
+    let mut start = None;
+    for (i, c) in content.char_indices().chain(std::iter::once((content.len(), ' '))) {
+        let separator = c == ',' || c.is_whitespace();
+        match (start, separator) {
+            (None, false) => start = Some(i),
+            (Some(s), true) => {
+                out.push((line[..offset + s].chars().count() + 1, &content[s..i]));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
 /// P[antibody][antigen]; entries are finite and non-negative.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Paratope {
@@ -68,19 +88,33 @@ impl Paratope {
         Paratope::load(path)
     }
 
-    /// Reads a paratope text file (see [`Paratope::parse`]).
+    /// Reads a paratope text file (see [`Paratope::parse`]): a regular file (not a FIFO,
+    /// device or directory) of at most 1 MiB of UTF-8 text.
     pub fn load(path: &std::path::Path) -> Result<Self, Error> {
         let shown = path.display().to_string();
         let io = |e: std::io::Error| Error::Io { path: shown.clone(), message: e.to_string() };
-        let len = std::fs::metadata(path).map_err(io)?.len();
-        if len > MAX_FILE_BYTES {
-            return Err(Error::Parse {
-                source_name: shown,
-                line: 0,
-                message: format!("file is {len} bytes, too large for a 16 x 8 paratope"),
-            });
+        // Checked before opening: opening a FIFO would wait for a writer.
+        let meta = std::fs::metadata(path).map_err(io)?;
+        if !meta.is_file() {
+            let kind = if meta.is_dir() { "a directory" } else { "not a regular file" };
+            return Err(Error::Io { path: shown, message: format!("{kind}; a paratope is a text file") });
         }
-        let bytes = std::fs::read(path).map_err(io)?;
+        let file = std::fs::File::open(path).map_err(io)?;
+        let too_large = |len: u64| Error::Parse {
+            source_name: shown.clone(),
+            line: 0,
+            message: format!("file is {len} bytes or more, too large for a 16 x 8 paratope (at most {MAX_FILE_BYTES})"),
+        };
+        let len = file.metadata().map_err(io)?.len();
+        if len > MAX_FILE_BYTES {
+            return Err(too_large(len));
+        }
+        // At most one byte past the limit, whatever the metadata said.
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut std::io::Read::take(file, MAX_FILE_BYTES + 1), &mut bytes).map_err(io)?;
+        if bytes.len() as u64 > MAX_FILE_BYTES {
+            return Err(too_large(bytes.len() as u64));
+        }
         let text = String::from_utf8(bytes).map_err(|e| Error::Parse {
             source_name: shown.clone(),
             line: 0,
@@ -90,7 +124,8 @@ impl Paratope {
     }
 
     /// Parses 16 lines of 8 numbers separated by whitespace or commas; `#` starts a comment
-    /// and blank lines are skipped.
+    /// and blank lines are skipped. Errors name the line and the column (in characters, from
+    /// 1) but never repeat the text, which may come from a file that is not a paratope.
     pub fn parse(source_name: &str, text: &str) -> Result<Self, Error> {
         let mut values = [[0.0; L]; N];
         let mut rows = 0;
@@ -104,12 +139,16 @@ impl Paratope {
                 return Err(perr(format!("more than {N} rows (one per antibody)")));
             }
             let mut cols = 0;
-            for field in content.split(|c: char| c == ',' || c.is_whitespace()).filter(|f| !f.is_empty()) {
+            for (column, field) in fields(line, content) {
                 if cols == L {
-                    return Err(perr(format!("more than {L} values (one per antigen)")));
+                    return Err(perr(format!(
+                        "more than {L} values (one per antigen; value {} at column {column})",
+                        L + 1
+                    )));
                 }
-                values[rows][cols] =
-                    field.parse::<f64>().map_err(|_| perr(format!("value {} {field:?} is not a number", cols + 1)))?;
+                values[rows][cols] = field
+                    .parse::<f64>()
+                    .map_err(|_| perr(format!("value {} (column {column}) is not a number", cols + 1)))?;
                 cols += 1;
             }
             if cols != L {

@@ -134,7 +134,7 @@ fn bad_paratopes_say_what_and_where() {
     let e = Paratope::parse("f.txt", text).unwrap_err().to_string();
     assert!(e.contains("f.txt, line 1") && e.contains("3 values"), "{e}");
     let e = Paratope::parse("f.txt", "0.5 x 0.5 0.5 0.5 0.5 0.5 0.5\n").unwrap_err().to_string();
-    assert!(e.contains("\"x\""), "{e}");
+    assert!(e.contains("line 1: value 2 (column 5) is not a number") && !e.contains("\"x\""), "{e}");
     assert!(Paratope::parse("f.txt", "").unwrap_err().to_string().contains("0 rows"));
     let e = Paratope::from_name_or_path("D4").unwrap_err().to_string();
     assert!(e.contains("D4"), "{e}");
