@@ -23,7 +23,7 @@ pub const TOTAL_CONCENTRATION: f64 = N as f64 * INITIAL_CONCENTRATION;
 pub const MAX_PARAM_MAGNITUDE: f64 = 1e9;
 
 /// The constants of Eq. (11).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct NetworkParams {
     /// Rate constant b.
     pub b: f64,

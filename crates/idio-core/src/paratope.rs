@@ -36,7 +36,7 @@ fn fields<'a>(line: &str, content: &'a str) -> Vec<(usize, &'a str)> {
 }
 
 /// P[antibody][antigen]; entries are finite and non-negative.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Paratope {
     values: [[f64; L]; N],
     name: String,

@@ -7,7 +7,7 @@ use crate::antigen::{self, AntigenSet, L, MarkerObservation, SensorSummary};
 use crate::error::{Error, check_param};
 
 /// How big a reward or penalty is.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum RlScheme {
     /// tau = +eta (1 - P) on success, -eta P on failure: P stays inside (0, 1).
     Bounded { eta: f64 },
@@ -30,7 +30,7 @@ pub const DEFAULT_ETA: f64 = 0.1;
 pub const OPEN_SPACE_PROGRESS_FRACTION: f64 = 0.5;
 
 /// The RL settings of a controller.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct RlParams {
     pub scheme: RlScheme,
     /// See [`OPEN_SPACE_PROGRESS_FRACTION`].

@@ -7,7 +7,7 @@ use crate::error::{Error, Names};
 
 /// A control system, named as everywhere in the project: `ID` (alias `I_D`), `R1`..`R9`,
 /// `RL`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
 pub enum System {
     /// The idiotypic network (Eqs. 6-13); executes beta.
     Id,
@@ -101,7 +101,7 @@ impl FromStr for System {
 }
 
 /// Which antibody replaces alpha when alpha is rejected.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum Alternative {
     /// Any antibody but alpha, with equal probability (R1).
     Uniform,
@@ -113,7 +113,7 @@ pub enum Alternative {
 }
 
 /// One row of Table 4: percent chance of alpha, and how the rest is spent.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Regime {
     /// Probability of executing alpha, percent.
     pub alpha: f64,
@@ -161,7 +161,7 @@ impl Regime {
 }
 
 /// When a probabilistic system switches between its regimes.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum Selection {
     /// One regime always (R1-R5).
     Always(Regime),

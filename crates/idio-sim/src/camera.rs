@@ -12,7 +12,7 @@ use crate::geom::{RobotPose, normalize_angle, vec2};
 use crate::world::World;
 
 /// Camera geometry.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct CameraConfig {
     /// Mount position ahead of the centre of rotation, metres (the paper: "placed centrally").
     pub mount_x: f64,

@@ -11,16 +11,19 @@ use std::sync::Arc;
 use idio_core::{
     Controller, ControllerConfig, IterationRecord, NetworkParams, Paratope, RlOutcome, RlParams, Selection, System,
 };
-use serde::{Serialize, Serializer};
+use serde::de::{MapAccess, Visitor};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::error::SimError;
 use crate::maze::Maze;
 use crate::sim::{SimParams, Simulation};
 
-/// Everything one run is a function of.
-#[derive(Debug, Clone)]
+/// Everything one run is a function of. Its serialisation (every field but `log`, the maze
+/// as its file's content) is the run's identity: see [`crate::key`].
+#[derive(Debug, Clone, Serialize)]
 pub struct RunSpec {
     /// The maze, shared between runs.
+    #[serde(serialize_with = "maze_content")]
     pub maze: Arc<Maze>,
     pub system: System,
     /// The initial paratope.
@@ -31,8 +34,14 @@ pub struct RunSpec {
     /// Replaces Table 4's selection rule of an R system (parameter sweeps).
     pub selection: Option<Selection>,
     pub sim: SimParams,
-    /// Keep the per-iteration log.
+    /// Keep the per-iteration log (the only field that does not change the run).
+    #[serde(skip)]
     pub log: bool,
+}
+
+/// A maze is identified by its content: what its file says, not where the file was.
+fn maze_content<S: Serializer>(maze: &Arc<Maze>, s: S) -> Result<S::Ok, S::Error> {
+    maze.spec.serialize(s)
 }
 
 impl RunSpec {
@@ -52,11 +61,12 @@ impl RunSpec {
     }
 }
 
-/// A run's summary. Rates are shares in [0, 1]; a rate without any sample is NaN (null in
-/// JSON). "Stall" means antigen 5 or 6 presents at the iteration ("stalled now"); "recent"
-/// means stalled now or at the previous iteration (R7-R9's condition); "free" is every
-/// iteration not stalled now.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// A run's summary: the one definition of its fields (the Python binding, the stores and the
+/// sweeps take the list from [`summary_fields`]). Rates are shares in [0, 1]; a rate without
+/// any sample is NaN (null in JSON). "Stall" means antigen 5 or 6 presents at the iteration
+/// ("stalled now"); "recent" means stalled now or at the previous iteration (R7-R9's
+/// condition); "free" is every iteration not stalled now.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct RunSummary {
     pub completed: bool,
     /// Seconds to complete the course; `t_max` when incomplete.
@@ -101,6 +111,41 @@ pub struct RunSummary {
     /// Share of iterations at which the camera saw a marker.
     #[serde(serialize_with = "nan_as_null")]
     pub marker_visible_share: f64,
+}
+
+/// The summary's fields in declaration order, each with its kind: `"bool"`, `"int"` (an
+/// unsigned count) or `"float"` (NaN when the rate has no sample), read off the
+/// serialisation so the list cannot drift from the struct.
+pub fn summary_fields() -> Vec<(String, &'static str)> {
+    struct Ordered(Vec<(String, &'static str)>);
+    impl<'de> Deserialize<'de> for Ordered {
+        fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            struct Fields;
+            impl<'de> Visitor<'de> for Fields {
+                type Value = Ordered;
+                fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                    f.write_str("a summary object")
+                }
+                fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Ordered, A::Error> {
+                    let mut out = Vec::new();
+                    while let Some((name, value)) = map.next_entry::<String, serde_json::Value>()? {
+                        let kind = match value {
+                            serde_json::Value::Bool(_) => "bool",
+                            serde_json::Value::Number(n) if n.is_f64() => "float",
+                            _ => "int",
+                        };
+                        out.push((name, kind));
+                    }
+                    Ok(Ordered(out))
+                }
+            }
+            d.deserialize_map(Fields)
+        }
+    }
+    // Every float of the default is 0.0 (finite, written as a float), every count 0: the
+    // text keeps the declaration order that a JSON map would lose.
+    let text = serde_json::to_string(&RunSummary::default()).expect("a summary always serialises");
+    serde_json::from_str::<Ordered>(&text).expect("a summary's JSON is an object").0
 }
 
 fn nan_as_null<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {

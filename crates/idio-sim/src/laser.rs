@@ -10,7 +10,7 @@ use crate::noise;
 use crate::world::World;
 
 /// Laser geometry; the defaults are Stage's SICK LMS200 on the Pioneer.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct LaserConfig {
     /// Mount position ahead of the centre of rotation, metres.
     pub mount_x: f64,

@@ -24,10 +24,10 @@ pub mod solvability;
 pub mod sonar;
 pub mod world;
 
-pub use batch::run_batch;
-pub use episode::{RunLog, RunOutput, RunSpec, RunSummary, run};
+pub use batch::{Next, RunStream, run_batch, run_stream};
+pub use episode::{RunLog, RunOutput, RunSpec, RunSummary, run, summary_fields};
 pub use error::{MazeError, MazeErrorKind, SimError};
 pub use geom::RobotPose;
-pub use key::spec_key;
+pub use key::{KEY_VERSION, MODEL_VERSION, key_versions, spec_json, spec_key};
 pub use maze::Maze;
 pub use sim::{SimParams, Simulation, StepOutcome};

@@ -26,7 +26,7 @@ pub const DOOR_CLEARANCE: f64 = 0.01;
 const JITTER_ATTEMPTS: usize = 64;
 
 /// Simulation parameters (defaults from `decisions.md`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SimParams {
     /// Control interval, seconds.
     pub interval: f64,

@@ -8,7 +8,7 @@ mod common;
 use std::sync::Arc;
 
 use idio_core::{Paratope, System};
-use idio_sim::{RunOutput, RunSpec, SimParams, run, run_batch};
+use idio_sim::{Next, RunOutput, RunSpec, SimParams, run, run_batch, run_stream, summary_fields};
 
 fn specs() -> Vec<RunSpec> {
     let m1 = common::load("m1.toml");
@@ -51,6 +51,54 @@ fn same_spec_same_bits_on_any_thread_count() {
     // A second pass is identical too.
     let again: Vec<String> = specs.iter().map(|s| bits(&run(s).unwrap())).collect();
     assert_eq!(again, one);
+}
+
+#[test]
+fn a_stream_delivers_every_run_once_with_the_same_bits() {
+    let specs = specs();
+    let one: Vec<String> = specs.iter().map(|s| bits(&run(s).unwrap())).collect();
+    for threads in [1, 2, 3, 0] {
+        let mut got: Vec<Option<String>> = vec![None; specs.len()];
+        let mut stream = run_stream(specs.clone(), threads);
+        assert_eq!(stream.remaining(), specs.len());
+        loop {
+            match stream.next_timeout(std::time::Duration::from_millis(20)) {
+                Next::Run(i, r) => {
+                    assert!(got[i].is_none(), "run {i} delivered twice");
+                    got[i] = Some(bits(&r.unwrap()));
+                }
+                Next::Waiting => {}
+                Next::Done => break,
+            }
+        }
+        assert!(stream.next().is_none());
+        let got: Vec<String> = got.into_iter().map(|g| g.expect("every run delivered")).collect();
+        assert_eq!(got, one, "{threads} threads");
+    }
+}
+
+#[test]
+fn a_dropped_stream_starts_no_more_runs() {
+    // Open-world runs all last t_max: 64 of them queue far longer than the two in flight.
+    let open = common::load("bench-open20.toml");
+    let long: Vec<RunSpec> = (0..64u64)
+        .map(|seed| {
+            let mut spec = RunSpec::new(Arc::clone(&open), System::R8, Paratope::builtin("D1").unwrap(), seed);
+            spec.sim.t_max = 400.0;
+            spec
+        })
+        .collect();
+    let started = std::time::Instant::now();
+    let mut stream = run_stream(long, 2);
+    assert!(stream.next().expect("a first run").1.is_ok());
+    let one_run = started.elapsed();
+    drop(stream);
+    // The same pool is free again once the two runs in flight end (31 runs' time if the
+    // queued ones still ran).
+    let again = std::time::Instant::now();
+    let out = run_batch(&specs()[..2], 2);
+    assert!(out.iter().all(Result::is_ok));
+    assert!(again.elapsed() < one_run * 10, "{:?} after dropping, one run takes {one_run:?}", again.elapsed());
 }
 
 #[test]
@@ -124,6 +172,18 @@ fn summary_json_has_exactly_the_documented_keys() {
     ];
     expected.sort_unstable();
     assert_eq!(keys, expected);
+    // The field list the bindings publish is the serialisation's, in declaration order.
+    let fields = summary_fields();
+    let mut names: Vec<&str> = fields.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names[..3], ["completed", "T", "sigma"]);
+    names.sort_unstable();
+    assert_eq!(names, expected);
+    let kind = |name: &str| fields.iter().find(|(n, _)| n == name).map(|(_, k)| *k);
+    assert_eq!(
+        (kind("completed"), kind("T"), kind("sigma"), kind("mu_rate")),
+        (Some("bool"), Some("float"), Some("int"), Some("float"))
+    );
+    assert_eq!(fields.iter().filter(|(_, k)| *k == "int").count(), 6);
     // Rates without a sample are NaN, written as null.
     let mut s = out.summary;
     s.rl_success_alt_stall = f64::NAN;
