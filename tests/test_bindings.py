@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -71,9 +73,21 @@ def test_error_tree() -> None:
     assert issubclass(idiorust.InternalError, idiorust.IdiorustError)
 
 
+def require_optional() -> bool:
+    """Whether optional test dependencies (and the native test hooks) are required."""
+    return bool(os.environ.get("IDIORUST_REQUIRE_OPTIONAL"))
+
+
 def test_a_rust_panic_arrives_as_internal_error() -> None:
+    hook = getattr(_core, "_panic_for_tests", None)
+    if hook is None:
+        if require_optional():
+            pytest.fail(
+                "_core._panic_for_tests is missing: build with `make build FEATURES=test-hooks`"
+            )
+        pytest.skip("the native module was built without the test-hooks feature")
     with pytest.raises(idiorust.InternalError, match="deliberate panic"):
-        _core._panic_for_tests()
+        hook()
 
 
 def test_unknown_names_are_config_errors(open20: idiorust.Maze) -> None:
@@ -110,7 +124,9 @@ def test_maze_errors_name_file_line_and_field(tmp_path: Path) -> None:
 def test_paratope_arrays(open20: idiorust.Maze) -> None:
     p = idiorust.load_paratope("D2")
     spec = idiorust.RunSpec(open20, "ID", p, seed=1, t_max=5.0)
-    assert "paratope_hash" in spec.key()
+    other = p.copy()
+    other[0, 0] = 0.6 if other[0, 0] != 0.6 else 0.7
+    assert spec.key() != idiorust.RunSpec(open20, "ID", other, seed=1, t_max=5.0).key()
     with pytest.raises(idiorust.ConfigError, match=r"expected shape \(16, 8\)"):
         idiorust.RunSpec(open20, "ID", np.ones((15, 8)) * 0.5)
     bad = p.copy()
@@ -350,7 +366,12 @@ def test_simulation_stepwise(open20: idiorust.Maze) -> None:
 
 def test_stub_matches_module() -> None:
     """The hand-written _core.pyi agrees with the built module (mypy's stubtest)."""
-    pytest.importorskip("mypy")
+    try:
+        import mypy  # noqa: F401
+    except ImportError:
+        if require_optional():
+            pytest.fail("mypy is required for the stub check (IDIORUST_REQUIRE_OPTIONAL is set)")
+        pytest.skip("mypy is not installed")
     proc = subprocess.run(
         [sys.executable, "-m", "mypy.stubtest", "idiorust._core"],
         capture_output=True,
@@ -360,3 +381,197 @@ def test_stub_matches_module() -> None:
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert _core.__version__ == idiorust.__version__
+
+
+# --- Argument conversion and the one parameter check --------------------------------------
+
+#: (call, argument) for every bad input named in the contract: each raises ConfigError
+#: naming the argument.
+BAD_ARGUMENTS: list[tuple[str, Callable[[idiorust.Maze], object], str]] = [
+    ("seed=-1", lambda m: idiorust.RunSpec(m, "ID", seed=-1), "seed"),
+    ("seed=2**64", lambda m: idiorust.RunSpec(m, "ID", seed=2**64), "seed"),
+    ("seed=2**63", lambda m: idiorust.RunSpec(m, "ID", seed=2**63), "seed"),
+    ("seed=1.5", lambda m: idiorust.RunSpec(m, "ID", seed=1.5), "seed"),
+    ("seed=True", lambda m: idiorust.RunSpec(m, "ID", seed=True), "seed"),
+    ("Simulation seed", lambda m: idiorust.Simulation(m, seed=-1), "seed"),
+    ("reset seed", lambda m: idiorust.Simulation(m).reset(seed=2**64), "seed"),
+    ("Controller seed", lambda m: idiorust.Controller("ID", seed=2**64), "seed"),
+    ("threads=-1", lambda m: idiorust.run_batch([], threads=-1), "threads"),
+    ("threads=0", lambda m: idiorust.run_batch([], threads=0), "threads"),
+    ("threads=2**64", lambda m: idiorust.run_batch([], threads=2**64), "threads"),
+    ("threads='2'", lambda m: idiorust.run_batch([], threads="2"), "threads"),
+    ("antibody=2**64", lambda m: idiorust.Simulation(m).step(antibody=2**64), "antibody"),
+    ("antibody=-1", lambda m: idiorust.Simulation(m).step(antibody=-1), "antibody"),
+    ("antibody=16", lambda m: idiorust.Simulation(m).step(antibody=16), "antibody"),
+    ("antibody=1.0", lambda m: idiorust.Simulation(m).step(antibody=1.0), "antibody"),
+    ("command", lambda m: idiorust.Simulation(m).step(command=(1.0,)), "command"),
+    ("command str", lambda m: idiorust.Simulation(m).step(command=("a", 0.0)), "command"),
+    ("pose", lambda m: idiorust.Simulation(m, pose=(1.0, 2.0)), "pose"),
+    ("reset pose", lambda m: idiorust.Simulation(m).reset(0, "xyz"), "pose"),
+    ('b="80"', lambda m: idiorust.RunSpec(m, "ID", b="80"), "b"),
+    ("b=True", lambda m: idiorust.RunSpec(m, "ID", b=True), "b"),
+    ("b=10**400", lambda m: idiorust.RunSpec(m, "ID", b=10**400), "b"),
+    ("b=-1", lambda m: idiorust.RunSpec(m, "ID", b=-1.0), "b"),
+    ("k1=-1", lambda m: idiorust.RunSpec(m, "ID", k1=-1.0), "k1"),
+    ("k2=1.01", lambda m: idiorust.RunSpec(m, "ID", k2=1.01), "k2"),
+    ("eta=1.5", lambda m: idiorust.RunSpec(m, "ID", eta=1.5), "eta"),
+    ("eta=-0.1", lambda m: idiorust.Controller("ID", eta=-0.1), "eta"),
+    ("eta=[]", lambda m: idiorust.Controller("ID", eta=[]), "eta"),
+    ("mu_stall R1", lambda m: idiorust.RunSpec(m, "R1", mu_stall=40.0), "mu_stall"),
+    ("mu_free ID", lambda m: idiorust.Controller("ID", mu_free=10.0), "mu_free"),
+    ("mu_stall=101", lambda m: idiorust.RunSpec(m, "R8", mu_stall=101.0), "mu"),
+    ("t_max=-1", lambda m: idiorust.RunSpec(m, "ID", t_max=-1.0), "t_max"),
+    ("interval=0", lambda m: idiorust.Simulation(m, interval=0.0), "interval"),
+    ("stall_epsilon=-1", lambda m: idiorust.Simulation(m, stall_epsilon=-1.0), "stall_epsilon"),
+    ("exact=1", lambda m: idiorust.RunSpec(m, "ID", exact=1), "exact"),
+    ("exact + noise", lambda m: idiorust.Simulation(m, exact=True, laser_noise=0.1), "laser_noise"),
+    ("log='yes'", lambda m: idiorust.RunSpec(m, "ID", log="yes"), "log"),
+    ("system=3", lambda m: idiorust.RunSpec(m, 3), "system"),
+    ("network b", lambda m: idiorust.network_step("D1", np.ones(16), [0], b="x"), "b"),
+    (
+        "network 1e308",
+        lambda m: idiorust.network_step("D1", np.full(16, 1e308), [0]),
+        "concentrations",
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("label", "call", "argument"), BAD_ARGUMENTS, ids=[b[0] for b in BAD_ARGUMENTS]
+)
+def test_bad_arguments_are_config_errors_naming_the_argument(
+    open20: idiorust.Maze, label: str, call: Callable[[idiorust.Maze], object], argument: str
+) -> None:
+    with pytest.raises(idiorust.ConfigError) as info:
+        call(open20)
+    assert isinstance(info.value, idiorust.IdiorustError) and isinstance(info.value, ValueError)
+    assert argument in str(info.value), f"{label}: {info.value}"
+
+
+def test_check_params_applies_the_rules_of_runspec(open20: idiorust.Maze) -> None:
+    assert _core.check_params() is None
+    _core.check_params("r8", mu_stall=40, mu_free=None, seed=2**63 - 1, threads=2, paratope="D2")
+    _core.check_params(eta=0.0, b=0.0, k1=0.0, k2=1.0, exact=True, log=True)
+    bad = [
+        ({"eta": 1.5}, "eta"),
+        ({"eta": "x"}, "eta"),
+        ({"b": -1e-9}, "b"),
+        ({"k1": -1.0}, "k1"),
+        ({"seed": 2**63}, "seed"),
+        ({"seed": -1}, "seed"),
+        ({"threads": 0}, "threads"),
+        ({"paratope": "D9"}, "D9"),
+        ({"mu_stall": 100.5}, "mu"),
+        ({"t_max": 0.0}, "t_max"),
+        ({"interval": 1e-9, "t_max": 1.0}, "interval"),
+        ({"exact": True, "pose_jitter_xy": 0.05}, "pose_jitter_xy"),
+        ({"colour": 3}, "colour"),
+    ]
+    for kwargs, argument in bad:
+        with pytest.raises(idiorust.ConfigError, match=argument):
+            _core.check_params("R8", **kwargs)
+        # The same inputs fail RunSpec the same way (one rule, one message).
+        if "threads" not in kwargs and "colour" not in kwargs:
+            with pytest.raises(idiorust.ConfigError) as spec_error:
+                idiorust.RunSpec(open20, "R8", **kwargs)  # type: ignore[arg-type]
+            with pytest.raises(idiorust.ConfigError) as check_error:
+                _core.check_params("R8", **kwargs)
+            assert str(spec_error.value) == str(check_error.value)
+    with pytest.raises(idiorust.ConfigError, match="mu_stall applies to R7, R8 and R9 only"):
+        _core.check_params("R1", mu_stall=40.0)
+    with pytest.raises(idiorust.ConfigError, match="R10"):
+        _core.check_params("R10")
+
+
+def test_eta_zero_switches_learning_off() -> None:
+    c = idiorust.Controller("ID", "D1", eta=0.0)
+    before = c.paratope.copy()
+    c.step(free_summary())
+    rec = c.step(free_summary(distance_travelled=0.0))
+    assert rec["rl"] is not None and rec["rl"]["tau"] == 0.0
+    np.testing.assert_array_equal(c.paratope, before)
+
+
+def test_names_come_from_the_native_module(open20: idiorust.Maze) -> None:
+    assert tuple(idiorust.systems()) == _core.SYSTEMS
+    assert _core.SYSTEMS[0] == "ID" and _core.SYSTEMS[-1] == "RL" and len(_core.SYSTEMS) == 11
+    assert _core.PARATOPES == ("D1", "D2", "D3")
+    assert _core.MAX_SEED == 2**63 - 1
+    # System names are case-insensitive and normalised; I_D is an alias of ID.
+    for given, canonical in [("r8", "R8"), ("i_d", "ID"), ("Rl", "RL"), (" id ", "ID")]:
+        assert idiorust.system_name(given) == canonical
+        assert idiorust.RunSpec(open20, given).system == canonical
+    assert idiorust.RunSpec(open20, "ID", seed=_core.MAX_SEED).seed == _core.MAX_SEED
+
+
+def test_exact_is_simparams_exact(open20: idiorust.Maze) -> None:
+    zeros = {
+        "laser_noise": 0.0,
+        "sonar_noise": 0.0,
+        "pose_jitter_xy": 0.0,
+        "pose_jitter_theta": 0.0,
+    }
+    a = idiorust.RunSpec(open20, "R8", seed=4, t_max=10.0, exact=True)
+    b = idiorust.RunSpec(open20, "R8", seed=4, t_max=10.0, **zeros)
+    assert a.key() == b.key()
+    assert repr(idiorust.run(a).summary) == repr(idiorust.run(b).summary)  # NaN-safe
+    noisy = idiorust.RunSpec(open20, "R8", seed=4, t_max=10.0)
+    assert noisy.key() != a.key()
+    # No noise: the same pose reads the same ranges whatever the seed.
+    one = idiorust.Simulation(open20, seed=1, exact=True).sense()["laser_ranges"]
+    two = idiorust.Simulation(open20, seed=2, exact=True).sense()["laser_ranges"]
+    np.testing.assert_array_equal(one, two)
+    three = idiorust.Simulation(open20, seed=1).sense()["laser_ranges"]
+    assert not np.array_equal(one, three)
+
+
+def test_simulation_refuses_to_step_past_t_max(open20: idiorust.Maze) -> None:
+    sim = idiorust.Simulation(open20, t_max=1.2, exact=True)
+    for _ in range(3):  # 1.2 s at 0.5 s: three intervals, the last ending at 1.5 s
+        assert not sim.done
+        sim.step(command=(0.1, 0.0))
+    assert sim.done and sim.iterations == 3 and sim.time == pytest.approx(1.5)
+    with pytest.raises(idiorust.SimulationError, match="done") as info:
+        sim.step(command=(0.1, 0.0))
+    assert isinstance(info.value, idiorust.IdiorustError)
+    assert "t_max" in str(info.value)
+    sim.reset(seed=0)
+    assert not sim.done and sim.iterations == 0
+    sim.step(antibody=3)
+
+
+def test_stall_epsilon_is_read_by_the_simulation(open20: idiorust.Maze) -> None:
+    """A 0.01 m/s creep covers 0.005 m in an interval: a stall below the default 0.01 m,
+    not below 0.001 m."""
+    default = idiorust.Simulation(open20, exact=True).step(command=(0.01, 0.0))
+    assert default["stalled"] and 0.0 < default["distance"] < 0.01
+    fine = idiorust.Simulation(open20, exact=True, stall_epsilon=0.001).step(command=(0.01, 0.0))
+    assert not fine["stalled"] and fine["distance"] == default["distance"]
+    # Standing still is never a stall.
+    assert not idiorust.Simulation(open20, exact=True).step(command=(0.0, 0.0))["stalled"]
+
+
+def test_too_many_iterations_names_the_real_constraint(open20: idiorust.Maze) -> None:
+    with pytest.raises(idiorust.ConfigError) as info:
+        idiorust.RunSpec(open20, "ID", interval=1e-9, t_max=1.0)
+    text = str(info.value)
+    assert "control iterations" in text and "interval" in text and "t_max" in text
+    with pytest.raises(idiorust.ConfigError, match="sub-steps"):
+        idiorust.Simulation(open20, substep=1e-9)
+
+
+def test_maze_error_attributes(tmp_path: Path) -> None:
+    text = (ROOT / "mazes" / "bench-open20.toml").read_text()
+    with pytest.raises(idiorust.MazeError) as info:
+        idiorust.Maze.from_string(text + "\ncolour = 3\n", name="extra.toml")
+    e = info.value
+    assert e.kind == "unknown_field" and e.file == "extra.toml"
+    assert e.field is not None and e.field.endswith("colour")
+    assert isinstance(e.line, int) and e.line > 1
+    with pytest.raises(idiorust.MazeError) as info:
+        idiorust.Maze.load(tmp_path / "missing.toml")
+    assert info.value.kind == "io" and info.value.line is None and info.value.field is None
+    assert str(tmp_path / "missing.toml") in str(info.value.file)
+    # Raised from Python, the attributes exist and are None.
+    plain = idiorust.MazeError("by hand")
+    assert (plain.kind, plain.file, plain.line, plain.field) == (None, None, None, None)

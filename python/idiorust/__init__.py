@@ -13,11 +13,18 @@ The small public API::
     result = idiorust.run(spec)                  # or idiorust.run_batch([...], threads=2)
     result.summary["T"], result.summary["sigma"]
     idiorust.network_step(paratope, concentrations, presenting=[0, 4])
+    idiorust.check_params("R8", mu_stall=40.0, seed=3)   # every rule, without a maze
+
+Bad input raises an :class:`IdiorustError` subclass naming the argument. ``idiorust.SYSTEMS``
+and ``idiorust.PARATOPES`` are the canonical names, from the native module.
 """
 
 from __future__ import annotations
 
 from idiorust._core import (
+    MAX_SEED,
+    PARATOPES,
+    SYSTEMS,
     Controller,
     Maze,
     RunResult,
@@ -27,6 +34,7 @@ from idiorust._core import (
     antibodies,
     antigens,
     builtin_mazes,
+    check_params,
     defaults,
     load_paratope,
     network_step,
@@ -38,6 +46,9 @@ from idiorust._core import (
 from idiorust.errors import ConfigError, IdiorustError, InternalError, MazeError, SimulationError
 
 __all__ = [
+    "MAX_SEED",
+    "PARATOPES",
+    "SYSTEMS",
     "ConfigError",
     "Controller",
     "IdiorustError",
@@ -52,6 +63,7 @@ __all__ = [
     "antibodies",
     "antigens",
     "builtin_mazes",
+    "check_params",
     "defaults",
     "load_paratope",
     "network_step",

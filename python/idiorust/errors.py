@@ -17,15 +17,39 @@ class ConfigError(IdiorustError, ValueError):
 
 
 class MazeError(IdiorustError, ValueError):
-    """A maze file that is malformed or invalid; the message names the file, line and field."""
+    """A maze file that is malformed or invalid; the message names the file, line and field.
+
+    Raised by the native module, it carries them as attributes too: ``kind`` (what is wrong,
+    in snake case: ``"syntax"``, ``"unknown_field"``, ``"open_boundary"``...), ``file`` (the
+    file or the name given for a string), ``line`` (1-based, or None) and ``field`` (the
+    dotted field, or None). Raised from Python, they default to None.
+    """
+
+    kind: str | None = None
+    file: str | None = None
+    line: int | None = None
+    field: str | None = None
 
 
 class SimulationError(IdiorustError):
     """A simulation that could not be carried out (for example a pose inside a wall)."""
 
 
+class StoreError(IdiorustError):
+    """A results store that cannot be used: not a results store, corrupt, a directory,
+    read-only, in use by another process, or written by another version; the message names
+    the file."""
+
+
 class InternalError(IdiorustError):
     """A bug in idiorust itself (a Rust panic caught at the boundary). Please report it."""
 
 
-__all__ = ["ConfigError", "IdiorustError", "InternalError", "MazeError", "SimulationError"]
+__all__ = [
+    "ConfigError",
+    "IdiorustError",
+    "InternalError",
+    "MazeError",
+    "SimulationError",
+    "StoreError",
+]

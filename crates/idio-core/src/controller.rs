@@ -15,6 +15,14 @@ pub const DEFAULT_INTERVAL: f64 = 0.5;
 /// travelled = 0" (antigen 5), metres.
 pub const DEFAULT_STALL_EPSILON: f64 = 0.01;
 
+/// Whether the robot is stalled (antigen 5, "distance travelled = 0"): it was commanded to
+/// move over the last interval and its displacement stayed below `stall_epsilon`. The one
+/// statement of the rule: the controller and the simulator's step outcome both use it.
+#[inline]
+pub fn is_stalled(moved: bool, distance_travelled: f64, stall_epsilon: f64) -> bool {
+    moved && distance_travelled < stall_epsilon
+}
+
 /// Everything a controller is built from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControllerConfig {
@@ -26,7 +34,8 @@ pub struct ControllerConfig {
     pub rl: RlParams,
     /// The control interval, seconds.
     pub interval: f64,
-    /// See [`DEFAULT_STALL_EPSILON`].
+    /// See [`DEFAULT_STALL_EPSILON`]. The episode runner sets it from the simulator's
+    /// `SimParams::stall_epsilon`, the one setting of a run.
     pub stall_epsilon: f64,
     /// Replaces Table 4's rule of an R system (for example to sweep its mu rates).
     pub selection: Option<Selection>,
@@ -50,13 +59,11 @@ impl ControllerConfig {
         self.network.validate()?;
         self.rl.validate()?;
         self.paratope.validate(self.rl.bounded())?;
-        check_param("interval", self.interval, true)?;
-        if self.interval <= 0.0 {
-            return Err(Error::InvalidParameter { name: "interval", value: self.interval, reason: "must be positive" });
-        }
-        check_param("stall_epsilon", self.stall_epsilon, true)?;
+        check_interval(self.interval)?;
+        check_stall_epsilon(self.stall_epsilon)?;
         if let Some(sel) = &self.selection {
             if self.system.table4().is_none() {
+                // Checked here too, so a hand-made configuration cannot skip it.
                 return Err(Error::InvalidParameter {
                     name: "selection",
                     value: f64::NAN,
@@ -67,6 +74,20 @@ impl ControllerConfig {
         }
         Ok(())
     }
+}
+
+/// The control interval must be positive and finite.
+pub fn check_interval(interval: f64) -> Result<(), Error> {
+    check_param("interval", interval, true)?;
+    if interval <= 0.0 {
+        return Err(Error::InvalidParameter { name: "interval", value: interval, reason: "must be positive" });
+    }
+    Ok(())
+}
+
+/// The stall threshold must be finite and not negative (0 never reports a stall).
+pub fn check_stall_epsilon(stall_epsilon: f64) -> Result<(), Error> {
+    check_param("stall_epsilon", stall_epsilon, true)
 }
 
 /// What happened in one control iteration.
@@ -151,7 +172,7 @@ impl Controller {
     /// detects the antigens, selects an antibody and returns its command.
     pub fn step(&mut self, summary: &SensorSummary) -> Result<(MotorCommand, IterationRecord), Error> {
         summary.validate()?;
-        let stalled = self.last_moved && summary.distance_travelled < self.stall_epsilon;
+        let stalled = is_stalled(self.last_moved, summary.distance_travelled, self.stall_epsilon);
         let presenting = antigen::detect(summary, stalled);
         let stall_condition = stalled || self.prev_stalled;
         let rl = self.pending.take().map(|before| self.learn(&before, summary, presenting));
@@ -204,7 +225,7 @@ impl Controller {
     /// Scores the last action at the end of a run (it has no next iteration).
     pub fn finish(&mut self, summary: &SensorSummary) -> Result<Option<RlOutcome>, Error> {
         summary.validate()?;
-        let stalled = self.last_moved && summary.distance_travelled < self.stall_epsilon;
+        let stalled = is_stalled(self.last_moved, summary.distance_travelled, self.stall_epsilon);
         let presenting = antigen::detect(summary, stalled);
         Ok(self.pending.take().map(|before| self.learn(&before, summary, presenting)))
     }

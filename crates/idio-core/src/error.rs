@@ -39,6 +39,18 @@ pub enum Error {
     /// The network was asked to iterate with no presenting antigen.
     #[error("no antigen is presenting: the network needs at least one (and a dominant) antigen")]
     NoAntigen,
+    /// A parameter given to a system it does not apply to (mu_stall to R1, say).
+    #[error("parameter {name} applies to {applies_to} only, not to {system}")]
+    NotApplicable { name: &'static str, applies_to: &'static str, system: &'static str },
+    /// A seed outside [0, 2**63).
+    #[error("seed {seed} is out of range: seeds are integers in [0, 2**63)")]
+    InvalidSeed { seed: u64 },
+    /// Inputs so large that a network quantity overflows f64.
+    #[error(
+        "{quantity}[{index}] overflows: the concentrations (or paratope entries) are too large for f64 \
+         (a controller's concentrations stay at most 16)"
+    )]
+    Overflow { quantity: &'static str, index: usize },
 }
 
 /// The list of valid names, printed in error messages.
@@ -49,6 +61,15 @@ impl fmt::Display for Names {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.0.join(", "))
     }
+}
+
+/// Checks that a parameter is finite and in [`lo`, `hi`]; `reason` says the range in words.
+pub(crate) fn check_range(name: &'static str, value: f64, lo: f64, hi: f64, reason: &'static str) -> Result<(), Error> {
+    check_param(name, value, false)?;
+    if value < lo || value > hi {
+        return Err(Error::InvalidParameter { name, value, reason });
+    }
+    Ok(())
 }
 
 /// Checks that a parameter is finite (and, if `non_negative`, at least zero).

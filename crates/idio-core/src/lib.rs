@@ -48,4 +48,4 @@ pub use idiotope::IDIOTOPE;
 pub use network::{NetworkParams, NetworkStep, network_step};
 pub use paratope::Paratope;
 pub use rl::{RL_RULES, RlOutcome, RlParams, RlScheme, SuccessRule};
-pub use systems::{Alternative, Regime, SYSTEMS, Selection, System, TABLE4};
+pub use systems::{Alternative, Regime, SYSTEM_CANONICAL_NAMES, SYSTEMS, Selection, System, TABLE4};

@@ -6,7 +6,7 @@
 
 use crate::antibody::N;
 use crate::antigen::{AntigenSet, L};
-use crate::error::{Error, check_param};
+use crate::error::{Error, check_range};
 use crate::idiotope::IDIOTOPE;
 use crate::paratope::Paratope;
 
@@ -19,7 +19,8 @@ pub const INITIAL_CONCENTRATION: f64 = 1.0;
 /// The total of all concentrations after Eq. (13)'s normalisation: N clones.
 pub const TOTAL_CONCENTRATION: f64 = N as f64 * INITIAL_CONCENTRATION;
 
-/// The largest magnitude accepted for b, k1 and k2.
+/// The largest value accepted for b and k1 (keeps every concentration finite: after
+/// Eq. (13) each is at most N).
 pub const MAX_PARAM_MAGNITUDE: f64 = 1e9;
 
 /// The constants of Eq. (11).
@@ -37,15 +38,13 @@ impl NetworkParams {
     /// The paper's I_D: b = 80, k1 = 0.65, k2 = 0.05.
     pub const PAPER: NetworkParams = NetworkParams { b: 80.0, k1: 0.65, k2: 0.05 };
 
+    /// The ranges of Farmer's constants: the rate b and the balance k1 are in [0, 1e9] (a
+    /// negative rate or a suppression that stimulates makes no sense in Eq. 11), the death
+    /// rate k2 is a share of the clones dying per iteration, in [0, 1].
     pub fn validate(&self) -> Result<(), Error> {
-        for (name, value) in [("b", self.b), ("k1", self.k1), ("k2", self.k2)] {
-            check_param(name, value, false)?;
-            // Keeps every concentration finite: after Eq. (13) each is at most N.
-            if value.abs() > MAX_PARAM_MAGNITUDE {
-                return Err(Error::InvalidParameter { name, value, reason: "must be at most 1e9 in magnitude" });
-            }
-        }
-        Ok(())
+        check_range("b", self.b, 0.0, MAX_PARAM_MAGNITUDE, "must be in [0, 1e9]")?;
+        check_range("k1", self.k1, 0.0, MAX_PARAM_MAGNITUDE, "must be in [0, 1e9]")?;
+        check_range("k2", self.k2, 0.0, 1.0, "must be in [0, 1] (a share of the clones dying per iteration)")
     }
 }
 
@@ -137,7 +136,21 @@ pub fn network_step(
         }
     }
     let dominant = presenting.dominant().ok_or(Error::NoAntigen)?;
-    Ok(iterate(p, concentrations, dominant, strength_of_match(p, presenting, dominant), params))
+    let step = iterate(p, concentrations, dominant, strength_of_match(p, presenting, dominant), params);
+    // Finite inputs can still overflow (C_i C_alpha at 1e308): refuse rather than return inf.
+    let outputs = [
+        ("S1", &step.s1),
+        ("S2", &step.s2),
+        ("S3", &step.s3),
+        ("Sg", &step.sg),
+        ("concentrations", &step.concentrations),
+    ];
+    for (quantity, values) in outputs {
+        if let Some(index) = values.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Overflow { quantity, index });
+        }
+    }
+    Ok(step)
 }
 
 /// The network iteration proper, from the S1 of Eq. (6) already computed (inputs validated).

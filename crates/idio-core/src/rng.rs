@@ -22,6 +22,18 @@ pub enum Stream {
     SensorNoise = 2,
 }
 
+/// The largest seed: seeds are integers in [0, 2**63), so that every seed is also a signed
+/// 64-bit integer (the results store keeps seeds as SQLite INTEGER).
+pub const MAX_SEED: u64 = i64::MAX as u64;
+
+/// Checks that `seed` is at most [`MAX_SEED`].
+pub fn check_seed(seed: u64) -> Result<u64, crate::Error> {
+    if seed > MAX_SEED {
+        return Err(crate::Error::InvalidSeed { seed });
+    }
+    Ok(seed)
+}
+
 /// The generator type of every stream.
 pub type StreamRng = ChaCha8Rng;
 

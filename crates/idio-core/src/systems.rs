@@ -41,6 +41,17 @@ pub const SYSTEMS: [System; 11] = [
 
 const SYSTEM_NAMES: &[&str] = &["ID", "I_D", "R1", "R2", "R3", "R4", "R5", "R6", "R7", "R8", "R9", "RL"];
 
+/// The canonical system names, in the order of [`SYSTEMS`].
+pub const SYSTEM_CANONICAL_NAMES: [&str; 11] = {
+    let mut names = [""; 11];
+    let mut k = 0;
+    while k < SYSTEMS.len() {
+        names[k] = SYSTEMS[k].name();
+        k += 1;
+    }
+    names
+};
+
 impl System {
     /// The canonical name.
     pub const fn name(self) -> &'static str {
@@ -199,6 +210,26 @@ impl Selection {
         Ok(Selection::Stall { stalled: Regime::ranked_with_mu(mu_stall)?, otherwise: Regime::ranked_with_mu(mu_free)? })
     }
 
+    /// The selection rule of `system` with its stall and free mu rates replaced where given
+    /// (the other one keeps Table 4's rate): `None` when neither is given. Only R7, R8 and
+    /// R9 have these rates; giving one for another system is an error naming it.
+    pub fn with_stall_mu(
+        system: System,
+        mu_stall: Option<f64>,
+        mu_free: Option<f64>,
+    ) -> Result<Option<Selection>, Error> {
+        if mu_stall.is_none() && mu_free.is_none() {
+            return Ok(None);
+        }
+        let Some(Selection::Stall { stalled, otherwise }) = system.table4() else {
+            let name = if mu_stall.is_some() { "mu_stall" } else { "mu_free" };
+            return Err(Error::NotApplicable { name, applies_to: "R7, R8 and R9", system: system.name() });
+        };
+        let stall = mu_stall.unwrap_or(stalled.mu());
+        let free = mu_free.unwrap_or(otherwise.mu());
+        Ok(Some(Selection::stall_with_mu(stall, free)?))
+    }
+
     pub fn validate(&self) -> Result<(), Error> {
         match self {
             Selection::Always(r) => r.validate(),
@@ -249,6 +280,33 @@ mod tests {
         assert_eq!(Selection::stall_with_mu(50.0, 13.0), Ok(TABLE4[7]));
         assert!(Selection::stall_with_mu(101.0, 13.0).is_err());
         assert!(Selection::stall_with_mu(f64::NAN, 13.0).is_err());
+    }
+
+    #[test]
+    fn stall_mu_overrides_apply_to_r7_r9_only() {
+        assert_eq!(Selection::with_stall_mu(System::R8, None, None), Ok(None));
+        assert_eq!(Selection::with_stall_mu(System::R8, Some(50.0), None), Ok(Some(TABLE4[7])));
+        assert_eq!(Selection::with_stall_mu(System::R8, None, Some(13.0)), Ok(Some(TABLE4[7])));
+        let both = Selection::stall_with_mu(40.0, 10.0).unwrap();
+        assert_eq!(Selection::with_stall_mu(System::R7, Some(40.0), Some(10.0)), Ok(Some(both)));
+        for system in [System::Id, System::R1, System::R6, System::Rl] {
+            let e = Selection::with_stall_mu(system, Some(40.0), None).unwrap_err().to_string();
+            assert!(e.contains("mu_stall") && e.contains(system.name()), "{e}");
+            let e = Selection::with_stall_mu(system, None, Some(1.0)).unwrap_err().to_string();
+            assert!(e.contains("mu_free"), "{e}");
+        }
+        // The boundaries of a percentage.
+        assert!(Selection::with_stall_mu(System::R9, Some(0.0), Some(100.0)).is_ok());
+        let e = Selection::with_stall_mu(System::R9, Some(100.0 + 1e-9), None).unwrap_err().to_string();
+        assert!(e.contains("mu"), "{e}");
+        assert!(Selection::with_stall_mu(System::R9, None, Some(-1e-9)).is_err());
+    }
+
+    #[test]
+    fn canonical_names_follow_systems() {
+        assert_eq!(SYSTEM_CANONICAL_NAMES[0], "ID");
+        assert_eq!(SYSTEM_CANONICAL_NAMES[10], "RL");
+        assert_eq!(SYSTEM_CANONICAL_NAMES.len(), SYSTEMS.len());
     }
 
     #[test]

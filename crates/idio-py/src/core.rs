@@ -1,77 +1,15 @@
-//! Bindings of idio-core: the controllers on their own and the pure network iteration.
+//! Bindings of idio-core: the controllers on their own, the pure network iteration, the
+//! names and defaults, and the one parameter check.
 
-use idio_core::controller::{DEFAULT_INTERVAL, DEFAULT_STALL_EPSILON};
 use idio_core::network::{self, NetworkParams};
-use idio_core::rl::{DEFAULT_ETA, RlParams, RlScheme};
-use idio_core::{ControllerConfig, N, Selection, System};
+use idio_core::{N, System};
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
+use crate::args::{self, Given, Seed};
 use crate::convert;
 use crate::errors::{Error, guard};
-
-/// The learning and selection settings shared by `Controller` and `RunSpec`.
-#[derive(Debug, Clone, Copy)]
-pub struct Settings {
-    pub b: f64,
-    pub k1: f64,
-    pub k2: f64,
-    pub eta: f64,
-    pub rl_magnitude: Option<f64>,
-    pub mu_stall: Option<f64>,
-    pub mu_free: Option<f64>,
-}
-
-impl Settings {
-    /// The controller configuration; the paratope defaults to D1.
-    pub fn config(
-        &self,
-        system: &str,
-        paratope: Option<&Bound<'_, PyAny>>,
-        interval: f64,
-        stall_epsilon: f64,
-    ) -> PyResult<ControllerConfig> {
-        let system: System = system.parse().map_err(Error::from)?;
-        let paratope = match paratope {
-            Some(p) => convert::paratope(p)?,
-            None => idio_core::Paratope::builtin("D1").map_err(Error::from)?,
-        };
-        let mut cfg = ControllerConfig::new(system, paratope);
-        cfg.network = NetworkParams { b: self.b, k1: self.k1, k2: self.k2 };
-        cfg.rl = RlParams {
-            scheme: match self.rl_magnitude {
-                Some(magnitude) => RlScheme::Fixed { magnitude },
-                None => RlScheme::Bounded { eta: self.eta },
-            },
-            ..RlParams::default()
-        };
-        if self.rl_magnitude.is_some() {
-            Python::attach(|py| {
-                let message = std::ffi::CString::new(idio_core::rl::FIXED_SCHEME_WARNING).unwrap_or_default();
-                PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &message, 2)
-            })?;
-        }
-        cfg.interval = interval;
-        cfg.stall_epsilon = stall_epsilon;
-        cfg.selection = match (self.mu_stall, self.mu_free) {
-            (None, None) => None,
-            (stall, free) => {
-                let Some(Selection::Stall { stalled, otherwise }) = system.table4() else {
-                    return Err(Error::config(format!(
-                        "mu_stall and mu_free apply to R7, R8 and R9 only, not to {system}"
-                    ))
-                    .into());
-                };
-                let stall = stall.unwrap_or(stalled.mu());
-                let free = free.unwrap_or(otherwise.mu());
-                Some(Selection::stall_with_mu(stall, free).map_err(Error::from)?)
-            }
-        };
-        cfg.validate().map_err(Error::from)?;
-        Ok(cfg)
-    }
-}
 
 /// A controller on its own, stepped on sensor summaries (dicts), without the simulator.
 #[pyclass(module = "idiorust._core")]
@@ -83,28 +21,32 @@ pub struct Controller {
 #[pymethods]
 impl Controller {
     #[new]
-    #[pyo3(signature = (system, paratope = None, seed = 0, *, b = NetworkParams::PAPER.b, k1 = NetworkParams::PAPER.k1,
-        k2 = NetworkParams::PAPER.k2, eta = DEFAULT_ETA, rl_magnitude = None, interval = DEFAULT_INTERVAL,
-        stall_epsilon = DEFAULT_STALL_EPSILON, mu_stall = None, mu_free = None))]
+    #[pyo3(signature = (system, paratope = None, seed = Seed(0), *, b = None, k1 = None, k2 = None, eta = None,
+        rl_magnitude = None, interval = None, stall_epsilon = None, mu_stall = None, mu_free = None))]
     #[allow(clippy::too_many_arguments)]
-    fn new(
-        system: &str,
-        paratope: Option<&Bound<'_, PyAny>>,
-        seed: u64,
-        b: f64,
-        k1: f64,
-        k2: f64,
-        eta: f64,
-        rl_magnitude: Option<f64>,
-        interval: f64,
-        stall_epsilon: f64,
-        mu_stall: Option<f64>,
-        mu_free: Option<f64>,
+    fn new<'py>(
+        py: Python<'py>,
+        system: &Bound<'py, PyAny>,
+        paratope: Option<&Bound<'py, PyAny>>,
+        seed: Seed,
+        b: Option<Bound<'py, PyAny>>,
+        k1: Option<Bound<'py, PyAny>>,
+        k2: Option<Bound<'py, PyAny>>,
+        eta: Option<Bound<'py, PyAny>>,
+        rl_magnitude: Option<Bound<'py, PyAny>>,
+        interval: Option<Bound<'py, PyAny>>,
+        stall_epsilon: Option<Bound<'py, PyAny>>,
+        mu_stall: Option<Bound<'py, PyAny>>,
+        mu_free: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Self> {
         guard(|| {
-            let settings = Settings { b, k1, k2, eta, rl_magnitude, mu_stall, mu_free };
-            let cfg = settings.config(system, paratope, interval, stall_epsilon)?;
-            Ok(Controller { inner: idio_core::Controller::new(cfg, seed).map_err(Error::from)? })
+            let given =
+                Given { b, k1, k2, eta, rl_magnitude, interval, stall_epsilon, mu_stall, mu_free, ..Given::default() };
+            let cfg = given.controller(args::system(system)?, paratope)?;
+            if given.fixed_rl_score() {
+                args::warn_fixed_rl_score(py)?;
+            }
+            Ok(Controller { inner: idio_core::Controller::new(cfg, seed.0).map_err(Error::from)? })
         })
     }
 
@@ -141,23 +83,23 @@ impl Controller {
 
 /// One iteration of the idiotypic network (Eqs. 6-13) on explicit inputs.
 #[pyfunction]
-#[pyo3(signature = (paratope, concentrations, presenting, *, b = NetworkParams::PAPER.b, k1 = NetworkParams::PAPER.k1,
-    k2 = NetworkParams::PAPER.k2))]
+#[pyo3(signature = (paratope, concentrations, presenting, *, b = None, k1 = None, k2 = None))]
 pub fn network_step<'py>(
     py: Python<'py>,
     paratope: &Bound<'py, PyAny>,
     concentrations: &Bound<'py, PyAny>,
     presenting: &Bound<'py, PyAny>,
-    b: f64,
-    k1: f64,
-    k2: f64,
+    b: Option<Bound<'py, PyAny>>,
+    k1: Option<Bound<'py, PyAny>>,
+    k2: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
+        let params = Given { b, k1, k2, ..Given::default() }.network()?;
         let p = convert::paratope(paratope)?;
         let (c, _) = convert::float_array(concentrations, "concentrations", &[Some(N)])?;
         let c: [f64; N] = c.try_into().map_err(|_| Error::config("concentrations: expected 16 values"))?;
         let set = convert::antigen_set(presenting)?;
-        let step = network::network_step(&p, &c, set, &NetworkParams { b, k1, k2 }).map_err(Error::from)?;
+        let step = network::network_step(&p, &c, set, &params).map_err(Error::from)?;
         let d = PyDict::new(py);
         d.set_item("dominant", step.dominant)?;
         d.set_item("alpha", step.alpha)?;
@@ -174,13 +116,47 @@ pub fn network_step<'py>(
 /// The systems' names: ID, R1..R9, RL.
 #[pyfunction]
 pub fn systems() -> Vec<&'static str> {
-    idio_core::SYSTEMS.iter().map(|s| s.name()).collect()
+    idio_core::SYSTEM_CANONICAL_NAMES.to_vec()
 }
 
 /// The canonical name of a system (accepts the alias I_D and any case).
 #[pyfunction]
-pub fn system_name(name: &str) -> PyResult<&'static str> {
-    guard(|| Ok(name.parse::<System>().map_err(Error::from)?.name()))
+pub fn system_name(name: &Bound<'_, PyAny>) -> PyResult<&'static str> {
+    guard(|| Ok(args::system(name)?.name()))
+}
+
+/// Checks run parameters without a maze, by every rule the native `RunSpec` applies, and
+/// raises `ConfigError` naming the first bad one. Takes the keyword arguments of `RunSpec`
+/// (each may be None: its default), plus `paratope` (a name, path or array), `seed`,
+/// `threads` and `log`; an unknown name is an error too.
+#[pyfunction]
+#[pyo3(signature = (system = None, **params))]
+pub fn check_params(system: Option<&Bound<'_, PyAny>>, params: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+    guard(|| {
+        let (given, extra) = Given::from_kwargs(params, &["paratope", "seed", "threads", "log"])?;
+        let [paratope, seed, threads, log] = <[_; 4]>::try_from(extra).unwrap_or_else(|_| [None, None, None, None]);
+        if let Some(s) = seed.as_ref().filter(|s| !s.is_none()) {
+            args::seed(s, "seed")?;
+        }
+        if threads.as_ref().is_some_and(|t| !t.is_none()) {
+            args::threads(threads.as_ref())?;
+        }
+        args::flag(log.as_ref(), "log", false)?;
+        let system = system.filter(|s| !s.is_none()).map(args::system).transpose()?;
+        match system {
+            Some(system) => {
+                given.controller(system, paratope.as_ref())?;
+            }
+            None => {
+                // Every rule that does not need the system: the controller's configuration of
+                // any system, and the mu rates' own ranges.
+                given.controller(System::Id, paratope.as_ref())?;
+                given.selection(None)?;
+            }
+        }
+        given.sim()?;
+        Ok(())
+    })
 }
 
 /// A paratope (built-in name D1-D3 or a path) as a 16 x 8 array.
@@ -216,7 +192,9 @@ pub fn antibodies<'py>(py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
             d.set_item("name", a.name)?;
             match a.turn {
                 idio_core::antibody::Turn::Fixed(deg) => d.set_item("angular_deg_s", deg)?,
-                _ => d.set_item("angular_deg_s", py.None())?,
+                idio_core::antibody::Turn::TowardZmax
+                | idio_core::antibody::Turn::AwayFromZmin
+                | idio_core::antibody::Turn::TowardMarker => d.set_item("angular_deg_s", py.None())?,
             }
             d.set_item("linear_m_s", a.speed.metres_per_second())?;
             Ok(d)
@@ -233,7 +211,7 @@ pub fn defaults<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("b", NetworkParams::PAPER.b)?;
     d.set_item("k1", NetworkParams::PAPER.k1)?;
     d.set_item("k2", NetworkParams::PAPER.k2)?;
-    d.set_item("eta", DEFAULT_ETA)?;
+    d.set_item("eta", idio_core::rl::DEFAULT_ETA)?;
     d.set_item("interval", sim.interval)?;
     d.set_item("substep", sim.substep)?;
     d.set_item("t_max", sim.t_max)?;
@@ -245,7 +223,19 @@ pub fn defaults<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
+/// The canonical system names as a tuple (`_core.SYSTEMS`).
+pub fn system_names<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+    PyTuple::new(py, idio_core::SYSTEM_CANONICAL_NAMES)
+}
+
+/// The built-in paratope names as a tuple (`_core.PARATOPES`).
+pub fn paratope_names<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+    PyTuple::new(py, idio_core::paratope::BUILTIN_PARATOPES.map(|(name, _)| name))
+}
+
 /// Panics inside the guard, so the tests can see a Rust panic arrive as `InternalError`.
+/// Built only with the `test-hooks` feature (`make test-python` turns it on).
+#[cfg(feature = "test-hooks")]
 #[pyfunction(name = "_panic_for_tests")]
 pub fn panic_for_tests() -> PyResult<()> {
     guard(|| -> PyResult<()> { panic!("a deliberate panic, for the tests") })

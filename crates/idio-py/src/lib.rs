@@ -1,10 +1,12 @@
 //! `idiorust._core`: thin bindings of idio-core and idio-sim. Convert, release the GIL,
 //! call the Rust crates, convert back; no logic lives here.
 
+mod args;
 mod convert;
 mod core;
 mod errors;
 mod sim;
+mod simulation;
 
 use pyo3::prelude::*;
 
@@ -12,16 +14,29 @@ use pyo3::prelude::*;
 mod _core {
     #[pymodule_export]
     use crate::core::{
-        Controller, antibodies, antigens, defaults, load_paratope, network_step, panic_for_tests, system_name, systems,
+        Controller, antibodies, antigens, check_params, defaults, load_paratope, network_step, system_name, systems,
     };
     #[pymodule_export]
-    use crate::sim::{Maze, RunResult, RunSpec, Simulation, builtin_mazes, run, run_batch};
+    use crate::sim::{Maze, RunResult, RunSpec, RunStream, builtin_mazes, key_versions, run, run_batch, run_stream};
+    #[pymodule_export]
+    use crate::simulation::Simulation;
 
     use pyo3::prelude::*;
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        // Every error kind has its class in `idiorust.errors`, or the import fails here.
+        crate::errors::check_classes(m.py())?;
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+        m.add("SYSTEMS", crate::core::system_names(m.py())?)?;
+        m.add("PARATOPES", crate::core::paratope_names(m.py())?)?;
+        m.add("MAX_SEED", idio_core::rng::MAX_SEED)?;
+        m.add("MAX_THREADS", crate::args::MAX_THREADS)?;
+        crate::sim::add_constants(m)?;
+        // The test hook exists only in builds with the `test-hooks` feature, and stays out of
+        // `__all__` (and so out of the stub).
+        #[cfg(feature = "test-hooks")]
+        m.setattr("_panic_for_tests", pyo3::wrap_pyfunction!(crate::core::panic_for_tests, m)?)?;
         Ok(())
     }
 }

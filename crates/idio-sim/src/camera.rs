@@ -25,7 +25,7 @@ pub struct CameraConfig {
 }
 
 impl CameraConfig {
-    /// Stage's ptz + blobfinder as `decisions.md` sets them.
+    /// Stage's ptz + blobfinder, set as `docs/model.md` lists.
     pub const DEFAULT: CameraConfig = CameraConfig { mount_x: 0.0, fov: 60f64.to_radians(), range: 8.0, columns: 80 };
 }
 

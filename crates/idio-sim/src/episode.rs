@@ -293,13 +293,6 @@ impl Tally {
     }
 }
 
-/// The number of control iterations that fit in `t_max`.
-fn max_iterations(params: &SimParams) -> u64 {
-    let n = params.t_max / params.interval;
-    let r = n.round();
-    if (n - r).abs() < 1e-9 { r as u64 } else { n.ceil() as u64 }
-}
-
 /// Runs one episode.
 pub fn run(spec: &RunSpec) -> Result<RunOutput, SimError> {
     let mut sim = Simulation::new(Arc::clone(&spec.maze), spec.sim, spec.seed)?;
@@ -311,7 +304,7 @@ pub fn run(spec: &RunSpec) -> Result<RunOutput, SimError> {
     config.stall_epsilon = spec.sim.stall_epsilon;
     let mut controller = Controller::new(config, spec.seed)?;
 
-    let limit = max_iterations(&spec.sim);
+    let limit = spec.sim.max_iterations();
     let mut log = spec.log.then(|| RunLog::with_capacity(limit.min(1 << 20) as usize, spec.system == System::Id));
     let mut tally = Tally::default();
     for _ in 0..limit {

@@ -36,6 +36,48 @@ pub enum MazeErrorKind {
     MarkerNotInDoor,
     /// A door whose sides cannot be told apart from the course order.
     DoorOrder,
+    /// A coordinate or size beyond what the physics resolves.
+    OutOfRange,
+    /// A world whose checks would take more work than the cap allows.
+    TooComplex,
+    /// A door's closing wall is not at its opening.
+    ClosingNotAtDoor,
+    /// Two doors overlap.
+    DoorOverlap,
+    /// The course cannot be completed: a door cannot be reached or passed.
+    CourseBlocked,
+}
+
+impl MazeErrorKind {
+    /// The kind's name in snake case, as Python's `MazeError.kind` carries it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            MazeErrorKind::Io => "io",
+            MazeErrorKind::TooLarge => "too_large",
+            MazeErrorKind::Empty => "empty",
+            MazeErrorKind::NotText => "not_text",
+            MazeErrorKind::Syntax => "syntax",
+            MazeErrorKind::NotAMaze => "not_a_maze",
+            MazeErrorKind::UnsupportedVersion => "unsupported_version",
+            MazeErrorKind::UnknownField => "unknown_field",
+            MazeErrorKind::MissingField => "missing_field",
+            MazeErrorKind::WrongType => "wrong_type",
+            MazeErrorKind::NonFinite => "non_finite",
+            MazeErrorKind::NonPositive => "non_positive",
+            MazeErrorKind::BadPolygon => "bad_polygon",
+            MazeErrorKind::StartOutside => "start_outside",
+            MazeErrorKind::StartOverlaps => "start_overlaps",
+            MazeErrorKind::OpenBoundary => "open_boundary",
+            MazeErrorKind::DoorNotInGap => "door_not_in_gap",
+            MazeErrorKind::MarkerNotInDoor => "marker_not_in_door",
+            MazeErrorKind::DoorOrder => "door_order",
+            MazeErrorKind::OutOfRange => "out_of_range",
+            MazeErrorKind::TooComplex => "too_complex",
+            MazeErrorKind::ClosingNotAtDoor => "closing_not_at_door",
+            MazeErrorKind::DoorOverlap => "door_overlap",
+            MazeErrorKind::CourseBlocked => "course_blocked",
+        }
+    }
 }
 
 /// An invalid maze: the file, the line (when known), the field (when known) and why.
@@ -79,12 +121,29 @@ impl fmt::Display for MazeError {
 pub enum SimError {
     #[error(transparent)]
     Maze(#[from] MazeError),
-    #[error("controller: {0}")]
+    /// An error of the controller's parameters or state (its message names the parameter).
+    #[error(transparent)]
     Core(#[from] idio_core::Error),
     #[error("invalid simulation parameter `{name}` = {value}: {reason}")]
     InvalidParam { name: &'static str, value: f64, reason: &'static str },
     #[error("the pose ({x}, {y}, {theta}) overlaps the geometry of the maze")]
     PoseBlocked { x: f64, y: f64, theta: f64 },
+    #[error("the pose ({x}, {y}, {theta}) is outside the maze's bounds [{xmin}, {xmax}] x [{ymin}, {ymax}]")]
+    PoseOutside { x: f64, y: f64, theta: f64, xmin: f64, ymin: f64, xmax: f64, ymax: f64 },
     #[error("antibody index {0} is out of range (0..16)")]
     InvalidAntibody(usize),
+    #[error(
+        "t_max / interval = {:.0} control iterations (t_max = {t_max}, interval = {interval}), more than 1e8: \
+         raise `interval` or lower `t_max`",
+        t_max / interval
+    )]
+    TooManyIterations { t_max: f64, interval: f64 },
+    #[error(
+        "interval / substep = {:.0} physics sub-steps per control interval (interval = {interval}, substep = \
+         {substep}), more than 1e6: raise `substep` or lower `interval`",
+        interval / substep
+    )]
+    TooManySubsteps { interval: f64, substep: f64 },
+    #[error("the run is done: its {iterations} control iterations have used up t_max = {t_max} s; reset to run again")]
+    OutOfTime { t_max: f64, iterations: u64 },
 }

@@ -22,7 +22,7 @@ pub struct LaserConfig {
 }
 
 impl LaserConfig {
-    /// Stage's SICK defaults, mounted as `decisions.md` sets.
+    /// Stage's SICK defaults, mounted as `docs/model.md` lists.
     pub const DEFAULT: LaserConfig = LaserConfig { mount_x: 0.13, samples: 361, fov: std::f64::consts::PI, range: 8.0 };
 }
 

@@ -24,6 +24,8 @@ pub fn params() -> SimParams {
         interval: STEP,
         substep: STEP,
         laser: LaserConfig { samples: 181, ..LaserConfig::default() },
+        // No real timeout: ten million steps before `Simulation::step` says the run is done.
+        t_max: 1e6,
         ..SimParams::exact()
     }
 }

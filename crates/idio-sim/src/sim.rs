@@ -25,7 +25,12 @@ pub const DOOR_CLEARANCE: f64 = 0.01;
 /// maze's exact start is used.
 const JITTER_ATTEMPTS: usize = 64;
 
-/// Simulation parameters (defaults from `decisions.md`).
+/// The most control iterations a run may take (t_max / interval).
+pub const MAX_ITERATIONS: f64 = 1e8;
+/// The most physics sub-steps a control interval may take (interval / substep).
+pub const MAX_SUBSTEPS: f64 = 1e6;
+
+/// Simulation parameters (the project's defaults are listed in `docs/model.md`).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SimParams {
     /// Control interval, seconds.
@@ -42,14 +47,16 @@ pub struct SimParams {
     pub pose_jitter_xy: f64,
     /// Start-heading jitter, uniform +- radians.
     pub pose_jitter_theta: f64,
-    /// Displacement below this over an interval is "distance travelled = 0", metres.
+    /// Displacement below this over an interval, while commanded to move, is "distance
+    /// travelled = 0" (antigen 5), metres. The one setting of a run: the episode runner
+    /// hands it to the controller, and [`StepOutcome::stalled`] reports it.
     pub stall_epsilon: f64,
     pub laser: LaserConfig,
     pub camera: CameraConfig,
 }
 
 impl SimParams {
-    /// Every default of `decisions.md` (control interval, sub-step, timeout, noise, jitter).
+    /// Every default of the project (control interval, sub-step, timeout, noise, jitter).
     pub const DEFAULT: SimParams = SimParams {
         interval: idio_core::controller::DEFAULT_INTERVAL,
         substep: 1.0 / 60.0,
@@ -76,8 +83,20 @@ impl SimParams {
         SimParams { laser_noise: 0.0, sonar_noise: 0.0, pose_jitter_xy: 0.0, pose_jitter_theta: 0.0, ..Self::default() }
     }
 
+    /// The number of control iterations that fit in `t_max` (the last one may end past it
+    /// when `t_max` is not a multiple of the interval).
+    pub fn max_iterations(&self) -> u64 {
+        let n = self.t_max / self.interval;
+        let r = n.round();
+        if (n - r).abs() < 1e-9 { r as u64 } else { n.ceil() as u64 }
+    }
+
+    /// The one statement of every range rule of the simulator's parameters.
     pub fn validate(&self) -> Result<(), SimError> {
-        let positive = [("interval", self.interval), ("substep", self.substep), ("t_max", self.t_max)];
+        // The interval and the stall threshold are the controller's too: its rules, once.
+        idio_core::controller::check_interval(self.interval)?;
+        idio_core::controller::check_stall_epsilon(self.stall_epsilon)?;
+        let positive = [("substep", self.substep), ("t_max", self.t_max)];
         for (name, value) in positive {
             if !(value.is_finite() && value > 0.0) {
                 return Err(SimError::InvalidParam { name, value, reason: "must be positive and finite" });
@@ -88,7 +107,6 @@ impl SimParams {
             ("sonar_noise", self.sonar_noise),
             ("pose_jitter_xy", self.pose_jitter_xy),
             ("pose_jitter_theta", self.pose_jitter_theta),
-            ("stall_epsilon", self.stall_epsilon),
             ("laser.mount_x", self.laser.mount_x),
             ("camera.mount_x", self.camera.mount_x),
         ];
@@ -97,15 +115,11 @@ impl SimParams {
                 return Err(SimError::InvalidParam { name, value, reason: "must be finite and not negative" });
             }
         }
-        if self.t_max / self.interval > 1e8 {
-            return Err(SimError::InvalidParam { name: "t_max", value: self.t_max, reason: "more than 1e8 intervals" });
+        if self.t_max / self.interval > MAX_ITERATIONS {
+            return Err(SimError::TooManyIterations { t_max: self.t_max, interval: self.interval });
         }
-        if self.interval / self.substep > 1e6 {
-            return Err(SimError::InvalidParam {
-                name: "substep",
-                value: self.substep,
-                reason: "more than 1e6 sub-steps an interval",
-            });
+        if self.interval / self.substep > MAX_SUBSTEPS {
+            return Err(SimError::TooManySubsteps { interval: self.interval, substep: self.substep });
         }
         for (name, value) in [("laser.fov", self.laser.fov), ("camera.fov", self.camera.fov)] {
             if !(value.is_finite() && value > 0.0 && value <= std::f64::consts::TAU) {
@@ -143,6 +157,9 @@ pub struct StepOutcome {
     pub completed: bool,
     /// Simulated seconds spent (the interval, or less when the course was completed).
     pub duration: f64,
+    /// The robot was commanded to move and its displacement stayed below
+    /// [`SimParams::stall_epsilon`]: what the controller sees as antigen 5.
+    pub stalled: bool,
 }
 
 /// One robot in one maze.
@@ -166,6 +183,8 @@ pub struct Simulation {
     summary: SensorSummary,
     substeps: usize,
     dt: f64,
+    /// Control intervals stepped since the reset.
+    iterations: u64,
 }
 
 impl Simulation {
@@ -197,6 +216,7 @@ impl Simulation {
             },
             substeps: n,
             dt,
+            iterations: 0,
             params,
         };
         sim.reset(seed, None)?;
@@ -224,6 +244,7 @@ impl Simulation {
         self.completed_at = None;
         self.path_length = 0.0;
         self.last = StepOutcome::default();
+        self.iterations = 0;
         Ok(())
     }
 
@@ -301,6 +322,21 @@ impl Simulation {
         self.completed_at.is_some()
     }
 
+    /// Control intervals stepped since the reset.
+    pub fn iterations(&self) -> u64 {
+        self.iterations
+    }
+
+    /// Whether the run is over: the course is completed, or every control iteration that
+    /// fits in `t_max` has been stepped ([`SimParams::max_iterations`]).
+    pub fn done(&self) -> bool {
+        self.completed() || self.out_of_time()
+    }
+
+    fn out_of_time(&self) -> bool {
+        self.iterations >= self.params.max_iterations()
+    }
+
     /// Path length of the centre of rotation since the reset, metres.
     pub fn path_length(&self) -> f64 {
         self.path_length
@@ -369,7 +405,9 @@ impl Simulation {
         self.step(cmd)
     }
 
-    /// Drives `cmd` for one control interval (less if the course completes in it).
+    /// Drives `cmd` for one control interval (less if the course completes in it). Once
+    /// the course is completed a step does nothing; once `t_max` is used up (and the course
+    /// not completed) a step is refused with [`SimError::OutOfTime`]: reset to run again.
     pub fn step(&mut self, cmd: MotorCommand) -> Result<StepOutcome, SimError> {
         for (name, value) in [("linear", cmd.linear), ("angular", cmd.angular)] {
             if !value.is_finite() {
@@ -382,6 +420,10 @@ impl Simulation {
             self.last = out;
             return Ok(out);
         }
+        if self.out_of_time() {
+            return Err(SimError::OutOfTime { t_max: self.params.t_max, iterations: self.iterations });
+        }
+        self.iterations += 1;
         let (v, w) = (cmd.linear, cmd.angular);
         let moving = v != 0.0 || w != 0.0;
         let mut clear = moving && clear_for(&self.world, &self.pose, v, self.params.interval);
@@ -416,6 +458,7 @@ impl Simulation {
         let (dx, dy) = (self.pose.x - start.x, self.pose.y - start.y);
         out.distance = dx.hypot(dy);
         out.forward = dx * start.theta.cos() + dy * start.theta.sin();
+        out.stalled = idio_core::controller::is_stalled(moving, out.distance, self.params.stall_epsilon);
         self.path_length += out.path;
         self.last = out;
         Ok(out)
@@ -452,5 +495,85 @@ impl Simulation {
         self.doors_passed += 1;
         self.entered = false;
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `params` accepts `ok` and rejects `bad` for `name`, with a message naming it.
+    fn boundary(name: &str, ok: f64, bad: f64, set: impl Fn(&mut SimParams, f64)) {
+        let mut p = SimParams::default();
+        set(&mut p, ok);
+        if let Err(e) = p.validate() {
+            panic!("{name} = {ok} should be accepted: {e}");
+        }
+        set(&mut p, bad);
+        match p.validate() {
+            Ok(()) => panic!("{name} = {bad} should be rejected"),
+            Err(e) => assert!(e.to_string().contains(name), "{name} = {bad}: the message does not name it: {e}"),
+        }
+    }
+
+    #[test]
+    fn every_range_rule_has_its_boundary() {
+        boundary("interval", 1e-3, 0.0, |p, v| p.interval = v);
+        boundary("substep", 1e-3, 0.0, |p, v| p.substep = v);
+        boundary("t_max", 1e-3, 0.0, |p, v| p.t_max = v);
+        boundary("t_max", 1.0, f64::INFINITY, |p, v| p.t_max = v);
+        boundary("laser_noise", 0.0, -1e-12, |p, v| p.laser_noise = v);
+        boundary("sonar_noise", 0.0, -1e-12, |p, v| p.sonar_noise = v);
+        boundary("pose_jitter_xy", 0.0, -1e-12, |p, v| p.pose_jitter_xy = v);
+        boundary("pose_jitter_theta", 0.0, -1e-12, |p, v| p.pose_jitter_theta = v);
+        boundary("stall_epsilon", 0.0, -1e-12, |p, v| p.stall_epsilon = v);
+        boundary("laser.mount_x", 0.0, -1e-12, |p, v| p.laser.mount_x = v);
+        boundary("camera.mount_x", 0.0, -1e-12, |p, v| p.camera.mount_x = v);
+        boundary("laser.fov", std::f64::consts::TAU, std::f64::consts::TAU.next_up(), |p, v| p.laser.fov = v);
+        boundary("camera.fov", std::f64::consts::TAU, 0.0, |p, v| p.camera.fov = v);
+        boundary("laser.range", 1e-3, 0.0, |p, v| p.laser.range = v);
+        boundary("camera.range", 1e-3, 0.0, |p, v| p.camera.range = v);
+        boundary("laser.samples", 100_000.0, 100_001.0, |p, v| p.laser.samples = v as usize);
+        boundary("camera.columns", 1.0, 0.0, |p, v| p.camera.columns = v as usize);
+        // At most 1e8 control iterations and 1e6 sub-steps an interval; the message names
+        // both arguments of the ratio.
+        boundary("t_max", 1e8 * 0.5, (1e8 * 0.5f64).next_up(), |p, v| p.t_max = v);
+        boundary("interval", 2e-5, 1e-6, |p, v| {
+            p.t_max = 1000.0;
+            p.interval = v;
+            p.substep = v;
+        });
+        boundary("substep", 0.5e-6, 0.5e-6 * 0.999, |p, v| p.substep = v);
+        boundary("interval", 0.5, 0.5 * 1.001, |p, v| {
+            p.substep = 0.5e-6;
+            p.interval = v;
+        });
+    }
+
+    #[test]
+    fn too_many_iterations_blames_the_ratio_not_t_max() {
+        let p = SimParams { interval: 1e-9, t_max: 1.0, ..SimParams::default() };
+        let e = p.validate().unwrap_err();
+        assert!(matches!(e, SimError::TooManyIterations { .. }), "{e}");
+        let text = e.to_string();
+        assert!(text.contains("control iterations") && text.contains("raise `interval`"), "{text}");
+    }
+
+    #[test]
+    fn max_iterations_rounds_as_the_episode_runner_does() {
+        let p = |t_max: f64, interval: f64| SimParams { t_max, interval, ..SimParams::default() }.max_iterations();
+        assert_eq!(p(1200.0, 0.5), 2400);
+        assert_eq!(p(1.0, 0.1), 10);
+        assert_eq!(p(1.2, 0.5), 3);
+    }
+
+    #[test]
+    fn exact_turns_every_noise_off_and_nothing_else() {
+        let (e, d) = (SimParams::exact(), SimParams::default());
+        assert_eq!((e.laser_noise, e.sonar_noise, e.pose_jitter_xy, e.pose_jitter_theta), (0.0, 0.0, 0.0, 0.0));
+        assert_eq!(
+            SimParams { laser_noise: 0.0, sonar_noise: 0.0, pose_jitter_xy: 0.0, pose_jitter_theta: 0.0, ..d },
+            e
+        );
     }
 }

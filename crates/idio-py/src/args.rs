@@ -1,0 +1,326 @@
+//! Argument extraction: every Python argument becomes a Rust value here. A wrong type, an
+//! integer that does not fit or a missing value is a `ConfigError` naming the argument;
+//! every range rule is then the Rust crates' own (`NetworkParams::validate`,
+//! `RlParams::validate`, `Selection::with_stall_mu`, `ControllerConfig::validate`,
+//! `SimParams::validate`), so no rule is written here.
+
+use idio_core::controller::{DEFAULT_INTERVAL, DEFAULT_STALL_EPSILON};
+use idio_core::rl::DEFAULT_ETA;
+use idio_core::{ControllerConfig, MotorCommand, NetworkParams, Paratope, RlParams, RlScheme, Selection, System};
+use idio_sim::{RobotPose, SimParams};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
+
+use crate::convert;
+use crate::errors::Error;
+
+/// The most worker threads a batch may ask for.
+pub const MAX_THREADS: usize = 1024;
+
+/// A short description of a Python value for messages: its repr (cut at 40 characters) and
+/// its type.
+fn shown(value: &Bound<'_, PyAny>) -> String {
+    let repr = value.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into());
+    let repr =
+        if repr.chars().count() > 40 { format!("{}...", repr.chars().take(40).collect::<String>()) } else { repr };
+    let kind = value.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
+    format!("{repr} ({kind})")
+}
+
+fn wrong(name: &str, expected: &str, value: &Bound<'_, PyAny>) -> PyErr {
+    Error::config(format!("argument `{name}`: expected {expected}, got {}", shown(value))).into()
+}
+
+/// A real number (int or float, numpy scalars included; not a bool, not a string). Range
+/// checks are the crates'; only the conversion is checked here.
+pub fn float(value: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    if value.is_instance_of::<PyBool>() || value.is_instance_of::<PyString>() {
+        return Err(wrong(name, "a number", value));
+    }
+    if value.is_instance_of::<PyInt>() && !value.is_instance_of::<PyFloat>() {
+        // A Python int too large for a float is an overflow, not infinity.
+        return value.extract::<f64>().map_err(|_| wrong(name, "a number that fits a float", value));
+    }
+    value.extract::<f64>().map_err(|_| wrong(name, "a number", value))
+}
+
+/// An optional number: `None` (or absent) is `default`.
+pub fn float_or(value: Option<&Bound<'_, PyAny>>, name: &str, default: f64) -> PyResult<f64> {
+    match value {
+        Some(v) if !v.is_none() => float(v, name),
+        _ => Ok(default),
+    }
+}
+
+/// An optional number: `None` (or absent) is `None`.
+pub fn opt_float(value: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<f64>> {
+    match value {
+        Some(v) if !v.is_none() => float(v, name).map(Some),
+        _ => Ok(None),
+    }
+}
+
+/// An integer (a Python int or anything with `__index__`; not a bool, not a float) in
+/// `lo..=hi`; `range` says the range in words.
+pub fn integer(value: &Bound<'_, PyAny>, name: &str, lo: u64, hi: u64, range: &str) -> PyResult<u64> {
+    let expected = format!("an integer in {range}");
+    if value.is_instance_of::<PyBool>() || value.is_instance_of::<PyFloat>() {
+        return Err(wrong(name, &expected, value));
+    }
+    let index = value.call_method0("__index__").map_err(|_| wrong(name, &expected, value))?;
+    match index.extract::<u64>() {
+        Ok(v) if (lo..=hi).contains(&v) => Ok(v),
+        _ => Err(wrong(name, &expected, value)),
+    }
+}
+
+/// A seed: an integer in [0, 2**63) (`idio_core::rng::MAX_SEED`).
+pub fn seed(value: &Bound<'_, PyAny>, name: &str) -> PyResult<u64> {
+    let v = integer(value, name, 0, u64::MAX, "[0, 2**63)")?;
+    idio_core::rng::check_seed(v).map_err(|e| Error::config(format!("argument `{name}`: {e}")).into())
+}
+
+/// A seed argument, for signatures: `seed = Seed(0)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Seed(pub u64);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Seed {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        seed(&obj.to_owned(), "seed").map(Seed)
+    }
+}
+
+/// A worker-thread count: an integer in [1, 1024]; `None` is every available core.
+pub fn threads(value: Option<&Bound<'_, PyAny>>) -> PyResult<usize> {
+    match value {
+        Some(v) if !v.is_none() => Ok(integer(v, "threads", 1, MAX_THREADS as u64, "[1, 1024]")? as usize),
+        _ => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+    }
+}
+
+/// A flag: `True` or `False` (numpy bools too), nothing else.
+pub fn flag(value: Option<&Bound<'_, PyAny>>, name: &str, default: bool) -> PyResult<bool> {
+    match value {
+        Some(v) if !v.is_none() => {
+            if v.is_instance_of::<PyInt>() && !v.is_instance_of::<PyBool>() {
+                return Err(wrong(name, "True or False", v));
+            }
+            v.extract::<bool>().map_err(|_| wrong(name, "True or False", v))
+        }
+        _ => Ok(default),
+    }
+}
+
+/// A tuple of numbers of length `K`.
+fn numbers<const K: usize>(value: &Bound<'_, PyAny>, name: &str, what: &str) -> PyResult<[f64; K]> {
+    let items: Vec<Bound<'_, PyAny>> = match value.try_iter() {
+        Ok(it) if !value.is_instance_of::<PyString>() => {
+            it.collect::<PyResult<_>>().map_err(|_| wrong(name, what, value))?
+        }
+        _ => return Err(wrong(name, what, value)),
+    };
+    if items.len() != K {
+        return Err(wrong(name, what, value));
+    }
+    let mut out = [0.0; K];
+    for (o, item) in out.iter_mut().zip(&items) {
+        *o = float(item, name)?;
+    }
+    Ok(out)
+}
+
+/// A pose (x, y, theta); `None` is none.
+pub fn pose(value: Option<&Bound<'_, PyAny>>) -> PyResult<Option<RobotPose>> {
+    match value {
+        Some(v) if !v.is_none() => {
+            let [x, y, theta] = numbers::<3>(v, "pose", "a tuple (x, y, theta) of numbers")?;
+            Ok(Some(RobotPose { x, y, theta }))
+        }
+        _ => Ok(None),
+    }
+}
+
+/// A motor command (linear m/s, angular rad/s).
+pub fn command(value: &Bound<'_, PyAny>) -> PyResult<MotorCommand> {
+    let [linear, angular] = numbers::<2>(value, "command", "a tuple (linear, angular) of numbers")?;
+    Ok(MotorCommand { linear, angular })
+}
+
+/// An antibody index 0-15.
+pub fn antibody(value: &Bound<'_, PyAny>) -> PyResult<usize> {
+    Ok(integer(value, "antibody", 0, idio_core::N as u64 - 1, "0..16")? as usize)
+}
+
+/// A system name, case-insensitive (`I_D` is an alias of `ID`).
+pub fn system(value: &Bound<'_, PyAny>) -> PyResult<System> {
+    let name: String = value.extract().map_err(|_| wrong("system", "a system name (str)", value))?;
+    Ok(name.parse::<System>().map_err(Error::from)?)
+}
+
+/// The run parameters a `RunSpec`, `Controller`, `Simulation` or `check_params` takes, as
+/// given from Python: `None` (or absent) takes the native default.
+macro_rules! given {
+    ($($name:ident),* $(,)?) => {
+        #[derive(Debug, Default)]
+        pub struct Given<'py> {
+            $(pub $name: Option<Bound<'py, PyAny>>,)*
+        }
+
+        impl<'py> Given<'py> {
+            /// The parameter names, in signature order.
+            pub const NAMES: &'static [&'static str] = &[$(stringify!($name)),*];
+
+            /// Sets parameter `name`; false when there is none of that name.
+            fn set(&mut self, name: &str, value: Bound<'py, PyAny>) -> bool {
+                $(if name == stringify!($name) {
+                    self.$name = Some(value);
+                    return true;
+                })*
+                false
+            }
+        }
+    };
+}
+
+given!(
+    b,
+    k1,
+    k2,
+    eta,
+    rl_magnitude,
+    mu_stall,
+    mu_free,
+    interval,
+    substep,
+    t_max,
+    laser_noise,
+    sonar_noise,
+    pose_jitter_xy,
+    pose_jitter_theta,
+    stall_epsilon,
+    exact,
+);
+
+impl<'py> Given<'py> {
+    /// Parameters from keyword arguments; `extra` names the other keywords the caller takes
+    /// itself (removed from the dict and returned in that order).
+    pub fn from_kwargs(
+        kwargs: Option<&Bound<'py, PyDict>>,
+        extra: &[&str],
+    ) -> PyResult<(Given<'py>, Vec<Option<Bound<'py, PyAny>>>)> {
+        let mut given = Given::default();
+        let mut others = vec![None; extra.len()];
+        let Some(kwargs) = kwargs else { return Ok((given, others)) };
+        for (key, value) in kwargs.iter() {
+            let key: String = key.extract()?;
+            if let Some(k) = extra.iter().position(|e| *e == key) {
+                others[k] = Some(value);
+            } else if !given.set(&key, value) {
+                let mut known: Vec<&str> = extra.iter().copied().chain(Given::NAMES.iter().copied()).collect();
+                known.sort_unstable();
+                return Err(
+                    Error::config(format!("unknown parameter `{key}`: expected one of {}", known.join(", "))).into()
+                );
+            }
+        }
+        Ok((given, others))
+    }
+
+    pub fn network(&self) -> PyResult<NetworkParams> {
+        let p = NetworkParams::PAPER;
+        let network = NetworkParams {
+            b: float_or(self.b.as_ref(), "b", p.b)?,
+            k1: float_or(self.k1.as_ref(), "k1", p.k1)?,
+            k2: float_or(self.k2.as_ref(), "k2", p.k2)?,
+        };
+        network.validate().map_err(Error::from)?;
+        Ok(network)
+    }
+
+    /// The RL settings: the bounded score with `eta`, or the fixed one when `rl_magnitude`
+    /// is given.
+    pub fn rl(&self) -> PyResult<RlParams> {
+        let eta = float_or(self.eta.as_ref(), "eta", DEFAULT_ETA)?;
+        let scheme = match opt_float(self.rl_magnitude.as_ref(), "rl_magnitude")? {
+            Some(magnitude) => RlScheme::Fixed { magnitude },
+            None => RlScheme::Bounded { eta },
+        };
+        let rl = RlParams { scheme, ..RlParams::default() };
+        rl.validate().map_err(Error::from)?;
+        Ok(rl)
+    }
+
+    /// Whether the fixed-magnitude RL score was asked for (it warns).
+    pub fn fixed_rl_score(&self) -> bool {
+        self.rl_magnitude.as_ref().is_some_and(|v| !v.is_none())
+    }
+
+    /// R7-R9's rule with the mu rates given, for `system`; with no system, the rates' own
+    /// ranges only.
+    pub fn selection(&self, system: Option<System>) -> PyResult<Option<Selection>> {
+        let mu_stall = opt_float(self.mu_stall.as_ref(), "mu_stall")?;
+        let mu_free = opt_float(self.mu_free.as_ref(), "mu_free")?;
+        let selection = match system {
+            Some(system) => Selection::with_stall_mu(system, mu_stall, mu_free),
+            None => Selection::stall_with_mu(mu_stall.unwrap_or(0.0), mu_free.unwrap_or(0.0)).map(Some),
+        };
+        Ok(selection.map_err(Error::from)?)
+    }
+
+    /// A controller's configuration (validated): the paratope defaults to D1.
+    pub fn controller(&self, system: System, paratope: Option<&Bound<'py, PyAny>>) -> PyResult<ControllerConfig> {
+        let paratope = match paratope {
+            Some(p) if !p.is_none() => convert::paratope(p)?,
+            _ => Paratope::builtin("D1").map_err(Error::from)?,
+        };
+        let mut cfg = ControllerConfig::new(system, paratope);
+        cfg.network = self.network()?;
+        cfg.rl = self.rl()?;
+        cfg.selection = self.selection(Some(system))?;
+        cfg.interval = float_or(self.interval.as_ref(), "interval", DEFAULT_INTERVAL)?;
+        cfg.stall_epsilon = float_or(self.stall_epsilon.as_ref(), "stall_epsilon", DEFAULT_STALL_EPSILON)?;
+        cfg.validate().map_err(Error::from)?;
+        Ok(cfg)
+    }
+
+    /// The simulator's parameters (validated). `exact=True` starts from
+    /// `SimParams::exact()` (no sensor noise, no start jitter); a non-zero noise or jitter
+    /// given with it contradicts it and is refused.
+    pub fn sim(&self) -> PyResult<SimParams> {
+        let exact = flag(self.exact.as_ref(), "exact", false)?;
+        let base = if exact { SimParams::exact() } else { SimParams::default() };
+        let mut p = SimParams {
+            interval: float_or(self.interval.as_ref(), "interval", base.interval)?,
+            substep: float_or(self.substep.as_ref(), "substep", base.substep)?,
+            t_max: float_or(self.t_max.as_ref(), "t_max", base.t_max)?,
+            stall_epsilon: float_or(self.stall_epsilon.as_ref(), "stall_epsilon", base.stall_epsilon)?,
+            ..base
+        };
+        let noise = [
+            ("laser_noise", &self.laser_noise, &mut p.laser_noise),
+            ("sonar_noise", &self.sonar_noise, &mut p.sonar_noise),
+            ("pose_jitter_xy", &self.pose_jitter_xy, &mut p.pose_jitter_xy),
+            ("pose_jitter_theta", &self.pose_jitter_theta, &mut p.pose_jitter_theta),
+        ];
+        for (name, given, slot) in noise {
+            let value = float_or(given.as_ref(), name, *slot)?;
+            if exact && value != 0.0 {
+                return Err(Error::config(format!(
+                    "argument `{name}` = {value} contradicts exact=True (no sensor noise and no start jitter)"
+                ))
+                .into());
+            }
+            *slot = value;
+        }
+        p.validate().map_err(Error::from)?;
+        Ok(p)
+    }
+}
+
+/// Warns that the fixed-magnitude RL score is unbounded.
+pub fn warn_fixed_rl_score(py: Python<'_>) -> PyResult<()> {
+    let message = std::ffi::CString::new(idio_core::rl::FIXED_SCHEME_WARNING).unwrap_or_default();
+    PyErr::warn(py, &py.get_type::<pyo3::exceptions::PyUserWarning>(), &message, 2)
+}
