@@ -70,7 +70,22 @@ class Maze:
     def doors(self) -> int: ...
     @property
     def obstacles(self) -> int: ...
-    def geometry(self) -> dict[str, Any]: ...
+    def check_course(self) -> dict[str, Any]:
+        """Prove the course completable (a path for the robot through every door in order, each
+        passed door closed); raises ``MazeError`` naming the door that cannot be reached or passed
+        (and the obstacle in the way). A maze without doors is an open world and passes. Keys:
+        ``doors`` (int), ``open_world`` (bool), ``free_area_fraction`` (float), ``summary`` (str)."""
+        ...
+    def geometry(self) -> dict[str, Any]:
+        """Plot geometry. Keys: ``bounds`` [xmin, ymin, xmax, ymax]; ``start`` [x, y, heading];
+        ``walls`` [[x0, y0, x1, y1, thickness], ...] (centre lines); ``wall_corners`` (index-aligned
+        with ``walls``) the four [x, y] corners of each wall's rectangle as the simulator builds it,
+        square ends reaching thickness/2 past the end points; ``obstacles`` dicts with ``kind``
+        "box" (``centre``, ``size``, ``heading``, ``corners``), "polygon" (``points``) or "disc"
+        (``centre``, ``radius``); ``doors`` dicts with ``opening`` [x0, y0, x1, y1], ``marker``
+        [x, y, size], ``closing`` [x0, y0, x1, y1, thickness] and ``closing_corners``. Numbers are
+        rounded to 1e-9."""
+        ...
 
 @final
 class RunSpec:

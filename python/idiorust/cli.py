@@ -7,7 +7,8 @@ Commands::
     idiorust run --system ID --maze m1 --paratope D1 --seed 3 [--plot FILE] [--log FILE]
     idiorust sweep --system ID --maze m1 --b 1,2,5 --k1 0.5:0.7:0.025 [--param NAME=VALUES]
                    [--runs 12] [--engine dask [--scheduler ADDR]] --out DIR
-    idiorust mazes list | show NAME | validate FILE... | render NAME [--out FILE]
+    idiorust mazes list | show NAME | validate FILE... [--no-course-check]
+                   | render NAME [--out FILE]
 
 Exit codes: 0 success; 1 failure (a simulation error, an invalid maze in ``mazes validate``,
 an I/O error); 2 bad usage or input (unknown system or maze, bad parameter), with one line on
@@ -238,9 +239,19 @@ def build_parser() -> argparse.ArgumentParser:
         "validate",
         parents=[common],
         help="check maze files",
-        description="Load each maze and report it valid or not (exit code 1 if one is not).",
+        description=(
+            "Load each maze and report it valid or not (exit code 1 if one is not): the file, "
+            "its geometry, and that the course can be completed (a path for the robot through "
+            "every door in order). A maze without doors is an open world: valid, a run lasts "
+            "until t_max."
+        ),
     )
     q.add_argument("mazes", nargs="+", help="maze files or builtin names")
+    q.add_argument(
+        "--no-course-check",
+        action="store_true",
+        help="skip the search for a path through the doors (the file and geometry are checked)",
+    )
     q = msub.add_parser(
         "render",
         parents=[common],
@@ -492,15 +503,22 @@ def _cmd_mazes(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         print(json.dumps({"name": info.name, **info.geometry}, indent=2))
         return 0
     if action == "validate":
+        from idiorust import _core
+
         failed = 0
         for maze in args.mazes:
             try:
-                info = backend.load_maze(maze)
+                loaded = _core.Maze.load(maze)
+                course = (
+                    "course not checked"
+                    if args.no_course_check
+                    else loaded.check_course()["summary"]
+                )
             except ValueError as exc:
                 failed += 1
                 print(f"{maze}: invalid: {_one_line(exc)}")
             else:
-                print(f"{maze}: ok ({info.name})")
+                print(f"{maze}: ok ({loaded.name}): {course}")
         return 1 if failed else 0
     if action == "render":
         from idiorust.plots import plot_maze

@@ -31,12 +31,7 @@ impl Maze {
     #[staticmethod]
     fn load(py: Python<'_>, name_or_path: std::path::PathBuf) -> PyResult<Maze> {
         guard(|| {
-            let name = name_or_path.to_string_lossy().into_owned();
-            let maze = match idio_sim::builtin::builtin(&name) {
-                Some(maze) => maze,
-                None => py.detach(|| SimMaze::load(&name_or_path)),
-            }
-            .map_err(Error::from)?;
+            let maze = py.detach(|| idio_sim::builtin::load(&name_or_path)).map_err(Error::from)?;
             Ok(Maze { inner: Arc::new(maze) })
         })
     }
@@ -46,6 +41,22 @@ impl Maze {
     #[pyo3(signature = (text, name = "<string>"))]
     fn from_string(text: &str, name: &str) -> PyResult<Maze> {
         guard(|| Ok(Maze { inner: Arc::new(SimMaze::from_toml_str(text, name).map_err(Error::from)?) }))
+    }
+
+    /// Proves the course completable (a path for the robot through every door in order,
+    /// each passed door closed); raises `MazeError` naming the door that cannot be reached or
+    /// passed. A maze without doors is an open world and passes. Returns `doors`,
+    /// `open_world`, `free_area_fraction` and a one-line `summary`.
+    fn check_course<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        guard(|| {
+            let course = py.detach(|| self.inner.check_course()).map_err(Error::from)?;
+            let d = PyDict::new(py);
+            d.set_item("doors", course.doors)?;
+            d.set_item("open_world", course.open_world())?;
+            d.set_item("free_area_fraction", course.free_area_fraction)?;
+            d.set_item("summary", course.describe())?;
+            Ok(d)
+        })
     }
 
     #[getter]
@@ -68,50 +79,58 @@ impl Maze {
         self.inner.obstacle_count()
     }
 
-    /// The geometry for plotting: bounds, walls, obstacles, doors, start.
+    /// The geometry for plotting: bounds, walls, obstacles, doors, start. Every wall and
+    /// door-closing wall also comes as its outline (`wall_corners`, `closing_corners`): the
+    /// four corners of the rectangle the simulator builds, square ends included. Numbers are
+    /// rounded to the nanometre (no `-3e-16` for a zero).
     fn geometry<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let m = &self.inner;
         let d = PyDict::new(py);
         let b = m.bounds;
-        d.set_item("bounds", [b.min[0], b.min[1], b.max[0], b.max[1]])?;
-        d.set_item("start", [m.start.x, m.start.y, m.start.theta])?;
+        d.set_item("bounds", clean_all([b.min[0], b.min[1], b.max[0], b.max[1]]))?;
+        d.set_item("start", clean_all([m.start.x, m.start.y, m.start.theta]))?;
         let walls = PyList::empty(py);
+        let wall_corners = PyList::empty(py);
         let obstacles = PyList::empty(py);
         for solid in &m.solids {
             let o = PyDict::new(py);
             match (&solid.shape, solid.kind) {
                 (SolidShape::Rect { centre, half, heading }, SolidKind::Wall) => {
-                    walls.append(rect_as_segment(*centre, *half, *heading))?;
+                    walls.append(clean_all(rect_as_segment(*centre, *half, *heading)))?;
+                    wall_corners.append(corners(&solid.shape))?;
                     continue;
                 }
                 (SolidShape::Rect { centre, half, heading }, _) => {
                     o.set_item("kind", "box")?;
-                    o.set_item("centre", *centre)?;
-                    o.set_item("size", [2.0 * half[0], 2.0 * half[1]])?;
-                    o.set_item("heading", *heading)?;
+                    o.set_item("centre", clean_all(*centre))?;
+                    o.set_item("size", clean_all([2.0 * half[0], 2.0 * half[1]]))?;
+                    o.set_item("heading", clean(*heading))?;
+                    o.set_item("corners", corners(&solid.shape))?;
                 }
                 (SolidShape::Polygon { points }, _) => {
                     o.set_item("kind", "polygon")?;
-                    o.set_item("points", points.clone())?;
+                    o.set_item("points", points.iter().map(|p| clean_all(*p)).collect::<Vec<_>>())?;
                 }
                 (SolidShape::Disc { centre, radius }, _) => {
                     o.set_item("kind", "disc")?;
-                    o.set_item("centre", *centre)?;
-                    o.set_item("radius", *radius)?;
+                    o.set_item("centre", clean_all(*centre))?;
+                    o.set_item("radius", clean(*radius))?;
                 }
             }
             obstacles.append(o)?;
         }
         d.set_item("walls", walls)?;
+        d.set_item("wall_corners", wall_corners)?;
         d.set_item("obstacles", obstacles)?;
         let doors = PyList::empty(py);
         for door in &m.doors {
             let o = PyDict::new(py);
             let [a, b] = door.opening;
-            o.set_item("opening", [a[0], a[1], b[0], b[1]])?;
-            o.set_item("marker", [door.marker_centre[0], door.marker_centre[1], door.marker_size])?;
+            o.set_item("opening", clean_all([a[0], a[1], b[0], b[1]]))?;
+            o.set_item("marker", clean_all([door.marker_centre[0], door.marker_centre[1], door.marker_size]))?;
             if let SolidShape::Rect { centre, half, heading } = door.closing {
-                o.set_item("closing", rect_as_segment(centre, half, heading))?;
+                o.set_item("closing", clean_all(rect_as_segment(centre, half, heading)))?;
+                o.set_item("closing_corners", corners(&door.closing))?;
             }
             doors.append(o)?;
         }
@@ -134,6 +153,22 @@ fn rect_as_segment(centre: [f64; 2], half: [f64; 2], heading: f64) -> [f64; 5] {
     let along = (half[0] - half[1]).max(0.0);
     let (c, s) = (heading.cos(), heading.sin());
     [centre[0] - along * c, centre[1] - along * s, centre[0] + along * c, centre[1] + along * s, 2.0 * half[1]]
+}
+
+/// A length or angle rounded to 1e-9 (a nanometre): drawings and `mazes show` print `0`, not
+/// `-3.06e-16`, and `0.3`, not `0.30000000000000004`.
+fn clean(v: f64) -> f64 {
+    // `+ 0.0` turns a rounded -0.0 into 0.0.
+    if v.is_finite() && v.abs() < 1e9 { (v * 1e9).round() / 1e9 + 0.0 } else { v }
+}
+
+fn clean_all<const N: usize>(v: [f64; N]) -> [f64; N] {
+    v.map(clean)
+}
+
+/// The outline of a rectangular solid as the simulator builds it, corners as [x, y].
+fn corners(shape: &SolidShape) -> Vec<[f64; 2]> {
+    shape.rect_corners().map(|c| c.iter().map(|p| clean_all(*p)).collect()).unwrap_or_default()
 }
 
 /// The built-in maze names.

@@ -1,7 +1,9 @@
 //! The mazes shipped with idiorust, compiled in so they are there wherever the library is
 //! (a wheel, a binary), by name.
 
-use crate::error::MazeError;
+use std::path::Path;
+
+use crate::error::{MazeError, MazeErrorKind};
 use crate::maze::Maze;
 
 /// (name, TOML text) of every built-in maze.
@@ -22,9 +24,24 @@ pub fn builtin(name: &str) -> Option<Result<Maze, MazeError>> {
     BUILTIN_MAZES.iter().find(|(n, _)| *n == name).map(|(n, text)| Maze::from_toml_str(text, &format!("{n}.toml")))
 }
 
-/// A built-in maze by name, or else a maze file at that path.
-pub fn load(name_or_path: &str) -> Result<Maze, MazeError> {
-    builtin(name_or_path).unwrap_or_else(|| Maze::load(name_or_path))
+/// A built-in maze by name, or else a maze file at that path. A name that is neither is
+/// refused with the list of built-in names.
+pub fn load(name_or_path: impl AsRef<Path>) -> Result<Maze, MazeError> {
+    let path = name_or_path.as_ref();
+    if let Some(maze) = path.to_str().and_then(builtin) {
+        return maze;
+    }
+    if std::fs::symlink_metadata(path).is_err() {
+        let names: Vec<&str> = builtin_names().collect();
+        return Err(MazeError::new(
+            MazeErrorKind::Io,
+            &path.display().to_string(),
+            None,
+            None,
+            format!("no such maze: not a built-in maze ({}) and no file of that name", names.join(", ")),
+        ));
+    }
+    Maze::load(path)
 }
 
 #[cfg(test)]
@@ -40,6 +57,7 @@ mod tests {
             assert!(builtin(name).unwrap().is_ok(), "{name}");
         }
         assert!(builtin("m3").is_none());
-        assert!(load("m3").is_err());
+        let e = load("m3").err().unwrap();
+        assert!(e.message.contains("m1, m2, bench-open20, bench-open240"), "{e}");
     }
 }

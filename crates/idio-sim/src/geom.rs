@@ -1,4 +1,6 @@
-//! Small planar helpers shared by the maze, the world and the sensors.
+//! Small planar helpers shared by the maze, the world and the sensors, and the solid shapes
+//! a world is built from (below both the maze, which validates them, and the world, which
+//! turns them into colliders).
 //!
 //! The simulator keeps poses and sensor readings in `f64`; Rapier and parry run in `f32`,
 //! so the conversions live here, in one place.
@@ -85,6 +87,129 @@ pub fn projection_parameter(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
     ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / (dx * dx + dy * dy)
 }
 
+/// One solid shape of the world, in world coordinates.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SolidShape {
+    /// A rectangle: centre, half extents along and across `heading` (radians).
+    Rect {
+        centre: [f64; 2],
+        half: [f64; 2],
+        heading: f64,
+    },
+    /// A convex polygon.
+    Polygon {
+        points: Vec<[f64; 2]>,
+    },
+    Disc {
+        centre: [f64; 2],
+        radius: f64,
+    },
+}
+
+impl SolidShape {
+    /// The rectangle a wall segment stands for: the centre line `from` -> `to`, square ends
+    /// reaching `thickness / 2` past both end points. The one home of that rule: the world's
+    /// collider and the drawings ([`SolidShape::rect_corners`]) both come from it.
+    pub fn wall(from: [f64; 2], to: [f64; 2], thickness: f64) -> SolidShape {
+        let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
+        let len = dx.hypot(dy);
+        SolidShape::Rect {
+            centre: [(from[0] + to[0]) / 2.0, (from[1] + to[1]) / 2.0],
+            half: [len / 2.0 + thickness / 2.0, thickness / 2.0],
+            heading: dy.atan2(dx),
+        }
+    }
+
+    /// The four corners of a rectangle (counter-clockwise, starting behind and right of the
+    /// centre along its heading): exactly the cuboid the world builds for it, so a wall's
+    /// drawing shows its square ends. `None` for a polygon or a disc.
+    pub fn rect_corners(&self) -> Option<[[f64; 2]; 4]> {
+        let SolidShape::Rect { centre, half, heading } = self else { return None };
+        let (s, c) = heading.sin_cos();
+        let corner = |a: f64, b: f64| {
+            [centre[0] + a * half[0] * c - b * half[1] * s, centre[1] + a * half[0] * s + b * half[1] * c]
+        };
+        Some([corner(-1.0, -1.0), corner(1.0, -1.0), corner(1.0, 1.0), corner(-1.0, 1.0)])
+    }
+
+    /// The shape's axis-aligned bounding box, (min, max), in f64.
+    pub fn bounding_box(&self) -> ([f64; 2], [f64; 2]) {
+        let hull = |pts: &mut dyn Iterator<Item = [f64; 2]>| {
+            pts.fold(([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]), |(lo, hi), p| {
+                ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
+            })
+        };
+        match self {
+            SolidShape::Rect { .. } => hull(&mut self.rect_corners().into_iter().flatten()),
+            SolidShape::Polygon { points } => hull(&mut points.iter().copied()),
+            SolidShape::Disc { centre, radius } => {
+                ([centre[0] - radius, centre[1] - radius], [centre[0] + radius, centre[1] + radius])
+            }
+        }
+    }
+
+    /// Distance from `p` to the shape in f64 (0 inside). Exact for rectangles and discs;
+    /// for a polygon, the distance to its bounding box (a lower bound; used only to name
+    /// the obstacle nearest a point).
+    pub fn distance_to(&self, p: [f64; 2]) -> f64 {
+        match self {
+            SolidShape::Rect { centre, half, heading } => {
+                let (s, c) = heading.sin_cos();
+                let (dx, dy) = (p[0] - centre[0], p[1] - centre[1]);
+                let (u, v) = (c * dx + s * dy, -s * dx + c * dy);
+                (u.abs() - half[0]).max(0.0).hypot((v.abs() - half[1]).max(0.0))
+            }
+            SolidShape::Polygon { .. } => {
+                let (lo, hi) = self.bounding_box();
+                (lo[0] - p[0]).max(p[0] - hi[0]).max(0.0).hypot((lo[1] - p[1]).max(p[1] - hi[1]).max(0.0))
+            }
+            SolidShape::Disc { centre, radius } => ((p[0] - centre[0]).hypot(p[1] - centre[1]) - radius).max(0.0),
+        }
+    }
+
+    /// Area of the shape, square metres.
+    pub fn area(&self) -> f64 {
+        match self {
+            SolidShape::Rect { half, .. } => 4.0 * half[0] * half[1],
+            SolidShape::Polygon { points } => polygon_area(points).abs(),
+            SolidShape::Disc { radius, .. } => std::f64::consts::PI * radius * radius,
+        }
+    }
+}
+
+/// The signed area of a polygon (positive when counter-clockwise).
+pub fn polygon_area(points: &[[f64; 2]]) -> f64 {
+    let n = points.len();
+    let mut a = 0.0;
+    for i in 0..n {
+        let p = points[i];
+        let q = points[(i + 1) % n];
+        a += p[0] * q[1] - q[0] * p[1];
+    }
+    a / 2.0
+}
+
+/// Distance from `p` to the segment a-b.
+pub fn point_segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let t = projection_parameter(a, b, p).clamp(0.0, 1.0);
+    let q = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+    (p[0] - q[0]).hypot(p[1] - q[1])
+}
+
+/// Distance between the segments a-b and c-d (0 when they cross).
+pub fn segment_distance(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> f64 {
+    let cross = |o: [f64; 2], p: [f64; 2], q: [f64; 2]| (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0]);
+    let (d1, d2) = (cross(a, b, c), cross(a, b, d));
+    let (d3, d4) = (cross(c, d, a), cross(c, d, b));
+    if d1 * d2 < 0.0 && d3 * d4 < 0.0 {
+        return 0.0;
+    }
+    point_segment_distance(a, c, d)
+        .min(point_segment_distance(b, c, d))
+        .min(point_segment_distance(c, a, b))
+        .min(point_segment_distance(d, a, b))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -113,5 +238,25 @@ mod tests {
     fn signed_distance_is_positive_on_the_left() {
         assert!(signed_distance_to_line([0.0, 0.0], [1.0, 0.0], [0.5, 2.0]) > 1.99);
         assert!(signed_distance_to_line([0.0, 0.0], [1.0, 0.0], [0.5, -2.0]) < -1.99);
+    }
+
+    #[test]
+    fn a_wall_reaches_half_its_thickness_past_its_end_points() {
+        let w = SolidShape::wall([0.0, 0.0], [2.0, 0.0], 0.2);
+        let c = w.rect_corners().unwrap_or_default();
+        let near = |p: [f64; 2], q: [f64; 2]| (p[0] - q[0]).abs() < 1e-12 && (p[1] - q[1]).abs() < 1e-12;
+        assert!(near(c[0], [-0.1, -0.1]) && near(c[1], [2.1, -0.1]), "{c:?}");
+        assert!(near(c[2], [2.1, 0.1]) && near(c[3], [-0.1, 0.1]), "{c:?}");
+        assert!((w.area() - 2.2 * 0.2).abs() < 1e-12);
+        assert_eq!(w.distance_to([1.0, 0.05]), 0.0);
+        assert!((w.distance_to([2.4, 0.0]) - 0.3).abs() < 1e-12);
+        let (lo, hi) = w.bounding_box();
+        assert!(near(lo, [-0.1, -0.1]) && near(hi, [2.1, 0.1]), "{lo:?} {hi:?}");
+    }
+
+    #[test]
+    fn segments_that_cross_are_at_distance_zero() {
+        assert_eq!(segment_distance([0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [1.0, 0.0]), 0.0);
+        assert!((segment_distance([0.0, 0.0], [1.0, 0.0], [0.0, 0.5], [1.0, 0.5]) - 0.5).abs() < 1e-12);
     }
 }

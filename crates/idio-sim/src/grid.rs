@@ -95,24 +95,46 @@ impl Grid {
         None
     }
 
-    /// Floods from `seeds` through `free` cells and returns the reached cells as a mask.
-    pub fn flood(&self, seeds: &[usize], free: &[bool]) -> Vec<bool> {
-        let mut reached = vec![false; self.len()];
-        let mut queue = VecDeque::new();
+    /// Floods from `seeds` through cells `free` accepts and returns the reached cells, in
+    /// the order reached. `mark` (one entry a cell) records the flood: a cell is reached
+    /// once `mark[cell] == stamp`, so consecutive floods with fresh stamps share one buffer
+    /// and each costs only the cells it reaches.
+    pub fn flood_marked(
+        &self,
+        seeds: &[usize],
+        free: impl Fn(usize) -> bool,
+        mark: &mut [u32],
+        stamp: u32,
+    ) -> Vec<usize> {
+        let mut reached = Vec::new();
         for &s in seeds {
-            if s < self.len() && free[s] && !reached[s] {
-                reached[s] = true;
-                queue.push_back(s);
+            if s < self.len() && s < mark.len() && mark[s] != stamp && free(s) {
+                mark[s] = stamp;
+                reached.push(s);
             }
         }
-        while let Some(i) = queue.pop_front() {
+        let mut head = 0;
+        while let Some(&i) = reached.get(head) {
+            head += 1;
             for j in self.neighbours(i) {
-                if free[j] && !reached[j] {
-                    reached[j] = true;
-                    queue.push_back(j);
+                if mark[j] != stamp && free(j) {
+                    mark[j] = stamp;
+                    reached.push(j);
                 }
             }
         }
         reached
+    }
+
+    /// The cells whose centres lie in the box [lo, hi].
+    pub fn cells_in(&self, lo: [f64; 2], hi: [f64; 2]) -> impl Iterator<Item = usize> + '_ {
+        let range = |lo: f64, hi: f64, min: f64, n: usize| {
+            let a = ((lo - min) / self.cell - 0.5).ceil().max(0.0);
+            let b = ((hi - min) / self.cell - 0.5).floor().min(n as f64 - 1.0);
+            if a <= b { a as usize..b as usize + 1 } else { 0..0 }
+        };
+        let xs = range(lo[0], hi[0], self.min[0], self.nx);
+        let ys = range(lo[1], hi[1], self.min[1], self.ny);
+        ys.flat_map(move |y| xs.clone().map(move |x| y * self.nx + x))
     }
 }

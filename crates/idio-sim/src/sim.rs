@@ -231,9 +231,7 @@ impl Simulation {
         self.noise = stream_rng(seed, Stream::SensorNoise);
         self.pose = match pose {
             Some(p) => {
-                if !p.is_finite() || !self.world.footprint_clear(&p) {
-                    return Err(SimError::PoseBlocked { x: p.x, y: p.y, theta: p.theta });
-                }
+                self.check_pose(&p)?;
                 RobotPose { theta: normalize_angle(p.theta), ..p }
             }
             None => self.jittered_start(seed),
@@ -251,15 +249,47 @@ impl Simulation {
     /// Moves the robot to `pose` without touching the clock, the doors or the noise stream
     /// (a teleport: the next summary reports no displacement).
     pub fn place(&mut self, pose: RobotPose) -> Result<(), SimError> {
-        if !pose.is_finite() || !self.world.footprint_clear(&pose) {
-            return Err(SimError::PoseBlocked { x: pose.x, y: pose.y, theta: pose.theta });
-        }
+        self.check_pose(&pose)?;
         self.pose = RobotPose { theta: normalize_angle(pose.theta), ..pose };
         self.entered = false;
         self.last = StepOutcome::default();
         Ok(())
     }
 
+    /// A pose the robot may be put at: finite, its footprint inside the maze's bounds and
+    /// at least [`robot::SKIN`] clear of every solid.
+    fn check_pose(&self, p: &RobotPose) -> Result<(), SimError> {
+        if !p.is_finite() || !self.inside_bounds(p) {
+            let b = self.maze.bounds;
+            return Err(SimError::PoseOutside {
+                x: p.x,
+                y: p.y,
+                theta: p.theta,
+                xmin: b.min[0],
+                ymin: b.min[1],
+                xmax: b.max[0],
+                ymax: b.max[1],
+            });
+        }
+        if !self.world.footprint_clear(p) {
+            return Err(SimError::PoseBlocked { x: p.x, y: p.y, theta: p.theta });
+        }
+        Ok(())
+    }
+
+    /// Whether every corner of the footprint at `p` lies inside the maze's bounds.
+    fn inside_bounds(&self, p: &RobotPose) -> bool {
+        let b = self.maze.bounds;
+        robot::footprint_corners(p)
+            .iter()
+            .all(|c| c[0] > b.min[0] && c[0] < b.max[0] && c[1] > b.min[1] && c[1] < b.max[1])
+    }
+
+    /// The maze's start jittered: draws are kept only inside the bounds, clear of the
+    /// geometry and reachable from the start by a straight move (so a large jitter never
+    /// puts the robot behind a wall or in another room); after [`JITTER_ATTEMPTS`] rejected
+    /// draws the exact start is used. With the default 5 cm jitter no draw in the shipped
+    /// mazes comes near a wall, so the rule changes none of their runs.
     fn jittered_start(&self, seed: u64) -> RobotPose {
         let s = self.maze.start;
         let (jxy, jth) = (self.params.pose_jitter_xy, self.params.pose_jitter_theta);
@@ -272,7 +302,7 @@ impl Simulation {
             let dy = (2.0 * uniform01(&mut rng) - 1.0) * jxy;
             let dth = (2.0 * uniform01(&mut rng) - 1.0) * jth;
             let p = RobotPose::new(s.x + dx, s.y + dy, normalize_angle(s.theta + dth));
-            if self.world.footprint_clear(&p) {
+            if self.inside_bounds(&p) && self.world.footprint_clear(&p) && !self.world.sweep_hits(&s, &p) {
                 return p;
             }
         }

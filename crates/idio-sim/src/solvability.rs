@@ -4,13 +4,27 @@
 //!
 //! Inflating by the circumscribed radius is conservative: a disc of that radius holds the
 //! footprint in every heading, so a path found here can be driven with any heading.
+//!
+//! The grid is bounded by the maze's validation ([`crate::maze::MAX_GRID_CELLS`] cells, and
+//! as many again for the doors' closing walls), so the search takes seconds at most.
 
+use crate::error::{MazeError, MazeErrorKind};
+use crate::geom::projection_parameter;
 use crate::grid::Grid;
-use crate::maze::Maze;
+use crate::maze::{Door, Maze};
 use crate::robot::CIRCUMSCRIBED_RADIUS;
 
 /// Grid cell of the search, metres.
 pub const SOLVABILITY_GRID: f64 = 0.05;
+
+/// Why a door stops the search.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Blocked {
+    /// No path from the start (or the previous door) comes to the doorway.
+    Unreachable,
+    /// The doorway is reached, but there is no room for the robot beyond it.
+    NoWayThrough,
+}
 
 /// The result of a solvability search.
 #[derive(Debug, Clone, PartialEq)]
@@ -21,6 +35,8 @@ pub struct Solvability {
     pub reached: Vec<usize>,
     /// The first door that cannot be passed, if any (`doors.len()` never appears).
     pub blocked_at: Option<usize>,
+    /// Why that door stops the search.
+    pub reason: Option<Blocked>,
     /// Share of the bounds where the centre of rotation can sit with the circumscribed disc
     /// clear of everything (every door open): the space the robot has to move in.
     pub free_area_fraction: f64,
@@ -29,6 +45,30 @@ pub struct Solvability {
 impl Solvability {
     pub fn solvable(&self) -> bool {
         self.blocked_at.is_none()
+    }
+}
+
+/// A completable course, as [`course`] found it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Course {
+    pub doors: usize,
+    /// As in [`Solvability::free_area_fraction`].
+    pub free_area_fraction: f64,
+}
+
+impl Course {
+    /// No doors: the course never completes and a run lasts until `t_max`.
+    pub fn open_world(&self) -> bool {
+        self.doors == 0
+    }
+
+    /// One line for `mazes validate`.
+    pub fn describe(&self) -> String {
+        match self.doors {
+            0 => "an open world (no doors): a run lasts until t_max".to_string(),
+            1 => "the course is completable through its 1 door".to_string(),
+            n => format!("the course is completable through its {n} doors, in order"),
+        }
     }
 }
 
@@ -42,37 +82,107 @@ pub fn check(maze: &Maze) -> Solvability {
     let r = CIRCUMSCRIBED_RADIUS;
     let base: Vec<bool> = (0..grid.len()).map(|i| world.distance_to_solids(grid.centre(i), r).is_none()).collect();
     let free_area_fraction = base.iter().filter(|&&f| f).count() as f64 / grid.len().max(1) as f64;
-    // Cells each closing wall would take from the inflated free space.
+    // Cells each closing wall would take from the inflated free space, and how many closing
+    // walls take each cell.
     let door_masks: Vec<Vec<usize>> = (0..maze.doors.len()).map(|k| closing_cells(maze, &grid, k, r)).collect();
-
+    let mut covered = vec![0u16; grid.len()];
+    for cells in &door_masks {
+        for &c in cells {
+            covered[c] = covered[c].saturating_add(1);
+        }
+    }
+    let mut mark = vec![0u32; grid.len()];
     let mut reached_counts = Vec::new();
     let mut seeds: Vec<usize> = grid.cell_of([maze.start.x, maze.start.y]).into_iter().collect();
+    let beyond_of = |door: &Door| r + door.closing_half_thickness + SOLVABILITY_GRID;
     for (k, door) in maze.doors.iter().enumerate() {
-        let reached = grid.flood(&seeds, &blocked(&base, &door_masks, Some(k)));
-        reached_counts.push(reached.iter().filter(|&&x| x).count());
+        // Door k open: its cells count once less.
+        for &c in &door_masks[k] {
+            covered[c] -= 1;
+        }
+        let reached = grid.flood_marked(&seeds, |i| base[i] && covered[i] == 0, &mut mark, k as u32 + 1);
+        for &c in &door_masks[k] {
+            covered[c] += 1;
+        }
+        reached_counts.push(reached.len());
         // Through the door: cells beyond the closing wall far enough for the footprint.
-        let beyond = r + door.closing_half_thickness + SOLVABILITY_GRID;
-        seeds = (0..grid.len()).filter(|&i| reached[i] && door.far_distance(grid.centre(i)) > beyond).collect();
+        let beyond = beyond_of(door);
+        seeds = reached.iter().copied().filter(|&i| door.far_distance(grid.centre(i)) > beyond).collect();
         if seeds.is_empty() {
-            return Solvability { reached: reached_counts, blocked_at: Some(k), free_area_fraction };
+            let at_door = reached.iter().any(|&i| in_doorway(door, grid.centre(i), beyond));
+            let reason = if at_door { Blocked::NoWayThrough } else { Blocked::Unreachable };
+            return Solvability {
+                reached: reached_counts,
+                blocked_at: Some(k),
+                reason: Some(reason),
+                free_area_fraction,
+            };
         }
     }
     // The last room (the only one when there are no doors).
-    reached_counts.push(grid.flood(&seeds, &blocked(&base, &door_masks, None)).iter().filter(|&&x| x).count());
-    Solvability { reached: reached_counts, blocked_at: None, free_area_fraction }
+    let stamp = maze.doors.len() as u32 + 1;
+    reached_counts.push(grid.flood_marked(&seeds, |i| base[i] && covered[i] == 0, &mut mark, stamp).len());
+    Solvability { reached: reached_counts, blocked_at: None, reason: None, free_area_fraction }
 }
 
-/// The free cells `base` with every door's closing cells taken away, but door `open`'s.
-fn blocked(base: &[bool], door_masks: &[Vec<usize>], open: Option<usize>) -> Vec<bool> {
-    let mut free = base.to_vec();
-    for (j, cells) in door_masks.iter().enumerate() {
-        if Some(j) != open {
-            for &c in cells {
-                free[c] = false;
+/// The course check of `mazes validate`: [`check`], with the first door that stops it named
+/// in a [`MazeError`] (and the obstacle in the way, when one is).
+pub fn course(maze: &Maze) -> Result<Course, MazeError> {
+    let s = check(maze);
+    let (Some(k), Some(reason)) = (s.blocked_at, s.reason) else {
+        return Ok(Course { doors: maze.doors.len(), free_area_fraction: s.free_area_fraction });
+    };
+    let door = &maze.doors[k];
+    let beyond = CIRCUMSCRIBED_RADIUS + door.closing_half_thickness + SOLVABILITY_GRID;
+    let (sn, cs) = (door.heading.sin(), door.heading.cos());
+    // The unit normal of the opening toward the far side.
+    let normal = [-sn * door.far_sign, cs * door.far_sign];
+    let m = door.midpoint();
+    let from = if k == 0 { "the start".to_string() } else { format!("door {k} (doors[{}])", k - 1) };
+    let (what, probe) = match reason {
+        Blocked::Unreachable => (
+            format!(
+                "cannot be reached from {from}: no path wide enough for the robot (a disc of {CIRCUMSCRIBED_RADIUS} m) leads to it"
+            ),
+            [m[0] - beyond * normal[0], m[1] - beyond * normal[1]],
+        ),
+        Blocked::NoWayThrough => (
+            "cannot be passed: there is no room for the robot beyond its doorway".to_string(),
+            [m[0] + beyond * normal[0], m[1] + beyond * normal[1]],
+        ),
+    };
+    let obstacle = nearest_solid(maze, probe, CIRCUMSCRIBED_RADIUS)
+        .map(|(field, d)| {
+            if d == 0.0 {
+                format!("; {field} is in the way, at ({:.2}, {:.2})", probe[0], probe[1])
+            } else {
+                format!("; {field} is in the way, {d:.2} m from ({:.2}, {:.2})", probe[0], probe[1])
             }
-        }
-    }
-    free
+        })
+        .unwrap_or_default();
+    Err(MazeError::new(
+        MazeErrorKind::CourseBlocked,
+        &maze.file,
+        None,
+        Some(format!("doors[{k}]")),
+        format!("the course cannot be completed: door {} of {} {what}{obstacle}", k + 1, maze.doors.len()),
+    ))
+}
+
+/// The solid nearest `p` within `max`, by its field in the file (`boxes[3]`).
+fn nearest_solid(maze: &Maze, p: [f64; 2], max: f64) -> Option<(String, f64)> {
+    maze.solids
+        .iter()
+        .map(|s| (s, s.shape.distance_to(p)))
+        .filter(|&(_, d)| d <= max)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(s, d)| (s.field(), d))
+}
+
+/// Whether `p` lies in the doorway's strip: between the jambs, within `depth` of the opening.
+fn in_doorway(door: &Door, p: [f64; 2], depth: f64) -> bool {
+    let t = projection_parameter(door.opening[0], door.opening[1], p);
+    (0.0..=1.0).contains(&t) && door.far_distance(p).abs() <= depth
 }
 
 /// The grid cells within `r` of door `k`'s closing wall.
@@ -81,17 +191,12 @@ fn closing_cells(maze: &Maze, grid: &Grid, k: usize, r: f64) -> Vec<usize> {
     let aabb = c.compute_aabb();
     let (lo, hi) = (aabb.mins, aabb.maxs);
     let (lo, hi) = ([lo.x as f64 - r, lo.y as f64 - r], [hi.x as f64 + r, hi.y as f64 + r]);
-    let mut out = Vec::new();
-    for i in 0..grid.len() {
-        let p = grid.centre(i);
-        if p[0] < lo[0] || p[0] > hi[0] || p[1] < lo[1] || p[1] > hi[1] {
-            continue;
-        }
-        let q = crate::geom::vec2(p[0], p[1]);
-        let proj = c.shape().project_point(c.position(), q, true);
-        if proj.is_inside || ((proj.point - q).length() as f64) <= r {
-            out.push(i);
-        }
-    }
-    out
+    grid.cells_in(lo, hi)
+        .filter(|&i| {
+            let p = grid.centre(i);
+            let q = crate::geom::vec2(p[0], p[1]);
+            let proj = c.shape().project_point(c.position(), q, true);
+            proj.is_inside || ((proj.point - q).length() as f64) <= r
+        })
+        .collect()
 }

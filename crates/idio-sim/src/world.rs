@@ -20,8 +20,7 @@ use rapier2d::prelude::{
     Collider, ColliderBuilder, ColliderHandle, ColliderSet, QueryFilter, QueryPipeline, RigidBodySet,
 };
 
-use crate::geom::{RobotPose, normalize_angle, vec2};
-use crate::maze::{Door, SolidShape};
+use crate::geom::{RobotPose, SolidShape, normalize_angle, vec2};
 use crate::robot;
 
 static DISPATCHER: DefaultQueryDispatcher = DefaultQueryDispatcher;
@@ -35,6 +34,16 @@ pub struct MarkerGeom {
     pub centre: [f64; 2],
     pub half_size: f64,
     /// Orientation of the square (along the door's opening).
+    pub heading: f64,
+}
+
+/// What the world needs of a door: its closing wall and its marker square.
+#[derive(Debug, Clone, Copy)]
+pub struct DoorParts<'a> {
+    pub closing: &'a SolidShape,
+    pub marker_centre: [f64; 2],
+    pub marker_size: f64,
+    /// Direction of the opening, radians (the marker square's orientation).
     pub heading: f64,
 }
 
@@ -85,7 +94,7 @@ pub(crate) fn collider_for(shape: &SolidShape) -> Option<Collider> {
 impl World {
     /// Builds the world: solids first in the given order, then the doors' closing walls,
     /// then the markers, so collider indices are the same on every build.
-    pub(crate) fn build(solids: &[SolidShape], doors: &[Door]) -> Option<World> {
+    pub(crate) fn build(solids: &[SolidShape], doors: &[DoorParts<'_>]) -> Option<World> {
         let mut colliders = ColliderSet::new();
         let mut leaves = Vec::with_capacity(solids.len());
         for s in solids {
@@ -96,7 +105,7 @@ impl World {
         }
         let mut closing = Vec::with_capacity(doors.len());
         for d in doors {
-            let c = collider_for(&d.closing)?;
+            let c = collider_for(d.closing)?;
             let aabb = c.compute_aabb();
             let h = colliders.insert(c);
             closing.push((h.into_raw_parts().0 as usize, aabb));
@@ -229,6 +238,18 @@ impl World {
         let point = vec2(p[0], p[1]);
         q.project_point(point, max as Real, true)
             .map(|(_, proj)| if proj.is_inside { 0.0 } else { (proj.point - point).length() as f64 })
+    }
+
+    /// The solid nearest to `p` within `max`, as (its index in build order, distance).
+    /// While every door is open the solids in the tree are exactly those given to
+    /// [`World::build`], so the index is the solid's.
+    pub fn nearest_solid(&self, p: [f64; 2], max: f64) -> Option<(usize, f64)> {
+        let q = self.query();
+        let point = vec2(p[0], p[1]);
+        q.project_point(point, max as Real, true).map(|(h, proj)| {
+            let d = if proj.is_inside { 0.0 } else { (proj.point - point).length() as f64 };
+            (h.into_raw_parts().0 as usize, d)
+        })
     }
 
     /// Whether moving the footprint from `from` to `to` (the centre of rotation along the

@@ -279,11 +279,12 @@ fn huge_missing_and_odd_files() {
     std::fs::write(&good, BASE).unwrap();
     assert_eq!(Maze::load(&good).unwrap().file, good.display().to_string());
     std::fs::remove_dir_all(&dir).unwrap();
-    // /dev/zero reports a length of 0 and never ends: the read stops at the limit.
+    // /dev/zero reports a length of 0 and never ends: a device is refused before it is read.
     #[cfg(unix)]
     {
         let e = Maze::load("/dev/zero").unwrap_err();
-        assert!(matches!(e.kind, MazeErrorKind::TooLarge), "{e}");
+        assert_eq!(e.kind, MazeErrorKind::Io, "{e}");
+        assert!(e.message.contains("not a regular file"), "{e}");
     }
 }
 
