@@ -53,6 +53,8 @@ pub struct RunStream {
 }
 
 /// What [`RunStream::next_timeout`] found.
+// Returned by value once per run and matched at once: boxing the result would buy nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 pub enum Next {
     /// A run finished: its index in the specs and its result.

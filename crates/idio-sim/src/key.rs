@@ -276,14 +276,15 @@ mod tests {
         let mut logged = spec.clone();
         logged.log = true;
         assert_eq!(spec_key(&logged).unwrap(), key, "the log flag does not change the run");
-        let changes: Vec<(&str, Box<dyn Fn(&mut RunSpec)>)> = vec![
+        type Change = Box<dyn Fn(&mut RunSpec)>;
+        let changes: Vec<(&str, Change)> = vec![
             ("seed", Box::new(|s| s.seed += 1)),
             ("system", Box::new(|s| s.system = System::R1)),
             ("b", Box::new(|s| s.network.b += 1e-9)),
             ("eta", Box::new(|s| s.rl.scheme = RlScheme::Bounded { eta: 0.2 })),
             ("progress", Box::new(|s| s.rl.progress_fraction = 0.4)),
             ("selection", Box::new(|s| s.selection = System::R2.table4())),
-            ("t_max", Box::new(|s| s.sim.t_max = 1200.000_000_000_1)),
+            ("t_max", Box::new(|s| s.sim.t_max = 1200.0 + 1e-10)),
             ("stall_epsilon", Box::new(|s| s.sim.stall_epsilon *= 2.0)),
             ("laser", Box::new(|s| s.sim.laser.samples = 181)),
             ("camera", Box::new(|s| s.sim.camera.columns = 40)),
