@@ -24,6 +24,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from idiorust.stats import mechanism_table, system_order
+
 if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.axes import Axes
@@ -42,6 +44,7 @@ __all__ = [
     "plot_maze",
     "plot_mu_rates",
     "save_figure",
+    "wall_outlines",
 ]
 
 _log = logging.getLogger(__name__)
@@ -83,15 +86,6 @@ def _new_figure(width: float, height: float) -> Figure:
 # -- maze ------------------------------------------------------------------------------------
 
 
-def _wall_polygon(x0: float, y0: float, x1: float, y1: float, thickness: float) -> np.ndarray:
-    d = np.array([x1 - x0, y1 - y0], dtype=float)
-    length = float(np.hypot(*d))
-    n = np.array([-d[1], d[0]]) / length if length > 0 else np.array([0.0, 1.0])
-    h = n * max(thickness, 1e-3) / 2.0
-    a, b = np.array([x0, y0]), np.array([x1, y1])
-    return np.array([a + h, b + h, b - h, a - h])
-
-
 def _get(d: Mapping[str, Any], *names: str) -> Any:
     for name in names:
         if name in d:
@@ -99,25 +93,38 @@ def _get(d: Mapping[str, Any], *names: str) -> Any:
     return None
 
 
+def _outline(points: Any, what: str) -> np.ndarray:
+    """An outline given as [[x, y], ...] (at least three points)."""
+    poly = np.asarray(points, dtype=float)
+    if poly.ndim != 2 or poly.shape[0] < 3 or poly.shape[1] != 2:
+        raise ValueError(f"maze geometry: {what} is not a list of at least three [x, y] points")
+    return poly
+
+
 def _box_polygon(obstacle: Mapping[str, Any]) -> np.ndarray | None:
-    """A box given as centre + size (full edge lengths) or centre + half extents, with an
-    optional heading in radians, or as min + max corners."""
-    angle = float(_get(obstacle, "heading", "angle", "theta") or 0.0)
-    centre = _get(obstacle, "centre", "center")
-    size = _get(obstacle, "size")
-    half = _get(obstacle, "half", "half_extents")
+    """A box's outline: its ``corners`` as the simulator builds them, or (a geometry written
+    by hand) the rectangle between its ``min`` and ``max`` corners."""
+    if "corners" in obstacle:
+        return _outline(obstacle["corners"], "a box's corners")
     if "min" in obstacle and "max" in obstacle:
         (x0, y0), (x1, y1) = obstacle["min"], obstacle["max"]
-        cx, cy, w, h = (x0 + x1) / 2, (y0 + y1) / 2, abs(x1 - x0), abs(y1 - y0)
-    elif centre is not None and (size is not None or half is not None):
-        cx, cy = centre
-        w, h = size if size is not None else (2 * half[0], 2 * half[1])
-    else:
-        return None
-    corners = np.array([[-w, -h], [w, -h], [w, h], [-w, h]], dtype=float) / 2.0
-    c, s = math.cos(angle), math.sin(angle)
-    rot = np.array([[c, -s], [s, c]])
-    return np.asarray(corners @ rot.T + np.array([cx, cy], dtype=float))
+        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float)
+    return None
+
+
+def wall_outlines(geometry: Mapping[str, Any]) -> list[np.ndarray]:
+    """The outline of every wall as drawn: the rectangle the simulator builds (square ends
+    reaching half a thickness past the centre line's end points), from the geometry's
+    ``wall_corners``. The rule lives in the native module alone: a geometry with ``walls``
+    and no ``wall_corners`` is refused rather than drawn by a second rule."""
+    walls = list(geometry.get("walls", []))
+    corners = list(geometry.get("wall_corners", []))
+    if len(corners) != len(walls):
+        raise ValueError(
+            f"maze geometry: {len(walls)} walls but {len(corners)} wall_corners (the native "
+            "Maze.geometry() gives each wall's outline)"
+        )
+    return [_outline(c, f"wall_corners[{i}]") for i, c in enumerate(corners)]
 
 
 def draw_maze(ax: Axes, geometry: Mapping[str, Any]) -> None:
@@ -133,9 +140,8 @@ def draw_maze(ax: Axes, geometry: Mapping[str, Any]) -> None:
         pad = 0.02 * max(xmax - xmin, ymax - ymin)
         ax.set_xlim(xmin - pad, xmax + pad)
         ax.set_ylim(ymin - pad, ymax + pad)
-    for wall in geometry.get("walls", []):
-        x0, y0, x1, y1, *rest = (float(v) for v in wall)
-        ax.add_patch(Polygon(_wall_polygon(x0, y0, x1, y1, rest[0] if rest else 0.05), fc="k"))
+    for outline in wall_outlines(geometry):
+        ax.add_patch(Polygon(outline, fc="k", gid="wall"))
     for obstacle in geometry.get("obstacles", []):
         kind = obstacle.get("kind")
         centre = _get(obstacle, "centre", "center")
@@ -197,9 +203,9 @@ def maze_figure(
     trajectories: Sequence[Trajectory] = (),
     title: str | None = None,
 ) -> Figure:
-    """A maze with robot trajectories. Walls are ``[x0, y0, x1, y1, thickness]``; obstacles
-    are ``{"kind": "box", "centre", "size", "heading"}`` (also ``"half"`` for half extents,
-    or ``"min"`` / ``"max"`` corners; ``center`` / ``angle`` spellings accepted),
+    """A maze with robot trajectories, from the native ``Maze.geometry()``. Walls are drawn
+    from ``wall_corners`` (each wall's rectangle, see :func:`wall_outlines`); obstacles are
+    ``{"kind": "box", "corners"}`` (or ``"min"`` / ``"max"`` corners),
     ``{"kind": "disc", "centre", "radius"}`` or ``{"kind": "polygon", "points"}``; doors
     have an ``"opening"`` segment (dashed), a cyan ``"marker"`` ``[x, y, size]`` and a
     ``"closing"`` wall (dotted); ``"start"`` is ``[x, y, theta]`` (arrow)."""
@@ -241,8 +247,6 @@ _METRIC_LABELS = {"T": "T (s)", "sigma": "sigma (stalls)", "F": "F"}
 def boxplots_figure(frame: pd.DataFrame, world: str) -> Figure:
     """Box plots of T, sigma and F per system of ``world`` (``frame`` needs an ``F`` column,
     see :func:`idiorust.stats.add_fitness`); baselines are drawn grey."""
-    from idiorust.stats import system_order
-
     rows = frame[frame["world"] == world]
     systems = system_order(list(dict.fromkeys(rows["system"])))
     base: set[str] = (
@@ -352,8 +356,6 @@ def mu_rates_figure(frame: pd.DataFrame, world: str) -> Figure:
     """Per system of ``world``: mean mu rate (%) in stall (now; now or previous iteration)
     and free, and the RL success rate (%) of the executed antibody when it differs from alpha
     in stall and free."""
-    from idiorust.stats import mechanism_table
-
     mech = mechanism_table(frame[frame["world"] == world])
     systems = list(mech["system"])
     x = np.arange(len(systems), dtype=float)
