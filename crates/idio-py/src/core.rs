@@ -130,7 +130,7 @@ pub fn system_name(name: &Bound<'_, PyAny>) -> PyResult<&'static str> {
 /// (each may be None: its default), plus `paratope` (a name, path or array), `seed`,
 /// `threads` and `log`; an unknown name is an error too.
 #[pyfunction]
-#[pyo3(signature = (system = None, **params))]
+#[pyo3(signature = (system = None, /, **params))]
 pub fn check_params(system: Option<&Bound<'_, PyAny>>, params: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
     guard(|| {
         let (given, extra) = Given::from_kwargs(params, &["paratope", "seed", "threads", "log"])?;
