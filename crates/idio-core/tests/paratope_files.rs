@@ -1,3 +1,4 @@
+#![allow(clippy::unwrap_used)]
 //! Paratope files that are not paratopes: errors name the file, line and column, never
 //! repeat the file's text, and refuse what is not a regular file or is too large.
 
