@@ -35,7 +35,7 @@ fn generate() -> Result<String, String> {
     let mut maze: MazeFile = toml::from_str(base).map_err(|e| e.to_string())?;
     maze.name = Some("bench-open240".into());
     maze.description = Some(format!(
-        "20 m x 20 m room with {BOXES} boxes 1.0 x 0.5 m at seeded free positions (issue 3 scaling benchmark)"
+        "20 m x 20 m room with {BOXES} boxes 1.0 x 0.5 m at seeded free positions (scaling benchmark)"
     ));
     maze.boxes.clear();
     let shape = Cuboid::new(idio_sim::geom::vec2(0.5 + GAP / 2.0, 0.25 + GAP / 2.0));

@@ -1,4 +1,4 @@
-//! The `bench-open20` scenario of issue 3, for timing beside other simulators: the robot
+//! The `bench-open20` speed scenario, for timing beside other simulators: the robot
 //! starts at (2, 2, 0.5) and drives a scripted 1 m circle (v = 0.5 m/s, w = 0.5 rad/s),
 //! stopping only if blocked; every 0.1 s step moves it and casts every ray of a 181-beam,
 //! 180 degree, 8 m laser afresh.

@@ -1,5 +1,6 @@
-//! The course scale of `decisions.md` ("Mazes"), with real runs: I_D's median T on M1 lies in
-//! 150..600 s, I_D and R8 each complete at least 11 of 12 runs, and M2 is harder than M1.
+//! The course scale the mazes are designed to (docs/sim.md, "The worlds"), with real runs:
+//! I_D's median T on M1 lies in 150..600 s, I_D and R8 each complete at least 11 of 12 runs,
+//! and M2 is harder than M1.
 //!
 //! Completion near 11 of 12 is a rate: twelve seeds cannot measure it (in M1, I_D completes
 //! 9/12 with seeds 1-12 and 24/24 with seeds 25-48). So the runs are four
