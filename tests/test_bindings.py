@@ -56,7 +56,7 @@ def test_defaults_come_from_rust() -> None:
 
 
 def test_tables_and_names() -> None:
-    assert idiorust.systems() == ["ID", *[f"R{k}" for k in range(1, 10)], "RL"]
+    assert _core.systems() == ["ID", *[f"R{k}" for k in range(1, 10)], "RL"]
     assert idiorust.system_name("I_D") == "ID"
     assert [a["priority"] for a in idiorust.antigens()] == [2, 2, 2, 0, 3, 4, 5, 1]
     abs_ = idiorust.antibodies()
@@ -493,7 +493,7 @@ def test_eta_zero_switches_learning_off() -> None:
 
 
 def test_names_come_from_the_native_module(open20: idiorust.Maze) -> None:
-    assert tuple(idiorust.systems()) == _core.SYSTEMS
+    assert tuple(_core.systems()) == _core.SYSTEMS
     assert _core.SYSTEMS[0] == "ID" and _core.SYSTEMS[-1] == "RL" and len(_core.SYSTEMS) == 11
     assert _core.PARATOPES == ("D1", "D2", "D3")
     assert _core.MAX_SEED == 2**63 - 1

@@ -16,7 +16,8 @@ The small public API::
     idiorust.check_params("R8", mu_stall=40.0, seed=3)   # every rule, without a maze
 
 Bad input raises an :class:`IdiorustError` subclass naming the argument. ``idiorust.SYSTEMS``
-and ``idiorust.PARATOPES`` are the canonical names, from the native module.
+and ``idiorust.PARATOPES`` are the canonical names, from the native module
+(``idiorust.systems`` is the module of system groups, not a function).
 """
 
 from __future__ import annotations
@@ -41,7 +42,6 @@ from idiorust._core import (
     run,
     run_batch,
     system_name,
-    systems,
 )
 from idiorust.errors import ConfigError, IdiorustError, InternalError, MazeError, SimulationError
 
@@ -70,5 +70,4 @@ __all__ = [
     "run",
     "run_batch",
     "system_name",
-    "systems",
 ]
