@@ -32,11 +32,13 @@ test-rust: ## Rust tests of the core and the simulator
 	cargo test --release
 	cargo test --release -p idio-sim --features count-allocations --test allocations
 
-test-python: build ## Python tests (slow ones excluded; optional dependencies required)
+test-python: ## Python tests (slow ones excluded; optional dependencies and test hooks required)
+	$(MAKE) build FEATURES=test-hooks
 	IDIORUST_REQUIRE_OPTIONAL=1 $(PY) -m pytest
 
-test-slow: build ## Python tests marked slow
-	$(PY) -m pytest -m slow
+test-slow: ## Python tests marked slow (the SIGKILL resume tests, the docs' examples on Dask)
+	$(MAKE) build FEATURES=test-hooks
+	IDIORUST_REQUIRE_OPTIONAL=1 $(PY) -m pytest -m slow
 
 lint: $(VENV)/.deps ## Formatting and lints: rustfmt, clippy, ruff, mypy
 	cargo fmt --all --check

@@ -2,33 +2,126 @@
 
 from collections.abc import Iterable, Sequence
 from os import PathLike
-from typing import Any, final
+from typing import Any, TypedDict, final, type_check_only
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+#: The canonical system names, in the paper's order (RL-only last).
+SYSTEMS: tuple[str, ...]
+#: The built-in paratope names.
+PARATOPES: tuple[str, ...]
+#: The largest seed: seeds are integers in [0, 2**63).
+MAX_SEED: int
+#: The most worker threads a batch may ask for.
+MAX_THREADS: int
 __all__ = [
+    "KEY_VERSION",
+    "MAX_SEED",
+    "MAX_THREADS",
+    "MODEL_VERSION",
+    "PARATOPES",
+    "SUMMARY_FIELDS",
+    "SYSTEMS",
     "Controller",
     "Maze",
     "RunResult",
     "RunSpec",
+    "RunStream",
+    "RunSummary",
     "Simulation",
     "__version__",
-    "_panic_for_tests",
     "antibodies",
     "antigens",
     "builtin_mazes",
+    "check_params",
     "defaults",
+    "key_versions",
     "load_paratope",
     "network_step",
     "run",
     "run_batch",
+    "run_stream",
     "system_name",
     "systems",
 ]
 
 _ParatopeLike = str | PathLike[str] | npt.ArrayLike
+
+#: The layout of run keys (`RunSpec.key()`); see `key_versions`.
+KEY_VERSION: int
+#: The model's behaviour: bumped by every change that changes what a spec produces.
+MODEL_VERSION: int
+#: The summary's fields in the Rust struct's order: (name, kind), kind "bool", "int" or "float".
+SUMMARY_FIELDS: tuple[tuple[str, str], ...]
+
+class RunSummary(TypedDict):
+    """A run's summary (made at import from the Rust ``RunSummary``, as ``SUMMARY_FIELDS``).
+
+    Rates are shares in [0, 1], NaN when they have no sample. "Stalled" means antigen 5 or 6
+    presents at the iteration; "recent" means stalled now or at the previous iteration (R7-R9's
+    condition); "free" is every iteration not stalled now."""
+
+    completed: bool
+    #: Seconds to complete the course; t_max when incomplete.
+    T: float
+    #: Stall episodes: maximal runs of consecutive stalled iterations.
+    sigma: int
+    stalled_iterations: int
+    longest_stall: int
+    iterations: int
+    #: Share of iterations whose executed antibody is not alpha (I_D: the idiotypic
+    #: difference rate).
+    mu_rate: float
+    mu_rate_stall: float
+    mu_rate_stall_recent: float
+    mu_rate_free: float
+    #: stalled_iterations / iterations.
+    stall_share: float
+    #: RL success rate of the executed antibody when it was alpha.
+    rl_success_alpha: float
+    #: RL success rate of the executed antibody when it was not alpha.
+    rl_success_alt: float
+    rl_success_alt_stall: float
+    rl_success_alt_free: float
+    rl_success_alpha_stall: float
+    rl_success_alpha_free: float
+    #: Path length of the centre of rotation, metres.
+    distance: float
+    doors_passed: int
+    doors_total: int
+    #: Share of iterations at which the camera saw a marker.
+    marker_visible_share: float
+
+@type_check_only
+class RunLog(TypedDict):
+    """A run's per-iteration log: one row per control iteration, every array of length
+    ``iterations``."""
+
+    #: float64: simulated time at which the iteration read its sensors, seconds (0, 0.5, ...).
+    t: npt.NDArray[np.float64]
+    #: float64: the pose (centre of rotation, metres; heading, radians) at that time.
+    x: npt.NDArray[np.float64]
+    y: npt.NDArray[np.float64]
+    theta: npt.NDArray[np.float64]
+    #: uint8 bitmask of the presenting antigens: bit k set when antigen k (0-7) presents
+    #: (bits 5 and 6, 0b0110_0000: the stall antigens).
+    presenting: npt.NDArray[np.uint8]
+    #: uint8: the dominant antigen (0-7).
+    dominant: npt.NDArray[np.uint8]
+    #: uint8: alpha, the antibody (0-15) that matches the dominant antigen best (RL's choice).
+    alpha: npt.NDArray[np.uint8]
+    #: uint8: the antibody (0-15) executed (I_D: beta; R1-R9: alpha or the alternative drawn).
+    executed: npt.NDArray[np.uint8]
+    #: float64: the RL score applied at this iteration to the previous action's paratope
+    #: entry (positive: success); NaN at the first iteration, which has no previous action.
+    tau: npt.NDArray[np.float64]
+    #: float64 (iterations, 16): I_D's concentrations after the iteration; None for other systems.
+    concentrations: npt.NDArray[np.float64] | None
+
+# A real number; None takes the native default (`defaults()`).
+_Num = float | None
 
 @final
 class Controller:
@@ -36,17 +129,17 @@ class Controller:
         cls,
         system: str,
         paratope: _ParatopeLike | None = None,
-        seed: int = 0,
+        seed: int = ...,
         *,
-        b: float = ...,
-        k1: float = ...,
-        k2: float = ...,
-        eta: float = ...,
-        rl_magnitude: float | None = None,
-        interval: float = ...,
-        stall_epsilon: float = ...,
-        mu_stall: float | None = None,
-        mu_free: float | None = None,
+        b: _Num = None,
+        k1: _Num = None,
+        k2: _Num = None,
+        eta: _Num = None,
+        rl_magnitude: _Num = None,
+        interval: _Num = None,
+        stall_epsilon: _Num = None,
+        mu_stall: _Num = None,
+        mu_free: _Num = None,
     ) -> Controller: ...
     def step(self, summary: dict[str, Any]) -> dict[str, Any]: ...
     @property
@@ -94,26 +187,35 @@ class RunSpec:
         maze: Maze,
         system: str,
         paratope: _ParatopeLike | None = None,
-        seed: int = 0,
+        seed: int = ...,
         *,
-        b: float = ...,
-        k1: float = ...,
-        k2: float = ...,
-        eta: float = ...,
-        rl_magnitude: float | None = None,
-        mu_stall: float | None = None,
-        mu_free: float | None = None,
-        interval: float = ...,
-        substep: float = ...,
-        t_max: float = ...,
-        laser_noise: float = ...,
-        sonar_noise: float = ...,
-        pose_jitter_xy: float = ...,
-        pose_jitter_theta: float = ...,
-        stall_epsilon: float = ...,
-        log: bool = False,
+        b: _Num = None,
+        k1: _Num = None,
+        k2: _Num = None,
+        eta: _Num = None,
+        rl_magnitude: _Num = None,
+        mu_stall: _Num = None,
+        mu_free: _Num = None,
+        interval: _Num = None,
+        substep: _Num = None,
+        t_max: _Num = None,
+        laser_noise: _Num = None,
+        sonar_noise: _Num = None,
+        pose_jitter_xy: _Num = None,
+        pose_jitter_theta: _Num = None,
+        stall_epsilon: _Num = None,
+        exact: bool | None = None,
+        log: bool | None = None,
     ) -> RunSpec: ...
-    def key(self) -> str: ...
+    def key(self) -> str:
+        """The run's identity: one-line JSON with sorted keys (key_version, maze,
+        model_version, paratope, seed, spec_sha256, system); spec_sha256 is the SHA-256 of
+        ``spec_json()``."""
+        ...
+    def spec_json(self) -> str:
+        """The canonical JSON of the whole spec (maze content, paratope values, every
+        parameter; not the log flag)."""
+        ...
     @property
     def seed(self) -> int: ...
     @property
@@ -122,28 +224,39 @@ class RunSpec:
 @final
 class RunResult:
     @property
-    def summary(self) -> dict[str, Any]: ...
+    def summary(self) -> RunSummary: ...
     @property
-    def log(self) -> dict[str, Any] | None: ...
+    def log(self) -> RunLog | None: ...
+
+@final
+class RunStream:
+    """Runs in flight on the native pool, yielded as ``(index in specs, result)`` as each
+    finishes; a failed run raises its error from ``__next__``. Dropping it cancels the runs
+    not started."""
+
+    def __iter__(self) -> RunStream: ...
+    def __next__(self) -> tuple[int, RunResult]: ...
+    def __len__(self) -> int: ...
 
 @final
 class Simulation:
     def __new__(
         cls,
         maze: Maze,
-        seed: int = 0,
+        seed: int = ...,
         *,
         pose: tuple[float, float, float] | None = None,
-        interval: float = ...,
-        substep: float = ...,
-        t_max: float = ...,
-        laser_noise: float = ...,
-        sonar_noise: float = ...,
-        pose_jitter_xy: float = ...,
-        pose_jitter_theta: float = ...,
-        stall_epsilon: float = ...,
+        interval: _Num = None,
+        substep: _Num = None,
+        t_max: _Num = None,
+        laser_noise: _Num = None,
+        sonar_noise: _Num = None,
+        pose_jitter_xy: _Num = None,
+        pose_jitter_theta: _Num = None,
+        stall_epsilon: _Num = None,
+        exact: bool | None = None,
     ) -> Simulation: ...
-    def reset(self, seed: int = 0, pose: tuple[float, float, float] | None = None) -> None: ...
+    def reset(self, seed: int = ..., pose: tuple[float, float, float] | None = None) -> None: ...
     def sense(self) -> dict[str, Any]: ...
     def step(
         self, antibody: int | None = None, command: tuple[float, float] | None = None
@@ -153,24 +266,33 @@ class Simulation:
     @property
     def time(self) -> float: ...
     @property
+    def iterations(self) -> int: ...
+    @property
     def doors_passed(self) -> int: ...
     @property
     def doors_total(self) -> int: ...
     @property
     def completed(self) -> bool: ...
+    @property
+    def done(self) -> bool: ...
 
 def network_step(
     paratope: _ParatopeLike,
     concentrations: npt.ArrayLike,
     presenting: Iterable[int],
     *,
-    b: float = ...,
-    k1: float = ...,
-    k2: float = ...,
+    b: _Num = None,
+    k1: _Num = None,
+    k2: _Num = None,
 ) -> dict[str, Any]: ...
 def systems() -> list[str]: ...
 def defaults() -> dict[str, float]: ...
-def _panic_for_tests() -> None: ...
+def check_params(system: str | None = None, /, **params: object) -> None:
+    """Every range rule of a run's parameters, without a maze: raises ConfigError naming the
+    first bad one. Keywords: those of RunSpec (None: the default), plus paratope, seed, threads
+    and log; an unknown keyword is an error."""
+    ...
+
 def system_name(name: str) -> str: ...
 def load_paratope(name_or_path: _ParatopeLike) -> npt.NDArray[np.float64]: ...
 def antigens() -> list[dict[str, Any]]: ...
@@ -178,3 +300,8 @@ def antibodies() -> list[dict[str, Any]]: ...
 def builtin_mazes() -> list[str]: ...
 def run(spec: RunSpec) -> RunResult: ...
 def run_batch(specs: Sequence[RunSpec], threads: int | None = None) -> list[RunResult]: ...
+def run_stream(specs: Sequence[RunSpec], threads: int | None = None) -> RunStream: ...
+def key_versions(key: str) -> tuple[int, int]:
+    """(key version, model version) of a stored run key; keys of layout 1 give model version
+    0. ConfigError for text that is no run key."""
+    ...

@@ -1,22 +1,16 @@
 //! Bindings of idio-sim: mazes, run specs, runs and batches, and the step-wise simulation.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, OnceLock, PoisonError};
+use std::time::Duration;
 
 use idio_sim::maze::{SolidKind, SolidShape};
-use idio_sim::{Maze as SimMaze, RobotPose, RunOutput, SimParams};
+use idio_sim::{Maze as SimMaze, Next, RunOutput};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use idio_core::NetworkParams;
-use idio_core::rl::DEFAULT_ETA;
-
-use crate::convert;
-use crate::core::Settings;
+use crate::args::{self, Given, Seed};
 use crate::errors::{Error, guard};
-
-/// The simulator's defaults, for the signatures below.
-const D: SimParams = SimParams::DEFAULT;
 
 /// A validated maze world.
 #[pyclass(module = "idiorust._core", frozen)]
@@ -177,75 +171,57 @@ pub fn builtin_mazes() -> Vec<&'static str> {
     idio_sim::builtin::builtin_names().collect()
 }
 
-#[allow(clippy::too_many_arguments)]
-fn sim_params(
-    interval: f64,
-    substep: f64,
-    t_max: f64,
-    laser_noise: f64,
-    sonar_noise: f64,
-    pose_jitter_xy: f64,
-    pose_jitter_theta: f64,
-    stall_epsilon: f64,
-) -> PyResult<SimParams> {
-    let p = SimParams {
-        interval,
-        substep,
-        t_max,
-        laser_noise,
-        sonar_noise,
-        pose_jitter_xy,
-        pose_jitter_theta,
-        stall_epsilon,
-        ..SimParams::default()
-    };
-    p.validate().map_err(Error::from)?;
-    Ok(p)
-}
-
 /// Everything one run is a function of. Validated when built.
 #[pyclass(module = "idiorust._core", frozen)]
 #[derive(Debug, Clone)]
 pub struct RunSpec {
     pub inner: idio_sim::RunSpec,
-    key: String,
+    /// The run key, made on first use (a spec only run needs none).
+    key: OnceLock<String>,
 }
 
 #[pymethods]
 impl RunSpec {
     #[new]
-    #[pyo3(signature = (maze, system, paratope = None, seed = 0, *, b = NetworkParams::PAPER.b,
-        k1 = NetworkParams::PAPER.k1, k2 = NetworkParams::PAPER.k2, eta = DEFAULT_ETA, rl_magnitude = None,
-        mu_stall = None, mu_free = None, interval = D.interval, substep = D.substep, t_max = D.t_max,
-        laser_noise = D.laser_noise, sonar_noise = D.sonar_noise, pose_jitter_xy = D.pose_jitter_xy,
-        pose_jitter_theta = D.pose_jitter_theta, stall_epsilon = D.stall_epsilon, log = false))]
+    #[pyo3(signature = (maze, system, paratope = None, seed = Seed(0), *, b = None, k1 = None, k2 = None, eta = None,
+        rl_magnitude = None, mu_stall = None, mu_free = None, interval = None, substep = None, t_max = None,
+        laser_noise = None, sonar_noise = None, pose_jitter_xy = None, pose_jitter_theta = None,
+        stall_epsilon = None, exact = None, log = None))]
     #[allow(clippy::too_many_arguments)]
-    fn new(
+    fn new<'py>(
+        py: Python<'py>,
         maze: &Maze,
-        system: &str,
-        paratope: Option<&Bound<'_, PyAny>>,
-        seed: u64,
-        b: f64,
-        k1: f64,
-        k2: f64,
-        eta: f64,
-        rl_magnitude: Option<f64>,
-        mu_stall: Option<f64>,
-        mu_free: Option<f64>,
-        interval: f64,
-        substep: f64,
-        t_max: f64,
-        laser_noise: f64,
-        sonar_noise: f64,
-        pose_jitter_xy: f64,
-        pose_jitter_theta: f64,
-        stall_epsilon: f64,
-        log: bool,
+        system: &Bound<'py, PyAny>,
+        paratope: Option<&Bound<'py, PyAny>>,
+        seed: Seed,
+        b: Option<Bound<'py, PyAny>>,
+        k1: Option<Bound<'py, PyAny>>,
+        k2: Option<Bound<'py, PyAny>>,
+        eta: Option<Bound<'py, PyAny>>,
+        rl_magnitude: Option<Bound<'py, PyAny>>,
+        mu_stall: Option<Bound<'py, PyAny>>,
+        mu_free: Option<Bound<'py, PyAny>>,
+        interval: Option<Bound<'py, PyAny>>,
+        substep: Option<Bound<'py, PyAny>>,
+        t_max: Option<Bound<'py, PyAny>>,
+        laser_noise: Option<Bound<'py, PyAny>>,
+        sonar_noise: Option<Bound<'py, PyAny>>,
+        pose_jitter_xy: Option<Bound<'py, PyAny>>,
+        pose_jitter_theta: Option<Bound<'py, PyAny>>,
+        stall_epsilon: Option<Bound<'py, PyAny>>,
+        exact: Option<Bound<'py, PyAny>>,
+        log: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Self> {
         guard(|| {
-            let settings = Settings { b, k1, k2, eta, rl_magnitude, mu_stall, mu_free };
-            let cfg = settings.config(system, paratope, interval, stall_epsilon)?;
-            let sim = sim_params(
+            // Argument parsing and every range rule: `args::Given` (the Rust crates' rules).
+            let given = Given {
+                b,
+                k1,
+                k2,
+                eta,
+                rl_magnitude,
+                mu_stall,
+                mu_free,
                 interval,
                 substep,
                 t_max,
@@ -254,22 +230,40 @@ impl RunSpec {
                 pose_jitter_xy,
                 pose_jitter_theta,
                 stall_epsilon,
-            )?;
+                exact,
+            };
+            let cfg = given.controller(args::system(system)?, paratope)?;
+            let sim = given.sim()?;
+            let log = args::flag(log.as_ref(), "log", false)?;
+            if given.fixed_rl_score() {
+                args::warn_fixed_rl_score(py)?;
+            }
+            let seed = seed.0;
             let mut inner = idio_sim::RunSpec::new(maze.inner.clone(), cfg.system, cfg.paratope, seed);
             inner.network = cfg.network;
             inner.rl = cfg.rl;
             inner.selection = cfg.selection;
             inner.sim = sim;
             inner.log = log;
-            let key = idio_sim::spec_key(&inner);
-            Ok(RunSpec { inner, key })
+            Ok(RunSpec { inner, key: OnceLock::new() })
         })
     }
 
-    /// A canonical JSON text of the full spec (maze content and paratope values included):
-    /// equal keys, equal runs.
-    fn key(&self) -> String {
-        self.key.clone()
+    /// The run's identity (the results stores' key): a one-line JSON object with sorted keys,
+    /// the key and model versions, the readable maze / system / paratope / seed and the
+    /// SHA-256 of [`RunSpec::spec_json`]. Equal keys, equal runs.
+    fn key(&self) -> PyResult<String> {
+        if let Some(key) = self.key.get() {
+            return Ok(key.clone());
+        }
+        let key = idio_sim::spec_key(&self.inner).map_err(|e| Error::config(format!("run key: {e}")))?;
+        Ok(self.key.get_or_init(|| key).clone())
+    }
+
+    /// The canonical JSON of the whole spec (maze content, paratope values, every
+    /// parameter; not the log flag): what the key's `spec_sha256` is the SHA-256 of.
+    fn spec_json(&self) -> PyResult<String> {
+        idio_sim::spec_json(&self.inner).map_err(|e| Error::config(format!("run spec: {e}")).into())
     }
 
     #[getter]
@@ -293,8 +287,9 @@ impl RunSpec {
     }
 }
 
-/// The outcome of one run: its summary and, when asked for, its per-iteration log.
-#[pyclass(module = "idiorust._core")]
+/// The outcome of one run: its summary (the fields of [`SUMMARY_FIELDS`]) and, when asked
+/// for, its per-iteration log.
+#[pyclass(module = "idiorust._core", frozen)]
 #[derive(Debug)]
 pub struct RunResult {
     summary: Py<PyDict>,
@@ -318,6 +313,41 @@ impl RunResult {
     }
 }
 
+/// The module's constants of run identity and of the summary: `KEY_VERSION`,
+/// `MODEL_VERSION`, `SUMMARY_FIELDS` (a tuple of (name, kind) pairs in declaration order,
+/// kind one of "bool", "int", "float", read off the Rust struct) and `RunSummary`, the
+/// `TypedDict` of those fields (made here from the same list).
+pub fn add_constants(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("KEY_VERSION", idio_sim::KEY_VERSION)?;
+    m.add("MODEL_VERSION", idio_sim::MODEL_VERSION)?;
+    let fields: Vec<(String, &str)> = idio_sim::summary_fields();
+    let builtins = py.import("builtins")?;
+    let annotations = PyDict::new(py);
+    for (name, kind) in &fields {
+        // The kinds are the names of Python's own types.
+        annotations.set_item(name, builtins.getattr(*kind)?)?;
+    }
+    let typed = py.import("typing")?.getattr("TypedDict")?.call1(("RunSummary", annotations))?;
+    typed.setattr("__module__", "idiorust._core")?;
+    typed.setattr("__doc__", "A run's summary (the Rust RunSummary): see SUMMARY_FIELDS.")?;
+    m.add("RunSummary", typed)?;
+    m.add("SUMMARY_FIELDS", pyo3::types::PyTuple::new(py, fields)?)?;
+    Ok(())
+}
+
+/// The (key version, model version) of a stored run key; keys of layout 1 (before model
+/// versions) give model version 0. Text that is no run key is a `ConfigError`.
+#[pyfunction]
+pub fn key_versions(key: &str) -> PyResult<(u32, u32)> {
+    guard(|| {
+        idio_sim::key_versions(key).ok_or_else(|| {
+            let shown: String = key.chars().take(60).collect();
+            Error::config(format!("not a run key: {shown:?}")).into()
+        })
+    })
+}
+
 fn result(py: Python<'_>, out: RunOutput) -> PyResult<RunResult> {
     let summary = PyDict::new(py);
     let value = serde_json::to_value(out.summary).map_err(|e| Error::config(e.to_string()))?;
@@ -335,6 +365,7 @@ fn result(py: Python<'_>, out: RunOutput) -> PyResult<RunResult> {
     let log = match out.log {
         None => None,
         Some(l) => {
+            // The columns are documented in `_core.pyi` (`RunLog`) and docs/experiments.md.
             let d = PyDict::new(py);
             let n = l.len();
             d.set_item("t", PyArray1::from_vec(py, l.time))?;
@@ -358,172 +389,87 @@ fn result(py: Python<'_>, out: RunOutput) -> PyResult<RunResult> {
     Ok(RunResult { summary: summary.unbind(), log })
 }
 
-/// One run.
+/// One run (GIL released).
 #[pyfunction]
 pub fn run(py: Python<'_>, spec: &RunSpec) -> PyResult<RunResult> {
     guard(|| {
-        let inner = spec.inner.clone();
-        let out = py.detach(move || idio_sim::run(&inner)).map_err(Error::from)?;
+        let inner = &spec.inner;
+        let out = py.detach(|| idio_sim::run(inner)).map_err(Error::from)?;
         result(py, out)
     })
 }
 
-/// Many runs in parallel (rayon, GIL released); results in input order, identical to
-/// running them one by one. Ctrl-C is honoured between chunks.
-#[pyfunction]
-#[pyo3(signature = (specs, threads = None))]
-pub fn run_batch(py: Python<'_>, specs: Vec<PyRef<'_, RunSpec>>, threads: Option<usize>) -> PyResult<Vec<RunResult>> {
-    guard(|| {
-        let threads = match threads {
-            Some(0) => return Err(Error::config("threads must be at least 1").into()),
-            Some(t) => t,
-            None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        };
-        let specs: Vec<idio_sim::RunSpec> = specs.iter().map(|s| s.inner.clone()).collect();
-        let mut out = Vec::with_capacity(specs.len());
-        for chunk in specs.chunks((threads * 16).max(32)) {
-            let outputs = py.detach(|| idio_sim::run_batch(chunk, threads));
-            for o in outputs {
-                out.push(result(py, o.map_err(Error::from)?)?);
-            }
-            py.check_signals()?;
-        }
-        Ok(out)
-    })
-}
+/// How long a waiting stream sleeps between looks at Ctrl-C.
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
 
-/// A robot in a maze, stepped by hand: reset, read the sensors, step with an antibody or a
-/// motor command.
-#[pyclass(module = "idiorust._core")]
+/// Runs in flight on the native pool; iterate for `(index, RunResult)` as each finishes.
+#[pyclass(module = "idiorust._core", frozen)]
 #[derive(Debug)]
-pub struct Simulation {
-    inner: idio_sim::Simulation,
-}
-
-fn pose_of(pose: Option<(f64, f64, f64)>) -> Option<RobotPose> {
-    pose.map(|(x, y, theta)| RobotPose { x, y, theta })
+pub struct RunStream {
+    inner: Mutex<idio_sim::RunStream>,
 }
 
 #[pymethods]
-impl Simulation {
-    #[new]
-    #[pyo3(signature = (maze, seed = 0, *, pose = None, interval = D.interval, substep = D.substep, t_max = D.t_max,
-        laser_noise = D.laser_noise, sonar_noise = D.sonar_noise, pose_jitter_xy = D.pose_jitter_xy,
-        pose_jitter_theta = D.pose_jitter_theta, stall_epsilon = D.stall_epsilon))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        maze: &Maze,
-        seed: u64,
-        pose: Option<(f64, f64, f64)>,
-        interval: f64,
-        substep: f64,
-        t_max: f64,
-        laser_noise: f64,
-        sonar_noise: f64,
-        pose_jitter_xy: f64,
-        pose_jitter_theta: f64,
-        stall_epsilon: f64,
-    ) -> PyResult<Self> {
+impl RunStream {
+    fn __iter__(slf: PyRef<'_, Self>) -> PyRef<'_, Self> {
+        slf
+    }
+
+    /// The next run to finish: waits with the GIL released, checks for Ctrl-C every 50 ms.
+    /// A run that failed raises its error here (the stream goes on with the others).
+    fn __next__(&self, py: Python<'_>) -> PyResult<Option<(usize, RunResult)>> {
         guard(|| {
-            let params = sim_params(
-                interval,
-                substep,
-                t_max,
-                laser_noise,
-                sonar_noise,
-                pose_jitter_xy,
-                pose_jitter_theta,
-                stall_epsilon,
-            )?;
-            let mut inner = idio_sim::Simulation::new(maze.inner.clone(), params, seed).map_err(Error::from)?;
-            if pose.is_some() {
-                inner.reset(seed, pose_of(pose)).map_err(Error::from)?;
+            loop {
+                py.check_signals()?;
+                let next =
+                    py.detach(|| self.inner.lock().unwrap_or_else(PoisonError::into_inner).next_timeout(SIGNAL_POLL));
+                match next {
+                    Next::Run(index, out) => return Ok(Some((index, result(py, out.map_err(Error::from)?)?))),
+                    Next::Waiting => {}
+                    Next::Done => return Ok(None),
+                }
             }
-            Ok(Simulation { inner })
         })
     }
 
-    /// Back to the start (jittered by `seed`), or to `pose` (x, y, theta) exactly.
-    #[pyo3(signature = (seed = 0, pose = None))]
-    fn reset(&mut self, seed: u64, pose: Option<(f64, f64, f64)>) -> PyResult<()> {
-        guard(|| Ok(self.inner.reset(seed, pose_of(pose)).map_err(Error::from)?))
+    /// Runs not delivered yet.
+    fn __len__(&self) -> usize {
+        self.inner.lock().unwrap_or_else(PoisonError::into_inner).remaining()
     }
+}
 
-    /// The sensors at the current pose, without stepping: laser ranges and bearings,
-    /// rear sonar ranges, markers (rows of bearing, width, range) and the summary.
-    fn sense<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        guard(|| {
-            let summary = self.inner.sense().map_err(Error::from)?.clone();
-            let d = PyDict::new(py);
-            d.set_item("laser_ranges", PyArray1::from_slice(py, self.inner.laser().ranges()))?;
-            d.set_item("laser_bearings", PyArray1::from_slice(py, self.inner.laser().bearings()))?;
-            d.set_item("sonar_ranges", PyArray1::from_slice(py, self.inner.sonars().ranges()))?;
-            let s = convert::summary_dict(py, &summary)?;
-            d.set_item("markers", s.get_item("markers")?)?;
-            d.set_item("summary", s)?;
-            Ok(d)
+/// Starts every spec on the native pool (one long-lived pool per thread count; `threads`
+/// None = one per core) and returns a [`RunStream`] of their results in the order they
+/// finish. Dropping the stream cancels the runs not yet started.
+#[pyfunction]
+#[pyo3(signature = (specs, threads = None))]
+pub fn run_stream(specs: Vec<PyRef<'_, RunSpec>>, threads: Option<Bound<'_, PyAny>>) -> PyResult<RunStream> {
+    guard(|| {
+        let threads = args::threads(threads.as_ref())?;
+        let specs: Vec<idio_sim::RunSpec> = specs.iter().map(|s| s.inner.clone()).collect();
+        Ok(RunStream { inner: Mutex::new(idio_sim::run_stream(specs, threads)) })
+    })
+}
+
+/// Many runs in parallel (GIL released); results in input order, identical to running them
+/// one by one. Ctrl-C is honoured while waiting.
+#[pyfunction]
+#[pyo3(signature = (specs, threads = None))]
+pub fn run_batch(
+    py: Python<'_>,
+    specs: Vec<PyRef<'_, RunSpec>>,
+    threads: Option<Bound<'_, PyAny>>,
+) -> PyResult<Vec<RunResult>> {
+    let n = specs.len();
+    let stream = run_stream(specs, threads)?;
+    let mut out: Vec<Option<RunResult>> = (0..n).map(|_| None).collect();
+    while let Some((index, r)) = stream.__next__(py)? {
+        out[index] = Some(r);
+    }
+    out.into_iter()
+        .enumerate()
+        .map(|(i, r)| {
+            r.ok_or_else(|| Error::new(crate::errors::Kind::Internal, format!("run {i} gave no result")).into())
         })
-    }
-
-    /// One control interval with antibody `antibody` (0-15) or a motor `command`
-    /// (linear m/s, angular rad/s); exactly one of the two.
-    #[pyo3(signature = (antibody = None, command = None))]
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        antibody: Option<i64>,
-        command: Option<(f64, f64)>,
-    ) -> PyResult<Bound<'py, PyDict>> {
-        guard(|| {
-            let outcome = match (antibody, command) {
-                (Some(a), None) => {
-                    let index = usize::try_from(a)
-                        .map_err(|_| Error::config(format!("antibody index {a} is out of range (0..16)")))?;
-                    self.inner.step_antibody(index).map_err(Error::from)?
-                }
-                (None, Some((linear, angular))) => {
-                    if !linear.is_finite() || !angular.is_finite() {
-                        return Err(Error::config(format!("command ({linear}, {angular}) must be finite")).into());
-                    }
-                    self.inner.step(idio_core::MotorCommand { linear, angular }).map_err(Error::from)?
-                }
-                _ => return Err(Error::config("step takes exactly one of antibody= or command=").into()),
-            };
-            let d = PyDict::new(py);
-            d.set_item("blocked", outcome.blocked)?;
-            d.set_item("distance", outcome.distance)?;
-            d.set_item("forward", outcome.forward)?;
-            d.set_item("doors_closed", outcome.doors_closed)?;
-            d.set_item("completed", outcome.completed)?;
-            d.set_item("duration", outcome.duration)?;
-            Ok(d)
-        })
-    }
-
-    /// (x, y, theta) of the centre of rotation.
-    #[getter]
-    fn pose(&self) -> (f64, f64, f64) {
-        let p = self.inner.pose();
-        (p.x, p.y, p.theta)
-    }
-
-    #[getter]
-    fn time(&self) -> f64 {
-        self.inner.time()
-    }
-
-    #[getter]
-    fn doors_passed(&self) -> u32 {
-        self.inner.doors_passed()
-    }
-
-    #[getter]
-    fn doors_total(&self) -> u32 {
-        self.inner.doors_total()
-    }
-
-    #[getter]
-    fn completed(&self) -> bool {
-        self.inner.completed()
-    }
+        .collect()
 }
