@@ -1,4 +1,4 @@
-//! The speed targets of issue 3 (release build, one core unless stated):
+//! The simulator's speed targets (release build, one core unless stated):
 //! - `sensor_update/m1`: one full sensor update (361 laser rays, 8 sonars, camera) in M1,
 //!   <= 30 us;
 //! - `sensor_update/open20` vs `sensor_update/open240`: the second at most twice the first;
