@@ -43,7 +43,14 @@ from idiorust._core import (
     run_batch,
     system_name,
 )
-from idiorust.errors import ConfigError, IdiorustError, InternalError, MazeError, SimulationError
+from idiorust.errors import (
+    ConfigError,
+    IdiorustError,
+    InternalError,
+    MazeError,
+    SimulationError,
+    StoreError,
+)
 
 __all__ = [
     "MAX_SEED",
@@ -59,6 +66,7 @@ __all__ = [
     "RunSpec",
     "Simulation",
     "SimulationError",
+    "StoreError",
     "__version__",
     "antibodies",
     "antigens",
