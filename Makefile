@@ -14,14 +14,22 @@ help: ## List the targets
 $(VENV)/.deps: pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet "maturin>=1.14,<2" numpy pandas scipy matplotlib pyarrow pytest ruff mypy pandas-stubs "dask[distributed]>=2024.1"
+	# One dependency list, pyproject.toml's: the build requirement (maturin) first, so the
+	# package and its extras install without build isolation.
+	$(PY) -m pip install --quiet $$($(PY) -c 'import tomllib; print(*(repr(r) for r in tomllib.load(open("pyproject.toml", "rb"))["build-system"]["requires"]))')
+	$(PY) -m pip install --quiet --no-build-isolation -e ".[dev,dask]"
 	touch $@
 
 venv: $(VENV)/.deps ## Create the virtualenv with every Python dependency
 
-build: $(VENV)/.deps ## Build the native module (release) into the virtualenv
+# Cargo features of the native module: empty for users; `make test-python` builds with
+# `test-hooks` (the panic hook the tests need), `make build FEATURES=test-hooks` does too.
+FEATURES ?=
+
+build: $(VENV)/.deps ## Build the native module (release) into the virtualenv (FEATURES=... adds cargo features)
 	rm -f python/idiorust/_core*.so
-	$(PY) -m pip install --quiet --no-build-isolation --no-deps -e .
+	$(PY) -m pip install --quiet --no-build-isolation --no-deps -e . \
+		$(if $(FEATURES),--config-settings=build-args="--features $(FEATURES)")
 
 reproduce: build ## The main job: reproduce the paper's Tables 5 and 6 into $(OUT)
 	$(VENV)/bin/idiorust reproduce --out $(OUT) --threads $(THREADS)

@@ -1,5 +1,5 @@
-"""Helpers shared by the tests: the CLI in-process, and a read-only look at a results store
-that another process is writing."""
+"""Helpers shared by the tests: the CLI in-process, the CLI on the fake backend in a
+subprocess, and a read-only look at a results store that another process is writing."""
 
 from __future__ import annotations
 
@@ -10,17 +10,34 @@ from pathlib import Path
 
 import pytest
 
+from idiorust.backend import Backend
 from idiorust.cli import main
 
+#: The script that runs the command line on the fake backend in a subprocess.
+FAKE_CLI = Path(__file__).with_name("fake_cli.py")
 
-def run_cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
-    """Run the CLI in-process: (exit code, stdout, stderr)."""
+
+def run_cli(
+    args: list[str], capsys: pytest.CaptureFixture[str], backend: Backend | None = None
+) -> tuple[int, str, str]:
+    """Run the CLI in-process (on ``backend``, default native): (exit code, stdout, stderr)."""
     try:
-        code = main(args)
+        code = main(args, backend=backend)
     except SystemExit as exc:  # argparse: --help, usage errors
         code = int(exc.code or 0)
     out, err = capsys.readouterr()
     return code, out, err
+
+
+def fake_cli_command(args: list[str], exec_log: Path, delay: float = 0.05) -> list[str]:
+    """The command of a CLI subprocess on the fake backend (favouring R8): each run takes
+    ``delay`` seconds and appends its key to ``exec_log``."""
+    return [sys.executable, str(FAKE_CLI), str(delay), str(exec_log), *args]
+
+
+def subprocess_env() -> dict[str, str]:
+    """The environment of a subprocess that imports what this process does."""
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
 
 
 def count_runs(path: Path) -> int:
@@ -36,14 +53,3 @@ def count_runs(path: Path) -> int:
         return int(n)
     except sqlite3.OperationalError:  # schema not created yet
         return 0
-
-
-def fake_cli_env(exec_log: Path, delay: float = 0.05) -> dict[str, str]:
-    """The environment of a CLI subprocess on the fake backend: each run takes ``delay``
-    seconds and appends its key to ``exec_log``; the subprocess imports what this one does."""
-    return {
-        **os.environ,
-        "IDIORUST_FAKE_DELAY": str(delay),
-        "IDIORUST_FAKE_EXEC_LOG": str(exec_log),
-        "PYTHONPATH": os.pathsep.join(sys.path),
-    }

@@ -1,4 +1,5 @@
-"""The command line on the fake backend (``--backend fake`` is a hidden, test-only option)."""
+"""The command line: its parsing and errors on the native backend, its pipeline (runs, store,
+report, resume) on the fake backend of the tests, passed in through ``main(backend=...)``."""
 
 from __future__ import annotations
 
@@ -11,9 +12,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from fakes import FakeBackend
 from helpers import run_cli
-
-FAKE = ["--backend", "fake"]
+from idiorust.experiments import RunRequest
 
 
 @pytest.mark.parametrize(
@@ -34,19 +35,19 @@ FAKE = ["--backend", "fake"]
 def test_help_everywhere(args: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run_cli([*args, "--help"], capsys)
     assert code == 0 and out.startswith("usage: idiorust")
-    assert "--backend" not in out  # hidden
 
 
 def test_run_prints_the_summary(capsys: pytest.CaptureFixture[str]) -> None:
-    args = ["run", *FAKE, "--system", "ID", "--maze", "m1", "--paratope", "D1", "--seed", "3"]
-    code, out, _ = run_cli(args, capsys)
+    args = ["run", "--system", "ID", "--maze", "m1", "--paratope", "D1", "--seed", "3"]
+    fake = FakeBackend()
+    code, out, _ = run_cli(args, capsys, fake)
     assert code == 0
     summary = json.loads(out)
-    assert {"T", "sigma", "completed", "mu_rate", "rl_success_alt_stall"} <= set(summary)
-    again = json.loads(run_cli(args, capsys)[1])
-    assert again == summary  # deterministic
-    other = json.loads(run_cli([*args[:-1], "4"], capsys)[1])
-    assert other != summary
+    # exactly the backend's summary of the request the options describe, NaN as null
+    expected = fake.summary(RunRequest("cli", "m1", "ID", "D1", 0, 3))
+    assert summary == {k: None if v != v else v for k, v in expected.items()}
+    other = json.loads(run_cli([*args[:-1], "4"], capsys, fake)[1])
+    assert other["T"] == fake.summary(RunRequest("cli", "m1", "ID", "D1", 0, 4))["T"]
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".npz", ".parquet"])
@@ -55,9 +56,9 @@ def test_run_writes_plot_and_log(
 ) -> None:
     log = tmp_path / f"log{suffix}"
     plot = tmp_path / "course.png"
-    args = ["run", *FAKE, "--system", "R8", "--maze", "m2", "--seed", "1", "--eta", "0.2",
+    args = ["run", "--system", "R8", "--maze", "m2", "--seed", "1", "--eta", "0.2",
             "--plot", str(plot), "--log", str(log)]  # fmt: skip
-    code, out, _ = run_cli(args, capsys)
+    code, out, _ = run_cli(args, capsys, FakeBackend())
     assert code == 0 and "T" in json.loads(out)
     assert plot.read_bytes()[:4] == b"\x89PNG"
     if suffix == ".npz":
@@ -71,53 +72,40 @@ def test_run_writes_plot_and_log(
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["run", "--system", "R10", "--maze", "m1"], "invalid choice: 'R10'"),
-        (["run", "--system", "ID", "--maze", "nowhere"], "unknown maze 'nowhere'"),
+        (["run", "--system", "R10", "--maze", "m1"], "unknown system 'R10'"),
+        (["run", "--system", "ID", "--maze", "nowhere"], "nowhere: no such maze"),
         (["run", "--system", "ID", "--maze", "m1", "--paratope", "D7"], "unknown paratope"),
-        (["run", "--system", "ID", "--maze", "m1", "--eta", "-1"], "'eta' must be > 0"),
+        (["run", "--system", "ID", "--maze", "m1", "--eta", "-1"], "eta = -1 is invalid"),
+        (["run", "--system", "ID", "--maze", "m1", "--mu-stall", "20"], "R7, R8 and R9 only"),
+        (["run", "--system", "ID", "--maze", "m1", "--seed", "-1"], "[0, 2**63)"),
+        (["run", "--system", "ID", "--maze", "m1", "--seed", str(2**63)], "[0, 2**63)"),
         (["run", "--system", "ID", "--maze", "m1", "--seed", "x"], "integer seed"),
         (["run", "--system", "ID", "--maze", "m1", "--log", "l.txt"], "unsupported format"),
         (["reproduce", "--runs", "0"], "positive integer"),
         (["reproduce", "--threads", "-2"], "positive integer"),
         (["experiment", "missing.toml"], "cannot read plan file"),
-        (["mazes", "show", "nowhere"], "unknown maze"),
+        (["mazes", "show", "nowhere"], "nowhere: no such maze"),
         (["frobnicate"], "invalid choice"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(
     args: list[str], message: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    code, _, err = run_cli([*args, *FAKE] if args[0] != "frobnicate" else args, capsys)
+    code, _, err = run_cli(args, capsys)  # the native backend: nothing here runs
     assert code == 2
     assert err.count("\n") == 1 and message in err and "Traceback" not in err
     assert err.startswith("idiorust")
-
-
-def test_mazes_commands(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run_cli(["mazes", "list", *FAKE], capsys)
-    assert code == 0 and out.split() == ["m1", "m2"]
-    code, out, _ = run_cli(["mazes", "show", "m1", *FAKE], capsys)
-    shown = json.loads(out)
-    assert code == 0 and shown["name"] == "m1" and "walls" in shown and "doors" in shown
-    good, bad = tmp_path / "good.toml", tmp_path / "bad.toml"
-    good.write_text('name = "g"\n')
-    bad.write_text("name = [")
-    code, out, _ = run_cli(["mazes", "validate", str(good), *FAKE], capsys)
-    assert code == 0 and "ok" in out
-    code, out, _ = run_cli(["mazes", "validate", str(good), str(bad), *FAKE], capsys)
-    assert code == 1 and f"{bad}: invalid" in out
-    code, out, _ = run_cli(["mazes", "render", "m2", "--out", str(tmp_path / "m2"), *FAKE],
-                           capsys)  # fmt: skip
-    assert code == 0
-    assert (tmp_path / "m2.png").stat().st_size > 0 and (tmp_path / "m2.svg").stat().st_size > 0
 
 
 def test_reproduce_end_to_end_and_resume(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out_dir = tmp_path / "out"
-    args = ["reproduce", *FAKE, "--out", str(out_dir), "--runs", "2", "--threads", "2"]
-    code, out, err = run_cli(args, capsys)
+    args = ["reproduce", "--out", str(out_dir), "--runs", "2", "--threads", "2"]
+    # The fake favours R8, so M1's best probabilistic system is R8 and M2 adds no system:
+    # M1 11 systems x 2 runs, M2 I_D and R8 x 2.
+    fake = FakeBackend(favour=("R8",))
+    code, out, err = run_cli(args, capsys, fake)
     assert code == 0, err
     assert "26 executed" in out and "finding 8 (M1):" in out
     assert "26/26 runs" in err  # progress on stderr
@@ -125,7 +113,7 @@ def test_reproduce_end_to_end_and_resume(
     assert "## Table 5" in report and "fake (synthetic test data" in report
     assert (out_dir / "results.sqlite").exists()
     assert (out_dir / "plots" / "M1-maze.svg").stat().st_size > 0
-    code, out, _ = run_cli([*args, "--no-plots", "--quiet"], capsys)
+    code, out, _ = run_cli([*args, "--no-plots", "--quiet"], capsys, fake)
     assert code == 0 and "0 executed, 26 reused" in out
 
 
@@ -140,10 +128,12 @@ def test_experiment_from_a_plan_file(tmp_path: Path, capsys: pytest.CaptureFixtu
     )
     out_dir = tmp_path / "exp"
     code, out, err = run_cli(
-        ["experiment", str(plan), *FAKE, "--out", str(out_dir), "--no-plots", "--quiet"], capsys
+        ["experiment", str(plan), "--out", str(out_dir), "--no-plots", "--quiet"],
+        capsys,
+        FakeBackend(favour=("R8",)),
     )
     assert code == 0, err
-    assert "20 executed" in out  # 4 x 4 in A, I_D and the best of A (R8) x 2 in B
+    assert "20 executed" in out  # 4 x 4 in A, I_D and the best of A (R8, favoured) x 2 in B
     runs = pd.read_csv(out_dir / "runs.csv")
     assert set(runs[runs["world"] == "B"]["system"]) == {"ID", "R8"}
     assert "finding 8 (A)" in out

@@ -72,7 +72,7 @@ def test_mazes_commands_on_the_real_mazes(
     bad = tmp_path / "bad.toml"
     bad.write_text('format = "idiorust-maze"\nversion = 1\n')
     code, out, err = run_cli(["mazes", "validate", str(bad)], capsys)
-    assert code != 0 and "bad.toml" in out + err and "Traceback" not in out + err
+    assert code == 1 and f"{bad}: invalid" in out and "Traceback" not in out + err
     out_png = tmp_path / "m1.png"
     code, _, err = run_cli(["mazes", "render", "m1", "--out", str(out_png)], capsys)
     assert code == 0 and out_png.stat().st_size > 0, err

@@ -13,14 +13,15 @@ from typing import Any
 
 import pytest
 
-from helpers import count_runs, fake_cli_env
-from idiorust.backend import FakeBackend, NativeBackend, Summary
+from fakes import DyingBackend, FakeBackend
+from helpers import count_runs, fake_cli_command, subprocess_env
+from idiorust.backend import NativeBackend
+from idiorust.dask_worker import _RunStream
 from idiorust.engines import (
     DASK_MISSING,
     STREAM_SECONDS,
     DaskEngine,
     LocalEngine,
-    _RunStream,
     get_engine,
 )
 from idiorust.errors import ConfigError
@@ -33,6 +34,7 @@ from idiorust.experiments import (
     run_plan,
 )
 from idiorust.store import ResultStore
+from idiorust.summary import Summary
 from optional import require
 
 SHORT = Params(t_max=30.0)
@@ -79,7 +81,7 @@ def test_get_engine() -> None:
 
 
 def test_dask_missing_is_a_clear_config_error(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr("idiorust.engines.dask_available", lambda: False)
+    monkeypatch.setattr("idiorust.dask_engine.dask_available", lambda: False)
     with pytest.raises(ConfigError, match=r"install idiorust\[dask\]"):
         DaskEngine()
     with pytest.raises(ConfigError) as info:
@@ -123,11 +125,11 @@ def fake_requests(n: int) -> list[RunRequest]:
 def test_killed_worker_costs_only_its_batch(client: Any, tmp_path: Path) -> None:
     log = tmp_path / "exec.log"
     marker = tmp_path / "died"
-    backend = FakeBackend(delay=0.02, exec_log=log)
+    backend = DyingBackend(marker, 1, delay=0.02, exec_log=log)  # batch 1 dies once
     requests = fake_requests(16)
     keys = {backend.key(r) for r in requests}
     seen: list[str] = []
-    engine = DaskEngine(client=client, batch_size=4, retries=1, die_once=(marker, 1))
+    engine = DaskEngine(client=client, batch_size=4, retries=1)
     with ResultStore(tmp_path / "store.sqlite") as store:
         executed, reused = execute_requests(
             requests,
@@ -238,7 +240,8 @@ def test_a_run_leaves_no_event_topic_behind(client: Any, tmp_path: Path) -> None
     before = topics()
     engine = DaskEngine(client=client, batch_size=2)
     with ResultStore(tmp_path / "s.sqlite") as store:
-        assert execute_requests(fake_requests(4), FakeBackend(), store, plan="p", engine=engine)
+        ran = execute_requests(fake_requests(4), FakeBackend(), store, plan="p", engine=engine)
+        assert ran == (4, 0)
     assert topics() <= before  # the scheduler dropped the sweep's topic
     assert not [t for t in client._event_handlers if t.startswith("idiorust-")]
 
@@ -289,35 +292,36 @@ def test_engine_owns_and_closes_its_local_cluster(tmp_path: Path) -> None:
     with DaskEngine(n_workers=1) as engine:
         backend = FakeBackend()
         with ResultStore(tmp_path / "s.sqlite") as store:
-            assert execute_requests(fake_requests(2), backend, store, plan="p", engine=engine)
+            ran = execute_requests(fake_requests(2), backend, store, plan="p", engine=engine)
+            assert ran == (2, 0)
         cluster = engine._cluster
         assert cluster is not None
     assert engine._cluster is None and engine._client is None
     assert cluster.status.name == "closed"
 
 
-def test_sigkill_of_a_dask_sweep_loses_and_repeats_nothing(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+@pytest.mark.slow
+def test_sigkill_of_a_dask_sweep_loses_and_repeats_nothing(tmp_path: Path) -> None:
     """Kill a running ``sweep --engine dask`` (client, scheduler and workers: the whole
     process group, as a closed terminal would), rerun it, and find every run stored once."""
-    import os
     import signal
     import subprocess
-    import sys
     import time
 
     require("distributed")
     out = tmp_path / "out"
     db = out / "results.sqlite"
     log1, log2 = tmp_path / "exec1.log", tmp_path / "exec2.log"
-    env = fake_cli_env(log1)
-    args = ["sweep", "--backend", "fake", "--system", "ID", "--b", "5,80", "--k1", "0.6,0.65",
+    args = ["sweep", "--system", "ID", "--b", "5,80", "--k1", "0.6,0.65",
             "--runs", "6", "--out", str(out), "--quiet", "--no-plots"]  # fmt: skip
-    cmd = [sys.executable, "-m", "idiorust", *args, "--engine", "dask", "--workers", "2"]
+    cmd = fake_cli_command([*args, "--engine", "dask", "--workers", "2"], log1)
 
     proc = subprocess.Popen(
-        cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+        cmd,
+        env=subprocess_env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
     )
     try:
         deadline = time.monotonic() + 90
@@ -336,11 +340,9 @@ def test_sigkill_of_a_dask_sweep_loses_and_repeats_nothing(
     total = 4 * 6
     assert 5 <= len(before) < total
 
-    monkeypatch.setenv("IDIORUST_FAKE_DELAY", "0")
-    monkeypatch.setenv("IDIORUST_FAKE_EXEC_LOG", str(log2))
     from idiorust.cli import main
 
-    assert main(args) == 0
+    assert main(args, backend=FakeBackend(exec_log=log2)) == 0
     with ResultStore(db) as store:
         after = store.keys()
     executed_again = log2.read_text().splitlines()

@@ -10,7 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from idiorust.backend import FakeBackend, Summary
+from fakes import FakeBackend
+from idiorust import _core
 from idiorust.errors import ConfigError
 from idiorust.experiments import (
     PROBABILISTIC_SYSTEMS,
@@ -27,6 +28,7 @@ from idiorust.experiments import (
     split_runs,
 )
 from idiorust.store import ResultStore
+from idiorust.summary import Summary
 
 
 def test_paper_protocol_counts() -> None:
@@ -97,7 +99,8 @@ def test_reduced_runs_split_and_prefix() -> None:
         ({"runs": 2.5}, "'runs'"),
         ({"maze": " "}, "'maze'"),
         ({"seeds": (1,), "runs": 4}, "'seeds' has 1 entries"),
-        ({"seeds": (1, -2)}, "seeds must be ints"),
+        ({"seeds": (1, -2)}, r"seeds: argument `seed`: expected an integer in \[0, 2\*\*63\)"),
+        ({"seeds": (1, 2**63)}, r"seeds: .*out of range"),
         ({"best_of": "M9"}, "earlier world"),
     ],
 )
@@ -125,18 +128,47 @@ def test_plan_level_validation() -> None:
 @pytest.mark.parametrize(
     ("overrides", "message"),
     [
-        ({"eta": -0.1}, "'eta' must be > 0"),
-        ({"b": float("nan")}, "'b' must be a finite number"),
-        ({"t_max": "long"}, "'t_max' must be a finite number"),
-        ({"k2": 1.0}, "'k2' must be in"),
-        ({"rl_magnitude": 0.0}, "'rl_magnitude' must be > 0"),
-        ({"mu_stall": 150.0}, "'mu_stall' must be in"),
-        ({"speed": 3}, "unknown parameter"),
+        ({"eta": -0.1}, "eta = -0.1 is invalid"),
+        ({"b": float("nan")}, "b = NaN is invalid: must be finite"),
+        ({"t_max": "long"}, "`t_max`: expected a number"),
+        ({"k2": 2.0}, "k2 = 2 is invalid"),
+        ({"b": True}, "`b`"),
     ],
 )
-def test_params_validation(overrides: dict[str, object], message: str) -> None:
-    with pytest.raises(PlanError, match=message):
-        Params().with_overrides(overrides)
+def test_params_validation_is_the_native_one(overrides: dict[str, object], message: str) -> None:
+    # The rules are the native module's (one home): the same error as RunSpec's, named.
+    with pytest.raises(ConfigError, match=message) as info:
+        Params().with_overrides(overrides, "here")
+    assert str(info.value).startswith("here: ")
+    with pytest.raises(ConfigError, match=message):
+        _core.check_params(**overrides)
+
+
+def test_params_unknown_name_is_a_plan_error() -> None:
+    with pytest.raises(PlanError, match="unknown parameter"):
+        Params().with_overrides({"speed": 3})
+
+
+def test_params_learning_off_and_noise_off() -> None:
+    # eta = 0 switches learning off (the Rust tests use it); exact switches the noise off
+    assert Params(eta=0).eta == 0.0
+    assert Params(exact=True).as_dict()["exact"] is True
+    assert "exact" not in Params().as_dict()  # a noisy run's stored parameters are unchanged
+
+
+def test_system_dependent_rules_name_the_world_and_system() -> None:
+    params = Params(mu_stall=50.0)
+    params.check("R8")
+    with pytest.raises(PlanError, match=r"world 'A', ID: .*mu_stall applies to R7, R8 and R9"):
+        Plan("p", (World("A", "m1", ("R8", "ID"), ("D1",), runs=1),), params=params)
+    with pytest.raises(ConfigError, match="mu = 150 is invalid"):
+        Params(mu_stall=150.0).check("R8")
+
+
+def test_system_names_are_spelt_as_the_api_accepts_them() -> None:
+    world = World("A", "m1", ("id", "r8"), ("D1",), runs=1, baselines=("rl",))
+    assert (world.systems, world.baselines) == (("ID", "R8"), ("RL",))
+    assert World("A", "m1", ("I_D",), ("D1",)).systems == ("ID",)
 
 
 def test_params_defaults_are_the_papers() -> None:
@@ -214,7 +246,7 @@ def test_m2_runs_r8_and_the_best_of_m1(tmp_path: Path, best: str) -> None:
 
 
 def test_runner_resumes_and_reuses(tmp_path: Path) -> None:
-    backend = FakeBackend()
+    backend = FakeBackend(favour=("R8",))  # M1's best R system is R8: M2 adds none
     with ResultStore(tmp_path / "s.sqlite") as store:
         first = run_plan(paper_protocol(runs=2), backend, store, progress=False)
         assert first.executed == len(first.frame) == 26 and first.reused == 0
@@ -229,7 +261,7 @@ def test_runner_resumes_and_reuses(tmp_path: Path) -> None:
 
 class InterruptingBackend(FakeBackend):
     def __init__(self, after: int) -> None:
-        super().__init__()
+        super().__init__(favour=("R8",))
         self.after = after
 
     def run_batch(
@@ -247,7 +279,8 @@ def test_interrupt_keeps_finished_runs(tmp_path: Path) -> None:
         run_plan(paper_protocol(runs=2), InterruptingBackend(after=7), store, progress=False)
     with ResultStore(path) as store:
         assert len(store) == 7
-        resumed = run_plan(paper_protocol(runs=2), FakeBackend(), store, progress=False)
+        backend = FakeBackend(favour=("R8",))  # M1's best R system is R8: 26 runs in all
+        resumed = run_plan(paper_protocol(runs=2), backend, store, progress=False)
         assert (resumed.reused, resumed.executed) == (7, 19)
 
 

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fakes import FakeBackend, fake_geometry
 from idiorust import plots, stats
-from idiorust.backend import FakeBackend
 from idiorust.experiments import RunRequest
 from synthetic import paper_like
 
@@ -24,7 +24,7 @@ def check(files: list[Path], stem: Path) -> None:
 
 
 def test_maze_with_trajectories_and_every_shape(tmp_path: Path) -> None:
-    geometry = FakeBackend().load_maze("m2").geometry
+    geometry = fake_geometry("m2")
     geometry["obstacles"] += [
         {"kind": "box", "min": [1.0, 1.0], "max": [1.5, 2.0]},
         {"kind": "box", "center": [2.0, 5.0], "half_extents": [0.3, 0.2], "angle": 1.0},
@@ -65,7 +65,7 @@ def test_concentrations_heat_map(tmp_path: Path) -> None:
 
 
 def test_explicit_suffix_and_formats(tmp_path: Path) -> None:
-    fig = plots.maze_figure(FakeBackend().load_maze("m1").geometry)
+    fig = plots.maze_figure(fake_geometry("m1"))
     assert plots.save_figure(fig, tmp_path / "one.svg") == [tmp_path / "one.svg"]
     assert plots.save_figure(fig, tmp_path / "two", formats=["pdf"]) == [tmp_path / "two.pdf"]
     assert (tmp_path / "two.pdf").stat().st_size > 0

@@ -5,15 +5,14 @@ from __future__ import annotations
 import math
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
-from helpers import count_runs, fake_cli_env
-from idiorust.backend import FakeBackend
+from fakes import FakeBackend
+from helpers import count_runs, fake_cli_command, subprocess_env
 from idiorust.cli import main
 from idiorust.experiments import RunRequest, paper_protocol
 from idiorust.store import ResultStore
@@ -67,15 +66,16 @@ def _lines(path: Path) -> list[str]:
     return path.read_text().splitlines() if path.exists() else []
 
 
+@pytest.mark.slow
 def test_sigkill_mid_experiment_loses_and_repeats_nothing(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path,
 ) -> None:
     out = tmp_path / "out"
     db = out / "results.sqlite"
     log1, log2 = tmp_path / "exec1.log", tmp_path / "exec2.log"
-    env = fake_cli_env(log1)
-    cmd = [sys.executable, "-m", "idiorust", "reproduce", "--backend", "fake", "--runs", "2",
-           "--out", str(out), "--quiet", "--no-plots"]  # fmt: skip
+    env = subprocess_env()
+    args = ["reproduce", "--runs", "2", "--out", str(out), "--quiet", "--no-plots"]
+    cmd = fake_cli_command(args, log1)
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         deadline = time.monotonic() + 60
@@ -96,16 +96,15 @@ def test_sigkill_mid_experiment_loses_and_repeats_nothing(
         before = store.keys()
     executed_first = _lines(log1)
     plan = paper_protocol(runs=2)
-    # M1: 11 systems x 2 runs; M2: I_D and R8 x 2 (R8 is the fake backend's best R system)
+    # M1: 11 systems x 2 runs; M2: I_D and R8 x 2 (the subprocess's fake favours R8, so R8 is
+    # M1's best R system and M2 adds none)
     total = len(plan.requests(plan.worlds[0])) + len(plan.requests(plan.worlds[1]))
     assert total == 26
     assert 5 <= len(before) < total
     # at most the run in flight was executed but not committed
     assert len(before) <= len(executed_first) <= len(before) + 1
 
-    monkeypatch.setenv("IDIORUST_FAKE_DELAY", "0")
-    monkeypatch.setenv("IDIORUST_FAKE_EXEC_LOG", str(log2))
-    assert main(cmd[3:]) == 0
+    assert main(args, backend=FakeBackend(exec_log=log2, favour=("R8",))) == 0
     executed_again = _lines(log2)
     with ResultStore(db) as store:
         after = store.keys()

@@ -9,9 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from fakes import FakeBackend
 from helpers import run_cli
-from idiorust.backend import FakeBackend, NativeBackend
-from idiorust.errors import ConfigError
 from idiorust.experiments import Params, crn_seed
 from idiorust.plots import heatmap_figure
 from idiorust.sweep import (
@@ -110,10 +109,11 @@ def test_spec_cells_and_common_seeds() -> None:
         ({"axes": {"b": ()}}, "no values"),
         ({"axes": {"b": (1.0, float("nan"))}}, "not a finite number"),
         ({"axes": {"b": (1.0, 1.0)}}, "duplicate"),
-        ({"axes": {"eta": (0.1, -0.1)}}, "'eta' must be > 0"),
-        ({"axes": {"k2": "0:1:0.5"}}, "'k2' must be in"),
-        ({"axes": {"mu_stall": (25, 50)}}, "apply to R7, R8, R9 only"),
-        ({"system": "R8", "axes": {"mu_stall": (50, 150)}}, "'mu_stall' must be in"),
+        ({"axes": {"eta": (0.1, -0.1)}}, "eta = -0.1 is invalid"),
+        ({"axes": {"k2": "0:2:1"}}, "k2 = 2 is invalid"),
+        ({"axes": {"mu_stall": (25, 50)}}, "applies to R7, R8 and R9 only, not to ID"),
+        ({"system": "R8", "axes": {"mu_stall": (50, 150)}}, "mu = 150 is invalid"),
+        ({"axes": {"b": (1.0, 2e9)}}, r"b = 2000000000 is invalid: must be in \[0, 1e9\]"),
         ({"runs": 0}, "runs"),
         ({"paratopes": ()}, "paratopes is empty"),
         ({"paratopes": ("D9",)}, "unknown paratope"),
@@ -129,18 +129,6 @@ def test_bad_specs(kwargs: dict[str, object], message: str) -> None:
 def test_stall_mu_sweep_for_r8() -> None:
     spec = SweepSpec("R8", {"mu_stall": "25:75:25"}, runs=2)
     assert [r.params.mu_stall for r in spec.requests()] == [25.0, 25.0, 50.0, 50.0, 75.0, 75.0]
-
-
-def test_native_rejection_happens_before_any_run(tmp_path: Path) -> None:
-    # b = 2e9 passes the Python rules but not the native ones (|b| <= 1e9): it must fail
-    # while the keys are computed, before a single run is sent.
-    spec = SweepSpec("ID", {"b": (1.0, 2e9)}, runs=2, params=Params(t_max=20))
-    with pytest.raises(ConfigError):
-        sweep(spec, tmp_path, backend=NativeBackend(), progress=False)
-    from idiorust.store import ResultStore
-
-    with ResultStore(tmp_path / "results.sqlite") as store:
-        assert len(store) == 0
 
 
 # -- running and outputs --------------------------------------------------------------------
@@ -239,9 +227,9 @@ def test_cli_sweep_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]
 
 
 def test_cli_generic_param_and_stall_mu(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    args = ["sweep", "--backend", "fake", "--system", "R8", "--mu-stall", "25,50"]
+    args = ["sweep", "--system", "R8", "--mu-stall", "25,50"]
     args += ["--param", "eta=0.05,0.1", "--runs", "2", "--out", str(tmp_path), "--quiet"]
-    code, _, stderr = run_cli(args, capsys)
+    code, _, stderr = run_cli(args, capsys, FakeBackend())
     assert code == 0, stderr
     cells = pd.read_csv(tmp_path / "cells.csv")
     assert list(zip(cells["mu_stall"], cells["eta"], strict=True)) == [
@@ -260,7 +248,7 @@ def test_cli_generic_param_and_stall_mu(tmp_path: Path, capsys: pytest.CaptureFi
         (["--k1", "0.5:0.7:0"], "step must be > 0"),
         (["--b", "1,x"], "not a number"),
         (["--param", "speed=1,2"], "unknown parameter"),
-        (["--mu-stall", "10,20"], "apply to R7, R8, R9 only"),
+        (["--mu-stall", "10,20"], "applies to R7, R8 and R9 only"),
         (["--b", "1,2", "--set", "b=3"], "both swept and fixed"),
         (["--b", "1,2", "--set", "t_max=abc"], "NAME=NUMBER"),
         (["--b", "1,2", "--scheduler", "tcp://x:1"], "dask engine only"),
@@ -272,12 +260,10 @@ def test_cli_sweep_rejects_bad_specs(
     message: str,
     tmp_path: Path,
     capsys: pytest.CaptureFixture[str],
-    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     log = tmp_path / "exec.log"
-    args = ["sweep", "--backend", "fake", "--system", "ID", "--out", str(tmp_path / "o"), *extra]
-    monkeypatch.setenv("IDIORUST_FAKE_EXEC_LOG", str(log))
-    code, _, stderr = run_cli(args, capsys)
+    args = ["sweep", "--system", "ID", "--out", str(tmp_path / "o"), *extra]
+    code, _, stderr = run_cli(args, capsys, FakeBackend(exec_log=log))
     assert code == 2
     assert message in stderr and len(stderr.strip().splitlines()) == 1
     assert not log.exists()
@@ -286,11 +272,12 @@ def test_cli_sweep_rejects_bad_specs(
 def test_cli_dask_without_dask(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr("idiorust.engines.dask_available", lambda: False)
-    args = ["sweep", "--backend", "fake", "--system", "ID", "--b", "1,2", "--runs", "1"]
-    code, _, stderr = run_cli([*args, "--out", str(tmp_path), "--engine", "dask"], capsys)
+    monkeypatch.setattr("idiorust.dask_engine.dask_available", lambda: False)
+    fake = FakeBackend()
+    args = ["sweep", "--system", "ID", "--b", "1,2", "--runs", "1"]
+    code, _, stderr = run_cli([*args, "--out", str(tmp_path), "--engine", "dask"], capsys, fake)
     assert code == 2 and "install idiorust[dask]" in stderr
-    code, _, stderr = run_cli(["reproduce", "--backend", "fake", "--engine", "dask"], capsys)
+    code, _, stderr = run_cli(["reproduce", "--engine", "dask"], capsys, fake)
     assert code == 2 and "install idiorust[dask]" in stderr
 
 
@@ -312,20 +299,24 @@ def test_cli_sweep_on_dask(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
 # -- the report's verdicts on crafted data -------------------------------------------------------
 
 
+#: Six runs' deviations from their cell's centre: mean exactly zero, never zero variance.
+_PATTERN = np.array([-1.0, 0.5, 1.0, -0.5, 0.25, -0.25])
+
+
 def _crafted(
     f_inside: float, f_outside: float, noise: float, mu: dict[tuple[float, float], float]
 ) -> tuple[Any, pd.DataFrame, pd.DataFrame]:
     """A 3 x 3 (b, k1) grid with one cell (b 80, k1 0.6) inside the earlier study's region,
-    six runs a cell with F around ``f_inside`` / ``f_outside``, and mu rates per cell."""
-    from idiorust.sweep import _in_region
+    six runs a cell with F exactly ``f_inside`` / ``f_outside`` on average (spread
+    ``noise``), and mu rates per cell."""
+    from idiorust.sweep_report import _in_region
 
     spec = SweepSpec("ID", {"b": "20,80,320", "k1": "0.5,0.6,0.7"}, runs=6)
-    rng = np.random.default_rng(1)
     runs, cells = [], []
     for b in (20.0, 80.0, 320.0):
         for k1 in (0.5, 0.6, 0.7):
             inside = _in_region(b, k1)
-            f = rng.normal(f_inside if inside else f_outside, noise, 6)
+            f = (f_inside if inside else f_outside) + noise * _PATTERN
             runs += [{"b": b, "k1": k1, "F": x} for x in f]
             label = f"b={b:g},k1={k1:g}"
             cells.append(
@@ -373,9 +364,8 @@ def test_region_findings_does_not_hold() -> None:
 def test_region_findings_inconclusive_when_the_region_is_best_but_not_significant() -> None:
     from idiorust.sweep import region_findings
 
+    # the region's cell is the grid's best (195 against 200) but far within the noise
     spec, runs, cells = _crafted(195.0, 200.0, 60.0, _flat_mu(21.0))
-    best = cells.sort_values("F_mean").iloc[0]
-    if not best["in_region"]:  # make the region's cell the grid's best
-        cells.loc[cells["in_region"], "F_mean"] = float(cells["F_mean"].min()) - 1.0
+    assert cells.sort_values("F_mean").iloc[0]["in_region"]
     region, _, _ = region_findings(spec, runs, cells)
     assert ": inconclusive.**" in region

@@ -1,7 +1,6 @@
 """The ``idiorust`` command line (``python -m idiorust`` does the same).
 
 Commands::
-
     idiorust reproduce [--out DIR] [--threads N] [--runs K] [--no-plots] [--quiet]
     idiorust experiment PLAN.toml [--out DIR] [--threads N] [--runs K] [--no-plots] [--quiet]
     idiorust run --system ID --maze m1 --paratope D1 --seed 3 [--plot FILE] [--log FILE]
@@ -12,35 +11,52 @@ Commands::
 
 Exit codes: 0 success; 1 failure (a simulation error, an invalid maze in ``mazes validate``,
 an I/O error); 2 bad usage or input (unknown system or maze, bad parameter), with one line on
-stderr; 130 interrupted (finished runs are in the store: run again to resume). Set
+stderr; 130 interrupted (finished runs are in the store: run again to resume); 141 the
+standard output closed early (``| head``), silently. Set
 ``IDIORUST_DEBUG=1`` to get tracebacks instead of one-line errors.
 
-Every command takes the hidden option ``--backend fake`` (default ``native``): synthetic runs
-for the test suite, see :mod:`idiorust.backend`. Its results are not simulations.
+:func:`main` takes the backend as a parameter (default: the native simulator), so programs and
+tests can run the command line on another implementation of
+:class:`~idiorust.backend.Backend`; the command line itself has no hidden options.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import math
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any, NoReturn
+from typing import IO, TYPE_CHECKING, Any, Final, NoReturn
 
-from idiorust.engines import ENGINES
-from idiorust.errors import IdiorustError
-from idiorust.experiments import PARATOPES, SYSTEMS, Params, PlanError
+from idiorust import _core
+from idiorust._files import safe_name
+from idiorust.backend import Backend, NativeBackend
+from idiorust.engine import ENGINES, Engine
+from idiorust.engines import get_engine
+from idiorust.errors import ConfigError, IdiorustError
+from idiorust.plan import Params, Plan, PlanError, RunRequest, load_plan, paper_protocol
+from idiorust.plots import plot_maze
+from idiorust.progress import Progress
+from idiorust.report import LoggedRun, plot_requests, write_outputs
+from idiorust.runner import PlanResult, run_plan
+from idiorust.store import ResultStore
+from idiorust.sweep import (
+    CLI_AXES,
+    SweepError,
+    parse_paratopes,
+    spec_from_options,
+    summary_lines,
+    sweep,
+)
+from idiorust.systems import PARATOPES, SYSTEMS
 
 if TYPE_CHECKING:
     import numpy as np
-
-    from idiorust.backend import Backend
-    from idiorust.engines import Engine
-    from idiorust.experiments import Plan
 
 __all__ = ["build_parser", "main"]
 
@@ -79,21 +95,35 @@ def _positive_int(text: str) -> int:
 
 
 def _seed(text: str) -> int:
+    """An integer seed, in the range the native module accepts (its rule, not a copy)."""
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected an integer seed, got {text!r}") from None
-    if not 0 <= value < 2**63:
-        raise argparse.ArgumentTypeError(f"the seed must be in [0, 2**63), got {value}")
+    try:
+        _core.check_params(seed=value)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
     return value
 
 
-def _common() -> _Parser:
-    common = _Parser(add_help=False)
-    common.add_argument(
-        "--backend", choices=("native", "fake"), default="native", help=argparse.SUPPRESS
+def _system(text: str) -> str:
+    """A system name as the API accepts it (any case, the alias I_D), canonical."""
+    try:
+        return _core.system_name(text)
+    except ConfigError:
+        raise argparse.ArgumentTypeError(
+            f"unknown system {text!r} (known: {', '.join(SYSTEMS)}, in any case)"
+        ) from None
+
+
+def _exact_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--exact",
+        action="store_true",
+        help="switch every source of noise off (sensor noise, start-pose jitter): the "
+        "native SimParams::exact()",
     )
-    return common
 
 
 def _experiment_options(p: argparse.ArgumentParser, default_out: str) -> None:
@@ -110,6 +140,7 @@ def _experiment_options(p: argparse.ArgumentParser, default_out: str) -> None:
     )
     p.add_argument("--no-plots", action="store_true", help="skip the plots")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _exact_option(p)
     _engine_options(p)
 
 
@@ -143,8 +174,6 @@ def _engine_options(p: argparse.ArgumentParser) -> None:
 
 
 def _make_engine(args: argparse.Namespace) -> Engine:
-    from idiorust.engines import get_engine
-
     options: dict[str, Any] = {}
     if args.engine == "dask":
         options = {"n_workers": args.workers, "batch_size": args.batch_size}
@@ -154,11 +183,11 @@ def _make_engine(args: argparse.Namespace) -> Engine:
 
 
 def _param_options(p: argparse.ArgumentParser) -> None:
-    from dataclasses import fields
-
     defaults = Params()
     g = p.add_argument_group("parameters (the native RunSpec's keyword arguments)")
-    for f in fields(Params):
+    for f in dataclasses.fields(Params):
+        if f.name == "exact":
+            continue
         value = getattr(defaults, f.name)
         g.add_argument(
             f"--{f.name.replace('_', '-')}",
@@ -168,10 +197,10 @@ def _param_options(p: argparse.ArgumentParser) -> None:
             metavar="X",
             help="default: native" if value is None else f"default {value:g}",
         )
+    _exact_option(p)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    common = _common()
     parser = _Parser(
         prog=PROG,
         description="Idiotypic network robot controllers vs probabilistic systems: "
@@ -182,7 +211,6 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "reproduce",
-        parents=[common],
         help="run the paper's protocol and write Tables 5 and 6 and the report",
         description="Run the paper's protocol (M1: I_D, R1-R9 and the RL baseline; M2: I_D, "
         "R8 and M1's best probabilistic system), storing every finished run, then write "
@@ -192,7 +220,6 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "experiment",
-        parents=[common],
         help="run a user-defined plan (TOML or JSON) and write its report",
         description="Run a plan file (see idiorust.experiments.plan_from_dict for the format).",
     )
@@ -201,11 +228,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "run",
-        parents=[common],
         help="one run; prints its summary as JSON",
         description="Run one controller on one maze and print the run's summary as JSON.",
     )
-    p.add_argument("--system", required=True, choices=SYSTEMS, help="controller")
+    p.add_argument(
+        "--system",
+        required=True,
+        type=_system,
+        metavar="SYSTEM",
+        help=f"controller: {', '.join(SYSTEMS)} (any case)",
+    )
     p.add_argument("--maze", required=True, help="builtin maze name or maze file")
     p.add_argument(
         "--paratope", default="D1", help=f"{', '.join(PARATOPES)} or a paratope file (D1)"
@@ -217,7 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _param_options(p)
 
-    _sweep_parser(sub, common)
+    _sweep_parser(sub)
 
     p = sub.add_parser(
         "mazes",
@@ -225,19 +257,15 @@ def build_parser() -> argparse.ArgumentParser:
         description="Builtin mazes and maze files.",
     )
     msub = p.add_subparsers(dest="maze_command", required=True, metavar="ACTION")
-    msub.add_parser(
-        "list", parents=[common], help="builtin maze names", description="List the builtins."
-    )
+    msub.add_parser("list", help="builtin maze names", description="List the builtins.")
     q = msub.add_parser(
         "show",
-        parents=[common],
         help="print a maze's geometry as JSON",
         description="Print a maze's geometry as JSON.",
     )
     q.add_argument("maze", help="builtin maze name or maze file")
     q = msub.add_parser(
         "validate",
-        parents=[common],
         help="check maze files",
         description=(
             "Load each maze and report it valid or not (exit code 1 if one is not): the file, "
@@ -254,7 +282,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     q = msub.add_parser(
         "render",
-        parents=[common],
         help="draw a maze (PNG / SVG)",
         description="Draw a maze. A path without a suffix gets both .png and .svg.",
     )
@@ -263,12 +290,9 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _sweep_parser(sub: Any, common: argparse.ArgumentParser) -> None:
-    from idiorust.sweep import CLI_AXES
-
+def _sweep_parser(sub: Any) -> None:
     p = sub.add_parser(
         "sweep",
-        parents=[common],
         help="sweep parameters of one system over a grid (heat maps, report)",
         description="Run one system on one maze over the Cartesian product of parameter "
         "values; write DIR/runs.csv (one row per run), DIR/cells.csv (one row per cell), heat "
@@ -276,7 +300,13 @@ def _sweep_parser(sub: Any, common: argparse.ArgumentParser) -> None:
         "DIR/report.md and DIR/results.sqlite. A value list is a,b,c or an inclusive "
         "start:stop:step. Rerunning resumes.",
     )
-    p.add_argument("--system", required=True, choices=SYSTEMS, help="controller")
+    p.add_argument(
+        "--system",
+        required=True,
+        type=_system,
+        metavar="SYSTEM",
+        help=f"controller: {', '.join(SYSTEMS)} (any case)",
+    )
     p.add_argument("--maze", default="m1", help="builtin maze name or maze file (m1)")
     g = p.add_argument_group("swept parameters (VALUES: a,b,c or start:stop:step)")
     for name in CLI_AXES:
@@ -309,20 +339,11 @@ def _sweep_parser(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--threads", type=_positive_int, default=None, help="local worker threads")
     p.add_argument("--no-plots", action="store_true", help="skip the plots")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _exact_option(p)
     _engine_options(p)
 
 
 def _cmd_sweep(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
-    from idiorust.experiments import Progress
-    from idiorust.sweep import (
-        CLI_AXES,
-        SweepError,
-        parse_paratopes,
-        spec_from_options,
-        summary_lines,
-        sweep,
-    )
-
     axes = [(n, getattr(args, f"axis_{n}")) for n in CLI_AXES if getattr(args, f"axis_{n}")]
     for text in args.param:
         name, sep, values = text.partition("=")
@@ -346,6 +367,7 @@ def _cmd_sweep(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         fixed=fixed,
         seed_salt=args.seed_salt,
         name=args.name,
+        exact=args.exact,
     )
     backend.load_maze(spec.maze)
     engine = _make_engine(args)  # dask missing: a clear error before anything runs
@@ -368,12 +390,10 @@ def _cmd_sweep(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
 
 
 def _experiment(args: argparse.Namespace, plan: Plan, backend: Backend, err: IO[str]) -> int:
-    from idiorust.experiments import Progress, run_plan
-    from idiorust.report import write_outputs
-    from idiorust.store import ResultStore
-
     if args.runs is not None:
         plan = plan.with_runs(args.runs)
+    if args.exact:
+        plan = dataclasses.replace(plan, params=plan.params.with_overrides({"exact": True}))
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     engine = _make_engine(args)
@@ -387,13 +407,9 @@ def _experiment(args: argparse.Namespace, plan: Plan, backend: Backend, err: IO[
             engine=engine,
         )
     meta = {"Backend": backend.label, "Engine": engine.describe()}
+    logged, geometries = _plot_inputs(result, backend, args) if not args.no_plots else ([], {})
     outputs = write_outputs(
-        result,
-        out,
-        backend=backend,
-        make_plots=not args.no_plots,
-        meta=meta,
-        threads=args.threads,
+        result, out, logged=logged, geometries=geometries, make_plots=not args.no_plots, meta=meta
     )
     print(f"report: {outputs.files['report.md']}")
     print(f"runs: {len(result.frame)} ({result.executed} executed, {result.reused} reused)")
@@ -402,15 +418,25 @@ def _experiment(args: argparse.Namespace, plan: Plan, backend: Backend, err: IO[
     return 0
 
 
-def _cmd_reproduce(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
-    from idiorust.experiments import paper_protocol
+def _plot_inputs(
+    result: PlanResult, backend: Backend, args: argparse.Namespace
+) -> tuple[list[LoggedRun], dict[str, Mapping[str, Any]]]:
+    """The logged runs and maze geometries the report's plots draw (the report runs
+    nothing itself)."""
+    requests = plot_requests(result)
+    runs = backend.run_logged_many(requests, args.threads) if requests else []
+    logged = [LoggedRun(r, s, log) for r, (s, log) in zip(requests, runs, strict=True)]
+    geometries: dict[str, Mapping[str, Any]] = {
+        w.maze: backend.load_maze(w.maze).geometry for w in result.plan.worlds
+    }
+    return logged, geometries
 
+
+def _cmd_reproduce(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
     return _experiment(args, paper_protocol(), backend, err)
 
 
 def _cmd_experiment(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
-    from idiorust.experiments import load_plan
-
     return _experiment(args, load_plan(args.plan), backend, err)
 
 
@@ -447,8 +473,6 @@ def write_log(log: dict[str, np.ndarray], path: Path) -> None:
 
 
 def _cmd_run(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
-    from idiorust.experiments import RunRequest
-
     for option in ("plot", "log"):
         target: Path | None = getattr(args, option)
         if target is not None and option == "log" and target.suffix not in LOG_FORMATS:
@@ -459,11 +483,13 @@ def _cmd_run(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
             and target.suffix not in ("", ".png", ".svg", ".pdf")
         ):
             raise UsageError(f"--plot: unsupported format {target.suffix!r} (.png, .svg, .pdf)")
-    overrides = {
+    overrides: dict[str, object] = {
         k.removeprefix("param_"): v
         for k, v in vars(args).items()
         if k.startswith("param_") and v is not None
     }
+    if args.exact:
+        overrides["exact"] = True
     params = Params().with_overrides(overrides, "run")
     if args.paratope not in PARATOPES and not Path(args.paratope).is_file():
         raise PlanError(f"unknown paratope {args.paratope!r} (known: {', '.join(PARATOPES)})")
@@ -481,8 +507,6 @@ def _cmd_run(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         if args.log is not None:
             write_log(log, args.log)
         if args.plot is not None:
-            from idiorust.plots import plot_maze
-
             geometry = backend.load_maze(args.maze).geometry
             label = f"{args.system} {args.paratope} seed {args.seed}"
             plot_maze(geometry, args.plot, [(label, log["x"], log["y"])], title=label)
@@ -503,8 +527,6 @@ def _cmd_mazes(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         print(json.dumps({"name": info.name, **info.geometry}, indent=2))
         return 0
     if action == "validate":
-        from idiorust import _core
-
         failed = 0
         for maze in args.mazes:
             try:
@@ -521,10 +543,8 @@ def _cmd_mazes(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
                 print(f"{maze}: ok ({loaded.name}): {course}")
         return 1 if failed else 0
     if action == "render":
-        from idiorust.plots import plot_maze
-
         info = backend.load_maze(args.maze)
-        out = args.out if args.out is not None else Path(f"maze-{info.name}")
+        out = args.out if args.out is not None else Path(f"maze-{safe_name(info.name)}")
         for path in plot_maze(info.geometry, out, title=info.name):
             print(path)
         return 0
@@ -536,8 +556,29 @@ def _one_line(exc: BaseException) -> str:
     return text or type(exc).__name__
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``idiorust`` console script; returns the exit code."""
+#: Exit code after a broken pipe: 128 + SIGPIPE, what a shell reports for a Unix tool the
+#: signal stopped (``seq 100000 | head -1``).
+BROKEN_PIPE_EXIT: Final = 141
+
+
+def _stdout_to_devnull() -> None:
+    """Point the standard output at /dev/null, so that flushing it at exit (the unwritten
+    rest of the buffer) does not raise again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+    except OSError:
+        return
+    try:
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):  # stdout replaced by an object without a descriptor
+        pass
+    finally:
+        os.close(devnull)
+
+
+def main(argv: Sequence[str] | None = None, backend: Backend | None = None) -> int:
+    """Entry point of the ``idiorust`` console script; returns the exit code. ``backend``
+    runs the commands (default: a :class:`~idiorust.backend.NativeBackend`)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     err = sys.stderr
@@ -551,10 +592,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     }
     prog = f"{PROG} {args.command}"
     try:
-        from idiorust.backend import get_backend
-
-        backend = get_backend(args.backend)
-        return commands[args.command](args, backend, err)
+        if backend is None:
+            backend = NativeBackend()
+        code = commands[args.command](args, backend, err)
+        sys.stdout.flush()  # a reader gone early shows here, not in the interpreter's exit
+        return code
+    except BrokenPipeError:  # `idiorust ... | head`: stop quietly, as Unix tools do
+        _stdout_to_devnull()
+        return BROKEN_PIPE_EXIT
     except KeyboardInterrupt:
         err.write(f"{prog}: interrupted; finished runs are stored, run again to resume\n")
         return 130

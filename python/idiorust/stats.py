@@ -32,7 +32,6 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps  # type: ignore[import-untyped]
 
-from idiorust.experiments import PROBABILISTIC_SYSTEMS, SYSTEMS
 from idiorust.paper import (
     SIGNIFICANCE_LEVEL,
     TABLE5,
@@ -41,6 +40,7 @@ from idiorust.paper import (
     paper_phi,
     paper_recomputed_f,
 )
+from idiorust.systems import PROBABILISTIC_SYSTEMS, SYSTEMS
 
 __all__ = [
     "METRICS",
@@ -48,6 +48,7 @@ __all__ = [
     "WorldFitness",
     "add_fitness",
     "best_probabilistic_system",
+    "fitness",
     "mechanism_table",
     "one_tailed_test",
     "significance_level",
@@ -96,6 +97,20 @@ class WorldFitness:
     p90_f: float
 
 
+def fitness(t: np.ndarray, sigma: np.ndarray) -> tuple[float, np.ndarray, bool]:
+    """``(phi, F, sigma_zero)`` of a set of runs with course times ``t`` and stall counts
+    ``sigma``: ``phi = mean T / mean sigma``, ``F = (T + phi sigma) / 2``; when mean sigma is
+    0, phi is NaN, ``F = T / 2`` and ``sigma_zero`` is true (no runs: phi NaN, F empty). The
+    one definition, used for the paper's worlds and for the sweeps."""
+    t = np.asarray(t, dtype=float)
+    sigma = np.asarray(sigma, dtype=float)
+    mean_t, mean_sigma = _mean(t), _mean(sigma)
+    sigma_zero = bool(t.size > 0 and mean_sigma == 0.0)
+    phi = float("nan") if sigma_zero or t.size == 0 else mean_t / mean_sigma
+    f = t / 2.0 if sigma_zero else (t + phi * sigma) / 2.0
+    return phi, f, sigma_zero
+
+
 def world_fitness(frame: pd.DataFrame) -> dict[str, WorldFitness]:
     """phi, mean F and the 90th percentile of F per world, over its table runs."""
     table = frame[~_baseline_mask(frame)]
@@ -105,9 +120,7 @@ def world_fitness(frame: pd.DataFrame) -> dict[str, WorldFitness]:
         t = rows["T"].to_numpy(dtype=float)
         sigma = rows["sigma"].to_numpy(dtype=float)
         mean_t, mean_sigma = _mean(t), _mean(sigma)
-        sigma_zero = bool(rows.shape[0] > 0 and mean_sigma == 0.0)
-        phi = float("nan") if sigma_zero or rows.shape[0] == 0 else mean_t / mean_sigma
-        f = t / 2.0 if sigma_zero else (t + phi * sigma) / 2.0
+        phi, f, sigma_zero = fitness(t, sigma)
         p90 = float(np.percentile(f, BAD_PERCENTILE)) if f.size else float("nan")
         out[str(world)] = WorldFitness(
             world=str(world),

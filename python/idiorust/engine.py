@@ -1,0 +1,83 @@
+"""Execution engines: where the runs of a plan or a sweep are carried out.
+
+The runner (:func:`idiorust.runner.execute_requests`, used by ``run_plan`` and the sweeps)
+hands an :class:`Engine` the requests that are not yet in the results store and commits each
+``(request, summary)`` the engine yields, as soon as it is yielded. This module holds the
+protocol and :class:`LocalEngine`, the backend's own batch path on this machine's cores; the
+Dask engine is :mod:`idiorust.dask_engine` (client side) and :mod:`idiorust.dask_worker`
+(what its workers run); :func:`idiorust.engines.get_engine` picks one by name.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Iterator, Sequence
+from typing import TYPE_CHECKING, Any, Final, Protocol
+
+from idiorust._closing import Closing
+from idiorust.errors import ConfigError
+
+if TYPE_CHECKING:
+    from idiorust.backend import Backend
+    from idiorust.plan import RunRequest
+    from idiorust.summary import Summary
+
+__all__ = ["DASK_MISSING", "ENGINES", "Engine", "LocalEngine", "dask_available", "distributed"]
+
+#: The engine names the command line accepts.
+ENGINES: Final = ("local", "dask")
+#: The message of the error raised when the dask engine is asked for without dask.
+DASK_MISSING: Final = (
+    "the dask engine needs Dask distributed: install idiorust[dask] (pip install 'idiorust[dask]')"
+)
+
+
+class Engine(Protocol):
+    """Runs requests through a backend and yields each ``(request, summary)`` as it
+    finishes, in any order. ``close`` releases whatever the engine started."""
+
+    name: str
+
+    def run(
+        self, backend: Backend, requests: Sequence[RunRequest], threads: int | None = None
+    ) -> Iterator[tuple[RunRequest, Summary]]: ...
+
+    def describe(self) -> str:
+        """One line for reports and logs."""
+        ...
+
+    def close(self) -> None: ...
+
+
+class LocalEngine(Closing):
+    """This machine's cores: the backend's own ``run_batch`` (``threads`` workers)."""
+
+    name = "local"
+
+    def run(
+        self, backend: Backend, requests: Sequence[RunRequest], threads: int | None = None
+    ) -> Iterator[tuple[RunRequest, Summary]]:
+        return backend.run_batch(requests, threads=threads)
+
+    def describe(self) -> str:
+        return "local"
+
+    def close(self) -> None:
+        pass
+
+
+def dask_available() -> bool:
+    """Whether ``distributed`` can be imported."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def distributed() -> Any:
+    """The ``distributed`` module (untyped, hence ``Any``)."""
+    try:
+        return importlib.import_module("distributed")
+    except ImportError as exc:
+        raise ConfigError(DASK_MISSING) from exc

@@ -1,0 +1,59 @@
+"""The documentation's Python examples run as written: every ```python block of README.md
+and docs/*.md, each file's blocks in order in one namespace, in a fresh directory. A block
+that needs a machine the tests do not have (a SLURM cluster) is fenced ```python notest; the
+only such blocks are listed here."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+FENCE = re.compile(r"^( *)```python( notest)?\n(.*?)^\1```", re.MULTILINE | re.DOTALL)
+#: (file, a line of the block) of every block that is not run.
+NOT_RUN = {("sweeps.md", "from dask_jobqueue import SLURMCluster")}
+#: Files whose examples start Dask clusters (several seconds each).
+SLOW = {"sweeps.md"}
+
+
+def blocks(path: Path) -> list[tuple[str, bool]]:
+    """(code, run it?) of every python block, dedented to the fence's indentation."""
+    out = []
+    for indent, notest, body in FENCE.findall(path.read_text(encoding="utf-8")):
+        lines = [line.removeprefix(indent) for line in body.splitlines()]
+        out.append(("\n".join(lines) + "\n", not notest))
+    return out
+
+
+def test_every_skipped_block_is_listed() -> None:
+    skipped = {
+        (path.name, line)
+        for path in DOCS
+        for code, run in blocks(path)
+        if not run
+        for line in code.splitlines()
+        if (path.name, line) in NOT_RUN
+    }
+    assert skipped == NOT_RUN
+    assert sum(not run for path in DOCS for _, run in blocks(path)) == len(NOT_RUN)
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        pytest.param(p, id=p.name, marks=[pytest.mark.slow] if p.name in SLOW else [])
+        for p in DOCS
+        if any(run for _, run in blocks(p))
+    ],
+)
+def test_examples_run_as_written(
+    path: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    namespace: dict[str, object] = {"__name__": f"docs_{path.stem}"}
+    for i, (code, run) in enumerate(blocks(path)):
+        if run:
+            exec(compile(code, f"{path.name} block {i + 1}", "exec"), namespace)
