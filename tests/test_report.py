@@ -3,18 +3,21 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
+from fakes import FakeBackend
 from idiorust import paper
-from idiorust.backend import FakeBackend
-from idiorust.experiments import paper_protocol, run_plan
+from idiorust.experiments import PlanResult, paper_protocol, plan_from_dict, run_plan
 from idiorust.report import (
     FINDINGS,
     Analysis,
     FindingResult,
+    LoggedRun,
     Verdict,
     classify_findings,
+    plot_requests,
     render_report,
     write_outputs,
 )
@@ -39,7 +42,7 @@ def test_every_finding_holds_on_paper_like_data() -> None:
 def test_findings_that_do_not_hold() -> None:
     frame = paper_like(
         {
-            ("M1", "R5"): (190.0, 19.0),  # beats I_D: 1, 2, 3 (good runs), 4 (best R) fail
+            ("M1", "R5"): (190.0, 19.0),  # beats I_D: 1, 2, 4 (best R) fail; 3 see below
             ("M1", "R9"): (270.0, 30.0),  # F order R8 < R7 < R9 broken
             ("M2", "R8"): (290.0, 17.0),  # M2: I_D no longer beats R8
         },
@@ -49,6 +52,9 @@ def test_findings_that_do_not_hold() -> None:
     v = verdicts(frame)
     for number in (1, 2, 4, 5, 6, 7, 8):
         assert v[(number, "M1" if number != 5 else "M2")] == Verdict.DOES_NOT_HOLD, number
+    # R5 and I_D both have every run good (F below the world's mean): a tie, which finding 3
+    # allows, and I_D still has no bad run
+    assert v[(3, "M1")] == Verdict.HOLDS
     assert v[(6, "M2")] == Verdict.HOLDS
     assert v[(7, "M2")] == Verdict.DOES_NOT_HOLD  # ID's mu 10% everywhere
 
@@ -63,7 +69,8 @@ def test_bad_run_for_id_breaks_finding_3() -> None:
 def test_inconclusive_without_the_systems_or_runs() -> None:
     frame = paper_like(worlds=("M1",))
     v = verdicts(frame)
-    assert v[(5, "M2")] == Verdict.INCONCLUSIVE  # M2 was not run
+    assert not [w for n, w in v if n == 5]  # M2 was not run: finding 5 is not evaluated
+    assert "Not evaluated: findings 5 (about the paper's world M2, maze m2" in render_report(frame)
     no_r5 = frame[frame["system"] != "R5"]
     v = verdicts(no_r5)
     for number in (1, 2, 3, 4):
@@ -121,11 +128,28 @@ def test_render_report_sections() -> None:
     assert recomputed in text and len(analysis.t5) == 13
 
 
+def plot_inputs(
+    result: PlanResult, backend: FakeBackend
+) -> tuple[list[LoggedRun], dict[str, dict[str, Any]]]:
+    """What the command line runs for the report's plots."""
+    requests = plot_requests(result)
+    runs = backend.run_logged_many(requests)
+    logged = [LoggedRun(r, s, log) for r, (s, log) in zip(requests, runs, strict=True)]
+    return logged, {w.maze: backend.load_maze(w.maze).geometry for w in result.plan.worlds}
+
+
 def test_write_outputs_with_the_fake_backend(tmp_path: Path) -> None:
     backend = FakeBackend()
     with ResultStore(tmp_path / "s.sqlite") as store:
         result = run_plan(paper_protocol(runs=2), backend, store, progress=False)
-    outputs = write_outputs(result, tmp_path / "out", backend=backend)
+    logged, geometries = plot_inputs(result, backend)
+    # I_D and the best R system of each world, replicate 0 of the first paratope
+    assert {(r.request.world, r.request.replicate, r.request.paratope) for r in logged} == {
+        ("M1", 0, "D1"),
+        ("M2", 0, "D1"),
+    }
+    assert {r.request.system for r in logged} >= {"ID"} and len(logged) in (3, 4)
+    outputs = write_outputs(result, tmp_path / "out", logged=logged, geometries=geometries)
     report = (tmp_path / "out" / "report.md").read_text()
     for name in ("runs.csv", "runs.parquet", "table5.csv", "table6.csv", "mechanism.csv",
                  "worlds.csv", "tests.csv", "findings.csv", "report.md"):  # fmt: skip
@@ -139,6 +163,13 @@ def test_write_outputs_with_the_fake_backend(tmp_path: Path) -> None:
     assert "not reproducible" not in report
     t5 = pd.read_csv(tmp_path / "out" / "table5.csv")
     assert {"T", "T_paper", "F_paper_recomputed", "completed_pct"} <= set(t5.columns)
+    # a logged run that disagrees with the stored one is reported, not hidden
+    first = logged[0]
+    changed = LoggedRun(first.request, {**first.summary, "T": -1.0}, first.log)
+    write_outputs(result, tmp_path / "again", logged=[changed, *logged[1:]], make_plots=True)
+    report = (tmp_path / "again" / "report.md").read_text()
+    assert f"{first.request.system} seed {first.request.seed} gave T = -1.0" in report
+    assert "runs are not reproducible" in report
 
 
 def test_write_outputs_without_plots(tmp_path: Path) -> None:
@@ -146,3 +177,90 @@ def test_write_outputs_without_plots(tmp_path: Path) -> None:
         result = run_plan(paper_protocol(runs=2), FakeBackend(), store, progress=False)
     outputs = write_outputs(result, tmp_path, make_plots=False)
     assert outputs.plots == {} and "## Plots" not in outputs.files["report.md"].read_text()
+
+
+def renamed(frame: pd.DataFrame, names: dict[str, str]) -> pd.DataFrame:
+    out = frame.copy()
+    out["world"] = out["world"].map(lambda w: names.get(w, w))
+    return out
+
+
+def test_finding_5_on_m2_running_all_ten_systems() -> None:
+    # M2 runs all ten systems as M1 does: finding 5 is decided there, on I_D and R8 (the
+    # worst of the ten in this M2), and findings 1-4 stay with M1
+    others = ("R1", "R2", "R3", "R4", "R5", "R6", "R7", "R9")
+    frame = paper_like({("M2", s): (330.0 + 5 * i, 30.0 + i) for i, s in enumerate(others)})
+    assert len(set(frame.loc[frame["world"] == "M2", "system"])) == 10
+    v = verdicts(frame)
+    assert v[(5, "M2")] == Verdict.HOLDS
+    assert {w for n, w in v if n in (1, 2, 3, 4)} == {"M1"}
+    assert {w for n, w in v if n == 5} == {"M2"}
+    assert {w for n, w in v if n == 8} == {"M1", "M2"}
+    result = next(f for f in classify_findings(frame) if f.number == 5)
+    assert "levels T" in result.ours and "missing" not in result.ours
+
+
+def test_a_user_plan_gets_a_report_about_its_own_worlds() -> None:
+    frame = renamed(paper_like(), {"M1": "big", "M2": "small"})
+    results = classify_findings(frame)
+    assert {f.number for f in results} == {6, 7, 8}  # the claims about systems only
+    assert {f.world for f in results} == {"big", "small"}
+    # no world of the paper here: no Table 5 figures quoted beside ours
+    assert [f.paper for f in results if f.number in (6, 8)] == ["", "", ""]
+    text = render_report(frame)
+    assert text.startswith("# Experiment report")
+    assert "was not run" not in text and "**M1" not in text and "**M2" not in text
+    assert (
+        "Not evaluated: findings 1, 2, 3, 4 (about the paper's world M1, maze m1, which these "
+        "runs do not include); 5 (about the paper's world M2, maze m2, which these runs do not "
+        "include)."
+    ) in text
+    for finding in FINDINGS:
+        assert (finding.claim in text) == (finding.number in (6, 7, 8)), finding.number
+
+
+def test_a_world_named_m1_in_another_maze_is_not_the_papers() -> None:
+    frame = paper_like()
+    frame["maze"] = frame["world"].map({"M1": "m9", "M2": "m2"})
+    v = verdicts(frame)
+    assert not [w for n, w in v if n in (1, 2, 3, 4)]  # M1 here is not the paper's M1
+    assert v[(5, "M2")] == Verdict.HOLDS
+    frame["maze"] = frame["world"].map({"M1": "m1", "M2": "m2"})
+    assert {w for n, w in verdicts(frame) if n == 1} == {"M1"}
+
+
+def test_world_names_stay_under_the_output_directory(tmp_path: Path) -> None:
+    plan = plan_from_dict(
+        {
+            "name": "escape",
+            "worlds": [
+                {
+                    "name": "../../outside",
+                    "maze": "m1",
+                    "systems": ["ID", "R8"],
+                    "paratopes": ["D1"],
+                    "runs": 2,
+                },
+                {
+                    "name": "/tmp/absolute",
+                    "maze": "m2",
+                    "systems": ["ID"],
+                    "paratopes": ["D1"],
+                    "runs": 2,
+                },
+            ],
+        }
+    )
+    backend = FakeBackend()
+    out = tmp_path / "a" / "b" / "out"
+    with ResultStore(tmp_path / "s.sqlite") as store:
+        result = run_plan(plan, backend, store, progress=False)
+    logged, geometries = plot_inputs(result, backend)
+    outputs = write_outputs(result, out, logged=logged, geometries=geometries)
+    files = [f for group in outputs.plots.values() for f in group]
+    assert len(files) == 2 * 4 * 2  # worlds x (boxplots, mu rates, maze, I_D) x (PNG, SVG)
+    for f in files:
+        assert f.resolve().parent == (out / "plots").resolve(), f
+        assert f.stat().st_size > 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a", "s.sqlite", "s.sqlite.lock"]
+    assert not Path("/tmp/absolute-maze.png").exists()

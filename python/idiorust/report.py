@@ -13,10 +13,16 @@ Common rules of the criteria
   Welch's level is shown beside it. An n/a level (zero variance on both sides) makes a
   criterion that needs it *inconclusive*, unless another part already fails.
 * "About x%" means within :data:`MU_TOLERANCE` percentage points of x.
-* Findings 1-4 are evaluated on every world running I_D and all of R1-R9 (the paper: M1),
-  finding 5 on every other world running I_D and R8 (the paper: M2), findings 6-8 on every
-  world running the systems they name. A finding whose paper world is absent from our data is
-  reported as inconclusive for that world.
+* Findings 1-5 are claims about one of the paper's worlds (1-4: M1, 5: M2) and are evaluated
+  on that world only: a world is the paper's when it has the paper's name and runs the
+  paper's maze (M1 in ``m1``, M2 in ``m2``, the builtins). There they are decided whatever
+  else the world runs (a missing named system makes them *inconclusive*); a plan without
+  that world does not get them. Findings 6-8 are claims about systems and are evaluated on
+  every world running the systems they name; the paper's figures are quoted beside ours on
+  the paper's worlds only.
+* The report only reads runs: the logged runs behind the maze and concentration plots are
+  chosen here (:func:`plot_requests`) but run by the caller and passed in
+  (:class:`LoggedRun`).
 """
 
 from __future__ import annotations
@@ -31,9 +37,9 @@ from typing import TYPE_CHECKING, Final
 
 import pandas as pd
 
-from idiorust import stats
+from idiorust import plots, stats
+from idiorust._files import output_path, safe_name
 from idiorust._markdown import md_table
-from idiorust.experiments import PROBABILISTIC_SYSTEMS
 from idiorust.paper import (
     ABOUT_TOLERANCE,
     ID_DIFFERENCE_RATE,
@@ -44,25 +50,33 @@ from idiorust.paper import (
     TABLE5,
     TABLE6,
     TARGET_MU,
+    PaperRow,
     paper_implied_phi,
     paper_phi,
     significant_pairs,
 )
+from idiorust.plan import paper_protocol
+from idiorust.systems import PROBABILISTIC_SYSTEMS
 
 if TYPE_CHECKING:
-    from idiorust.backend import Backend
-    from idiorust.experiments import PlanResult, RunRequest
+    import numpy as np
+
+    from idiorust.plan import RunRequest
+    from idiorust.runner import PlanResult
 
 __all__ = [
     "FINDINGS",
     "MIN_RUNS",
     "MU_TOLERANCE",
+    "PAPER_MAZES",
     "Analysis",
     "Finding",
     "FindingResult",
+    "LoggedRun",
     "Outputs",
     "Verdict",
     "classify_findings",
+    "plot_requests",
     "render_report",
     "write_outputs",
 ]
@@ -72,6 +86,8 @@ MIN_RUNS: Final = 2
 #: "About x%" = within this many percentage points.
 MU_TOLERANCE: Final = ABOUT_TOLERANCE
 TEN_SYSTEMS: Final = ("ID", *PROBABILISTIC_SYSTEMS)
+#: The paper's worlds and their mazes: a world of ours is the paper's when both match.
+PAPER_MAZES: Final[Mapping[str, str]] = {w.name: w.maze for w in paper_protocol().worlds}
 
 
 class Verdict(StrEnum):
@@ -116,6 +132,18 @@ class Analysis:
 
     def world_names(self) -> list[str]:
         return [str(w) for w in pd.unique(self.runs["world"])]
+
+    def paper_world(self, world: str) -> str | None:
+        """``world`` if it is one of the paper's worlds (its name, and its maze when the
+        frame says, see :data:`PAPER_MAZES`), else ``None``."""
+        maze = PAPER_MAZES.get(world)
+        if maze is None:
+            return None
+        if "maze" in self.runs.columns:
+            mazes = set(self.runs.loc[self.runs["world"] == world, "maze"].astype(str))
+            if mazes != {maze}:
+                return None
+        return world
 
     @property
     def findings(self) -> list[FindingResult]:
@@ -182,13 +210,15 @@ Evaluate = Callable[[Analysis, str], tuple[Verdict, str, str]]
 
 @dataclass(frozen=True)
 class Finding:
+    """One of the paper's findings. With a ``paper_world`` it is evaluated on that world of
+    the paper only; without, on every world ``applies`` accepts."""
+
     number: int
     claim: str
     criterion: str
-    paper_world: str | None  # None: every world
-    applies: Callable[[Analysis, str], bool]
+    paper_world: str | None
     evaluate: Evaluate
-    needs: tuple[str, ...]
+    applies: Callable[[Analysis, str], bool] | None = None
 
 
 def _inconclusive_missing(missing: Sequence[str]) -> tuple[Verdict, str, str]:
@@ -199,8 +229,10 @@ def _inconclusive_missing(missing: Sequence[str]) -> tuple[Verdict, str, str]:
     )
 
 
-def _has_ten(a: Analysis, world: str) -> bool:
-    return set(TEN_SYSTEMS) <= set(a.table_systems(world))
+def _paper_row(a: Analysis, world: str, system: str) -> PaperRow | None:
+    """The paper's Table 5 row for ``system`` in ``world`` if ``world`` is the paper's."""
+    paper = a.paper_world(world)
+    return None if paper is None else TABLE5.get((paper, system))
 
 
 # -- finding 1 -------------------------------------------------------------------------------
@@ -211,7 +243,7 @@ def _f1(a: Analysis, world: str) -> tuple[Verdict, str, str]:
         return _inconclusive_missing(missing)
     parts, paper_parts, ok = [], [], True
     others = [s for s in TEN_SYSTEMS if s != "ID"]
-    prow = {s: TABLE5.get(("M1", s)) for s in TEN_SYSTEMS}
+    prow = {s: TABLE5.get((world, s)) for s in TEN_SYSTEMS}
     for metric in ("T", "sigma", "F"):
         mine = a.mean(world, "ID", metric)
         best = min(others, key=lambda s: a.mean(world, s, metric))
@@ -234,7 +266,7 @@ def _f1(a: Analysis, world: str) -> tuple[Verdict, str, str]:
 def _f2(a: Analysis, world: str) -> tuple[Verdict, str, str]:
     if missing := a.missing(world, TEN_SYSTEMS):
         return _inconclusive_missing(missing)
-    claimed = significant_pairs("M1")
+    claimed = significant_pairs(world)
     sig = [pair for pair, s in claimed.items() if s]
     exceptions = [pair for pair, s in claimed.items() if not s]
     failed, na = [], []
@@ -261,7 +293,7 @@ def _f2(a: Analysis, world: str) -> tuple[Verdict, str, str]:
         ours += f"; n/a: {', '.join(na)}"
     ours += f"; the paper's exceptions: {exc_text}"
     paper = "exceptions: " + ", ".join(
-        f"{s} {m} {_p(TABLE6[('M1', s)].get(m))}" for s, m in exceptions
+        f"{s} {m} {_p(TABLE6[(world, s)].get(m))}" for s, m in exceptions
     )
     if failed:
         return Verdict.DOES_NOT_HOLD, ours, paper
@@ -287,7 +319,7 @@ def _f3(a: Analysis, world: str) -> tuple[Verdict, str, str]:
         f"I_D good {_f(good, 0)}%, bad {_f(bad, 0)}%; most good runs among the others: "
         f"{best} {_f(best_good, 0)}%{tie}"
     )
-    p = TABLE5[("M1", "ID")]
+    p = TABLE5[(world, "ID")]
     paper = f"I_D good {_g(p.good)}%, bad {_g(p.bad)}%"
     return (Verdict.HOLDS if ok else Verdict.DOES_NOT_HOLD), ours, paper
 
@@ -309,9 +341,10 @@ def _f4(a: Analysis, world: str) -> tuple[Verdict, str, str]:
         f"best probabilistic system by mean F: {best} (F {_f(a.mean(world, str(best), 'F'))});"
         f" R8 F {_f(a.mean(world, 'R8', 'F'))}, rank {r8_rank} of {len(ranking)} overall"
     )
-    paper_rank = sorted(TEN_SYSTEMS, key=lambda s: TABLE5[("M1", s)].F)
+    paper_rank = sorted(TEN_SYSTEMS, key=lambda s: TABLE5[(world, s)].F)
     paper = (
-        f"R8 F {_g(TABLE5[('M1', 'R8')].F)}, rank {paper_rank.index('R8') + 1} of {len(paper_rank)}"
+        f"R8 F {_g(TABLE5[(world, 'R8')].F)}, rank {paper_rank.index('R8') + 1} of "
+        f"{len(paper_rank)}"
     )
     return (Verdict.HOLDS if best == "R8" else Verdict.DOES_NOT_HOLD), ours, paper
 
@@ -331,7 +364,7 @@ def _f5(a: Analysis, world: str) -> tuple[Verdict, str, str]:
         f"(Welch {_f(welch['T'])}, {_f(welch['sigma'])}, {_f(welch['F'])}); I_D good "
         f"{_f(id_good, 0)}% (R8 {_f(r8_good, 0)}%), bad {_f(id_bad, 0)}%"
     )
-    pl, pid, pr8 = TABLE6[("M2", "R8")], TABLE5[("M2", "ID")], TABLE5[("M2", "R8")]
+    pl, pid, pr8 = TABLE6[(world, "R8")], TABLE5[(world, "ID")], TABLE5[(world, "R8")]
     paper = (
         f"levels T {_p(pl.T)}, sigma {_p(pl.sigma)}, F {_p(pl.F)}; I_D good {_g(pid.good)}% "
         f"(R8 {_g(pr8.good)}%), bad {_g(pid.bad)}%"
@@ -360,7 +393,7 @@ def _f6(a: Analysis, world: str) -> tuple[Verdict, str, str]:
     mus = {s: a.mean(world, s, "mu") for s in systems}
     outside = [s for s, v in mus.items() if math.isnan(v) or abs(v - TARGET_MU) > MU_TOLERANCE]
     ours = ", ".join(f"{s} {_f(v)}%" for s, v in mus.items())
-    paper_rows = [(s, TABLE5.get((world, s))) for s in systems]
+    paper_rows = [(s, _paper_row(a, world, s)) for s in systems]
     paper = ", ".join(f"{s} {_g(r.mu)}%" for s, r in paper_rows if r is not None)
     if outside:
         return Verdict.DOES_NOT_HOLD, ours + f" (outside: {', '.join(outside)})", paper
@@ -380,7 +413,7 @@ def _f7(a: Analysis, world: str) -> tuple[Verdict, str, str]:
         f"overall {_f(overall)}%, in stall {_f(stall)}% (stalled now or at the previous "
         f"iteration: {_f(recent)}%)"
     )
-    prow = TABLE5.get((world, "ID"))
+    prow = _paper_row(a, world, "ID")
     paper = (
         f"overall {_g(prow.mu) if prow else '~' + _g(TARGET_MU)}%, in stall "
         f"~{_g(ID_STALL_DIFFERENCE_RATE_APPROX)}% ({_g(ID_STALL_DIFFERENCE_RATE)}%)"
@@ -407,7 +440,7 @@ def _f8(a: Analysis, world: str) -> tuple[Verdict, str, str]:
         f"{s} F {_f(f[s])} (stall mu {_f(mu[s])}%, Table 4: {_g(STALL_MU_THEORETICAL[s])}%)"
         for s in trio
     )
-    prows = {s: TABLE5.get((world, s)) for s in trio}
+    prows = {s: _paper_row(a, world, s) for s in trio}
     paper = (
         "; ".join(f"{s} F {_g(r.F)}" for s, r in prows.items() if r is not None)
         if all(prows.values())
@@ -431,9 +464,7 @@ FINDINGS: Final = (
         "holds if I_D's mean T, mean sigma and mean F are each strictly below those of every "
         "one of R1-R9; does not hold otherwise.",
         "M1",
-        _has_ten,
         _f1,
-        TEN_SYSTEMS,
     ),
     Finding(
         2,
@@ -443,9 +474,7 @@ FINDINGS: Final = (
         "level >= 99.0 here; does not hold if one of them is below; inconclusive if one is "
         "n/a. The paper's exceptions are listed with our levels but do not decide the verdict.",
         "M1",
-        _has_ten,
         _f2,
-        TEN_SYSTEMS,
     ),
     Finding(
         3,
@@ -453,9 +482,7 @@ FINDINGS: Final = (
         "holds if I_D's share of good runs is at least every other table system's (ties "
         "allowed, and said) and I_D has no bad run; does not hold otherwise.",
         "M1",
-        _has_ten,
         _f3,
-        TEN_SYSTEMS,
     ),
     Finding(
         4,
@@ -463,9 +490,7 @@ FINDINGS: Final = (
         "holds if R8 has the lowest mean F of R1-R9 (ties to the earlier system); the overall "
         "rank is reported; does not hold otherwise.",
         "M1",
-        _has_ten,
         _f4,
-        TEN_SYSTEMS,
     ),
     Finding(
         5,
@@ -476,9 +501,7 @@ FINDINGS: Final = (
         "run and a larger share of good runs than R8; inconclusive if a level is n/a and the "
         "rest holds; does not hold otherwise. The T level is reported.",
         "M2",
-        lambda a, w: _with("ID", "R8")(a, w) and not _has_ten(a, w),
         _f5,
-        ("ID", "R8"),
     ),
     Finding(
         6,
@@ -486,9 +509,8 @@ FINDINGS: Final = (
         f"holds if every probabilistic system's mean mu rate is within {MU_TOLERANCE:g} "
         f"points of {TARGET_MU:g}%; does not hold otherwise.",
         None,
-        lambda a, w: any(s in PROBABILISTIC_SYSTEMS for s in a.table_systems(w)),
         _f6,
-        (),
+        lambda a, w: any(s in PROBABILISTIC_SYSTEMS for s in a.table_systems(w)),
     ),
     Finding(
         7,
@@ -499,9 +521,8 @@ FINDINGS: Final = (
         f"points of {ID_STALL_DIFFERENCE_RATE_APPROX:g}%; inconclusive without stall "
         "iterations; does not hold otherwise.",
         None,
-        _with("ID"),
         _f7,
-        ("ID",),
+        _with("ID"),
     ),
     Finding(
         8,
@@ -511,41 +532,28 @@ FINDINGS: Final = (
         "holds if mean F orders R8 < R7 < R9; does not hold otherwise. The observed stall mu "
         "(stalled now or at the previous iteration, R7-R9's condition) is reported.",
         None,
-        _with("R7", "R8", "R9"),
         _f8,
-        ("R7", "R8", "R9"),
+        _with("R7", "R8", "R9"),
     ),
 )
 
 
+def _applies(finding: Finding, a: Analysis, world: str) -> bool:
+    if finding.paper_world is not None:
+        return a.paper_world(world) == finding.paper_world
+    return finding.applies is None or finding.applies(a, world)
+
+
 def classify_findings(analysis: Analysis | pd.DataFrame) -> list[FindingResult]:
-    """Every finding on every world it applies to (its paper world always listed)."""
+    """Every finding on every world it applies to: findings 1-5 on the paper's world they
+    are about (whatever else it runs), findings 6-8 on every world running their systems."""
     a = analysis if isinstance(analysis, Analysis) else Analysis(analysis)
-    worlds = a.world_names()
     out: list[FindingResult] = []
     for finding in FINDINGS:
-        if finding.paper_world is not None and finding.paper_world not in worlds:
-            out.append(
-                FindingResult(
-                    finding.number,
-                    finding.paper_world,
-                    Verdict.INCONCLUSIVE,
-                    f"world {finding.paper_world} was not run",
-                    "",
-                )
-            )
-        for world in worlds:
-            applies = finding.applies(a, world)
-            if not applies and world != finding.paper_world:
-                continue
-            if not applies:
-                verdict, ours, paper = _inconclusive_missing(
-                    [s for s in finding.needs if s not in a.table_systems(world)]
-                    or ["the systems it needs"]
-                )
-            else:
+        for world in a.world_names():
+            if _applies(finding, a, world):
                 verdict, ours, paper = finding.evaluate(a, world)
-            out.append(FindingResult(finding.number, world, verdict, ours, paper))
+                out.append(FindingResult(finding.number, world, verdict, ours, paper))
     return out
 
 
@@ -689,7 +697,8 @@ def differences(a: Analysis, findings: Sequence[FindingResult]) -> list[str]:
             out.append(f"Finding {f.number} {f.verdict} on {f.world}: {f.ours}.")
     claimed_worlds = {w for w, _ in TABLE6}
     for world in a.world_names():
-        if world in claimed_worlds:
+        paper_world = a.paper_world(world)
+        if paper_world in claimed_worlds:
             here_only: list[str] = []
             paper_only: list[str] = []
             pairs = significant_pairs(world)
@@ -712,7 +721,7 @@ def differences(a: Analysis, findings: Sequence[FindingResult]) -> list[str]:
                     f"paper's level); {'; '.join(parts)}."
                 )
         ours_rank = _rank_by_f(a, world)
-        paper_systems = [s for s in ours_rank if (world, s) in TABLE5]
+        paper_systems = [s for s in ours_rank if paper_world and (paper_world, s) in TABLE5]
         if len(paper_systems) >= 2:
             ours_order = [s for s in ours_rank if s in paper_systems]
             paper_order = sorted(paper_systems, key=lambda s: TABLE5[(world, s)].F)
@@ -739,6 +748,21 @@ def differences(a: Analysis, findings: Sequence[FindingResult]) -> list[str]:
     return out
 
 
+def _skipped_note(skipped: Sequence[Finding]) -> str:
+    """Which findings this data does not evaluate, and why."""
+    parts = []
+    for world in dict.fromkeys(f.paper_world for f in skipped if f.paper_world is not None):
+        numbers = ", ".join(str(f.number) for f in skipped if f.paper_world == world)
+        parts.append(
+            f"{numbers} (about the paper's world {world}, maze {PAPER_MAZES[world]}, which "
+            "these runs do not include)"
+        )
+    general = [str(f.number) for f in skipped if f.paper_world is None]
+    if general:
+        parts.append(f"{', '.join(general)} (no world runs the systems they name)")
+    return "Not evaluated: findings " + "; ".join(parts) + "."
+
+
 def _relative(path: Path, base: Path | None) -> Path:
     return path.relative_to(base) if base is not None and path.is_relative_to(base) else path
 
@@ -755,13 +779,24 @@ def render_report(
     ``base``); ``meta`` adds lines to the header; ``notes`` adds warnings."""
     a = analysis if isinstance(analysis, Analysis) else Analysis(analysis)
     findings = a.findings
-    lines: list[str] = ["# Reproduction report: idiotypic vs probabilistic controllers", ""]
-    lines += [
-        "Whitbrook, Aickelin and Garibaldi, *Mimicking the Behaviour of Idiotypic AIS Robot "
-        "Controllers Using Probabilistic Systems*: Tables 5 and 6 recomputed with this "
-        "project's simulator, beside the published values.",
-        "",
-    ]
+    paper_worlds = [w for w in a.world_names() if a.paper_world(w) is not None]
+    if paper_worlds:
+        lines: list[str] = ["# Reproduction report: idiotypic vs probabilistic controllers", ""]
+        lines += [
+            "Whitbrook, Aickelin and Garibaldi, *Mimicking the Behaviour of Idiotypic AIS Robot "
+            "Controllers Using Probabilistic Systems*: Tables 5 and 6 recomputed with this "
+            "project's simulator, beside the published values.",
+            "",
+        ]
+    else:
+        lines = ["# Experiment report: idiotypic vs probabilistic controllers", ""]
+        lines += [
+            "Tables 5 and 6 of Whitbrook, Aickelin and Garibaldi, *Mimicking the Behaviour of "
+            "Idiotypic AIS Robot Controllers Using Probabilistic Systems*, computed for this "
+            "plan's worlds with this project's simulator. None of them is one of the paper's "
+            "worlds, so the paper's findings about M1 and M2 are not evaluated.",
+            "",
+        ]
     for k, v in (meta or {}).items():
         lines.append(f"- **{k}**: {v}")
     if meta:
@@ -815,7 +850,13 @@ def render_report(
         f"{MU_TOLERANCE:g} points.",
         "",
     ]
+    evaluated = {r.number for r in findings}
+    skipped = [f for f in FINDINGS if f.number not in evaluated]
+    if skipped:
+        lines += [_skipped_note(skipped), ""]
     for finding in FINDINGS:
+        if finding.number not in evaluated:
+            continue
         lines.append(f"{finding.number}. **{finding.claim}**  ")
         lines.append(f"   *Criterion*: {finding.criterion}")
         for r in (r for r in findings if r.number == finding.number):
@@ -854,38 +895,65 @@ def render_report(
 # -- the reproduce directory ------------------------------------------------------------------
 
 
-def _logged_plots(
-    result: PlanResult, analysis: Analysis, backend: Backend, plot_dir: Path, threads: int | None
-) -> tuple[dict[str, list[Path]], list[str]]:
-    """Maze + trajectories and a concentrations heat map per world, from logged re-runs of
-    replicate 0 of the first paratope (I_D and the world's best probabilistic system), all
-    re-run in one parallel batch."""
-    from idiorust import plots
+@dataclass(frozen=True)
+class LoggedRun:
+    """One logged run for the plots: the request, its summary and its per-iteration log
+    (``x``, ``y``, ``concentrations``, ...), run by the caller (see :func:`plot_requests`)."""
 
-    out: dict[str, list[Path]] = {}
-    notes: list[str] = []
+    request: RunRequest
+    summary: Mapping[str, object]
+    log: Mapping[str, np.ndarray]
+
+
+def plot_requests(result: PlanResult) -> list[RunRequest]:
+    """The runs whose logs the maze and concentration plots draw, per world: replicate 0 of
+    the first paratope of I_D and of the world's best probabilistic system by mean F."""
+    runs = stats.add_fitness(result.frame)
     requests: list[RunRequest] = []
     for world in result.plan.worlds:
         systems = [s for s in result.systems[world.name] if s not in world.baselines]
-        best = stats.best_probabilistic_system(analysis.runs, world.name)
+        best = stats.best_probabilistic_system(runs, world.name)
         chosen = [s for s in ("ID", best) if s is not None and s in systems]
         requests += [
             r
             for r in result.plan.requests(world, chosen)
             if r.replicate == 0 and r.paratope == world.paratopes[0]
         ]
-    logged = backend.run_logged_many(requests, threads) if requests else []
-    stored_t = dict(zip(result.frame["key"], result.frame["T"], strict=True))
+    return requests
+
+
+def _logged_plots(
+    result: PlanResult,
+    logged: Sequence[LoggedRun],
+    geometries: Mapping[str, Mapping[str, object]],
+    plot_dir: Path,
+) -> tuple[dict[str, list[Path]], list[str]]:
+    """Maze + trajectories and a concentrations heat map per world, from the logged runs;
+    a note for every logged run whose T differs from the stored one."""
+    out: dict[str, list[Path]] = {}
+    notes: list[str] = []
+    f = result.frame
+    stored_t = {
+        (str(w), str(s), str(p), int(i)): _num(t)
+        for w, s, p, i, t in zip(
+            f["world"], f["system"], f["paratope"], f["replicate"], f["T"], strict=True
+        )
+    }
     for world in result.plan.worlds:
+        stem = safe_name(world.name)
         trajectories = []
-        for request, (summary, log) in zip(requests, logged, strict=True):
+        for run in logged:
+            request, summary, log = run.request, run.summary, run.log
             if request.world != world.name:
                 continue
-            stored = stored_t.get(backend.key(request))
-            if stored is not None and float(stored) != float(summary["T"]):
+            logged_t = _num(summary.get("T"))
+            stored = stored_t.get(
+                (request.world, request.system, request.paratope, request.replicate)
+            )
+            if stored is not None and stored != logged_t:
                 notes.append(
                     f"the logged re-run of {world.name} {request.system} seed {request.seed} "
-                    f"gave T = {summary['T']} against {float(stored)} stored: runs are not "
+                    f"gave T = {summary.get('T')} against {stored} stored: runs are not "
                     "reproducible"
                 )
             if "x" in log and "y" in log:
@@ -894,14 +962,16 @@ def _logged_plots(
                 out[f"{world.name}: I_D concentrations, {request.paratope} seed {request.seed}"] = (
                     plots.plot_concentrations(
                         log,
-                        plot_dir / f"{world.name}-ID-concentrations",
+                        output_path(plot_dir, f"{stem}-ID-concentrations"),
                         title=f"{world.name} I_D {request.paratope} seed {request.seed}",
                     )
                 )
-        geometry = backend.load_maze(world.maze).geometry
+        geometry = geometries.get(world.maze)
+        if geometry is None:
+            continue
         out[f"{world.name}: maze {world.maze} with trajectories"] = plots.plot_maze(
             geometry,
-            plot_dir / f"{world.name}-maze",
+            output_path(plot_dir, f"{stem}-maze"),
             trajectories,
             title=f"{world.name} ({world.maze})",
         )
@@ -921,16 +991,19 @@ def write_outputs(
     result: PlanResult,
     out_dir: str | Path,
     *,
-    backend: Backend | None = None,
+    logged: Sequence[LoggedRun] = (),
+    geometries: Mapping[str, Mapping[str, object]] | None = None,
     make_plots: bool = True,
     meta: Mapping[str, str] | None = None,
-    threads: int | None = None,
 ) -> Outputs:
     """Write the CSVs, Parquet, plots and ``report.md`` of a finished plan into ``out_dir``:
     ``runs.csv`` / ``runs.parquet`` (one row per run, with F, good and bad), ``table5.csv``,
     ``table6.csv``, ``mechanism.csv``, ``worlds.csv``, ``tests.csv`` (every t-test),
-    ``findings.csv``, ``plots/`` and ``report.md``. The maze and concentration plots come
-    from logged re-runs and need ``backend``."""
+    ``findings.csv``, ``plots/`` and ``report.md``. Nothing is simulated here: the maze
+    plots draw ``geometries`` (maze name -> native ``Maze.geometry()``) with the
+    trajectories of ``logged`` (the runs of :func:`plot_requests`, run by the caller), the
+    concentration plots come from ``logged`` too. Every file lands under ``out_dir``: world
+    names become file names through :func:`~idiorust._files.safe_name`."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     analysis = Analysis(result.frame)
@@ -959,19 +1032,18 @@ def write_outputs(
     plot_files: dict[str, list[Path]] = {}
     notes: list[str] = []
     if make_plots:
-        from idiorust import plots
-
-        plot_dir = out / "plots"
+        plot_dir = output_path(out, "plots")
         for world in analysis.world_names():
+            stem = safe_name(world)
             plot_files[f"{world}: T, sigma and F per system"] = plots.plot_boxplots(
-                analysis.runs, world, plot_dir / f"{world}-boxplots"
+                analysis.runs, world, output_path(plot_dir, f"{stem}-boxplots")
             )
             plot_files[f"{world}: mu in stall vs free"] = plots.plot_mu_rates(
-                analysis.runs, world, plot_dir / f"{world}-mu-rates"
+                analysis.runs, world, output_path(plot_dir, f"{stem}-mu-rates")
             )
-        if backend is not None:
-            logged, notes = _logged_plots(result, analysis, backend, plot_dir, threads)
-            plot_files.update(logged)
+        if logged or geometries:
+            drawn, notes = _logged_plots(result, logged, geometries or {}, plot_dir)
+            plot_files.update(drawn)
     info = dict(meta or {})
     info.setdefault(
         "Plan",
