@@ -29,9 +29,11 @@ def test_phi_recomputed_from_the_papers_means() -> None:
 
 
 def test_recomputed_f_formula() -> None:
-    row = paper.TABLE5[("M1", "ID")]
-    expected = (row.T + paper.paper_phi("M1") * row.sigma) / 2
-    assert paper.paper_recomputed_f("M1", "ID") == pytest.approx(expected)
+    # By hand from Table 5: the ten M1 rows average T 299.7 and sigma 44.8, so phi = 6.690;
+    # I_D's row (T 218, sigma 21) gives F = (218 + 6.690 * 21) / 2 = 179.24 (published: 180).
+    assert paper.TABLE5[("M1", "ID")].T == 218 and paper.TABLE5[("M1", "ID")].sigma == 21
+    assert paper.paper_phi("M1") == pytest.approx(299.7 / 44.8)
+    assert paper.paper_recomputed_f("M1", "ID") == pytest.approx(179.24, abs=0.005)
     with pytest.raises(KeyError):
         paper.paper_phi("M3")
 
