@@ -16,7 +16,8 @@ $(VENV)/.deps: pyproject.toml
 	$(PY) -m pip install --quiet --upgrade pip
 	# One dependency list, pyproject.toml's: the build requirement (maturin) first, so the
 	# package and its extras install without build isolation.
-	$(PY) -m pip install --quiet $$($(PY) -c 'import tomllib; print(*(repr(r) for r in tomllib.load(open("pyproject.toml", "rb"))["build-system"]["requires"]))')
+	$(PY) -c 'import tomllib; print(*tomllib.load(open("pyproject.toml", "rb"))["build-system"]["requires"], sep="\n")' > $(VENV)/build-requires.txt
+	$(PY) -m pip install --quiet -r $(VENV)/build-requires.txt
 	$(PY) -m pip install --quiet --no-build-isolation -e ".[dev,dask]"
 	touch $@
 
@@ -52,6 +53,7 @@ lint: $(VENV)/.deps ## Formatting and lints: rustfmt, clippy, ruff, mypy
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets -- -D warnings
 	cargo clippy -p idio-sim --all-targets --features count-allocations -- -D warnings
+	cargo clippy -p idio-py --all-targets --features test-hooks -- -D warnings
 	@! cargo tree -p idio-core --edges normal,build | grep -E "rapier|parry|pyo3|numpy" || \
 		{ echo "idio-core must not depend on physics or Python"; exit 1; }
 	$(VENV)/bin/ruff check python tests benchmarks scripts

@@ -481,6 +481,13 @@ def test_check_params_applies_the_rules_of_runspec(open20: idiorust.Maze) -> Non
         _core.check_params("R1", mu_stall=40.0)
     with pytest.raises(idiorust.ConfigError, match="R10"):
         _core.check_params("R10")
+    # Without a system, the mu rates get their ranges only: whether the system takes them is
+    # decided once it is known.
+    _core.check_params(mu_stall=40.0, mu_free=10.0)
+    with pytest.raises(idiorust.ConfigError, match="mu_stall"):
+        _core.check_params(mu_stall=100.5)
+    with pytest.raises(idiorust.ConfigError, match="mu_stall applies to R7, R8 and R9 only"):
+        _core.check_params("ID", mu_stall=40.0)
 
 
 def test_eta_zero_switches_learning_off() -> None:

@@ -161,7 +161,7 @@ def test_system_dependent_rules_name_the_world_and_system() -> None:
     params.check("R8")
     with pytest.raises(PlanError, match=r"world 'A', ID: .*mu_stall applies to R7, R8 and R9"):
         Plan("p", (World("A", "m1", ("R8", "ID"), ("D1",), runs=1),), params=params)
-    with pytest.raises(ConfigError, match="mu = 150 is invalid"):
+    with pytest.raises(ConfigError, match="mu_stall = 150 is invalid"):
         Params(mu_stall=150.0).check("R8")
 
 

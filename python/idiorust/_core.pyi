@@ -167,7 +167,8 @@ class Maze:
         """Prove the course completable (a path for the robot through every door in order, each
         passed door closed); raises ``MazeError`` naming the door that cannot be reached or passed
         (and the obstacle in the way). A maze without doors is an open world and passes. Keys:
-        ``doors`` (int), ``open_world`` (bool), ``free_area_fraction`` (float), ``summary`` (str)."""
+        ``doors`` (int), ``open_world`` (bool), ``free_area_fraction`` (float),
+        ``summary`` (str)."""
         ...
     def geometry(self) -> dict[str, Any]:
         """Plot geometry. Keys: ``bounds`` [xmin, ymin, xmax, ymax]; ``start`` [x, y, heading];

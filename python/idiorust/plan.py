@@ -93,9 +93,6 @@ def _canonical_system(name: object) -> object:
         return name
 
 
-#: Parameters whose rules depend on the system (see :meth:`Params.check`).
-_SYSTEM_PARAMS: Final = frozenset({"mu_stall", "mu_free"})
-
 # The defaults live once, in the Rust crates (the paper's values and the project's).
 _NATIVE: Final[dict[str, float]] = _core.defaults()
 
@@ -131,9 +128,9 @@ class Params:
     exact: bool = False
 
     def __post_init__(self) -> None:
-        # Every rule that does not need the system; the mu rates' rules depend on it (R7-R9
-        # only), so they are checked with it, by :meth:`check`.
-        _core.check_params(**{k: v for k, v in self.as_dict().items() if k not in _SYSTEM_PARAMS})
+        # Every rule that does not need the system (the mu rates' ranges included); whether
+        # the system takes mu rates (R7-R9 only) is checked with it, by :meth:`check`.
+        _core.check_params(**self.as_dict())
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name != "exact" and isinstance(value, int) and not isinstance(value, bool):

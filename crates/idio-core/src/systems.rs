@@ -140,9 +140,14 @@ impl Regime {
     /// A ranked regime with mu percent split 2:1:1 over the 2nd, 3rd and 4th best, as
     /// Table 4's R5-R9 rows are (useful for sweeping the mu rate).
     pub fn ranked_with_mu(mu: f64) -> Result<Regime, Error> {
-        crate::error::check_param("mu", mu, true)?;
+        Regime::ranked_with_named_mu("mu", mu)
+    }
+
+    /// [`Regime::ranked_with_mu`], an error naming the rate `name` (e.g. `mu_stall`).
+    fn ranked_with_named_mu(name: &'static str, mu: f64) -> Result<Regime, Error> {
+        crate::error::check_param(name, mu, true)?;
         if mu > 100.0 {
-            return Err(Error::InvalidParameter { name: "mu", value: mu, reason: "must be at most 100 (percent)" });
+            return Err(Error::InvalidParameter { name, value: mu, reason: "must be at most 100 (percent)" });
         }
         Ok(Regime { alpha: 100.0 - mu, alternative: Alternative::Ranked([mu / 2.0, mu / 4.0, mu / 4.0]) })
     }
@@ -207,7 +212,10 @@ impl Selection {
     /// R7-R9's rule with other stall and free mu rates (percent), each split 2:1:1 over
     /// the 2nd, 3rd and 4th best as in Table 4: for sweeping the stall mu rate.
     pub fn stall_with_mu(mu_stall: f64, mu_free: f64) -> Result<Selection, Error> {
-        Ok(Selection::Stall { stalled: Regime::ranked_with_mu(mu_stall)?, otherwise: Regime::ranked_with_mu(mu_free)? })
+        Ok(Selection::Stall {
+            stalled: Regime::ranked_with_named_mu("mu_stall", mu_stall)?,
+            otherwise: Regime::ranked_with_named_mu("mu_free", mu_free)?,
+        })
     }
 
     /// The selection rule of `system` with its stall and free mu rates replaced where given
@@ -280,6 +288,11 @@ mod tests {
         assert_eq!(Selection::stall_with_mu(50.0, 13.0), Ok(TABLE4[7]));
         assert!(Selection::stall_with_mu(101.0, 13.0).is_err());
         assert!(Selection::stall_with_mu(f64::NAN, 13.0).is_err());
+        // The error names the rate that is wrong.
+        let stall = Selection::stall_with_mu(101.0, 13.0).unwrap_err().to_string();
+        let free = Selection::stall_with_mu(50.0, -1.0).unwrap_err().to_string();
+        assert!(stall.contains("mu_stall") && !stall.contains("mu_free"), "{stall}");
+        assert!(free.contains("mu_free") && !free.contains("mu_stall"), "{free}");
     }
 
     #[test]

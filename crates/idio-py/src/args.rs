@@ -271,6 +271,18 @@ impl<'py> Given<'py> {
 
     /// A controller's configuration (validated): the paratope defaults to D1.
     pub fn controller(&self, system: System, paratope: Option<&Bound<'py, PyAny>>) -> PyResult<ControllerConfig> {
+        let selection = self.selection(Some(system))?;
+        self.controller_with(system, paratope, selection)
+    }
+
+    /// [`Given::controller`] with the selection rule given apart (`check_params` without a
+    /// system checks the mu rates' ranges only, not whether the system takes them).
+    pub fn controller_with(
+        &self,
+        system: System,
+        paratope: Option<&Bound<'py, PyAny>>,
+        selection: Option<Selection>,
+    ) -> PyResult<ControllerConfig> {
         let paratope = match paratope {
             Some(p) if !p.is_none() => convert::paratope(p)?,
             _ => Paratope::builtin("D1").map_err(Error::from)?,
@@ -278,7 +290,7 @@ impl<'py> Given<'py> {
         let mut cfg = ControllerConfig::new(system, paratope);
         cfg.network = self.network()?;
         cfg.rl = self.rl()?;
-        cfg.selection = self.selection(Some(system))?;
+        cfg.selection = selection;
         cfg.interval = float_or(self.interval.as_ref(), "interval", DEFAULT_INTERVAL)?;
         cfg.stall_epsilon = float_or(self.stall_epsilon.as_ref(), "stall_epsilon", DEFAULT_STALL_EPSILON)?;
         cfg.validate().map_err(Error::from)?;

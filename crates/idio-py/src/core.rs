@@ -150,7 +150,7 @@ pub fn check_params(system: Option<&Bound<'_, PyAny>>, params: Option<&Bound<'_,
             None => {
                 // Every rule that does not need the system: the controller's configuration of
                 // any system, and the mu rates' own ranges.
-                given.controller(System::Id, paratope.as_ref())?;
+                given.controller_with(System::Id, paratope.as_ref(), None)?;
                 given.selection(None)?;
             }
         }

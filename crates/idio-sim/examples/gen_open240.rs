@@ -34,9 +34,8 @@ fn generate() -> Result<String, String> {
     let base = include_str!("../../../mazes/bench-open20.toml");
     let mut maze: MazeFile = toml::from_str(base).map_err(|e| e.to_string())?;
     maze.name = Some("bench-open240".into());
-    maze.description = Some(format!(
-        "20 m x 20 m room with {BOXES} boxes 1.0 x 0.5 m at seeded free positions (scaling benchmark)"
-    ));
+    maze.description =
+        Some(format!("20 m x 20 m room with {BOXES} boxes 1.0 x 0.5 m at seeded free positions (scaling benchmark)"));
     maze.boxes.clear();
     let shape = Cuboid::new(idio_sim::geom::vec2(0.5 + GAP / 2.0, 0.25 + GAP / 2.0));
     let pose = |b: &BoxSpec| Pose::new(idio_sim::geom::vec2(b.centre[0], b.centre[1]), b.heading as f32);
