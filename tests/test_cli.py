@@ -70,29 +70,31 @@ def test_run_writes_plot_and_log(
 
 
 @pytest.mark.parametrize(
-    ("args", "message"),
+    ("args", "message", "exit_code"),
     [
-        (["run", "--system", "R10", "--maze", "m1"], "unknown system 'R10'"),
-        (["run", "--system", "ID", "--maze", "nowhere"], "nowhere: no such maze"),
-        (["run", "--system", "ID", "--maze", "m1", "--paratope", "D7"], "unknown paratope"),
-        (["run", "--system", "ID", "--maze", "m1", "--eta", "-1"], "eta = -1 is invalid"),
-        (["run", "--system", "ID", "--maze", "m1", "--mu-stall", "20"], "R7, R8 and R9 only"),
-        (["run", "--system", "ID", "--maze", "m1", "--seed", "-1"], "[0, 2**63)"),
-        (["run", "--system", "ID", "--maze", "m1", "--seed", str(2**63)], "[0, 2**63)"),
-        (["run", "--system", "ID", "--maze", "m1", "--seed", "x"], "integer seed"),
-        (["run", "--system", "ID", "--maze", "m1", "--log", "l.txt"], "unsupported format"),
-        (["reproduce", "--runs", "0"], "positive integer"),
-        (["reproduce", "--threads", "-2"], "positive integer"),
-        (["experiment", "missing.toml"], "cannot read plan file"),
-        (["mazes", "show", "nowhere"], "nowhere: no such maze"),
-        (["frobnicate"], "invalid choice"),
+        # The command line does not parse (argparse's checks): 2.
+        (["run", "--system", "R10", "--maze", "m1"], "unknown system 'R10'", 2),
+        (["run", "--system", "ID", "--maze", "m1", "--seed", "-1"], "[0, 2**63)", 2),
+        (["run", "--system", "ID", "--maze", "m1", "--seed", str(2**63)], "[0, 2**63)", 2),
+        (["run", "--system", "ID", "--maze", "m1", "--seed", "x"], "integer seed", 2),
+        (["run", "--system", "ID", "--maze", "m1", "--log", "l.txt"], "unsupported format", 2),
+        (["reproduce", "--runs", "0"], "positive integer", 2),
+        (["reproduce", "--threads", "-2"], "positive integer", 2),
+        (["frobnicate"], "invalid choice", 2),
+        # It parses, but what it names or sets is refused: 1.
+        (["run", "--system", "ID", "--maze", "nowhere"], "nowhere: no such maze", 1),
+        (["run", "--system", "ID", "--maze", "m1", "--paratope", "D7"], "unknown paratope", 1),
+        (["run", "--system", "ID", "--maze", "m1", "--eta", "-1"], "eta = -1 is invalid", 1),
+        (["run", "--system", "ID", "--maze", "m1", "--mu-stall", "20"], "R7, R8 and R9 only", 1),
+        (["experiment", "missing.toml"], "cannot read plan file", 1),
+        (["mazes", "show", "nowhere"], "nowhere: no such maze", 1),
     ],
 )
-def test_bad_input_is_one_line_and_exit_2(
-    args: list[str], message: str, capsys: pytest.CaptureFixture[str]
+def test_bad_input_is_one_line_with_its_exit_code(
+    args: list[str], message: str, exit_code: int, capsys: pytest.CaptureFixture[str]
 ) -> None:
     code, _, err = run_cli(args, capsys)  # the native backend: nothing here runs
-    assert code == 2
+    assert code == exit_code
     assert err.count("\n") == 1 and message in err and "Traceback" not in err
     assert err.startswith("idiorust")
 

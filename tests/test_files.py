@@ -161,7 +161,7 @@ def test_cli_plan_file_not_regular(tmp_path: Path, target: str) -> None:
     result = cli("experiment", str(path), "--out", str(tmp_path / "out"), timeout=60)
     line = one_line(result.stderr)
     assert line == f"idiorust experiment: error: plan file {str(path)!r} is not a regular file"
-    assert result.returncode == 2  # bad input (the command line's contract)
+    assert result.returncode == 1  # refused input (the command line's contract)
     assert not (tmp_path / "out").exists()
 
 
@@ -203,7 +203,7 @@ def test_cli_paratope_passwd_is_not_echoed(tmp_path: Path) -> None:
     line = one_line(result.stderr)
     assert PASSWD_LINE not in line and "root" not in line.replace(str(tmp_path), "")
     assert f"{path}, line 1: value 1 (column 1) is not a number" in line
-    assert result.returncode == 2
+    assert result.returncode == 1
 
 
 # -- outputs under --out -------------------------------------------------------------------

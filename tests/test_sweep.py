@@ -264,7 +264,7 @@ def test_cli_sweep_rejects_bad_specs(
     log = tmp_path / "exec.log"
     args = ["sweep", "--system", "ID", "--out", str(tmp_path / "o"), *extra]
     code, _, stderr = run_cli(args, capsys, FakeBackend(exec_log=log))
-    assert code == 2
+    assert code == 1
     assert message in stderr and len(stderr.strip().splitlines()) == 1
     assert not log.exists()
 
@@ -276,9 +276,9 @@ def test_cli_dask_without_dask(
     fake = FakeBackend()
     args = ["sweep", "--system", "ID", "--b", "1,2", "--runs", "1"]
     code, _, stderr = run_cli([*args, "--out", str(tmp_path), "--engine", "dask"], capsys, fake)
-    assert code == 2 and "install idiorust[dask]" in stderr
+    assert code == 1 and "install idiorust[dask]" in stderr
     code, _, stderr = run_cli(["reproduce", "--engine", "dask"], capsys, fake)
-    assert code == 2 and "install idiorust[dask]" in stderr
+    assert code == 1 and "install idiorust[dask]" in stderr
 
 
 def test_cli_sweep_on_dask(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

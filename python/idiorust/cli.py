@@ -9,9 +9,11 @@ Commands::
     idiorust mazes list | show NAME | validate FILE... [--no-course-check]
                    | render NAME [--out FILE]
 
-Exit codes: 0 success; 1 failure (a simulation error, an invalid maze in ``mazes validate``,
-an I/O error); 2 bad usage or input (unknown system or maze, bad parameter), with one line on
-stderr; 130 interrupted (finished runs are in the store: run again to resume); 141 the
+Exit codes: 0 success; 1 input refused or a failure once the command line has parsed (an
+unknown maze or paratope, a parameter out of range, a bad maze, plan, paratope or store file, a
+simulation error, an I/O error); 2 the command line itself is malformed (argparse's checks: an
+unknown command, option or system name, a value not of its option's form such as a seed outside
+[0, 2**63); and options that do not go together); both with one line on stderr; 130 interrupted (finished runs are in the store: run again to resume); 141 the
 standard output closed early (``| head``), silently. Set
 ``IDIORUST_DEBUG=1`` to get tracebacks instead of one-line errors.
 
@@ -603,7 +605,7 @@ def main(argv: Sequence[str] | None = None, backend: Backend | None = None) -> i
     except KeyboardInterrupt:
         err.write(f"{prog}: interrupted; finished runs are stored, run again to resume\n")
         return 130
-    except (UsageError, ValueError) as exc:  # bad input: unknown names, bad values, bad mazes
+    except UsageError as exc:  # the command line is malformed (argparse says so with 2 too)
         if debug:
             raise
         err.write(f"{prog}: error: {_one_line(exc)}\n")
@@ -616,7 +618,7 @@ def main(argv: Sequence[str] | None = None, backend: Backend | None = None) -> i
             "try `pip install -e .`)\n"
         )
         return 1
-    except (OSError, IdiorustError) as exc:
+    except (OSError, ValueError, IdiorustError) as exc:  # refused input, failed runs
         if debug:
             raise
         err.write(f"{prog}: error: {_one_line(exc)}\n")
