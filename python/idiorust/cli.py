@@ -13,9 +13,10 @@ Exit codes: 0 success; 1 input refused or a failure once the command line has pa
 unknown maze or paratope, a parameter out of range, a bad maze, plan, paratope or store file, a
 simulation error, an I/O error); 2 the command line itself is malformed (argparse's checks: an
 unknown command, option or system name, a value not of its option's form such as a seed outside
-[0, 2**63); and options that do not go together); both with one line on stderr; 130 interrupted (finished runs are in the store: run again to resume); 141 the
-standard output closed early (``| head``), silently. Set
-``IDIORUST_DEBUG=1`` to get tracebacks instead of one-line errors.
+[0, 2**63); and options that do not go together); both with one line on stderr; 130
+interrupted (finished runs are in the store: run again to resume); 141 the standard output
+closed early (``| head``), silently. Set ``IDIORUST_DEBUG=1`` to get tracebacks instead of
+one-line errors.
 
 :func:`main` takes the backend as a parameter (default: the native simulator), so programs and
 tests can run the command line on another implementation of
