@@ -448,6 +448,28 @@ def test_bad_arguments_are_config_errors_naming_the_argument(
     assert argument in str(info.value), f"{label}: {info.value}"
 
 
+def test_objects_of_the_wrong_class_are_config_errors_naming_the_argument(
+    open20: idiorust.Maze,
+) -> None:
+    spec = idiorust.RunSpec(open20, "ID", "D1", 0, t_max=1.0)
+    calls: list[tuple[Callable[[], object], str]] = [
+        (lambda: _core.run_batch([1]), "argument `specs[0]`: expected a RunSpec, got 1 (int)"),
+        (lambda: _core.run_batch([spec, "x"]), "argument `specs[1]`: expected a RunSpec"),
+        (lambda: _core.run_batch("m1"), "argument `specs`: expected an iterable of RunSpec"),
+        (lambda: _core.run_stream(None), "argument `specs`: expected an iterable of RunSpec"),
+        (lambda: _core.run(open20), "argument `spec`: expected a RunSpec"),
+        (lambda: idiorust.RunSpec("m1", "ID"), "argument `maze`: expected a Maze, got 'm1'"),
+        (lambda: idiorust.Simulation(spec), "argument `maze`: expected a Maze"),
+    ]
+    for call, message in calls:
+        with pytest.raises(idiorust.ConfigError) as info:
+            call()
+        assert isinstance(info.value, idiorust.IdiorustError)
+        assert message in str(info.value), str(info.value)
+    (result,) = _core.run_batch((s for s in [spec]), threads=1)  # any iterable of specs
+    assert result.summary["T"] == 1.0
+
+
 def test_check_params_applies_the_rules_of_runspec(open20: idiorust.Maze) -> None:
     assert _core.check_params() is None
     _core.check_params("r8", mu_stall=40, mu_free=None, seed=2**63 - 1, threads=2, paratope="D2")

@@ -165,6 +165,30 @@ def test_cli_plan_file_not_regular(tmp_path: Path, target: str) -> None:
     assert not (tmp_path / "out").exists()
 
 
+def test_cli_plan_whose_maze_is_not_a_file_opens_no_store(tmp_path: Path) -> None:
+    plan = tmp_path / "plan.toml"
+    plan.write_text(PLAN.replace('maze = "m1"', 'maze = "/dev/zero"'))
+    out = tmp_path / "out"
+    result = cli("experiment", str(plan), "--out", str(out), timeout=60)
+    line = one_line(result.stderr)
+    assert "world 'W'" in line and "/dev/zero" in line and "not a regular file" in line, line
+    assert result.returncode == 1
+    assert not out.exists()  # the maze is refused before the store (and its lock) is made
+
+
+@pytest.mark.parametrize("target", ["afile", "/dev/null"])
+def test_cli_out_that_is_not_a_directory(tmp_path: Path, target: str) -> None:
+    out = tmp_path / target if target == "afile" else Path(target)
+    if target == "afile":
+        out.write_text("not a directory\n")
+    result = cli("reproduce", "--runs", "1", "--out", str(out), "--no-plots", "--quiet")
+    line = one_line(result.stderr)
+    assert line == (
+        f"idiorust reproduce: error: output directory {str(out)!r} exists and is not a directory"
+    )
+    assert result.returncode == 1
+
+
 # -- paratope files --------------------------------------------------------------------------
 
 

@@ -113,7 +113,7 @@ def test_spec_cells_and_common_seeds() -> None:
         ({"axes": {"k2": "0:2:1"}}, "k2 = 2 is invalid"),
         ({"axes": {"mu_stall": (25, 50)}}, "applies to R7, R8 and R9 only, not to ID"),
         ({"system": "R8", "axes": {"mu_stall": (50, 150)}}, "mu_stall = 150 is invalid"),
-        ({"axes": {"b": (1.0, 2e9)}}, r"b = 2000000000 is invalid: must be in \[0, 1e9\]"),
+        ({"axes": {"b": (1.0, 2e9)}}, r"b = 2e9 is invalid: must be in \[0, 1e9\]"),
         ({"runs": 0}, "runs"),
         ({"paratopes": ()}, "paratopes is empty"),
         ({"paratopes": ("D9",)}, "unknown paratope"),

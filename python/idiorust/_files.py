@@ -28,6 +28,7 @@ __all__ = [
     "MAX_NAME_CHARS",
     "MAX_PLAN_BYTES",
     "OutputPathError",
+    "output_dir",
     "output_path",
     "read_text_capped",
     "safe_name",
@@ -66,6 +67,21 @@ def output_path(out: str | os.PathLike[str], *parts: str | os.PathLike[str]) -> 
             raise OutputPathError(f"output file {str(path)!r} would lie outside {str(base)!r}")
     if os.path.normpath(path) == os.path.normpath(base):
         raise OutputPathError(f"output file {str(path)!r} is the output directory itself")
+    return path
+
+
+def output_dir(out: str | os.PathLike[str]) -> Path:
+    """The output directory ``out``, created with its parents if missing; a path that exists
+    and is not a directory (a file, ``/dev/null``) is refused (:class:`OutputPathError`)."""
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise OutputPathError(f"output directory {str(path)!r} exists and is not a directory")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputPathError(
+            f"cannot create output directory {str(path)!r}: {exc.strerror}"
+        ) from None
     return path
 
 

@@ -37,11 +37,11 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, Final, NoReturn
 
 from idiorust import _core
-from idiorust._files import safe_name
+from idiorust._files import output_dir, safe_name
 from idiorust.backend import Backend, NativeBackend
 from idiorust.engine import ENGINES, Engine
 from idiorust.engines import get_engine
-from idiorust.errors import ConfigError, IdiorustError
+from idiorust.errors import ConfigError, IdiorustError, MazeError
 from idiorust.plan import Params, Plan, PlanError, RunRequest, load_plan, paper_protocol
 from idiorust.plots import plot_maze
 from idiorust.progress import Progress
@@ -397,8 +397,13 @@ def _experiment(args: argparse.Namespace, plan: Plan, backend: Backend, err: IO[
         plan = plan.with_runs(args.runs)
     if args.exact:
         plan = dataclasses.replace(plan, params=plan.params.with_overrides({"exact": True}))
-    out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    # Every world's maze loads (and so validates) before the store is opened or anything runs.
+    for world in plan.worlds:
+        try:
+            backend.load_maze(world.maze)
+        except MazeError as exc:
+            raise PlanError(f"plan {plan.name!r}, world {world.name!r}: {exc}") from exc
+    out = output_dir(args.out)
     engine = _make_engine(args)
     with contextlib.closing(engine), ResultStore(out / "results.sqlite") as store:
         result = run_plan(

@@ -34,6 +34,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
+from idiorust._files import output_dir
 from idiorust.backend import Backend, NativeBackend
 from idiorust.engine import Engine
 from idiorust.engines import get_engine
@@ -103,6 +104,7 @@ def sweep(
     ``engine``: an :class:`~idiorust.engines.Engine`, or ``"local"`` (default) / ``"dask"``
     (with ``scheduler``: a Dask scheduler address; none: a LocalCluster, closed at the end).
     """
+    target = output_dir(out)
     runner = backend if backend is not None else NativeBackend()
     owned = None
     if engine is None or isinstance(engine, str):
@@ -110,8 +112,6 @@ def sweep(
         chosen: Engine = owned
     else:
         chosen = engine
-    target = Path(out)
-    target.mkdir(parents=True, exist_ok=True)
     try:
         with ResultStore(target / "results.sqlite") as store:
             frame, executed, reused = run_sweep(

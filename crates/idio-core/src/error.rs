@@ -10,7 +10,7 @@ pub enum Error {
     #[error("{source_name}: wrong shape: expected {expected}, found {found}")]
     Shape { source_name: String, expected: String, found: String },
     /// A paratope entry is negative, non-finite or outside the RL scheme's range.
-    #[error("{source_name}: paratope entry P[{antibody}, {antigen}] = {value} is invalid: {reason}")]
+    #[error("{source_name}: paratope entry P[{antibody}, {antigen}] = {} is invalid: {reason}", Shown(*value))]
     ParatopeValue { source_name: String, antibody: usize, antigen: usize, value: f64, reason: &'static str },
     /// A paratope text file could not be parsed.
     #[error("{source_name}, line {line}: {message}")]
@@ -25,13 +25,13 @@ pub enum Error {
     #[error("unknown system {name:?}: expected one of {expected}")]
     UnknownSystem { name: String, expected: Names },
     /// A parameter that is non-finite or out of its range.
-    #[error("parameter {name} = {value} is invalid: {reason}")]
+    #[error("parameter {name} = {} is invalid: {reason}", Shown(*value))]
     InvalidParameter { name: &'static str, value: f64, reason: &'static str },
     /// A concentration that is negative or non-finite.
-    #[error("concentration C[{index}] = {value} is invalid: {reason}")]
+    #[error("concentration C[{index}] = {} is invalid: {reason}", Shown(*value))]
     InvalidConcentration { index: usize, value: f64, reason: &'static str },
     /// A sensor reading that is non-finite or out of its range.
-    #[error("sensor value {field} = {value} is invalid: {reason}")]
+    #[error("sensor value {field} = {} is invalid: {reason}", Shown(*value))]
     InvalidSensor { field: String, value: f64, reason: &'static str },
     /// An antigen index outside 0..8, or a repeated one.
     #[error("antigen index {index} is invalid: {reason}")]
@@ -57,6 +57,18 @@ pub enum Error {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Names(pub &'static [&'static str]);
 
+/// A number as error messages show it: plainly in the everyday range, in scientific
+/// notation outside it (so 1e308 is not printed as 309 digits).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shown(pub f64);
+
+impl fmt::Display for Shown {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        if v == 0.0 || !v.is_finite() || (1e-4..1e7).contains(&v.abs()) { write!(f, "{v}") } else { write!(f, "{v:e}") }
+    }
+}
+
 impl fmt::Display for Names {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.0.join(", "))
@@ -81,4 +93,23 @@ pub(crate) fn check_param(name: &'static str, value: f64, non_negative: bool) ->
         return Err(Error::InvalidParameter { name, value, reason: "must not be negative" });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Shown;
+
+    #[test]
+    fn numbers_are_shown_short() {
+        let shown = |v: f64| Shown(v).to_string();
+        assert_eq!(shown(0.5), "0.5");
+        assert_eq!(shown(-1.0), "-1");
+        assert_eq!(shown(150.0), "150");
+        assert_eq!(shown(0.0), "0");
+        assert_eq!(shown(2e9), "2e9");
+        assert_eq!(shown(1e308), "1e308");
+        assert_eq!(shown(-1e-9), "-1e-9");
+        assert_eq!(shown(f64::NAN), "NaN");
+        assert_eq!(shown(f64::INFINITY), "inf");
+    }
 }

@@ -82,7 +82,9 @@ impl Paratope {
             return Paratope::builtin(name_or_path);
         }
         let path = std::path::Path::new(name_or_path);
-        if !path.is_file() {
+        // Anything that exists is read as a file (a FIFO, a device or a directory is refused
+        // as such there); a missing path is an unknown paratope.
+        if std::fs::symlink_metadata(path).is_err() {
             return Err(Error::UnknownParatope { name: name_or_path.into() });
         }
         Paratope::load(path)
@@ -100,10 +102,9 @@ impl Paratope {
             return Err(Error::Io { path: shown, message: format!("{kind}; a paratope is a text file") });
         }
         let file = std::fs::File::open(path).map_err(io)?;
-        let too_large = |len: u64| Error::Parse {
-            source_name: shown.clone(),
-            line: 0,
-            message: format!("file is {len} bytes or more, too large for a 16 x 8 paratope (at most {MAX_FILE_BYTES})"),
+        let too_large = |len: u64| Error::Io {
+            path: shown.clone(),
+            message: format!("{len} bytes or more, too large for a 16 x 8 paratope (at most {MAX_FILE_BYTES})"),
         };
         let len = file.metadata().map_err(io)?.len();
         if len > MAX_FILE_BYTES {
@@ -115,9 +116,8 @@ impl Paratope {
         if bytes.len() as u64 > MAX_FILE_BYTES {
             return Err(too_large(bytes.len() as u64));
         }
-        let text = String::from_utf8(bytes).map_err(|e| Error::Parse {
-            source_name: shown.clone(),
-            line: 0,
+        let text = String::from_utf8(bytes).map_err(|e| Error::Io {
+            path: shown.clone(),
             message: format!("not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()),
         })?;
         Paratope::parse(&shown, &text)

@@ -38,8 +38,18 @@ fn files_that_are_not_regular_are_refused() {
         if made.unwrap_or(false) {
             let e = Paratope::load(&fifo).unwrap_err().to_string(); // must not block
             assert!(e.contains("not a regular file"), "{e}");
+            // Named as a string (the CLI's and plans' way), it is refused as what it is.
+            let e = Paratope::from_name_or_path(fifo.to_str().unwrap()).unwrap_err().to_string();
+            assert!(e.contains("not a regular file") && !e.contains("unknown paratope"), "{e}");
         }
+        let e = Paratope::from_name_or_path("/dev/zero").unwrap_err().to_string();
+        assert!(e.contains("not a regular file") && !e.contains("unknown paratope"), "{e}");
     }
+    let e = Paratope::from_name_or_path(dir.to_str().unwrap()).unwrap_err().to_string();
+    assert!(e.contains("a directory") && !e.contains("unknown paratope"), "{e}");
+    // A missing file or an unknown name: the names it could have been.
+    let e = Paratope::from_name_or_path(dir.join("missing.txt").to_str().unwrap()).unwrap_err().to_string();
+    assert!(e.contains("unknown paratope") && e.contains("D1, D2, D3"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -49,7 +59,10 @@ fn large_files_are_refused() {
     let path = dir.join("big.txt");
     std::fs::write(&path, vec![b' '; (1 << 20) + 1]).unwrap();
     let e = Paratope::load(&path).unwrap_err().to_string();
-    assert!(e.contains("big.txt") && e.contains("too large"), "{e}");
+    assert!(e.contains("big.txt") && e.contains("too large") && !e.contains("line 0"), "{e}");
+    std::fs::write(&path, [0xff, 0xfe, 0x00]).unwrap();
+    let e = Paratope::load(&path).unwrap_err().to_string();
+    assert!(e.contains("not UTF-8") && !e.contains("line 0"), "{e}");
     std::fs::write(&path, Paratope::builtin("D2").unwrap().to_text()).unwrap();
     assert_eq!(Paratope::load(&path).unwrap().rows(), Paratope::builtin("D2").unwrap().rows());
     std::fs::remove_dir_all(&dir).unwrap();

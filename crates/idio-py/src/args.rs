@@ -8,6 +8,7 @@ use idio_core::controller::{DEFAULT_INTERVAL, DEFAULT_STALL_EPSILON};
 use idio_core::rl::DEFAULT_ETA;
 use idio_core::{ControllerConfig, MotorCommand, NetworkParams, Paratope, RlParams, RlScheme, Selection, System};
 use idio_sim::{RobotPose, SimParams};
+use pyo3::PyClass;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
 
@@ -29,6 +30,26 @@ fn shown(value: &Bound<'_, PyAny>) -> String {
 
 fn wrong(name: &str, expected: &str, value: &Bound<'_, PyAny>) -> PyErr {
     Error::config(format!("argument `{name}`: expected {expected}, got {}", shown(value))).into()
+}
+
+/// An object of the native module (a `Maze`, a `RunSpec`): anything else is a ConfigError
+/// naming the argument (not pyo3's TypeError).
+pub fn native<'py, T: PyClass>(value: &Bound<'py, PyAny>, name: &str, class: &str) -> PyResult<PyRef<'py, T>> {
+    value.extract::<PyRef<'py, T>>().map_err(|_| wrong(name, &format!("a {class}"), value))
+}
+
+/// A list (or other iterable, not a string) of native objects, as [`native`] each.
+pub fn native_list<'py, T: PyClass>(
+    value: &Bound<'py, PyAny>,
+    name: &str,
+    class: &str,
+) -> PyResult<Vec<PyRef<'py, T>>> {
+    let expected = format!("an iterable of {class} objects");
+    if value.is_instance_of::<PyString>() {
+        return Err(wrong(name, &expected, value));
+    }
+    let items = value.try_iter().map_err(|_| wrong(name, &expected, value))?;
+    items.enumerate().map(|(i, item)| native::<T>(&item?, &format!("{name}[{i}]"), class)).collect()
 }
 
 /// A real number (int or float, numpy scalars included; not a bool, not a string). Range

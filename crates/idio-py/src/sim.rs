@@ -190,7 +190,7 @@ impl RunSpec {
     #[allow(clippy::too_many_arguments)]
     fn new<'py>(
         py: Python<'py>,
-        maze: &Maze,
+        maze: &Bound<'py, PyAny>,
         system: &Bound<'py, PyAny>,
         paratope: Option<&Bound<'py, PyAny>>,
         seed: Seed,
@@ -239,6 +239,7 @@ impl RunSpec {
                 args::warn_fixed_rl_score(py)?;
             }
             let seed = seed.0;
+            let maze = args::native::<Maze>(maze, "maze", "Maze")?;
             let mut inner = idio_sim::RunSpec::new(maze.inner.clone(), cfg.system, cfg.paratope, seed);
             inner.network = cfg.network;
             inner.rl = cfg.rl;
@@ -391,8 +392,9 @@ fn result(py: Python<'_>, out: RunOutput) -> PyResult<RunResult> {
 
 /// One run (GIL released).
 #[pyfunction]
-pub fn run(py: Python<'_>, spec: &RunSpec) -> PyResult<RunResult> {
+pub fn run(py: Python<'_>, spec: &Bound<'_, PyAny>) -> PyResult<RunResult> {
     guard(|| {
+        let spec = args::native::<RunSpec>(spec, "spec", "RunSpec")?;
         let inner = &spec.inner;
         let out = py.detach(|| idio_sim::run(inner)).map_err(Error::from)?;
         result(py, out)
@@ -443,12 +445,14 @@ impl RunStream {
 /// finish. Dropping the stream cancels the runs not yet started.
 #[pyfunction]
 #[pyo3(signature = (specs, threads = None))]
-pub fn run_stream(specs: Vec<PyRef<'_, RunSpec>>, threads: Option<Bound<'_, PyAny>>) -> PyResult<RunStream> {
-    guard(|| {
-        let threads = args::threads(threads.as_ref())?;
-        let specs: Vec<idio_sim::RunSpec> = specs.iter().map(|s| s.inner.clone()).collect();
-        Ok(RunStream { inner: Mutex::new(idio_sim::run_stream(specs, threads)) })
-    })
+pub fn run_stream(specs: &Bound<'_, PyAny>, threads: Option<Bound<'_, PyAny>>) -> PyResult<RunStream> {
+    guard(|| stream_of(&args::native_list::<RunSpec>(specs, "specs", "RunSpec")?, threads.as_ref()))
+}
+
+fn stream_of(specs: &[PyRef<'_, RunSpec>], threads: Option<&Bound<'_, PyAny>>) -> PyResult<RunStream> {
+    let threads = args::threads(threads)?;
+    let specs: Vec<idio_sim::RunSpec> = specs.iter().map(|s| s.inner.clone()).collect();
+    Ok(RunStream { inner: Mutex::new(idio_sim::run_stream(specs, threads)) })
 }
 
 /// Many runs in parallel (GIL released); results in input order, identical to running them
@@ -457,19 +461,22 @@ pub fn run_stream(specs: Vec<PyRef<'_, RunSpec>>, threads: Option<Bound<'_, PyAn
 #[pyo3(signature = (specs, threads = None))]
 pub fn run_batch(
     py: Python<'_>,
-    specs: Vec<PyRef<'_, RunSpec>>,
+    specs: &Bound<'_, PyAny>,
     threads: Option<Bound<'_, PyAny>>,
 ) -> PyResult<Vec<RunResult>> {
-    let n = specs.len();
-    let stream = run_stream(specs, threads)?;
-    let mut out: Vec<Option<RunResult>> = (0..n).map(|_| None).collect();
-    while let Some((index, r)) = stream.__next__(py)? {
-        out[index] = Some(r);
-    }
-    out.into_iter()
-        .enumerate()
-        .map(|(i, r)| {
-            r.ok_or_else(|| Error::new(crate::errors::Kind::Internal, format!("run {i} gave no result")).into())
-        })
-        .collect()
+    guard(|| {
+        let specs = args::native_list::<RunSpec>(specs, "specs", "RunSpec")?;
+        let n = specs.len();
+        let stream = stream_of(&specs, threads.as_ref())?;
+        let mut out: Vec<Option<RunResult>> = (0..n).map(|_| None).collect();
+        while let Some((index, r)) = stream.__next__(py)? {
+            out[index] = Some(r);
+        }
+        out.into_iter()
+            .enumerate()
+            .map(|(i, r)| {
+                r.ok_or_else(|| Error::new(crate::errors::Kind::Internal, format!("run {i} gave no result")).into())
+            })
+            .collect()
+    })
 }

@@ -25,7 +25,7 @@ impl Simulation {
         stall_epsilon = None, exact = None))]
     #[allow(clippy::too_many_arguments)]
     fn new<'py>(
-        maze: &Maze,
+        maze: &Bound<'py, PyAny>,
         seed: Seed,
         pose: Option<Bound<'py, PyAny>>,
         interval: Option<Bound<'py, PyAny>>,
@@ -51,6 +51,7 @@ impl Simulation {
                 exact,
                 ..Given::default()
             };
+            let maze = args::native::<Maze>(maze, "maze", "Maze")?;
             let params = given.sim()?;
             let pose = args::pose(pose.as_ref())?;
             let mut inner = idio_sim::Simulation::new(maze.inner.clone(), params, seed.0).map_err(Error::from)?;

@@ -1,5 +1,6 @@
 //! Typed errors of the simulator.
 
+use idio_core::error::Shown;
 use std::fmt;
 
 /// What went wrong with a maze file.
@@ -124,11 +125,11 @@ pub enum SimError {
     /// An error of the controller's parameters or state (its message names the parameter).
     #[error(transparent)]
     Core(#[from] idio_core::Error),
-    #[error("invalid simulation parameter `{name}` = {value}: {reason}")]
+    #[error("invalid simulation parameter `{name}` = {}: {reason}", Shown(*value))]
     InvalidParam { name: &'static str, value: f64, reason: &'static str },
-    #[error("the pose ({x}, {y}, {theta}) overlaps the geometry of the maze")]
+    #[error("the pose ({}, {}, {}) overlaps the geometry of the maze", Shown(*x), Shown(*y), Shown(*theta))]
     PoseBlocked { x: f64, y: f64, theta: f64 },
-    #[error("the pose ({x}, {y}, {theta}) is outside the maze's bounds [{xmin}, {xmax}] x [{ymin}, {ymax}]")]
+    #[error("the pose ({}, {}, {}) is outside the maze's bounds [{xmin}, {xmax}] x [{ymin}, {ymax}]", Shown(*x), Shown(*y), Shown(*theta))]
     PoseOutside { x: f64, y: f64, theta: f64, xmin: f64, ymin: f64, xmax: f64, ymax: f64 },
     #[error("antibody index {0} is out of range (0..16)")]
     InvalidAntibody(usize),

@@ -11,7 +11,7 @@ use idio_core::{LaserSummary, MotorCommand, SensorSummary};
 
 use crate::camera::{Camera, CameraConfig};
 use crate::error::SimError;
-use crate::geom::{RobotPose, normalize_angle, projection_parameter};
+use crate::geom::{RobotPose, normalize_angle, projection_parameter, segment_distance};
 use crate::laser::{Laser, LaserConfig};
 use crate::maze::Maze;
 use crate::motion::{arc_step, clear_for, substeps};
@@ -285,9 +285,25 @@ impl Simulation {
             .all(|c| c[0] > b.min[0] && c[0] < b.max[0] && c[1] > b.min[1] && c[1] < b.max[1])
     }
 
+    /// Whether the straight move `from` -> `to` passes through a doorway, or ends with the
+    /// footprint reaching into one past its opening line: a start jittered so would begin
+    /// in (or half in) another room.
+    fn through_a_doorway(&self, from: &RobotPose, to: &RobotPose) -> bool {
+        let (a, b) = ([from.x, from.y], [to.x, to.y]);
+        let corners = robot::footprint_corners(to);
+        self.maze.doors.iter().any(|door| {
+            let [j0, j1] = door.opening;
+            let side = door.far_distance(a) > 0.0;
+            let across = |q: [f64; 2]| {
+                (0.0..=1.0).contains(&projection_parameter(j0, j1, q)) && (door.far_distance(q) > 0.0) != side
+            };
+            segment_distance(a, b, j0, j1) == 0.0 || across(b) || corners.iter().any(|&c| across(c))
+        })
+    }
+
     /// The maze's start jittered: draws are kept only inside the bounds, clear of the
-    /// geometry and reachable from the start by a straight move (so a large jitter never
-    /// puts the robot behind a wall or in another room); after [`JITTER_ATTEMPTS`] rejected
+    /// geometry, reachable from the start by a straight move and not through or into a
+    /// doorway (so a large jitter never puts the robot behind a wall or in another room); after [`JITTER_ATTEMPTS`] rejected
     /// draws the exact start is used. With the default 5 cm jitter no draw in the shipped
     /// mazes comes near a wall, so the rule changes none of their runs.
     fn jittered_start(&self, seed: u64) -> RobotPose {
@@ -302,7 +318,11 @@ impl Simulation {
             let dy = (2.0 * uniform01(&mut rng) - 1.0) * jxy;
             let dth = (2.0 * uniform01(&mut rng) - 1.0) * jth;
             let p = RobotPose::new(s.x + dx, s.y + dy, normalize_angle(s.theta + dth));
-            if self.inside_bounds(&p) && self.world.footprint_clear(&p) && !self.world.sweep_hits(&s, &p) {
+            if self.inside_bounds(&p)
+                && self.world.footprint_clear(&p)
+                && !self.world.sweep_hits(&s, &p)
+                && !self.through_a_doorway(&s, &p)
+            {
                 return p;
             }
         }

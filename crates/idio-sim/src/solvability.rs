@@ -6,7 +6,10 @@
 //! footprint in every heading, so a path found here can be driven with any heading.
 //!
 //! The grid is bounded by the maze's validation ([`crate::maze::MAX_GRID_CELLS`] cells, and
-//! as many again for the doors' closing walls), so the search takes seconds at most.
+//! as many again for the doors' closing walls), and the search by [`MAX_COURSE_VISITS`]
+//! cell visits over all its stages (a course that crosses one big room again and again,
+//! door after door, costs the room at every door), so it takes a few seconds at most or
+//! fails saying so.
 
 use crate::error::{MazeError, MazeErrorKind};
 use crate::geom::projection_parameter;
@@ -16,6 +19,10 @@ use crate::robot::CIRCUMSCRIBED_RADIUS;
 
 /// Grid cell of the search, metres.
 pub const SOLVABILITY_GRID: f64 = 0.05;
+
+/// Cell visits the search may make over all its stages: six full grids of the largest
+/// accepted size (a few seconds on one core). M1 and M2 take well under one grid.
+pub const MAX_COURSE_VISITS: usize = 6 * crate::maze::MAX_GRID_CELLS;
 
 /// Why a door stops the search.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -74,8 +81,9 @@ impl Course {
 
 /// Searches a path from the start through every door in order. Stage k floods with the
 /// doors before k closed and the doors after k blocked too, so a path found never uses a
-/// later doorway as a shortcut.
-pub fn check(maze: &Maze) -> Solvability {
+/// later doorway as a shortcut. A search that would pass [`MAX_COURSE_VISITS`] stops with
+/// a [`MazeErrorKind::TooComplex`] error.
+pub fn check(maze: &Maze) -> Result<Solvability, MazeError> {
     let b = maze.bounds;
     let grid = Grid::new(b.min, b.max, SOLVABILITY_GRID);
     let world = maze.world();
@@ -105,30 +113,46 @@ pub fn check(maze: &Maze) -> Solvability {
             covered[c] += 1;
         }
         reached_counts.push(reached.len());
+        let visits: usize = reached_counts.iter().sum();
+        if visits > MAX_COURSE_VISITS && k + 1 < maze.doors.len() {
+            return Err(MazeError::new(
+                MazeErrorKind::TooComplex,
+                &maze.file,
+                None,
+                Some(format!("doors[{}]", k + 1)),
+                format!(
+                    "the course check stopped at door {} of {}: it has visited {visits} grid cells, \
+                     more than the {MAX_COURSE_VISITS} allowed (the rooms are crossed again at every \
+                     door); skip it with --no-course-check",
+                    k + 2,
+                    maze.doors.len()
+                ),
+            ));
+        }
         // Through the door: cells beyond the closing wall far enough for the footprint.
         let beyond = beyond_of(door);
         seeds = reached.iter().copied().filter(|&i| door.far_distance(grid.centre(i)) > beyond).collect();
         if seeds.is_empty() {
             let at_door = reached.iter().any(|&i| in_doorway(door, grid.centre(i), beyond));
             let reason = if at_door { Blocked::NoWayThrough } else { Blocked::Unreachable };
-            return Solvability {
+            return Ok(Solvability {
                 reached: reached_counts,
                 blocked_at: Some(k),
                 reason: Some(reason),
                 free_area_fraction,
-            };
+            });
         }
     }
     // The last room (the only one when there are no doors).
     let stamp = maze.doors.len() as u32 + 1;
     reached_counts.push(grid.flood_marked(&seeds, |i| base[i] && covered[i] == 0, &mut mark, stamp).len());
-    Solvability { reached: reached_counts, blocked_at: None, reason: None, free_area_fraction }
+    Ok(Solvability { reached: reached_counts, blocked_at: None, reason: None, free_area_fraction })
 }
 
 /// The course check of `mazes validate`: [`check`], with the first door that stops it named
 /// in a [`MazeError`] (and the obstacle in the way, when one is).
 pub fn course(maze: &Maze) -> Result<Course, MazeError> {
-    let s = check(maze);
+    let s = check(maze)?;
     let (Some(k), Some(reason)) = (s.blocked_at, s.reason) else {
         return Ok(Course { doors: maze.doors.len(), free_area_fraction: s.free_area_fraction });
     };

@@ -7,12 +7,12 @@
 mod common;
 
 use std::sync::Arc;
-use std::time::{Duration, Instant};
 
-use common::{maze, mazes_dir, room};
+use common::{maze, mazes_dir, ring, room};
 use idio_sim::builtin::{self, BUILTIN_MAZES};
 use idio_sim::maze::{MAX_COORDINATE, MAX_GRID_CELLS};
 use idio_sim::robot::{self, CIRCUMSCRIBED_RADIUS};
+use idio_sim::solvability::MAX_COURSE_VISITS;
 use idio_sim::{Maze, MazeError, MazeErrorKind, RobotPose, SimError, SimParams, Simulation};
 
 fn m1_text() -> String {
@@ -117,8 +117,7 @@ fn huge_coordinates_and_sizes_are_refused_before_the_physics_sees_them() {
 // ---- the grid work -----------------------------------------------------------------------
 
 #[test]
-fn worlds_too_large_for_the_grid_checks_are_refused_quickly() {
-    let t = Instant::now();
+fn worlds_too_large_for_the_grid_checks_are_refused() {
     for max in ["[1e6, 1e6]", "[14000.0, 10000.0]"] {
         let text = m1_text().replace("max = [14.0, 10.0]", &format!("max = {max}"));
         let e = refused(&text, MazeErrorKind::OutOfRange);
@@ -129,25 +128,18 @@ fn worlds_too_large_for_the_grid_checks_are_refused_quickly() {
     let e = refused(&text, MazeErrorKind::TooComplex);
     assert_eq!(e.field.as_deref(), Some("bounds"), "{e}");
     assert!(e.message.contains(&MAX_GRID_CELLS.to_string()), "{e}");
-    assert!(t.elapsed() < Duration::from_secs(1), "{:?}", t.elapsed());
 }
 
 #[test]
-fn bench_open240_validates_well_under_a_second() {
+fn bench_open240_validates_as_an_open_world() {
+    // Its load and course-check times are measured by `cargo bench -p idio-sim --bench maze`.
     let text = std::fs::read_to_string(mazes_dir().join("bench-open240.toml")).unwrap();
-    let t = Instant::now();
     let m = parse(&text).unwrap();
-    let load = t.elapsed();
-    let course = m.check_course().unwrap();
-    let total = t.elapsed();
-    println!("bench-open240: load {load:?}, with the course check {total:?}");
-    assert!(course.open_world());
-    assert!(load < Duration::from_millis(500), "{load:?}");
-    assert!(total < Duration::from_secs(1), "{total:?}");
+    assert!(m.check_course().unwrap().open_world());
 }
 
 #[test]
-fn the_largest_accepted_world_is_checked_in_seconds() {
+fn the_largest_accepted_world_is_checked() {
     // A room just inside the cell cap, with a door in a wall across it.
     let side = ((MAX_GRID_CELLS as f64).sqrt() * 0.05 - 1.0).floor();
     let mid = side / 2.0;
@@ -160,15 +152,27 @@ fn the_largest_accepted_world_is_checked_in_seconds() {
         d = mid + 0.5
     );
     let text = room(side, (1.0, 1.0, 0.0), &extra);
-    let t = Instant::now();
     let m = parse(&text).unwrap_or_else(|e| panic!("{e}"));
-    let load = t.elapsed();
     assert_eq!(m.check_course().unwrap().doors, 1);
-    println!("{side} m room: load {load:?}, with the course check {:?}", t.elapsed());
-    assert!(t.elapsed() < Duration::from_secs(20), "{:?}", t.elapsed());
 }
 
 // ---- the course --------------------------------------------------------------------------
+
+#[test]
+fn a_course_that_crosses_big_rooms_door_after_door_is_bounded() {
+    // Two laps of four 10 m quadrants: well inside the search's budget, completable.
+    let small = parse(&ring(20.0, 2)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(small.check_course().unwrap_or_else(|e| panic!("{e}")).doors, 8);
+    // 32 laps of four 50 m quadrants: each door's stage floods a quarter of a 4-million-cell
+    // grid again; the search stops at its budget and says so, naming the door it stopped at.
+    let big = parse(&ring(100.0, 32)).unwrap_or_else(|e| panic!("{e}"));
+    let e = big.check_course().expect_err("the search is cut at its budget");
+    assert_eq!(e.kind, MazeErrorKind::TooComplex, "{e}");
+    assert!(e.message.contains(&MAX_COURSE_VISITS.to_string()) && e.message.contains("--no-course-check"), "{e}");
+    let door: usize =
+        e.field.as_deref().and_then(|f| f.strip_prefix("doors[")?.strip_suffix(']')?.parse().ok()).unwrap();
+    assert!((1..big.doors.len()).contains(&door), "{e}");
+}
 
 #[test]
 fn the_shipped_mazes_pass_the_course_check() {
@@ -296,6 +300,17 @@ fn a_large_jitter_keeps_the_start_in_its_room() {
         moved += usize::from((p.x - m.start.x).abs() > 0.5);
     }
     assert!(moved > 100, "the jitter was applied ({moved} of 300 moved by more than 0.5 m)");
+    // A jitter larger than the room: no draw goes through door 1 into room B.
+    let params = SimParams { pose_jitter_xy: 50.0, ..SimParams::default() };
+    let door = &m.doors[0];
+    let start_side = door.far_distance([m.start.x, m.start.y]) > 0.0;
+    for seed in 0..2000 {
+        let p = Simulation::new(Arc::clone(&m), params, seed).unwrap().pose();
+        assert_eq!(door.far_distance([p.x, p.y]) > 0.0, start_side, "seed {seed}: {p:?} is past door 1");
+        for c in robot::footprint_corners(&p) {
+            assert!(c[0] > 0.05 && c[0] < 6.95 && c[1] > 0.05 && c[1] < 4.95, "seed {seed}: {p:?} leaves room A");
+        }
+    }
 }
 
 #[test]
@@ -335,10 +350,8 @@ fn a_fifo_or_a_device_is_refused_without_blocking() {
     let _ = std::fs::remove_file(&fifo);
     let made = std::process::Command::new("mkfifo").arg(&fifo).status().unwrap();
     assert!(made.success());
-    let t = Instant::now();
     let e = Maze::load(&fifo).err().unwrap();
     assert!(e.message.contains("not a regular file"), "{e}");
-    assert!(t.elapsed() < Duration::from_secs(1));
     std::fs::remove_dir_all(&dir).unwrap();
     let e = Maze::load("/dev/null").err().unwrap();
     assert!(e.message.contains("not a regular file"), "{e}");

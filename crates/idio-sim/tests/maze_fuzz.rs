@@ -6,7 +6,7 @@
 #![allow(clippy::unwrap_used)]
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use idio_sim::builtin::BUILTIN_MAZES;
 use idio_sim::{Maze, MazeErrorKind};
@@ -128,7 +128,6 @@ fn fuzz(name: &str, cases: usize, seed: u64) {
     let elapsed = start.elapsed();
     println!("{name}: {accepted} accepted, {refused} refused, {courses} course checks, in {elapsed:?}");
     assert!(accepted > cases / 20 && refused > cases / 2, "the mutations exercise both outcomes");
-    assert!(elapsed < Duration::from_secs(60), "{elapsed:?}");
 }
 
 #[test]

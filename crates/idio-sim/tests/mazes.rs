@@ -27,7 +27,7 @@ fn every_maze_is_solvable() {
     assert!(names.len() >= 4, "{names:?}");
     for path in names {
         let maze = Maze::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        let s = solvability::check(&maze);
+        let s = solvability::check(&maze).expect("the search fits its budget");
         println!("{}: doors {}, stages {:?}, free {:.3}", maze.name, maze.doors.len(), s.reached, s.free_area_fraction);
         assert!(s.solvable(), "{}: blocked at door {:?}", path.display(), s.blocked_at);
         assert_eq!(s.reached.len(), maze.doors.len() + 1, "{}", path.display());
@@ -41,7 +41,8 @@ fn m2_is_harder_than_m1() {
     let rooms = |m: &Maze| m.doors.len() + 1;
     assert!(rooms(&m2) > rooms(&m1));
     assert!(m2.obstacle_count() > m1.obstacle_count());
-    let (f1, f2) = (solvability::check(&m1).free_area_fraction, solvability::check(&m2).free_area_fraction);
+    let fraction = |m: &Maze| solvability::check(m).expect("the search fits its budget").free_area_fraction;
+    let (f1, f2) = (fraction(&m1), fraction(&m2));
     println!("free-area fraction: M1 {f1:.3}, M2 {f2:.3}");
     assert!(f2 < f1);
 }
@@ -52,6 +53,6 @@ fn a_blocked_door_is_found() {
     let text = std::fs::read_to_string(mazes_dir().join("m1.toml")).unwrap();
     let text = format!("{text}\n[[boxes]]\ncentre = [6.4, 3.5]\nsize = [0.3, 1.6]\n");
     let maze = Maze::from_toml_str(&text, "blocked.toml").unwrap();
-    let s = solvability::check(&maze);
+    let s = solvability::check(&maze).expect("the search fits its budget");
     assert_eq!(s.blocked_at, Some(0));
 }

@@ -12,6 +12,7 @@
 //! Whether the course can be completed is a separate, costlier search
 //! ([`crate::solvability::course`], [`Maze::check_course`]).
 
+use idio_core::error::Shown;
 use std::path::Path;
 
 use super::parts::{Door, Solid, SolidKind, is_strictly_convex};
@@ -82,7 +83,7 @@ impl Validator<'_> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(self.err(MazeErrorKind::NonFinite, path, format!("must be a finite number, found {v}")))
+            Err(self.err(MazeErrorKind::NonFinite, path, format!("must be a finite number, found {}", Shown(v))))
         }
     }
 
@@ -92,7 +93,7 @@ impl Validator<'_> {
         if v.abs() <= MAX_COORDINATE {
             Ok(v)
         } else {
-            Err(self.err(MazeErrorKind::OutOfRange, path, out_of_range(&format!("{v}"))))
+            Err(self.err(MazeErrorKind::OutOfRange, path, out_of_range(&Shown(v).to_string())))
         }
     }
 
@@ -106,17 +107,17 @@ impl Validator<'_> {
     fn size(&self, path: &FieldPath, v: f64) -> Result<f64, MazeError> {
         self.finite(path, v)?;
         if v <= 0.0 {
-            return Err(self.err(MazeErrorKind::NonPositive, path, format!("must be positive, found {v}")));
+            return Err(self.err(MazeErrorKind::NonPositive, path, format!("must be positive, found {}", Shown(v))));
         }
         if v < MIN_SIZE {
             return Err(self.err(
                 MazeErrorKind::NonPositive,
                 path,
-                format!("{v} m is below {MIN_SIZE} m, the resolution of the f32 physics"),
+                format!("{} m is below {MIN_SIZE} m, the resolution of the f32 physics", Shown(v)),
             ));
         }
         if v > 2.0 * MAX_COORDINATE {
-            return Err(self.err(MazeErrorKind::OutOfRange, path, out_of_range(&format!("a size of {v} m"))));
+            return Err(self.err(MazeErrorKind::OutOfRange, path, out_of_range(&format!("a size of {} m", Shown(v)))));
         }
         Ok(v)
     }

@@ -61,3 +61,43 @@ pub fn sim_at(maze: &Arc<Maze>, pose: RobotPose) -> Simulation {
     sim.reset(0, Some(pose)).unwrap();
     sim
 }
+
+/// A square room of side `side` split into four quadrants by a cross of walls with
+/// `per_arm` doorways (1 m wide, 1.5 m apart) in each of its four arms; the course goes
+/// round and round the quadrants, one arm's doorway after the next, so every door's stage
+/// of the course search floods a whole quadrant again.
+pub fn ring(side: f64, per_arm: usize) -> String {
+    let h = side / 2.0;
+    let gaps: Vec<f64> = (0..per_arm).map(|k| 1.0 + 1.5 * k as f64).collect();
+    assert!(gaps.last().is_some_and(|g| g + 2.0 < h), "the doorways must fit in an arm");
+    let mut extra = String::new();
+    let mut wall = |a: [f64; 2], b: [f64; 2]| {
+        extra
+            .push_str(&format!("[[walls]]\nfrom = [{}, {}]\nto = [{}, {}]\nthickness = 0.1\n", a[0], a[1], b[0], b[1]));
+    };
+    // Each arm runs along one axis from `lo` to `hi` at the cross's centre line.
+    let arms: [(bool, f64, f64); 4] = [(false, 0.0, h), (true, h, side), (false, h, side), (true, 0.0, h)];
+    let offset = |lo: f64| if lo == 0.0 { 0.0 } else { h };
+    let point = |horizontal: bool, t: f64| if horizontal { [t, h] } else { [h, t] };
+    for &(horizontal, lo, hi) in &arms {
+        let mut from = lo;
+        for g in &gaps {
+            let g0 = offset(lo) + g;
+            wall(point(horizontal, from), point(horizontal, g0 - 0.05));
+            from = g0 + 1.0 + 0.05;
+        }
+        wall(point(horizontal, from), point(horizontal, hi));
+    }
+    for gap in &gaps {
+        for &(horizontal, lo, _) in &arms {
+            let g0 = offset(lo) + gap;
+            let (a, b) = (point(horizontal, g0), point(horizontal, g0 + 1.0));
+            let m = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+            extra.push_str(&format!(
+                "[[doors]]\nopening = [[{}, {}], [{}, {}]]\nmarker = {{ centre = [{}, {}], size = 0.3 }}\n",
+                a[0], a[1], b[0], b[1], m[0], m[1]
+            ));
+        }
+    }
+    room(side, (5.0, 5.0, 0.0), &extra)
+}
