@@ -197,3 +197,15 @@ def test_best_probabilistic_system_from_data() -> None:
     assert stats.best_probabilistic_system(tie, "W") == "R2"
     assert stats.best_probabilistic_system(runs("W", "ID", [1, 2], [1, 1]), "W") is None
     assert stats.best_probabilistic_system(frame, "nowhere") is None
+
+
+def test_the_papers_figures_only_beside_the_papers_world_in_its_maze() -> None:
+    frame = paper_like()
+    in_m1 = stats.table5(frame.assign(maze="m1"))
+    elsewhere = stats.table5(frame.assign(maze=np.where(frame["world"] == "M1", "m7", "m2")))
+    row = lambda t5: t5[(t5["world"] == "M1") & (t5["system"] == "ID")].iloc[0]  # noqa: E731
+    assert row(in_m1)["T_paper"] == paper.TABLE5[("M1", "ID")].T
+    assert math.isnan(row(elsewhere)["T_paper"]) and math.isnan(row(elsewhere)["F_paper"])
+    t6 = stats.table6(stats.add_fitness(frame.assign(maze="m7")))
+    assert t6[t6["world"] == "M1"]["T_paper"].isna().all()
+    assert stats.table6(stats.add_fitness(frame.assign(maze="m1")))["T_paper"].notna().any()

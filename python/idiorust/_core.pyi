@@ -10,6 +10,10 @@ import numpy.typing as npt
 __version__: str
 #: The canonical system names, in the paper's order (RL-only last).
 SYSTEMS: tuple[str, ...]
+#: The probabilistic systems R1-R9 (those with a row in Table 4).
+PROBABILISTIC_SYSTEMS: tuple[str, ...]
+#: The RL-only baseline, reported beside the paper's tables.
+BASELINE_SYSTEMS: tuple[str, ...]
 #: The built-in paratope names.
 PARATOPES: tuple[str, ...]
 #: The largest seed: seeds are integers in [0, 2**63).
@@ -17,11 +21,13 @@ MAX_SEED: int
 #: The most worker threads a batch may ask for.
 MAX_THREADS: int
 __all__ = [
+    "BASELINE_SYSTEMS",
     "KEY_VERSION",
     "MAX_SEED",
     "MAX_THREADS",
     "MODEL_VERSION",
     "PARATOPES",
+    "PROBABILISTIC_SYSTEMS",
     "SUMMARY_FIELDS",
     "SYSTEMS",
     "Controller",

@@ -28,8 +28,10 @@ __all__ = [
     "TABLE5",
     "TABLE6",
     "TARGET_MU",
+    "WORLD_MAZES",
     "PaperLevels",
     "PaperRow",
+    "is_paper_world",
     "paper_implied_phi",
     "paper_phi",
     "paper_recomputed_f",
@@ -64,6 +66,18 @@ class PaperLevels:
             raise KeyError(metric)
         value: float = getattr(self, metric)
         return value
+
+
+#: The paper's worlds and the mazes this project builds for them: its tables and findings
+#: are about a world of that name run in that maze.
+WORLD_MAZES: Final = MappingProxyType({"M1": "m1", "M2": "m2"})
+
+
+def is_paper_world(world: str, mazes: set[str] | None = None) -> bool:
+    """Whether ``world`` is one of the paper's worlds: its name, and, when the runs say which
+    mazes it ran (``mazes``), exactly the paper's maze for it."""
+    maze = WORLD_MAZES.get(world)
+    return maze is not None and (mazes is None or mazes == {maze})
 
 
 #: Table 5, keyed by (world, system).

@@ -33,6 +33,7 @@ from typing import Any, Final
 from idiorust import _core
 from idiorust._files import MAX_PLAN_BYTES, read_text_capped
 from idiorust.errors import ConfigError
+from idiorust.paper import WORLD_MAZES
 from idiorust.systems import BASELINE_SYSTEMS, PARATOPES, PROBABILISTIC_SYSTEMS, SYSTEMS
 
 __all__ = [
@@ -409,7 +410,7 @@ def paper_protocol(runs: int = PAPER_RUNS, params: Params | None = None) -> Plan
         worlds=(
             World(
                 name="M1",
-                maze="m1",
+                maze=WORLD_MAZES["M1"],
                 systems=("ID", *PROBABILISTIC_SYSTEMS),
                 paratopes=("D1", "D2"),
                 baselines=BASELINE_SYSTEMS,
@@ -417,7 +418,7 @@ def paper_protocol(runs: int = PAPER_RUNS, params: Params | None = None) -> Plan
             ),
             World(
                 name="M2",
-                maze="m2",
+                maze=WORLD_MAZES["M2"],
                 systems=("ID", "R8"),
                 paratopes=("D1", "D3"),
                 runs=PAPER_RUNS,

@@ -50,12 +50,13 @@ from idiorust.paper import (
     TABLE5,
     TABLE6,
     TARGET_MU,
+    WORLD_MAZES,
     PaperRow,
+    is_paper_world,
     paper_implied_phi,
     paper_phi,
     significant_pairs,
 )
-from idiorust.plan import paper_protocol
 from idiorust.systems import PROBABILISTIC_SYSTEMS
 
 if TYPE_CHECKING:
@@ -87,7 +88,7 @@ MIN_RUNS: Final = 2
 MU_TOLERANCE: Final = ABOUT_TOLERANCE
 TEN_SYSTEMS: Final = ("ID", *PROBABILISTIC_SYSTEMS)
 #: The paper's worlds and their mazes: a world of ours is the paper's when both match.
-PAPER_MAZES: Final[Mapping[str, str]] = {w.name: w.maze for w in paper_protocol().worlds}
+PAPER_MAZES: Final[Mapping[str, str]] = WORLD_MAZES
 
 
 class Verdict(StrEnum):
@@ -136,14 +137,10 @@ class Analysis:
     def paper_world(self, world: str) -> str | None:
         """``world`` if it is one of the paper's worlds (its name, and its maze when the
         frame says, see :data:`PAPER_MAZES`), else ``None``."""
-        maze = PAPER_MAZES.get(world)
-        if maze is None:
-            return None
+        mazes = None
         if "maze" in self.runs.columns:
             mazes = set(self.runs.loc[self.runs["world"] == world, "maze"].astype(str))
-            if mazes != {maze}:
-                return None
-        return world
+        return world if is_paper_world(world, mazes) else None
 
     @property
     def findings(self) -> list[FindingResult]:

@@ -36,6 +36,7 @@ from idiorust.paper import (
     SIGNIFICANCE_LEVEL,
     TABLE5,
     TABLE6,
+    is_paper_world,
     paper_implied_phi,
     paper_phi,
     paper_recomputed_f,
@@ -259,6 +260,14 @@ def world_table(frame: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame.from_records(records)
 
 
+def _paper_world(frame: pd.DataFrame, world: str) -> bool:
+    """Whether the paper's figures apply to ``world`` of ``frame``: the paper's world name, run
+    in the paper's maze for it (when the frame records mazes)."""
+    if "maze" not in frame.columns:
+        return is_paper_world(world)
+    return is_paper_world(world, set(frame.loc[frame["world"] == world, "maze"].astype(str)))
+
+
 def table5(frame: pd.DataFrame) -> pd.DataFrame:
     """Table 5, ours beside the paper's: one row per world and system (baselines last).
 
@@ -272,7 +281,7 @@ def table5(frame: pd.DataFrame) -> pd.DataFrame:
     records = []
     for world, system, rows in _groups(frame):
         ours = _system_row(world, system, rows)
-        paper = TABLE5.get((world, system))
+        paper = TABLE5.get((world, system)) if _paper_world(frame, world) else None
         nan = math.nan
         records.append(
             {
@@ -406,7 +415,7 @@ def significance_tests(frame: pd.DataFrame, reference: str = "ID") -> pd.DataFra
                 record[f"{name}_p"] = t.pvalue
                 record[f"{name}_level"] = t.level
                 record[f"{name}_reason"] = t.reason
-            paper = TABLE6.get((world, system))
+            paper = TABLE6.get((world, system)) if _paper_world(frame, world) else None
             record["paper_level"] = paper.get(metric) if paper is not None else math.nan
             records.append(record)
     columns = (

@@ -70,6 +70,17 @@ impl System {
         }
     }
 
+    /// The probabilistic systems, R1-R9: the ones with a row in Table 4.
+    pub fn is_probabilistic(self) -> bool {
+        self.table4().is_some()
+    }
+
+    /// The RL-only baseline: reported beside the paper's tables, outside the systems its
+    /// statistics (phi, good and bad runs) are computed over.
+    pub const fn is_baseline(self) -> bool {
+        matches!(self, System::Rl)
+    }
+
     /// Table 4's selection rule, for R1-R9 only.
     pub fn table4(self) -> Option<Selection> {
         let row = match self {
@@ -281,6 +292,13 @@ mod tests {
         assert_eq!("r8".parse::<System>(), Ok(System::R8));
         let e = "R10".parse::<System>().unwrap_err().to_string();
         assert!(e.contains("R10") && e.contains("R9") && e.contains("I_D"), "{e}");
+    }
+
+    #[test]
+    fn the_probabilistic_systems_are_r1_to_r9_and_the_baseline_is_rl() {
+        let names = |f: fn(&System) -> bool| SYSTEMS.iter().filter(|s| f(s)).map(|s| s.name()).collect::<Vec<_>>();
+        assert_eq!(names(|s| s.is_probabilistic()), ["R1", "R2", "R3", "R4", "R5", "R6", "R7", "R8", "R9"]);
+        assert_eq!(names(|s| s.is_baseline()), ["RL"]);
     }
 
     #[test]

@@ -228,6 +228,13 @@ pub fn system_names<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
     PyTuple::new(py, idio_core::SYSTEM_CANONICAL_NAMES)
 }
 
+/// The names of the systems `keep` selects, in the paper's order, as a tuple
+/// (`_core.PROBABILISTIC_SYSTEMS`, `_core.BASELINE_SYSTEMS`).
+pub fn system_names_where<'py>(py: Python<'py>, keep: fn(idio_core::System) -> bool) -> PyResult<Bound<'py, PyTuple>> {
+    let names: Vec<&str> = idio_core::SYSTEMS.iter().filter(|s| keep(**s)).map(|s| s.name()).collect();
+    PyTuple::new(py, names)
+}
+
 /// The built-in paratope names as a tuple (`_core.PARATOPES`).
 pub fn paratope_names<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
     PyTuple::new(py, idio_core::paratope::BUILTIN_PARATOPES.map(|(name, _)| name))
