@@ -25,7 +25,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     # the package's face, file helpers, the names derived from the native module, the summary
     ("__init__", "_files", "systems", "summary"),
     # the statistics; plan data (Params, RunRequest, World, Plan, seeds, loaders)
-    ("stats", "plan"),
+    ("stats", "inference", "plan"),
     # the sweep specification
     ("sweep_spec",),
     # the native backend, the results store
