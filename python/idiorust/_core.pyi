@@ -2,7 +2,7 @@
 
 from collections.abc import Iterable, Sequence
 from os import PathLike
-from typing import Any, TypedDict, final, type_check_only
+from typing import Any, Literal, NotRequired, TypedDict, final, type_check_only
 
 import numpy as np
 import numpy.typing as npt
@@ -103,7 +103,10 @@ class RunSummary(TypedDict):
 @type_check_only
 class RunLog(TypedDict):
     """A run's per-iteration log: one row per control iteration, every array of length
-    ``iterations``."""
+    ``iterations``. ``log=True`` (or ``"basic"``) gives the columns from ``t`` to
+    ``concentrations``; ``log="full"`` adds the rest (marked *full*), which summary-only and
+    basic runs never build. Ranks are 1-based positions in the S1 ranking (Eq. 6, best first,
+    ties to the lowest index, as the controller ranks): rank 1 is alpha."""
 
     #: float64: simulated time at which the iteration read its sensors, seconds (0, 0.5, ...).
     t: npt.NDArray[np.float64]
@@ -125,6 +128,33 @@ class RunLog(TypedDict):
     tau: npt.NDArray[np.float64]
     #: float64 (iterations, 16): I_D's concentrations after the iteration; None for other systems.
     concentrations: npt.NDArray[np.float64] | None
+    #: full, uint8 (iterations, 16): the antibodies by S1, best first (row[0] is alpha).
+    ranking: NotRequired[npt.NDArray[np.uint8]]
+    #: full, uint8: the S1 rank (1-16) of the executed antibody; 1 exactly when it is alpha.
+    rank_executed: NotRequired[npt.NDArray[np.uint8]]
+    #: full, uint8: the S1 rank (1-16) of I_D's beta (Eq. 12), which I_D executes (so equal
+    #: to rank_executed); 0 for systems without a network (R1-R9, RL).
+    rank_beta: NotRequired[npt.NDArray[np.uint8]]
+    #: full, float64 (iterations, 16): S1 per antibody (Eq. 6), every system.
+    s1: NotRequired[npt.NDArray[np.float64]]
+    #: full, float64 (iterations, 16): I_D's suppression S2 (Eq. 7, times C_i C_alpha) per
+    #: antibody, 0 for alpha and antibodies with S1 <= 0; NaN for systems without a network.
+    s2: NotRequired[npt.NDArray[np.float64]]
+    #: full, float64 (iterations, 16): I_D's stimulation S3 (Eq. 8, times C_i C_alpha); as s2.
+    s3: NotRequired[npt.NDArray[np.float64]]
+    #: full, float64 (iterations, 16): I_D's Sg = S1 - k1 S2 + S3 (Eq. 9); NaN without a network.
+    sg: NotRequired[npt.NDArray[np.float64]]
+    #: full, float64 (iterations, 16): the dominant antigen's paratope column P[:, dominant]
+    #: at selection time (after this iteration's RL update of the previous action).
+    paratope_dominant: NotRequired[npt.NDArray[np.float64]]
+    #: full, int8: the RL verdict applied at this iteration to the previous action: 1 success,
+    #: 0 failure, -1 unscored (the first iteration; tau is NaN exactly there).
+    rl_verdict: NotRequired[npt.NDArray[np.int8]]
+    #: full, bool: stalled now (antigen 5 presents, bit 5 of ``presenting``).
+    stalled: NotRequired[npt.NDArray[np.bool_]]
+    #: full, bool: stalled at the previous iteration (False at the first); ``stalled |
+    #: stalled_previous`` is R7-R9's stall condition.
+    stalled_previous: NotRequired[npt.NDArray[np.bool_]]
 
 # A real number; None takes the native default (`defaults()`).
 _Num = float | None
@@ -212,7 +242,7 @@ class RunSpec:
         pose_jitter_theta: _Num = None,
         stall_epsilon: _Num = None,
         exact: bool | None = None,
-        log: bool | None = None,
+        log: bool | Literal["off", "basic", "full"] | None = None,
     ) -> RunSpec: ...
     def key(self) -> str:
         """The run's identity: one-line JSON with sorted keys (key_version, maze,

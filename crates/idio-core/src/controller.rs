@@ -3,7 +3,7 @@
 use crate::antibody::{self, MotorCommand, N};
 use crate::antigen::{self, AntigenSet, SensorSummary};
 use crate::error::{Error, check_param};
-use crate::network::{self, NetworkParams, initial_concentrations};
+use crate::network::{self, NetworkParams, NetworkStep, initial_concentrations};
 use crate::paratope::Paratope;
 use crate::rl::{self, RlOutcome, RlParams, Selected};
 use crate::rng::{Stream, StreamRng, stream_rng, uniform01};
@@ -95,6 +95,8 @@ pub fn check_stall_epsilon(stall_epsilon: f64) -> Result<(), Error> {
 pub struct IterationRecord {
     pub presenting: AntigenSet,
     pub dominant: u8,
+    /// Eq. (6)'s S1 of every antibody (the ranking's key).
+    pub s1: [f64; N],
     /// Antibodies by S1 (Eq. 6), best first, ties to the lowest index.
     pub ranking: [u8; N],
     pub alpha: u8,
@@ -108,6 +110,8 @@ pub struct IterationRecord {
     pub stall_condition: bool,
     /// I_D's normalised concentrations after this iteration.
     pub concentrations: Option<[f64; N]>,
+    /// I_D's network iteration in full (S1-S3, Sg, beta; `None` for the other systems).
+    pub network: Option<NetworkStep>,
     /// The RL judgement applied in this iteration to the previous action.
     pub rl: Option<RlOutcome>,
     pub command: MotorCommand,
@@ -184,11 +188,11 @@ impl Controller {
         let s1 = network::strength_of_match(&self.paratope, presenting, dominant);
         let ranking = network::rank(&s1);
         let alpha = ranking[0];
-        let (executed, concentrations) = match self.system {
+        let (executed, network) = match self.system {
             System::Id => {
                 let step = network::iterate(&self.paratope, &self.concentrations, dominant, s1, &self.network);
                 self.concentrations = step.concentrations;
-                (step.beta, Some(step.concentrations))
+                (step.beta, Some(step))
             }
             System::Rl => (alpha, None),
             _ => (self.choose(&ranking, dominant, stall_condition), None),
@@ -209,13 +213,15 @@ impl Controller {
         let record = IterationRecord {
             presenting,
             dominant,
+            s1,
             ranking,
             alpha,
             executed,
             differs: executed != alpha,
             stalled,
             stall_condition,
-            concentrations,
+            concentrations: network.map(|step| step.concentrations),
+            network,
             rl,
             command,
         };

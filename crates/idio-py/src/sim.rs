@@ -234,7 +234,7 @@ impl RunSpec {
             };
             let cfg = given.controller(args::system(system)?, paratope)?;
             let sim = given.sim()?;
-            let log = args::flag(log.as_ref(), "log", false)?;
+            let (log, log_full) = log_level(log.as_ref())?;
             if given.fixed_rl_score() {
                 args::warn_fixed_rl_score(py)?;
             }
@@ -246,6 +246,7 @@ impl RunSpec {
             inner.selection = cfg.selection;
             inner.sim = sim;
             inner.log = log;
+            inner.log_full = log_full;
             Ok(RunSpec { inner, key: OnceLock::new() })
         })
     }
@@ -286,6 +287,23 @@ impl RunSpec {
             self.inner.seed
         )
     }
+}
+
+/// `log`: False, None or "off" (no log), True or "basic" (the basic log), "full" (the basic
+/// log and the full columns): (log, log_full).
+fn log_level(value: Option<&Bound<'_, PyAny>>) -> PyResult<(bool, bool)> {
+    if let Some(v) = value.filter(|v| v.is_instance_of::<pyo3::types::PyString>()) {
+        return match v.extract::<String>()?.as_str() {
+            "off" => Ok((false, false)),
+            "basic" => Ok((true, false)),
+            "full" => Ok((true, true)),
+            other => Err(Error::config(format!(
+                "argument `log`: expected True, False, 'off', 'basic' or 'full', got {other:?}"
+            ))
+            .into()),
+        };
+    }
+    Ok((args::flag(value, "log", false)?, false))
 }
 
 /// The outcome of one run: its summary (the fields of [`SUMMARY_FIELDS`]) and, when asked
@@ -383,6 +401,21 @@ fn result(py: Python<'_>, out: RunOutput) -> PyResult<RunResult> {
                 d.set_item("concentrations", PyArray1::from_vec(py, c).reshape([n, idio_core::N])?)?;
             } else {
                 d.set_item("concentrations", py.None())?;
+            }
+            if let Some(f) = l.full {
+                // Moved into numpy (no copy); 16-per-row columns reshaped to (n, 16) views.
+                let rows = [n, idio_core::N];
+                d.set_item("ranking", PyArray1::from_vec(py, f.ranking).reshape(rows)?)?;
+                d.set_item("rank_executed", PyArray1::from_vec(py, f.rank_executed))?;
+                d.set_item("rank_beta", PyArray1::from_vec(py, f.rank_beta))?;
+                d.set_item("s1", PyArray1::from_vec(py, f.s1).reshape(rows)?)?;
+                d.set_item("s2", PyArray1::from_vec(py, f.s2).reshape(rows)?)?;
+                d.set_item("s3", PyArray1::from_vec(py, f.s3).reshape(rows)?)?;
+                d.set_item("sg", PyArray1::from_vec(py, f.sg).reshape(rows)?)?;
+                d.set_item("paratope_dominant", PyArray1::from_vec(py, f.paratope_dominant).reshape(rows)?)?;
+                d.set_item("rl_verdict", PyArray1::from_vec(py, f.rl_verdict))?;
+                d.set_item("stalled", PyArray1::from_vec(py, f.stalled))?;
+                d.set_item("stalled_previous", PyArray1::from_vec(py, f.stalled_previous))?;
             }
             Some(d.unbind())
         }

@@ -9,7 +9,7 @@
 use std::sync::Arc;
 
 use idio_core::{
-    Controller, ControllerConfig, IterationRecord, NetworkParams, Paratope, RlOutcome, RlParams, Selection, System,
+    Controller, ControllerConfig, IterationRecord, N, NetworkParams, Paratope, RlOutcome, RlParams, Selection, System,
 };
 use serde::de::{MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -34,9 +34,12 @@ pub struct RunSpec {
     /// Replaces Table 4's selection rule of an R system (parameter sweeps).
     pub selection: Option<Selection>,
     pub sim: SimParams,
-    /// Keep the per-iteration log (the only field that does not change the run).
+    /// Keep the per-iteration log (with `log_full`, the only fields that do not change the run).
     #[serde(skip)]
     pub log: bool,
+    /// Keep the full log: the basic log plus [`FullLog`]'s columns (implies `log`).
+    #[serde(skip)]
+    pub log_full: bool,
 }
 
 /// A maze is identified by its content: what its file says, not where the file was.
@@ -57,6 +60,7 @@ impl RunSpec {
             selection: None,
             sim: SimParams::default(),
             log: false,
+            log_full: false,
         }
     }
 }
@@ -169,10 +173,100 @@ pub struct RunLog {
     pub tau: Vec<f64>,
     /// I_D's 16 concentrations after the iteration, row-major (empty for other systems).
     pub concentrations: Vec<f64>,
+    /// The full log's columns (`RunSpec::log_full`); absent from the basic log, whose
+    /// serialisation is unchanged by them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub full: Option<FullLog>,
+}
+
+/// [`FullLog::rl_verdict`]: the previous action was judged a success.
+pub const VERDICT_SUCCESS: i8 = 1;
+/// [`FullLog::rl_verdict`]: the previous action was judged a failure.
+pub const VERDICT_FAILURE: i8 = 0;
+/// [`FullLog::rl_verdict`]: no previous action to judge (the first iteration).
+pub const VERDICT_UNSCORED: i8 = -1;
+
+/// The full log's columns, one entry (or 16, row-major: antibody i at `16 * row + i`) per
+/// control iteration. Ranks are 1-based positions in the S1 ranking (best first, ties to
+/// the lowest index, as the controller ranks): rank 1 is alpha.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct FullLog {
+    /// The 16 antibodies by S1, best first (16 per row).
+    pub ranking: Vec<u8>,
+    /// The S1 rank of the executed antibody, 1..=16.
+    pub rank_executed: Vec<u8>,
+    /// The S1 rank of I_D's beta (Eq. 12), 1..=16; 0 for systems without a network. I_D
+    /// executes beta, so for I_D it equals `rank_executed`.
+    pub rank_beta: Vec<u8>,
+    /// Eq. (6)'s S1 per antibody (16 per row), every system.
+    pub s1: Vec<f64>,
+    /// Eq. (7)'s suppression S2 per antibody (16 per row); NaN for systems without a network.
+    pub s2: Vec<f64>,
+    /// Eq. (8)'s stimulation S3 per antibody (16 per row); NaN without a network.
+    pub s3: Vec<f64>,
+    /// Eq. (9)'s Sg = S1 - k1 S2 + S3 per antibody (16 per row); NaN without a network.
+    pub sg: Vec<f64>,
+    /// The dominant antigen's paratope column P[:, dominant] at selection time (after the
+    /// RL update of this iteration, before the next): 16 per row.
+    pub paratope_dominant: Vec<f64>,
+    /// The RL verdict applied at this iteration to the previous action:
+    /// [`VERDICT_SUCCESS`], [`VERDICT_FAILURE`] or [`VERDICT_UNSCORED`].
+    pub rl_verdict: Vec<i8>,
+    /// Antigen 5 presents now ("stalled now").
+    pub stalled: Vec<bool>,
+    /// Stalled at the previous iteration (false at the first).
+    pub stalled_previous: Vec<bool>,
+}
+
+impl FullLog {
+    fn with_capacity(n: usize) -> FullLog {
+        FullLog {
+            ranking: Vec::with_capacity(N * n),
+            rank_executed: Vec::with_capacity(n),
+            rank_beta: Vec::with_capacity(n),
+            s1: Vec::with_capacity(N * n),
+            s2: Vec::with_capacity(N * n),
+            s3: Vec::with_capacity(N * n),
+            sg: Vec::with_capacity(N * n),
+            paratope_dominant: Vec::with_capacity(N * n),
+            rl_verdict: Vec::with_capacity(n),
+            stalled: Vec::with_capacity(n),
+            stalled_previous: Vec::with_capacity(n),
+        }
+    }
+
+    fn push(&mut self, rec: &IterationRecord, paratope: &Paratope) {
+        let rank = |antibody: u8| rec.ranking.iter().position(|&a| a == antibody).map_or(0, |k| k as u8 + 1);
+        self.ranking.extend_from_slice(&rec.ranking);
+        self.rank_executed.push(rank(rec.executed));
+        self.rank_beta.push(rec.network.map_or(0, |step| rank(step.beta)));
+        self.s1.extend_from_slice(&rec.s1);
+        match &rec.network {
+            Some(step) => {
+                self.s2.extend_from_slice(&step.s2);
+                self.s3.extend_from_slice(&step.s3);
+                self.sg.extend_from_slice(&step.sg);
+            }
+            None => {
+                for column in [&mut self.s2, &mut self.s3, &mut self.sg] {
+                    column.extend_from_slice(&[f64::NAN; N]);
+                }
+            }
+        }
+        let d = rec.dominant as usize;
+        self.paratope_dominant.extend(paratope.rows().iter().map(|row| row[d]));
+        self.rl_verdict.push(match rec.rl {
+            None => VERDICT_UNSCORED,
+            Some(o) if o.success => VERDICT_SUCCESS,
+            Some(_) => VERDICT_FAILURE,
+        });
+        self.stalled_previous.push(self.stalled.last().copied().unwrap_or(false));
+        self.stalled.push(rec.stalled);
+    }
 }
 
 impl RunLog {
-    fn with_capacity(n: usize, id: bool) -> RunLog {
+    fn with_capacity(n: usize, id: bool, full: bool) -> RunLog {
         RunLog {
             time: Vec::with_capacity(n),
             x: Vec::with_capacity(n),
@@ -184,6 +278,7 @@ impl RunLog {
             executed: Vec::with_capacity(n),
             tau: Vec::with_capacity(n),
             concentrations: Vec::with_capacity(if id { 16 * n } else { 0 }),
+            full: full.then(|| FullLog::with_capacity(n)),
         }
     }
 
@@ -305,7 +400,8 @@ pub fn run(spec: &RunSpec) -> Result<RunOutput, SimError> {
     let mut controller = Controller::new(config, spec.seed)?;
 
     let limit = spec.sim.max_iterations();
-    let mut log = spec.log.then(|| RunLog::with_capacity(limit.min(1 << 20) as usize, spec.system == System::Id));
+    let mut log = (spec.log || spec.log_full)
+        .then(|| RunLog::with_capacity(limit.min(1 << 20) as usize, spec.system == System::Id, spec.log_full));
     let mut tally = Tally::default();
     for _ in 0..limit {
         let pose = sim.pose();
@@ -326,6 +422,11 @@ pub fn run(spec: &RunSpec) -> Result<RunOutput, SimError> {
             log.tau.push(rec.rl.map_or(f64::NAN, |o| o.tau));
             if let Some(c) = rec.concentrations {
                 log.concentrations.extend_from_slice(&c);
+            }
+            if let Some(full) = log.full.as_mut() {
+                // Learning happens at the start of a step: the paratope now is the one that
+                // selected this iteration's antibody.
+                full.push(&rec, controller.paratope());
             }
         }
         if sim.step(command)?.completed {
