@@ -426,3 +426,15 @@ def test_compare_systems_bad_input() -> None:
         inference.compare_systems(family_frame(), confidence=0.0)
     with pytest.raises(ConfigError, match=r"^family: must be one of all, world, got 'table'$"):
         inference.compare_systems(family_frame(), family="table")
+
+
+def test_numpy_numbers_are_numbers() -> None:
+    assert inference.power(np.float64(0.8), np.int64(12), alpha=np.float32(0.01)) == (
+        pytest.approx(inference.power(0.8, 12, alpha=0.01), rel=1e-6)
+    )
+    got = inference.bootstrap_ci(RNG_A, n_resamples=np.int64(99), seed=np.uint8(3))
+    assert got == inference.bootstrap_ci(RNG_A, n_resamples=99, seed=3)
+    with pytest.raises(ConfigError, match=r"^alpha: must be in \(0, 1\), got 2\.0$"):
+        inference.power(0.8, 12, alpha=np.float64(2.0))
+    with pytest.raises(ConfigError, match=r"^seed: must be a non-negative integer, got True$"):
+        inference.bootstrap_ci(RNG_A, seed=True)

@@ -27,6 +27,7 @@ unknown method) raises a :class:`~idiorust.errors.ConfigError` naming the argume
 from __future__ import annotations
 
 import math
+import numbers
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -98,12 +99,31 @@ def _sample(name: str, values: Sequence[float] | np.ndarray, minimum: int = 1) -
     return x
 
 
+def _is_real(value: object) -> bool:
+    """A Python or numpy real number, not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+
+
+def _is_integer(value: object) -> bool:
+    """A Python or numpy integer, not a bool."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool | np.bool_)
+
+
+def _show(value: object) -> str:
+    """A value for an error message: numpy numbers shown as Python's."""
+    if _is_integer(value):
+        return repr(int(value))  # type: ignore[call-overload]
+    if _is_real(value):
+        return repr(float(value))  # type: ignore[arg-type]
+    return repr(value)
+
+
 def _level(name: str, value: float) -> float:
     """A probability strictly between 0 and 1 (a significance level, confidence or power)."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ConfigError(f"{name}: must be a number in (0, 1), got {value!r}")
+    if not _is_real(value):
+        raise ConfigError(f"{name}: must be a number in (0, 1), got {_show(value)}")
     if not 0.0 < float(value) < 1.0:
-        raise ConfigError(f"{name}: must be in (0, 1), got {value!r}")
+        raise ConfigError(f"{name}: must be in (0, 1), got {_show(value)}")
     return float(value)
 
 
@@ -114,15 +134,15 @@ def _alternative(value: str) -> Alternative:
 
 
 def _positive_int(name: str, value: int, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(f"{name}: must be an integer >= {minimum}, got {value!r}")
-    return value
+    if not _is_integer(value) or value < minimum:
+        raise ConfigError(f"{name}: must be an integer >= {minimum}, got {_show(value)}")
+    return int(value)
 
 
 def _seed(value: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise ConfigError(f"seed: must be a non-negative integer, got {value!r}")
-    return value
+    if not _is_integer(value) or value < 0:
+        raise ConfigError(f"seed: must be a non-negative integer, got {_show(value)}")
+    return int(value)
 
 
 def _pvalues(values: Sequence[float] | np.ndarray) -> np.ndarray:
@@ -415,18 +435,18 @@ def _power_args(alpha: float, alternative: str) -> tuple[float, str]:
 
 
 def _effect(value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
-        raise ConfigError(f"effect_size: must be a positive number (Cohen's d), got {value!r}")
+    if not _is_real(value) or not value > 0:
+        raise ConfigError(f"effect_size: must be a positive number (Cohen's d), got {_show(value)}")
     if not math.isfinite(value):
-        raise ConfigError(f"effect_size: must be finite, got {value!r}")
+        raise ConfigError(f"effect_size: must be finite, got {_show(value)}")
     return float(value)
 
 
 def _n(value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not value >= 2:
-        raise ConfigError(f"n: must be a number of runs per group >= 2, got {value!r}")
+    if not _is_real(value) or not value >= 2:
+        raise ConfigError(f"n: must be a number of runs per group >= 2, got {_show(value)}")
     if not math.isfinite(value):
-        raise ConfigError(f"n: must be finite, got {value!r}")
+        raise ConfigError(f"n: must be finite, got {_show(value)}")
     return float(value)
 
 
