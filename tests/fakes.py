@@ -127,7 +127,8 @@ class FakeBackend:
         for r in requests:
             yield r, self._execute(r)
 
-    def run_logged(self, request: RunRequest) -> tuple[Summary, RunLog]:
+    def run_logged(self, request: RunRequest, full: bool = False) -> tuple[Summary, RunLog]:
+        # The basic columns only, whatever ``full`` says.
         summary = self._execute(request)
         rng = self._rng(request)
         n = max(2, min(int(summary["iterations"]), 400))

@@ -3,12 +3,14 @@ dtypes and shapes, NaN network columns for R8, and what the levels leave alone."
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
 import idiorust
+from helpers import run_cli
 from idiorust import _core
 
 BASIC: dict[str, type] = {
@@ -122,3 +124,18 @@ def test_log_levels_leave_the_run_and_its_key_alone(m1: idiorust.Maze) -> None:
 def test_an_unknown_log_level_is_a_config_error(m1: idiorust.Maze, bad: object) -> None:
     with pytest.raises(idiorust.ConfigError, match="log"):
         _core.RunSpec(m1, "ID", log=bad)  # type: ignore[arg-type]
+
+
+def test_cli_run_writes_the_full_log(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    base = ["run", "--system", "R8", "--maze", "m1", "--seed", "1", "--t-max", "20"]
+    for level, expected in (("basic", set(BASIC)), ("full", set(BASIC) | set(FULL))):
+        path = tmp_path / f"{level}.npz"
+        code, _, err = run_cli([*base, "--log", str(path), "--log-level", level], capsys)
+        assert code == 0, err
+        with np.load(path) as saved:
+            assert set(saved.files) - {"concentrations"} == expected, level
+            if level == "full":
+                assert saved["ranking"].shape == (len(saved["t"]), 16)
+                assert np.isnan(saved["sg"]).all()
+    code, _, err = run_cli([*base, "--log", str(tmp_path / "x.npz"), "--log-level", "all"], capsys)
+    assert code == 2 and "--log-level" in err

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Final, Protocol
+from typing import TYPE_CHECKING, Any, Final, Literal, Protocol
 
 import numpy as np
 
@@ -61,8 +61,8 @@ class Backend(Protocol):
         in any order."""
         ...
 
-    def run_logged(self, request: RunRequest) -> tuple[Summary, RunLog]:
-        """Run one request with the per-iteration log."""
+    def run_logged(self, request: RunRequest, full: bool = False) -> tuple[Summary, RunLog]:
+        """Run one request with the per-iteration log (``full``: every column, ``log="full"``)."""
         ...
 
     def run_logged_many(
@@ -114,7 +114,7 @@ class NativeBackend:
             self._mazes[maze] = self._core.Maze.load(maze)
         return self._mazes[maze]
 
-    def spec(self, request: RunRequest, log: bool = False) -> _core.RunSpec:
+    def spec(self, request: RunRequest, log: bool | Literal["full"] = False) -> _core.RunSpec:
         """The native ``RunSpec`` of a request (built, and so validated, once)."""
         if not log and (cached := self._specs.get(request)) is not None:
             return cached
@@ -148,13 +148,13 @@ class NativeBackend:
         for index, result in self._core.run_stream(specs, threads=threads):
             yield requests[index], normalise_summary(result.summary)
 
-    def run_logged(self, request: RunRequest) -> tuple[Summary, RunLog]:
-        return self.run_logged_many([request], threads=1)[0]
+    def run_logged(self, request: RunRequest, full: bool = False) -> tuple[Summary, RunLog]:
+        return self.run_logged_many([request], threads=1, full=full)[0]
 
     def run_logged_many(
-        self, requests: Sequence[RunRequest], threads: int | None = None
+        self, requests: Sequence[RunRequest], threads: int | None = None, full: bool = False
     ) -> list[tuple[Summary, RunLog]]:
-        specs = [self.spec(r, log=True) for r in requests]
+        specs = [self.spec(r, log="full" if full else True) for r in requests]
         out = []
         for result in self._core.run_batch(specs, threads=threads):
             log = {} if result.log is None else {k: np.asarray(v) for k, v in result.log.items()}

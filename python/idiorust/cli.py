@@ -250,6 +250,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--log", type=Path, help=f"write the per-iteration log ({', '.join(LOG_FORMATS)})"
     )
+    p.add_argument(
+        "--log-level",
+        choices=("basic", "full"),
+        default="basic",
+        help="--log's columns: basic, or full (adds ranks, S1-S3, Sg, P[:, d], RL verdicts)",
+    )
     _param_options(p)
 
     _sweep_parser(sub)
@@ -511,7 +517,7 @@ def _cmd_run(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         params=params,
     )
     if args.plot is not None or args.log is not None:
-        summary, log = backend.run_logged(request)
+        summary, log = backend.run_logged(request, full=args.log_level == "full")
         if args.log is not None:
             write_log(log, args.log)
         if args.plot is not None:
