@@ -191,6 +191,27 @@ class Maze:
     def load(name_or_path: str | PathLike[str]) -> Maze: ...
     @staticmethod
     def from_string(text: str, name: str = "<string>") -> Maze: ...
+    @staticmethod
+    def generate(
+        layout: str,
+        rooms: int,
+        seed: int,
+        *,
+        rows: int | None = None,
+        room_size: tuple[float, float] | Sequence[float] | None = None,
+        door_width: float | None = None,
+        obstacles: int | None = None,
+        free_fraction: float | None = None,
+        kinds: Sequence[str] | None = None,
+        name: str | None = None,
+    ) -> tuple[str, Maze]:
+        """A seeded generated maze: rooms in a ``layout`` ("chain", "ring" or "grid"; a grid of
+        ``rows`` x ``rooms / rows``), a doorway with a cyan marker in each wall the course
+        crosses, ``obstacles`` (default two per room) or a target ``free_fraction``, ``kinds``
+        among "boxes", "discs", "polygons" (each entry weighs 1). Returns the TOML text and the
+        maze it loads to, which passes ``check_course``. Bad arguments raise ``ConfigError``
+        naming the argument; a spec no draw satisfies raises ``MazeError``."""
+        ...
     @property
     def name(self) -> str: ...
     @property

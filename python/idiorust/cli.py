@@ -8,6 +8,7 @@ Commands::
                    [--runs 12] [--engine dask [--scheduler ADDR]] --out DIR
     idiorust mazes list | show NAME | validate FILE... [--no-course-check]
                    | render NAME [--out FILE]
+                   | generate --layout ring --rooms 6 --seed 3 [--obstacles N | --free-fraction F]
 
 Exit codes: 0 success; 1 input refused or a failure once the command line has parsed (an
 unknown maze or paratope, a parameter out of range, a bad maze, plan, paratope or store file, a
@@ -296,7 +297,96 @@ def build_parser() -> argparse.ArgumentParser:
     )
     q.add_argument("maze", help="builtin maze name or maze file")
     q.add_argument("--out", type=Path, default=None, help="output file (maze-NAME.png/.svg)")
+    _generate_parser(msub)
     return parser
+
+
+def _rooms(text: str) -> tuple[int, int | None]:
+    """``--rooms``: a count (``6``) or, for a grid, rows x cols (``2x3``)."""
+    parts = text.lower().split("x")
+    try:
+        numbers = [int(part) for part in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a room count (6) or rows x cols (2x3), got {text!r}"
+        ) from None
+    if len(numbers) == 1:
+        return numbers[0], None
+    if len(numbers) == 2:
+        return numbers[0] * numbers[1], numbers[0]
+    raise argparse.ArgumentTypeError(
+        f"expected a room count (6) or rows x cols (2x3), got {text!r}"
+    )
+
+
+def _generate_parser(msub: Any) -> None:
+    q = msub.add_parser(
+        "generate",
+        help="generate a seeded maze whose course passes the completability check",
+        description=(
+            "Generate a maze: rectangular rooms sharing walls in a chain (one row), a ring (round "
+            "the rim of a rectangle) or a grid (rows x cols, the course a serpentine), a doorway "
+            "with a cyan marker in each wall the course crosses, the start in the first room and "
+            "obstacles (boxes, discs, convex polygons) placed at random. Every maze printed "
+            "passes the course check; the same options give the same bytes. Prints the TOML (or "
+            "writes --out) and one summary line on stderr."
+        ),
+    )
+    q.add_argument("--layout", choices=("chain", "ring", "grid"), required=True)
+    q.add_argument(
+        "--rooms", type=_rooms, required=True, help="room count, or ROWSxCOLS for a grid"
+    )
+    q.add_argument("--seed", type=_seed, default=0, help="generator seed (0)")
+    amount = q.add_mutually_exclusive_group()
+    amount.add_argument("--obstacles", type=int, help="obstacle count (two per room)")
+    amount.add_argument(
+        "--free-fraction",
+        type=float,
+        help="target free-area fraction, as the course check measures it",
+    )
+    q.add_argument(
+        "--room-size",
+        type=float,
+        nargs=2,
+        metavar=("MIN", "MAX"),
+        help="room side range in metres (4 6)",
+    )
+    q.add_argument("--door-width", type=float, help="doorway width in metres (1.0)")
+    q.add_argument(
+        "--kinds",
+        help="obstacle kinds, comma-separated, each entry weighs 1 (boxes,discs,polygons)",
+    )
+    q.add_argument("--name", help="maze name (the --out file's stem, else gen-LAYOUT-ROOMS-sSEED)")
+    q.add_argument("--out", type=Path, default=None, help="write the maze here (default: stdout)")
+
+
+def _mazes_generate(args: argparse.Namespace, err: IO[str]) -> int:
+    rooms, rows = args.rooms
+    name = args.name if args.name is not None else (args.out.stem if args.out else None)
+    kinds = None if args.kinds is None else [k for k in args.kinds.split(",") if k.strip()]
+    text, maze = _core.Maze.generate(
+        args.layout,
+        rooms,
+        args.seed,
+        rows=rows,
+        room_size=args.room_size,
+        door_width=args.door_width,
+        obstacles=args.obstacles,
+        free_fraction=args.free_fraction,
+        kinds=kinds,
+        name=name,
+    )
+    course = maze.check_course()
+    if args.out is None:
+        sys.stdout.write(text)
+    else:
+        args.out.write_text(text, encoding="utf-8")
+    print(
+        f"{maze.name}: {rooms} rooms, {maze.doors} doors, {maze.obstacles} obstacles, "
+        f"free-area fraction {course['free_area_fraction']:.3f}",
+        file=err,
+    )
+    return 0
 
 
 def _sweep_parser(sub: Any) -> None:
@@ -556,6 +646,8 @@ def _cmd_mazes(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
             else:
                 print(f"{maze}: ok ({loaded.name}): {course}")
         return 1 if failed else 0
+    if action == "generate":
+        return _mazes_generate(args, err)
     if action == "render":
         info = backend.load_maze(args.maze)
         out = args.out if args.out is not None else Path(f"maze-{safe_name(info.name)}")

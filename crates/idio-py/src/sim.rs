@@ -37,6 +37,107 @@ impl Maze {
         guard(|| Ok(Maze { inner: Arc::new(SimMaze::from_toml_str(text, name).map_err(Error::from)?) }))
     }
 
+    /// A seeded generated maze (`idio_sim::generate`): rooms in a `layout` ("chain", "ring"
+    /// or "grid"), a doorway with a cyan marker in each wall the course crosses, `obstacles`
+    /// (a count; default two per room) or a target `free_fraction`, `kinds` a list of
+    /// "boxes", "discs", "polygons" (each entry weighs 1). Returns `(toml_text, maze)`; the
+    /// maze passes `check_course`. A bad argument is a `ConfigError` naming it; a spec no draw
+    /// satisfies is a `MazeError`.
+    #[staticmethod]
+    #[pyo3(signature = (
+        layout, rooms, seed, *, rows = None, room_size = None, door_width = None, obstacles = None,
+        free_fraction = None, kinds = None, name = None
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn generate(
+        py: Python<'_>,
+        layout: &Bound<'_, PyAny>,
+        rooms: &Bound<'_, PyAny>,
+        seed: &Bound<'_, PyAny>,
+        rows: Option<Bound<'_, PyAny>>,
+        room_size: Option<Bound<'_, PyAny>>,
+        door_width: Option<Bound<'_, PyAny>>,
+        obstacles: Option<Bound<'_, PyAny>>,
+        free_fraction: Option<Bound<'_, PyAny>>,
+        kinds: Option<Bound<'_, PyAny>>,
+        name: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<(String, Maze)> {
+        use idio_sim::generate::{GeneratorSpec, Layout, MAX_OBSTACLES, MAX_ROOMS, Obstacles};
+        guard(|| {
+            let bad = |arg: &str, expected: &str, v: &Bound<'_, PyAny>| -> PyErr {
+                let repr = v.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into());
+                Error::config(format!("argument `{arg}`: expected {expected}, got {repr}")).into()
+            };
+            let layout_name: String =
+                layout.extract().map_err(|_| bad("layout", "\"chain\", \"ring\" or \"grid\"", layout))?;
+            let layout =
+                Layout::parse(&layout_name).ok_or_else(|| bad("layout", "\"chain\", \"ring\" or \"grid\"", layout))?;
+            let rooms = args::integer(rooms, "rooms", 0, MAX_ROOMS as u64, &format!("[0, {MAX_ROOMS}]"))? as usize;
+            let seed = args::seed(seed, "seed")?;
+            fn given<'py>(v: &Option<Bound<'py, PyAny>>) -> Option<Bound<'py, PyAny>> {
+                v.as_ref().filter(|v| !v.is_none()).cloned()
+            }
+            let rows = match given(&rows) {
+                Some(v) => Some(args::integer(&v, "rows", 0, MAX_ROOMS as u64, &format!("[0, {MAX_ROOMS}]"))? as usize),
+                None => None,
+            };
+            let mut spec = GeneratorSpec { layout, rooms, rows, seed, ..GeneratorSpec::default() };
+            spec.obstacles = Obstacles::Count(2 * rooms);
+            spec.name = match given(&name) {
+                Some(v) => v.extract::<String>().map_err(|_| bad("name", "a str", &v))?,
+                None => format!("gen-{}-{rooms}-s{seed}", layout.name()),
+            };
+            if let Some(v) = given(&room_size) {
+                let expected = "a pair (min, max) of numbers";
+                let items: Vec<Bound<'_, PyAny>> = match v.try_iter() {
+                    Ok(it) if !v.is_instance_of::<pyo3::types::PyString>() => {
+                        it.collect::<PyResult<_>>().map_err(|_| bad("room_size", expected, &v))?
+                    }
+                    _ => return Err(bad("room_size", expected, &v)),
+                };
+                let [lo, hi] = items.as_slice() else { return Err(bad("room_size", expected, &v)) };
+                spec.room_size = [args::float(lo, "room_size")?, args::float(hi, "room_size")?];
+            }
+            spec.door_width = args::float_or(door_width.as_ref(), "door_width", spec.door_width)?;
+            match (given(&obstacles), given(&free_fraction)) {
+                (Some(_), Some(_)) => {
+                    return Err(Error::config(
+                        "argument `free_fraction`: give `obstacles` or `free_fraction`, not both",
+                    )
+                    .into());
+                }
+                (Some(n), None) => {
+                    let range = format!("[0, {MAX_OBSTACLES}]");
+                    spec.obstacles =
+                        Obstacles::Count(args::integer(&n, "obstacles", 0, MAX_OBSTACLES as u64, &range)? as usize);
+                }
+                (None, Some(f)) => spec.obstacles = Obstacles::FreeFraction(args::float(&f, "free_fraction")?),
+                (None, None) => {}
+            }
+            if let Some(v) = given(&kinds) {
+                let expected = "a list of \"boxes\", \"discs\", \"polygons\"";
+                if v.is_instance_of::<pyo3::types::PyString>() {
+                    return Err(bad("kinds", expected, &v));
+                }
+                let mut weights = [0.0; 3];
+                for item in v.try_iter().map_err(|_| bad("kinds", expected, &v))? {
+                    let item = item?;
+                    let k: String = item.extract().map_err(|_| bad("kinds", expected, &item))?;
+                    let i = ["boxes", "discs", "polygons"].iter().position(|n| *n == k.trim().to_ascii_lowercase());
+                    let Some(i) = i else { return Err(bad("kinds", expected, &item)) };
+                    weights[i] += 1.0;
+                }
+                spec.kinds = weights;
+            }
+            spec.validate().map_err(|e| {
+                let field = e.field.clone().unwrap_or_default();
+                Error::config(format!("argument `{field}`: {}", e.message))
+            })?;
+            let (text, maze) = py.detach(|| idio_sim::generate(&spec)).map_err(Error::from)?;
+            Ok((text, Maze { inner: Arc::new(maze) }))
+        })
+    }
+
     /// Proves the course completable (a path for the robot through every door in order,
     /// each passed door closed); raises `MazeError` naming the door that cannot be reached or
     /// passed. A maze without doors is an open world and passes. Returns `doors`,
