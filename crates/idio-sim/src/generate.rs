@@ -271,11 +271,20 @@ impl GeneratorSpec {
 
 /// Generates a maze: its TOML text and the maze that text loads to (already course-checked).
 pub fn generate(spec: &GeneratorSpec) -> Result<(String, Maze), MazeError> {
+    generate_accepting(spec, &|maze| maze.check_course().map(|_| ()))
+}
+
+/// [`generate`] with the final acceptance test given (the course check in [`generate`]; the
+/// unit tests refuse chosen draws to prove the redraw and its bound).
+fn generate_accepting(
+    spec: &GeneratorSpec,
+    accept: &dyn Fn(&Maze) -> Result<(), MazeError>,
+) -> Result<(String, Maze), MazeError> {
     spec.validate()?;
     let mut rng = stream_rng(spec.seed, Stream::Choice);
     let mut last = None;
     for _ in 0..MAX_ATTEMPTS {
-        match attempt_once(spec, &mut rng)? {
+        match attempt_once(spec, &mut rng, accept)? {
             Ok(done) => return Ok(done),
             Err(e) => last = Some(e),
         }
@@ -343,7 +352,11 @@ struct Drawn {
 /// One draw: `Ok(Err(_))` when the draw failed (the course check refused it, the obstacles
 /// did not fit, the free-fraction target was out of its reach): the caller draws again. The
 /// outer error is for a draw that does not load, which would be a bug of the generator.
-fn attempt_once(spec: &GeneratorSpec, rng: &mut StreamRng) -> Result<Result<(String, Maze), MazeError>, MazeError> {
+fn attempt_once(
+    spec: &GeneratorSpec,
+    rng: &mut StreamRng,
+    accept: &dyn Fn(&Maze) -> Result<(), MazeError>,
+) -> Result<Result<(String, Maze), MazeError>, MazeError> {
     let Drawn { mut file, rooms } = draw_layout(spec, rng);
     let mut placed: Vec<Placed> = Vec::new();
     let inflated_area = |p: &Placed| inflated(&p.shape);
@@ -422,7 +435,7 @@ fn attempt_once(spec: &GeneratorSpec, rng: &mut StreamRng) -> Result<Result<(Str
     set_obstacles(&mut file, &placed);
     let text = render(spec, &file, rooms.len());
     let maze = Maze::from_toml_str(&text, &spec.name)?;
-    Ok(maze.check_course().map(|_| (text, maze)))
+    Ok(accept(&maze).map(|()| (text, maze)))
 }
 
 fn load(spec: &GeneratorSpec, file: &MazeFile) -> Result<Maze, MazeError> {
@@ -718,4 +731,53 @@ fn render(spec: &GeneratorSpec, file: &MazeFile, rooms: usize) -> String {
     // keys, no unsupported values); an empty body would fail to load and be reported.
     text.push_str(&toml::to_string(&file).unwrap_or_default());
     text
+}
+
+#[cfg(test)]
+mod tests {
+    use std::cell::Cell;
+
+    use super::*;
+
+    fn refuse(n: usize, seen: &Cell<usize>) -> impl Fn(&Maze) -> Result<(), MazeError> + '_ {
+        move |maze: &Maze| {
+            seen.set(seen.get() + 1);
+            if seen.get() <= n {
+                return Err(MazeError::new(
+                    MazeErrorKind::CourseBlocked,
+                    &maze.file,
+                    None,
+                    Some("doors[0]".into()),
+                    format!("refused draw {}", seen.get()),
+                ));
+            }
+            maze.check_course().map(|_| ())
+        }
+    }
+
+    #[test]
+    fn a_refused_draw_is_replaced_by_the_next_draw_of_the_stream() {
+        let spec =
+            GeneratorSpec { layout: Layout::Ring, rooms: 6, obstacles: Obstacles::Count(10), ..Default::default() };
+        let (first, _) = generate(&spec).unwrap();
+        let seen = Cell::new(0);
+        let (third, maze) = generate_accepting(&spec, &refuse(2, &seen)).unwrap();
+        assert_eq!(seen.get(), 3);
+        assert_ne!(third, first, "the redraw repeated the refused maze");
+        maze.check_course().unwrap();
+        // Deterministic: the same refusals give the same third draw.
+        let again = Cell::new(0);
+        assert_eq!(generate_accepting(&spec, &refuse(2, &again)).unwrap().0, third);
+    }
+
+    #[test]
+    fn draws_are_bounded_and_the_error_names_the_amount() {
+        let spec = GeneratorSpec { obstacles: Obstacles::FreeFraction(0.5), ..Default::default() };
+        let seen = Cell::new(0);
+        let e = generate_accepting(&spec, &refuse(usize::MAX, &seen)).unwrap_err();
+        assert_eq!(seen.get(), MAX_ATTEMPTS);
+        assert_eq!(e.kind, MazeErrorKind::CourseBlocked);
+        assert_eq!(e.field.as_deref(), Some("free_fraction"));
+        assert!(e.message.contains("no completable maze in 32 draws of seed 0; the last: refused draw 32"), "{e}");
+    }
 }
