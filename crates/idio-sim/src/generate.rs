@@ -4,9 +4,11 @@
 //! completable with [`Maze::check_course`]; a draw that fails is replaced by the next draw
 //! of the seed's stream, at most [`MAX_ATTEMPTS`] times.
 //!
-//! The same spec gives the same bytes on every platform: every number comes from the seed's
-//! ChaCha8 stream ([`idio_core::rng`]) and is rounded to a millimetre (angles to a
-//! milliradian) before it is written, so the text reloads to the identical maze.
+//! The same spec gives the same bytes: every number comes from the seed's ChaCha8 stream
+//! ([`idio_core::rng`]) and is rounded to a millimetre (angles to a milliradian) before it is
+//! written, so the text reloads to the identical maze. The polygons' vertices use `sin` and
+//! `cos` (the platform's libm); the rounding absorbs their last-bit differences between
+//! platforms unless a value falls on a rounding boundary.
 
 use std::f64::consts::PI;
 use std::fmt::Write as _;
