@@ -72,10 +72,14 @@ def test_normalise_summary_types_every_field_and_keeps_nan() -> None:
 
 def test_the_log_columns_are_documented_in_the_stub() -> None:
     documented = _stub_typeddict("RunLog")
-    spec = _core.RunSpec(_core.Maze.load("m1"), "ID", "D1", 3, t_max=10.0, log=True)
-    log = _core.run(spec).log
+    full_only = {k for k, kind in documented.items() if kind.startswith("NotRequired[")}
+    maze = _core.Maze.load("m1")
+    log = _core.run(_core.RunSpec(maze, "ID", "D1", 3, t_max=10.0, log=True)).log
     assert log is not None
-    assert set(log) == set(documented)
+    # The basic log has the required columns; the full log adds the NotRequired ones.
+    assert full_only and set(log) == set(documented) - full_only
+    full = _core.run(_core.RunSpec(maze, "ID", "D1", 3, t_max=10.0, log="full")).log
+    assert full is not None and set(full) == set(documented)
     assert log["presenting"].dtype == np.uint8 and log["concentrations"].shape[1] == 16
     assert math.isnan(log["tau"][0])
 
