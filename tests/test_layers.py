@@ -25,7 +25,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     # the package's face, file helpers, the names derived from the native module, the summary
     ("__init__", "_files", "systems", "summary"),
     # the statistics; plan data (Params, RunRequest, World, Plan, seeds, loaders)
-    ("stats", "inference", "plan"),
+    ("stats", "inference", "analysis", "plan"),
     # the sweep specification
     ("sweep_spec",),
     # the native backend, the results store
@@ -41,6 +41,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     # drawing, then the reports (the findings live in report)
     ("plots",),
     ("report", "sweep_report"),
+    # the robustness of the findings (blocks of the protocol, pooled)
+    ("robustness",),
     # one-call facades for users
     ("sweep", "experiments"),
     # the command line

@@ -1,0 +1,277 @@
+"""Mechanism analyses on one run's full per-iteration log (``RunSpec(..., log="full")``).
+
+Every function takes the log as a mapping of column name to numpy array (``RunResult.log``,
+or a dict of arrays built by hand) and is pure: it reads the columns it names and returns
+numbers, never changing the log. A missing column, a column of the wrong length (every column
+has one row per iteration) or a value out of its range raises :class:`ConfigError` naming the
+column. The columns are those of ``docs/experiments.md`` (the per-iteration log); the
+definitions here are in ``docs/analysis.md``.
+
+Conventions used throughout:
+
+* an action is the antibody executed at a row; the RL verdict on it is ``rl_verdict`` of the
+  NEXT row (row ``i``'s verdict scores row ``i - 1``'s action), so the last row's action is
+  unscored;
+* a stall onset is a row with ``stalled & ~stalled_previous`` (sigma is their count);
+* the conditions are R7-R9's: ``stall`` (stalled now), ``stall_or_previous`` (stalled now or
+  at the previous iteration) and ``free`` (neither). ``stall`` rows are also
+  ``stall_or_previous`` rows; ``stall_or_previous`` and ``free`` partition the run.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping
+from typing import Any, Final, Literal
+
+import numpy as np
+import numpy.typing as npt
+import pandas as pd
+
+from idiorust.errors import ConfigError
+
+#: Antibodies (and S1 ranks 1..N).
+N_ANTIBODIES: Final = 16
+#: The conditions of :func:`alternative_ranks`, in table order.
+CONDITIONS: Final = ("stall", "stall_or_previous", "free")
+#: Eq. (11)'s b and k2 at the paper's values (``NetworkParams::PAPER``).
+PAPER_B: Final = 80.0
+PAPER_K2: Final = 0.05
+
+
+def _rows(log: Mapping[str, Any]) -> int:
+    """The number of iterations (the length of ``t``, or of ``executed`` without ``t``)."""
+    for name in ("t", "executed"):
+        if name in log and log[name] is not None:
+            return int(np.shape(log[name])[0]) if np.ndim(log[name]) else 0
+    raise ConfigError("log: missing column 't' (and 'executed'): cannot tell its length")
+
+
+def _column(log: Mapping[str, Any], name: str, n: int, *, wide: bool = False) -> npt.NDArray[Any]:
+    """Column ``name`` as an array of ``n`` rows (``(n, 16)`` when ``wide``), or ConfigError."""
+    if name not in log:
+        raise ConfigError(f"log: missing column {name!r} (a log='full' run has it)")
+    value = log[name]
+    if value is None:
+        raise ConfigError(f"log: column {name!r} is None (an I_D run has it)")
+    array = np.asarray(value)
+    shape = (n, N_ANTIBODIES) if wide else (n,)
+    if array.shape != shape:
+        raise ConfigError(f"log: column {name!r} has shape {array.shape}, expected {shape}")
+    return array
+
+
+def _antibodies(log: Mapping[str, Any], name: str, n: int) -> npt.NDArray[np.int64]:
+    array = _column(log, name, n).astype(np.int64)
+    if array.size and (array.min() < 0 or array.max() >= N_ANTIBODIES):
+        raise ConfigError(f"log: column {name!r} has an antibody outside 0..{N_ANTIBODIES - 1}")
+    return array
+
+
+def _flags(log: Mapping[str, Any], name: str, n: int) -> npt.NDArray[np.bool_]:
+    array = _column(log, name, n)
+    if array.dtype != np.bool_:
+        raise ConfigError(f"log: column {name!r} has dtype {array.dtype}, expected bool")
+    return array
+
+
+def stall_onsets(log: Mapping[str, Any]) -> npt.NDArray[np.bool_]:
+    """Per row, whether a stall starts there (``stalled & ~stalled_previous``)."""
+    n = _rows(log)
+    return _flags(log, "stalled", n) & ~_flags(log, "stalled_previous", n)
+
+
+def alternative_ranks(log: Mapping[str, Any]) -> pd.DataFrame:
+    """The S1 rank of the alternative executed instead of alpha, by condition, with the RL
+    success rate per rank: the paper's future-work table for one run.
+
+    Rows: every condition of :data:`CONDITIONS` times every rank 2..16 (45 rows, zeros
+    included, so tables of several runs add up row by row). Columns: ``condition``, ``rank``,
+    ``count`` (rows of that condition where ``executed != alpha`` and the executed antibody
+    has that S1 rank), ``scored`` (those whose action has an RL verdict: all but the last
+    row), ``successes`` (verdict 1, read from the next row's ``rl_verdict``) and
+    ``success_rate`` (``successes / scored``; NaN when none is scored).
+
+    Needs ``executed``, ``alpha``, ``rank_executed``, ``rl_verdict``, ``stalled`` and
+    ``stalled_previous``; ``rank_executed`` must be 1 exactly where ``executed == alpha``.
+    """
+    n = _rows(log)
+    executed = _antibodies(log, "executed", n)
+    alpha = _antibodies(log, "alpha", n)
+    rank = _column(log, "rank_executed", n).astype(np.int64)
+    verdict = _column(log, "rl_verdict", n).astype(np.int64)
+    stalled = _flags(log, "stalled", n)
+    previous = _flags(log, "stalled_previous", n)
+    if rank.size and (rank.min() < 1 or rank.max() > N_ANTIBODIES):
+        raise ConfigError(f"log: column 'rank_executed' has a rank outside 1..{N_ANTIBODIES}")
+    if np.any((rank == 1) != (executed == alpha)):
+        raise ConfigError("log: column 'rank_executed' is not 1 exactly where executed == alpha")
+    if np.any(~np.isin(verdict, (-1, 0, 1))):
+        raise ConfigError("log: column 'rl_verdict' has a value outside -1, 0, 1")
+    # The verdict on row i's action is row i + 1's; the last action is unscored.
+    outcome = np.append(verdict[1:], -1)
+    alternative = executed != alpha
+    masks = {
+        "stall": stalled,
+        "stall_or_previous": stalled | previous,
+        "free": ~(stalled | previous),
+    }
+    rows = []
+    for condition in CONDITIONS:
+        chosen = alternative & masks[condition]
+        for r in range(2, N_ANTIBODIES + 1):
+            at = chosen & (rank == r)
+            scored = int(np.count_nonzero(at & (outcome >= 0)))
+            successes = int(np.count_nonzero(at & (outcome == 1)))
+            rows.append(
+                {
+                    "condition": condition,
+                    "rank": r,
+                    "count": int(np.count_nonzero(at)),
+                    "scored": scored,
+                    "successes": successes,
+                    "success_rate": successes / scored if scored else float("nan"),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def limit_cycles(
+    log: Mapping[str, Any], k: int = 5, *, key: Literal["cause", "onset"] = "cause"
+) -> dict[str, Any]:
+    """Repeated stall onsets: the same antibody, from the same presenting set, stalling again
+    within ``k`` iterations (a bump-reverse limit cycle).
+
+    Each stall onset (row ``i`` with ``stalled & ~stalled_previous``) has a key: with
+    ``key="cause"`` (the default) the antibody executed and the ``presenting`` mask at row
+    ``i - 1``, the action that ran into the stall (an onset at row 0 has no cause and no key);
+    with ``key="onset"`` those at row ``i`` itself. An onset is *repeated* when an earlier
+    onset ``j`` with ``i - k <= j < i`` has the same key; the cycle it closes spans rows
+    ``j .. i - 1`` for the latest such ``j``.
+
+    Returns ``k``, ``sigma`` (onsets), ``repeated`` (repeated onsets),
+    ``sigma_without_cycles`` (``sigma - repeated``), ``cycle_iterations`` (rows inside at
+    least one cycle, at most the run's), ``cycle_share`` (that over the rows; NaN for an empty
+    log), ``iterations`` and ``repeated_rows`` (the rows of the repeated onsets, for
+    timelines). Needs ``executed``, ``presenting``, ``stalled`` and ``stalled_previous``.
+    """
+    if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+        raise ConfigError(f"limit_cycles: k must be an integer >= 1, got {k!r}")
+    if key not in ("cause", "onset"):
+        raise ConfigError(f"limit_cycles: key must be 'cause' or 'onset', got {key!r}")
+    n = _rows(log)
+    executed = _antibodies(log, "executed", n)
+    presenting = _column(log, "presenting", n).astype(np.int64)
+    onsets = np.flatnonzero(stall_onsets(log))
+    shift = 1 if key == "cause" else 0
+    in_cycle = np.zeros(n, dtype=np.bool_)
+    repeated_rows: list[int] = []
+    last_seen: dict[tuple[int, int], int] = {}
+    for i in (int(v) for v in onsets):
+        if i - shift < 0:
+            continue
+        onset_key = (int(executed[i - shift]), int(presenting[i - shift]))
+        j = last_seen.get(onset_key)
+        if j is not None and i - j <= k:
+            repeated_rows.append(i)
+            in_cycle[j:i] = True
+        last_seen[onset_key] = i
+    sigma = len(onsets)
+    cycle_iterations = int(np.count_nonzero(in_cycle))
+    return {
+        "k": k,
+        "sigma": sigma,
+        "repeated": len(repeated_rows),
+        "sigma_without_cycles": sigma - len(repeated_rows),
+        "cycle_iterations": cycle_iterations,
+        "cycle_share": cycle_iterations / n if n else float("nan"),
+        "iterations": n,
+        "repeated_rows": np.asarray(repeated_rows, dtype=np.int64),
+    }
+
+
+def lock_ins(log: Mapping[str, Any], k: int = 20) -> dict[str, Any]:
+    """Lock-ins: the same non-alpha antibody executed at more than ``k`` consecutive rows.
+
+    A lock-in is a maximal run of consecutive rows with ``executed != alpha`` and the same
+    ``executed`` antibody, longer than ``k`` rows. Returns ``k``, ``count``, ``starts`` (first
+    rows), ``lengths`` (rows each), ``antibodies`` (the antibody of each), ``lock_in_iterations``
+    (their total), ``share`` (that over the run's rows, the share of T spent locked in; NaN for
+    an empty log) and ``iterations``. Needs ``executed`` and ``alpha``.
+    """
+    if isinstance(k, bool) or not isinstance(k, int) or k < 0:
+        raise ConfigError(f"lock_ins: k must be an integer >= 0, got {k!r}")
+    n = _rows(log)
+    executed = _antibodies(log, "executed", n)
+    alpha = _antibodies(log, "alpha", n)
+    # -1 marks rows that cannot belong to a lock-in (alpha executed).
+    label = np.where(executed != alpha, executed, -1)
+    starts: list[int] = []
+    lengths: list[int] = []
+    antibodies: list[int] = []
+    if n:
+        breaks = np.flatnonzero(np.diff(label)) + 1
+        bounds = np.concatenate(([0], breaks, [n]))
+        for a, b in itertools.pairwise(bounds):
+            if label[a] >= 0 and b - a > k:
+                starts.append(int(a))
+                lengths.append(int(b - a))
+                antibodies.append(int(label[a]))
+    total = sum(lengths)
+    return {
+        "k": k,
+        "count": len(lengths),
+        "starts": np.asarray(starts, dtype=np.int64),
+        "lengths": np.asarray(lengths, dtype=np.int64),
+        "antibodies": np.asarray(antibodies, dtype=np.int64),
+        "lock_in_iterations": total,
+        "share": total / n if n else float("nan"),
+        "iterations": n,
+    }
+
+
+def concentration_memory(
+    log: Mapping[str, Any], *, b: float = PAPER_B, k2: float = PAPER_K2
+) -> dict[str, Any]:
+    """How much I_D's concentration memory changes its choice (an I_D log only).
+
+    ``memory_share``: the share of rows where beta (``executed``, which I_D executes) differs
+    from ``argmax(sg)`` (ties to the lowest index, as the controller), i.e. where the carried
+    concentrations, not this iteration's Sg, decide; ``memory_rows`` counts them.
+
+    The weight of the concentration term against ``b Sg`` in Eq. (11),
+    ``C'_t = (1 - k2) C_{t-1} + b Sg_t``: per row, ``sum_i |(1 - k2) C_{t-1,i}|`` over
+    ``sum_i |b Sg_{t,i}|``, with ``C_{t-1}`` the previous row's ``concentrations`` (all 1
+    before the first row). ``b`` and ``k2`` are not in the log: pass the run's (the paper's
+    80 and 0.05 by default). Returns ``weight`` (per row; inf where every Sg is 0),
+    ``weight_median`` and ``weight_mean`` (over the finite rows; NaN if none), and
+    ``iterations``. Needs ``executed``, ``sg`` and ``concentrations``; ``sg`` must be finite
+    (NaN: a system without a network).
+    """
+    for name, value in (("b", b), ("k2", k2)):
+        if not np.isfinite(value) or value < 0:
+            raise ConfigError(
+                f"concentration_memory: {name} must be finite and >= 0, got {value!r}"
+            )
+    n = _rows(log)
+    executed = _antibodies(log, "executed", n)
+    sg = _column(log, "sg", n, wide=True).astype(np.float64)
+    conc = _column(log, "concentrations", n, wide=True).astype(np.float64)
+    if not np.all(np.isfinite(sg)):
+        raise ConfigError("log: column 'sg' is not finite (NaN: not an I_D log)")
+    memory = executed != np.argmax(sg, axis=1) if n else np.zeros(0, dtype=np.bool_)
+    previous = np.vstack((np.ones((1, N_ANTIBODIES)), conc[:-1])) if n else conc
+    carried = np.abs((1.0 - k2) * previous).sum(axis=1)
+    driven = np.abs(b * sg).sum(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        weight = np.where(driven > 0, carried / np.where(driven > 0, driven, 1.0), np.inf)
+    finite = weight[np.isfinite(weight)]
+    rows = int(np.count_nonzero(memory))
+    return {
+        "memory_rows": rows,
+        "memory_share": rows / n if n else float("nan"),
+        "weight": weight,
+        "weight_median": float(np.median(finite)) if finite.size else float("nan"),
+        "weight_mean": float(np.mean(finite)) if finite.size else float("nan"),
+        "iterations": n,
+    }
