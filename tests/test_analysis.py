@@ -222,6 +222,29 @@ def test_invariants_on_real_runs(real_logs: dict[str, dict[str, Any]], system: s
         memory = analysis.concentration_memory(log)
         assert 0 <= memory["memory_rows"] <= n
         assert memory["weight"].shape == (n,)
+        use = analysis.concentration_vs_use(log)
+        assert int(use["uses"].sum()) == n
+        assert use["correlation"].dropna().between(-1.0, 1.0).all()
     else:
         with pytest.raises(ConfigError, match="'concentrations' is None"):
             analysis.concentration_memory(log)
+
+
+def test_usage_trace_and_concentration_vs_use_crafted() -> None:
+    log: dict[str, Any] = {"t": np.arange(4) * 0.5, "executed": np.array([2, 2, 3, 2], np.uint8)}
+    trace = analysis.usage_trace(log, decay=0.5)
+    np.testing.assert_allclose(trace[:, 2], [1.0, 1.5, 0.75, 1.375])
+    np.testing.assert_allclose(trace[:, 3], [0.0, 0.0, 1.0, 0.5])
+    assert trace[:, [0, 1, *range(4, 16)]].sum() == 0.0
+    np.testing.assert_allclose(analysis.usage_trace(log, decay=1.0)[-1, 2], 3.0)
+    conc = np.ones((4, 16))
+    conc[:, 2] = 2.0 * trace[:, 2] + 1.0  # exactly linear in use: r = 1
+    conc[:, 3] = -trace[:, 3]  # r = -1
+    log["concentrations"] = conc
+    table = analysis.concentration_vs_use(log, decay=0.5)
+    assert table["correlation"][2] == pytest.approx(1.0)
+    assert table["correlation"][3] == pytest.approx(-1.0)
+    assert np.isnan(table["correlation"][0])  # never used, constant concentration
+    assert table["uses"].tolist()[:4] == [0, 0, 3, 1]
+    with pytest.raises(ConfigError, match="decay"):
+        analysis.usage_trace(log, decay=1.5)

@@ -275,3 +275,49 @@ def concentration_memory(
         "weight_mean": float(np.mean(finite)) if finite.size else float("nan"),
         "iterations": n,
     }
+
+
+def usage_trace(log: Mapping[str, Any], decay: float = 0.9) -> npt.NDArray[np.float64]:
+    """Each antibody's decayed past use, ``(n, 16)``: ``u_t = decay * u_{t-1} + e_t`` with
+    ``e_t`` the one-hot of row ``t``'s ``executed`` and ``u`` 0 before the first row (row ``t``
+    includes its own action). ``decay`` in [0, 1]: 0 is this row's use only, 1 the running
+    count. Needs ``executed``."""
+    if not 0.0 <= decay <= 1.0:
+        raise ConfigError(f"usage_trace: decay must be in [0, 1], got {decay!r}")
+    n = _rows(log)
+    executed = _antibodies(log, "executed", n)
+    trace = np.zeros((n, N_ANTIBODIES))
+    current = np.zeros(N_ANTIBODIES)
+    for t in range(n):
+        current *= decay
+        current[executed[t]] += 1.0
+        trace[t] = current
+    return trace
+
+
+def concentration_vs_use(log: Mapping[str, Any], decay: float = 0.9) -> pd.DataFrame:
+    """I_D's concentrations against past use, per antibody (an I_D log only).
+
+    One row per antibody: ``antibody``, ``uses`` (rows executing it), ``mean_concentration``
+    and ``correlation``, Pearson's r between the antibody's ``concentrations`` column and its
+    :func:`usage_trace` with ``decay`` (NaN when either is constant). Needs ``executed`` and
+    ``concentrations``.
+    """
+    n = _rows(log)
+    conc = _column(log, "concentrations", n, wide=True).astype(np.float64)
+    trace = usage_trace(log, decay)
+    executed = _antibodies(log, "executed", n)
+    rows = []
+    for i in range(N_ANTIBODIES):
+        c, u = conc[:, i], trace[:, i]
+        constant = n < 2 or np.ptp(c) == 0 or np.ptp(u) == 0
+        r = float("nan") if constant else float(np.corrcoef(c, u)[0, 1])
+        rows.append(
+            {
+                "antibody": i,
+                "uses": int(np.count_nonzero(executed == i)),
+                "mean_concentration": float(c.mean()) if n else float("nan"),
+                "correlation": r,
+            }
+        )
+    return pd.DataFrame(rows)
