@@ -102,6 +102,19 @@ def test_inconclusive_when_it_never_holds_and_is_not_reversed() -> None:
     assert row["label"] == "inconclusive"
 
 
+def test_holding_pooled_in_half_the_blocks_is_not_robust() -> None:
+    # R9 far behind in block 0, just ahead of R7 in block 1: pooled R8 < R7 < R9 holds, but
+    # in one block of two, and "most" is strictly more than half
+    table = robustness(
+        [paper_like({("M1", "R9"): (400.0, 60.0)}), paper_like({("M1", "R9"): (295.0, 40.0)})]
+    )
+    row = label(table, 8, "M1")
+    assert (row["holds_blocks"], row["share"], row["pooled_verdict"]) == (1, 0.5, "holds")
+    assert not row["opposite"]
+    assert row["label"] == "inconclusive"
+    assert label(table, 4, "M1")["label"] == "robust"  # R8 best R system in both blocks
+
+
 def test_level_finding_refuted_when_the_interval_lies_outside() -> None:
     # finding 6: R2's mu rate 40% in every block (target 20 +- 5): the whole interval is out
     table = robustness([paper_like(mu={"R2": 0.4}) for _ in range(2)])
