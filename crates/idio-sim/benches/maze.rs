@@ -19,7 +19,6 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use idio_sim::Maze;
-use idio_sim::maze::MAX_GRID_CELLS;
 
 fn text(name: &str) -> String {
     std::fs::read_to_string(common::mazes_dir().join(format!("{name}.toml"))).unwrap()
@@ -27,20 +26,6 @@ fn text(name: &str) -> String {
 
 fn parse(text: &str) -> Maze {
     Maze::from_toml_str(text, "bench.toml").unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn largest_room() -> String {
-    let side = ((MAX_GRID_CELLS as f64).sqrt() * 0.05 - 1.0).floor();
-    let mid = side / 2.0;
-    let extra = format!(
-        "[[walls]]\nfrom = [{mid}, 0.0]\nto = [{mid}, {a}]\nthickness = 0.1\n[[walls]]\nfrom = [{mid}, {b}]\nto = [{mid}, {side}]\nthickness = 0.1\n\
-         [[doors]]\nopening = [[{mid}, {c}], [{mid}, {d}]]\nmarker = {{ centre = [{mid}, {mid}], size = 0.3 }}\n",
-        a = mid - 0.55,
-        b = mid + 0.55,
-        c = mid - 0.5,
-        d = mid + 0.5
-    );
-    common::room(side, (1.0, 1.0, 0.0), &extra)
 }
 
 fn benches(c: &mut Criterion) {
@@ -52,7 +37,7 @@ fn benches(c: &mut Criterion) {
         let m = parse(&text(name));
         g.bench_function(format!("course/{name}"), |b| b.iter(|| black_box(m.check_course().unwrap())));
     }
-    let room = parse(&largest_room());
+    let room = parse(&common::largest_room());
     g.bench_function("course/largest-room", |b| b.iter(|| black_box(room.check_course().unwrap())));
     let ring = parse(&common::ring(100.0, 32));
     g.bench_function("course/ring-100m-128-doors", |b| b.iter(|| black_box(ring.check_course().unwrap_err())));

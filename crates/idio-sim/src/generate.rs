@@ -366,11 +366,9 @@ fn attempt_once(
         Obstacles::Count(n) => {
             for _ in 0..n {
                 let Some(p) = place_one(spec, rng, &file, &rooms, &placed) else {
-                    return Ok(Err(MazeError::new(
+                    return Ok(Err(spec.error(
                         MazeErrorKind::OutOfRange,
-                        &spec.name,
-                        None,
-                        Some("obstacles".into()),
+                        "obstacles",
                         format!(
                             "{n} obstacles do not fit in these rooms: {} placed, the next found no free place \
                              in {PLACE_TRIES} draws",
@@ -388,11 +386,9 @@ fn attempt_once(
                 Err(e) => return Ok(Err(e)),
             };
             if target >= f0 - FREE_FRACTION_TOLERANCE {
-                return Ok(Err(MazeError::new(
+                return Ok(Err(spec.error(
                     MazeErrorKind::OutOfRange,
-                    &spec.name,
-                    None,
-                    Some("free_fraction".into()),
+                    "free_fraction",
                     format!(
                         "{target} cannot be reached: these rooms without obstacles have a free-area fraction of {f0:.3}"
                     ),
@@ -406,11 +402,9 @@ fn attempt_once(
                 let mut need = (current - target) * area;
                 while need > 0.0 && placed.len() < MAX_OBSTACLES {
                     let Some(p) = place_one(spec, rng, &file, &rooms, &placed) else {
-                        return Ok(Err(MazeError::new(
+                        return Ok(Err(spec.error(
                             MazeErrorKind::OutOfRange,
-                            &spec.name,
-                            None,
-                            Some("free_fraction".into()),
+                            "free_fraction",
                             format!(
                                 "{target} cannot be reached: {} obstacles fill the rooms at a free-area fraction \
                                  of about {:.3}",

@@ -8,7 +8,7 @@ mod common;
 
 use std::sync::Arc;
 
-use common::{maze, mazes_dir, ring, room};
+use common::{largest_room, maze, mazes_dir, ring, room};
 use idio_sim::builtin::{self, BUILTIN_MAZES};
 use idio_sim::maze::{MAX_COORDINATE, MAX_GRID_CELLS};
 use idio_sim::robot::{self, CIRCUMSCRIBED_RADIUS};
@@ -140,18 +140,7 @@ fn bench_open240_validates_as_an_open_world() {
 
 #[test]
 fn the_largest_accepted_world_is_checked() {
-    // A room just inside the cell cap, with a door in a wall across it.
-    let side = ((MAX_GRID_CELLS as f64).sqrt() * 0.05 - 1.0).floor();
-    let mid = side / 2.0;
-    let extra = format!(
-        "[[walls]]\nfrom = [{mid}, 0.0]\nto = [{mid}, {a}]\nthickness = 0.1\n[[walls]]\nfrom = [{mid}, {b}]\nto = [{mid}, {side}]\nthickness = 0.1\n\
-         [[doors]]\nopening = [[{mid}, {c}], [{mid}, {d}]]\nmarker = {{ centre = [{mid}, {mid}], size = 0.3 }}\n",
-        a = mid - 0.55,
-        b = mid + 0.55,
-        c = mid - 0.5,
-        d = mid + 0.5
-    );
-    let text = room(side, (1.0, 1.0, 0.0), &extra);
+    let text = largest_room();
     let m = parse(&text).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(m.check_course().unwrap().doors, 1);
 }

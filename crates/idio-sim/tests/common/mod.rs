@@ -101,3 +101,19 @@ pub fn ring(side: f64, per_arm: usize) -> String {
     }
     room(side, (5.0, 5.0, 0.0), &extra)
 }
+
+/// A room just inside the grid-cell cap (`MAX_GRID_CELLS` at 5 cm), with a door in a wall
+/// across it: the largest world the checks accept.
+pub fn largest_room() -> String {
+    let side = ((idio_sim::maze::MAX_GRID_CELLS as f64).sqrt() * 0.05 - 1.0).floor();
+    let mid = side / 2.0;
+    let extra = format!(
+        "[[walls]]\nfrom = [{mid}, 0.0]\nto = [{mid}, {a}]\nthickness = 0.1\n[[walls]]\nfrom = [{mid}, {b}]\nto = [{mid}, {side}]\nthickness = 0.1\n\
+         [[doors]]\nopening = [[{mid}, {c}], [{mid}, {d}]]\nmarker = {{ centre = [{mid}, {mid}], size = 0.3 }}\n",
+        a = mid - 0.55,
+        b = mid + 0.55,
+        c = mid - 0.5,
+        d = mid + 0.5
+    );
+    room(side, (1.0, 1.0, 0.0), &extra)
+}
