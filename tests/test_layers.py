@@ -28,8 +28,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("stats", "inference", "analysis", "plan"),
     # the sweep specification
     ("sweep_spec",),
-    # the native backend, the results store
-    ("backend", "store"),
+    # the native backend, the results store, the Parquet log datasets
+    ("backend", "store", "logstore"),
     # engines: the protocol and the local engine, then the Dask worker and client sides
     ("engine",),
     ("dask_worker",),
@@ -43,6 +43,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("report", "sweep_report"),
     # the robustness of the findings (blocks of the protocol, pooled)
     ("robustness",),
+    # the studies (robustness, mechanisms, maze families: runs, tables, pictures, report)
+    ("study",),
     # one-call facades for users
     ("sweep", "experiments"),
     # the command line

@@ -1,0 +1,1 @@
+"""Per-iteration logs of many runs on disk: a directory of Parquet parts (under construction)."""

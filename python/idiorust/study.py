@@ -1,0 +1,1 @@
+"""``idiorust study``: robustness, mechanisms and maze-family studies (under construction)."""
