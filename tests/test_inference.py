@@ -438,3 +438,46 @@ def test_numpy_numbers_are_numbers() -> None:
         inference.power(0.8, 12, alpha=np.float64(2.0))
     with pytest.raises(ConfigError, match=r"^seed: must be a non-negative integer, got True$"):
         inference.bootstrap_ci(RNG_A, seed=True)
+
+
+def test_stratified_a12_is_the_mean_of_each_strata_a12() -> None:
+    strata = [([1.0, 2.0, 3.0], [2.0, 3.0, 4.0]), ([10.0, 20.0], [1.0, 2.0])]
+    got = inference.stratified_a12(strata, n_resamples=500, seed=3)
+    # by hand: 2/9 (1 win, 2 ties over 9 pairs) and 1 (every pair a win)
+    assert got.estimate == pytest.approx((2 / 9 + 1.0) / 2)
+    assert got.method == "percentile" and got.confidence == 0.95
+    assert got.low <= got.estimate <= got.high
+
+
+def test_stratified_a12_resamples_within_strata() -> None:
+    # a wins every pair in the first stratum and loses every pair in the second: within each
+    # stratum every resample gives the same A12 (1 and 0), so the mean is 0.5 in every
+    # resample; resampling across strata would mix the values and spread it.
+    won = ([10.0, 11.0, 12.0], [1.0, 2.0, 3.0])
+    lost = ([0.0, 0.5], [200.0, 201.0, 202.0])
+    got = inference.stratified_a12([won, lost], n_resamples=500, seed=1)
+    assert got.estimate == 0.5
+    assert math.isnan(got.low) and math.isnan(got.high)
+    pooled = inference.a12([*won[0], *lost[0]], [*won[1], *lost[1]])
+    assert pooled != 0.5  # pooling the strata would say otherwise
+
+
+def test_stratified_a12_is_reproducible_and_seeded() -> None:
+    strata = [(np.arange(6.0), np.arange(6.0) + 1.5), (np.arange(5.0), np.arange(5.0) - 1)]
+    a = inference.stratified_a12(strata, n_resamples=300, seed=7)
+    b = inference.stratified_a12(strata, n_resamples=300, seed=7)
+    c = inference.stratified_a12(strata, n_resamples=300, seed=8)
+    assert a == b
+    assert (a.low, a.high) != (c.low, c.high)
+
+
+def test_stratified_a12_separated_strata_have_no_interval() -> None:
+    got = inference.stratified_a12([([5.0, 6.0], [1.0, 2.0])], n_resamples=100)
+    assert got.estimate == 1.0 and math.isnan(got.low) and math.isnan(got.high)
+
+
+def test_stratified_a12_bad_input() -> None:
+    with pytest.raises(ConfigError, match="strata: no stratum"):
+        inference.stratified_a12([])
+    with pytest.raises(ConfigError, match=r"strata\[1\] b"):
+        inference.stratified_a12([([1.0], [2.0]), ([1.0], [])])

@@ -13,6 +13,7 @@ from idiorust.plan import paper_protocol
 from idiorust.robustness import (
     ROBUSTNESS_COLUMNS,
     block_plans,
+    protocol_frame,
     robustness,
     run_robustness,
 )
@@ -149,3 +150,30 @@ def test_small_real_run_end_to_end(tmp_path: Path) -> None:
     assert set(table["label"]) <= {"robust", "fragile", "refuted", "inconclusive"}
     assert (table["blocks"] == 2).all()
     pd.testing.assert_frame_equal(table, again)
+
+
+def test_all_systems_blocks_hold_the_protocol_runs() -> None:
+    paper = block_plans(2, 4)
+    every = block_plans(2, 4, systems="all")
+    assert [p.name for p in every] == ["robustness-all-4-b0", "robustness-all-4-b1"]
+    for p, e in zip(paper, every, strict=True):
+        assert e.world("M2").best_of is None
+        assert e.world("M2").systems == e.world("M1").systems
+        assert e.world("M2").baselines == ("RL",)
+        # the protocol's M2 requests (I_D, R8) are among the all-systems block's, same seeds
+        wanted = {r.spec_dict()["seed"]: r for r in p.requests(p.world("M2"))}
+        got = {(r.system, r.seed) for r in e.requests(e.world("M2"))}
+        assert {(r.system, s) for s, r in wanted.items()} <= got
+    with pytest.raises(ConfigError, match="systems"):
+        block_plans(2, 4, systems="most")
+
+
+def test_protocol_frame_keeps_m1_and_m2s_protocol_systems() -> None:
+    frame = paper_like()
+    m2_all = frame[frame["world"] == "M1"].assign(world="M2", maze="m2")
+    both = pd.concat([frame[frame["world"] == "M1"], m2_all], ignore_index=True)
+    kept = protocol_frame(both)
+    assert (kept["world"] == "M1").sum() == (both["world"] == "M1").sum()
+    m2_systems = set(kept.loc[kept["world"] == "M2", "system"])
+    assert {"ID", "R8"} <= m2_systems and len(m2_systems) <= 3
+    assert m2_systems - {"ID", "R8"} <= {"R1", "R2", "R3", "R4", "R5", "R6", "R7", "R9"}

@@ -61,6 +61,7 @@ __all__ = [
     "minimum_detectable_effect",
     "n_per_group",
     "power",
+    "stratified_a12",
     "welch_test",
 ]
 
@@ -273,6 +274,42 @@ def mann_whitney(
     res = sps.mannwhitneyu(x, y, alternative=alt)
     interval = _bootstrap((x, y), _a12_vectorized, confidence, n_resamples, method, seed)
     return A12Result(float(res.statistic), float(res.pvalue), interval.estimate, interval)
+
+
+def stratified_a12(
+    strata: Sequence[tuple[Sequence[float] | np.ndarray, Sequence[float] | np.ndarray]],
+    *,
+    confidence: float = 0.95,
+    n_resamples: int = N_RESAMPLES,
+    seed: int = 0,
+) -> Interval:
+    """The mean over strata (mazes, blocks) of each stratum's Vargha-Delaney A12 of its
+    ``a`` against its ``b``, every stratum weighing the same, with a percentile bootstrap
+    interval that resamples each sample within its own stratum (so a stratum's scale, e.g. a
+    large maze's longer runs, never mixes with another's). Each stratum needs a value on both
+    sides; an interval whose resamples all equal the estimate has NaN bounds, as
+    :func:`bootstrap_ci`."""
+    if not strata:
+        raise ConfigError("strata: no stratum")
+    conf = _level("confidence", confidence)
+    _positive_int("n_resamples", n_resamples, 2)
+    rng = np.random.default_rng(_seed(seed))
+    samples = [
+        (_sample(f"strata[{i}] a", a), _sample(f"strata[{i}] b", b))
+        for i, (a, b) in enumerate(strata)
+    ]
+    estimate = float(np.mean([_a12_vectorized(x, y) for x, y in samples]))
+    total = np.zeros(n_resamples)
+    for x, y in samples:
+        xs = x[rng.integers(0, x.size, size=(n_resamples, x.size))]
+        ys = y[rng.integers(0, y.size, size=(n_resamples, y.size))]
+        total += _a12_vectorized(xs, ys)
+    resampled = total / len(samples)
+    if np.all(resampled == estimate):
+        return Interval(estimate, math.nan, math.nan, conf, "percentile")
+    tail = (1.0 - conf) / 2.0 * 100.0
+    low, high = np.percentile(resampled, [tail, 100.0 - tail])
+    return Interval(estimate, float(low), float(high), conf, "percentile")
 
 
 def fisher_completion(

@@ -35,11 +35,14 @@ from idiorust.paper import (
     ID_STALL_DIFFERENCE_RATE_APPROX,
     SIGNIFICANCE_LEVEL,
     TARGET_MU,
+    WORLD_MAZES,
     significant_pairs,
 )
 from idiorust.plan import PAPER_RUNS, Params, Plan, paper_protocol
+from idiorust.progress import Progress
 from idiorust.report import Analysis, Verdict, classify_findings
 from idiorust.runner import run_plan
+from idiorust.stats import best_probabilistic_system
 from idiorust.store import ResultStore
 from idiorust.systems import PROBABILISTIC_SYSTEMS
 
@@ -49,9 +52,11 @@ __all__ = [
     "LABELS",
     "MOST",
     "ROBUSTNESS_COLUMNS",
+    "SYSTEM_SETS",
     "Comparison",
     "block_plans",
     "main_comparison",
+    "protocol_frame",
     "robustness",
     "run_robustness",
 ]
@@ -62,6 +67,8 @@ DEFAULT_BLOCKS: Final = 20
 ALPHA: Final = 1.0 - SIGNIFICANCE_LEVEL / 100.0
 #: "Most blocks": a share of holding blocks strictly above this.
 MOST: Final = 0.5
+#: What a block runs: the paper's protocol, or every system in every world.
+SYSTEM_SETS: Final = ("paper", "all")
 #: The labels, in the order they are tried.
 LABELS: Final = ("robust", "refuted", "fragile", "inconclusive")
 #: The columns of :func:`robustness`, in order.
@@ -93,16 +100,46 @@ ROBUSTNESS_COLUMNS: Final = (
 
 
 def block_plans(
-    blocks: int = DEFAULT_BLOCKS, size: int = PAPER_RUNS, params: Params | None = None
+    blocks: int = DEFAULT_BLOCKS,
+    size: int = PAPER_RUNS,
+    params: Params | None = None,
+    *,
+    systems: str = "paper",
 ) -> list[Plan]:
     """``blocks`` disjoint seed blocks of the paper's protocol, ``size`` runs per system per
     world each: block ``b`` is the protocol with ``seed_salt = b`` (block 0: the protocol's own
-    seeds), named ``robustness-<size>-b<b>``."""
+    seeds), named ``robustness-<size>-b<b>``.
+
+    ``systems="all"`` runs every system in every world (M2 gets R1-R9 and the RL baseline
+    beside I_D, its ``best_of`` is then moot); the protocol's runs are a subset of it, with the
+    same seeds, and :func:`protocol_frame` selects them. Those plans are named
+    ``robustness-all-<size>-b<b>``."""
     for name, value in (("blocks", blocks), ("size", size)):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ConfigError(f"{name}: must be an int >= 1, got {value!r}")
+    if systems not in SYSTEM_SETS:
+        raise ConfigError(f"systems: must be one of {', '.join(SYSTEM_SETS)}, got {systems!r}")
     base = paper_protocol(size, params)
-    return [replace(base, name=f"robustness-{size}-b{b}", seed_salt=b) for b in range(blocks)]
+    prefix = "robustness"
+    if systems == "all":
+        first = base.worlds[0]
+        worlds = tuple(
+            replace(w, systems=first.systems, baselines=first.baselines, best_of=None)
+            for w in base.worlds
+        )
+        base, prefix = replace(base, worlds=worlds), "robustness-all"
+    return [replace(base, name=f"{prefix}-{size}-b{b}", seed_salt=b) for b in range(blocks)]
+
+
+def protocol_frame(frame: pd.DataFrame) -> pd.DataFrame:
+    """The runs of the paper's protocol in one block's frame of a ``systems="all"`` plan: M1
+    whole, M2 only I_D, R8 and the best probabilistic system of the block's M1 (by mean F, as
+    the protocol chooses it). A frame of the protocol itself comes back unchanged."""
+    m1, m2 = WORLD_MAZES
+    best = best_probabilistic_system(frame, m1)
+    keep = {"ID", "R8"} | ({best} if best is not None else set())
+    in_m2 = frame["world"] == m2
+    return frame[~in_m2 | frame["system"].isin(keep)].reset_index(drop=True)
 
 
 @dataclass(frozen=True)
@@ -342,17 +379,20 @@ def run_robustness(
     engine: Engine | None = None,
     *,
     params: Params | None = None,
-    progress: bool = False,
+    systems: str = "paper",
+    progress: bool | Progress = False,
     on_block: Callable[[int, pd.DataFrame], None] | None = None,
 ) -> tuple[pd.DataFrame, list[pd.DataFrame]]:
     """Run :func:`block_plans` through :func:`~idiorust.runner.run_plan` into ``store``
     (stored runs are reused, so an interrupted study resumes) and return
-    ``(robustness(frames), frames)``; ``on_block(b, frame)`` is called after each block."""
+    ``(robustness(protocol frames), frames)``: ``frames`` hold every run of each block (with
+    ``systems="all"``, more than the protocol's), the findings are decided on
+    :func:`protocol_frame` of each. ``on_block(b, frame)`` is called after each block."""
     frames: list[pd.DataFrame] = []
-    for b, plan in enumerate(block_plans(blocks, size, params)):
+    for b, plan in enumerate(block_plans(blocks, size, params, systems=systems)):
         result = run_plan(plan, backend, store, threads=threads, progress=progress, engine=engine)
         frame = result.frame.assign(block=b)
         frames.append(frame)
         if on_block is not None:
             on_block(b, frame)
-    return robustness(frames), frames
+    return robustness([protocol_frame(f) for f in frames]), frames
