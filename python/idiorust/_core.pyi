@@ -155,6 +155,9 @@ class RunLog(TypedDict):
     #: full, bool: stalled at the previous iteration (False at the first); ``stalled |
     #: stalled_previous`` is R7-R9's stall condition.
     stalled_previous: NotRequired[npt.NDArray[np.bool_]]
+    #: full, uint16: the doors passed when the iteration read its sensors (0 in the start
+    #: room, k after the k-th door in course order): the course segment the robot is in.
+    doors_passed: NotRequired[npt.NDArray[np.uint16]]
 
 # A real number; None takes the native default (`defaults()`).
 _Num = float | None

@@ -517,6 +517,7 @@ fn result(py: Python<'_>, out: RunOutput) -> PyResult<RunResult> {
                 d.set_item("rl_verdict", PyArray1::from_vec(py, f.rl_verdict))?;
                 d.set_item("stalled", PyArray1::from_vec(py, f.stalled))?;
                 d.set_item("stalled_previous", PyArray1::from_vec(py, f.stalled_previous))?;
+                d.set_item("doors_passed", PyArray1::from_vec(py, f.doors_passed))?;
             }
             Some(d.unbind())
         }

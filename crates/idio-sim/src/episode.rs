@@ -216,6 +216,9 @@ pub struct FullLog {
     pub stalled: Vec<bool>,
     /// Stalled at the previous iteration (false at the first).
     pub stalled_previous: Vec<bool>,
+    /// The doors passed when the iteration read its sensors: 0 in the start room, k after
+    /// the k-th door in course order (the course segment the robot is in).
+    pub doors_passed: Vec<u16>,
 }
 
 impl FullLog {
@@ -232,10 +235,11 @@ impl FullLog {
             rl_verdict: Vec::with_capacity(n),
             stalled: Vec::with_capacity(n),
             stalled_previous: Vec::with_capacity(n),
+            doors_passed: Vec::with_capacity(n),
         }
     }
 
-    fn push(&mut self, rec: &IterationRecord, paratope: &Paratope) {
+    fn push(&mut self, rec: &IterationRecord, paratope: &Paratope, doors_passed: u16) {
         let rank = |antibody: u8| rec.ranking.iter().position(|&a| a == antibody).map_or(0, |k| k as u8 + 1);
         self.ranking.extend_from_slice(&rec.ranking);
         self.rank_executed.push(rank(rec.executed));
@@ -262,6 +266,7 @@ impl FullLog {
         });
         self.stalled_previous.push(self.stalled.last().copied().unwrap_or(false));
         self.stalled.push(rec.stalled);
+        self.doors_passed.push(doors_passed);
     }
 }
 
@@ -406,6 +411,7 @@ pub fn run(spec: &RunSpec) -> Result<RunOutput, SimError> {
     for _ in 0..limit {
         let pose = sim.pose();
         let time = sim.time();
+        let doors_passed = sim.doors_passed();
         let summary = sim.sense()?;
         let marker_seen = !summary.markers.is_empty();
         let (command, rec) = controller.step(summary)?;
@@ -426,7 +432,9 @@ pub fn run(spec: &RunSpec) -> Result<RunOutput, SimError> {
             if let Some(full) = log.full.as_mut() {
                 // Learning happens at the start of a step: the paratope now is the one that
                 // selected this iteration's antibody.
-                full.push(&rec, controller.paratope());
+                // No maze comes near u16::MAX doors; should one, the column saturates
+                // rather than panic.
+                full.push(&rec, controller.paratope(), u16::try_from(doors_passed).unwrap_or(u16::MAX));
             }
         }
         if sim.step(command)?.completed {
