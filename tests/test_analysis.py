@@ -185,14 +185,22 @@ def test_concentrations_none_is_named() -> None:
 
 
 @pytest.fixture(scope="module")
-def real_logs() -> dict[str, dict[str, Any]]:
+def real_runs() -> dict[str, tuple[dict[str, Any], dict[str, Any]]]:
+    """(full log, summary) of an I_D and an R8 run on M1."""
     m1 = idiorust.Maze.load("m1")
     out = {}
     for system in ("ID", "R8"):
         result = idiorust.run(idiorust.RunSpec(m1, system, "D1", 2, t_max=200.0, log="full"))
         assert result.log is not None
-        out[system] = dict(result.log)
+        out[system] = (dict(result.log), dict(result.summary))
     return out
+
+
+@pytest.fixture(scope="module")
+def real_logs(
+    real_runs: dict[str, tuple[dict[str, Any], dict[str, Any]]],
+) -> dict[str, dict[str, Any]]:
+    return {system: log for system, (log, _) in real_runs.items()}
 
 
 @pytest.mark.parametrize("system", ["ID", "R8"])
@@ -248,3 +256,258 @@ def test_usage_trace_and_concentration_vs_use_crafted() -> None:
     assert table["uses"].tolist()[:4] == [0, 0, 3, 1]
     with pytest.raises(ConfigError, match="decay"):
         analysis.usage_trace(log, decay=1.5)
+
+
+def cycle_log() -> dict[str, Any]:
+    """test_limit_cycles_crafted's log (onsets at rows 2, 5 and 12, caused by antibody 7 at
+    rows 1, 4 and 11, alpha 1 throughout) with those alternatives at S1 ranks 2, 4 and 9."""
+    n = 14
+    stalled = [False] * n
+    for i in (2, 5, 12):
+        stalled[i] = True
+    executed = [1] * n
+    presenting = [0] * n
+    rank = [1] * n
+    for i, r in zip((1, 4, 11), (2, 4, 9), strict=True):
+        executed[i] = 7
+        presenting[i] = 0b11
+        rank[i] = r
+    log = crafted(executed, [1] * n, stalled, rank=rank, presenting=presenting)
+    log["sg"] = np.full((n, 16), np.nan)
+    log["concentrations"] = None
+    return log
+
+
+def test_run_mechanisms_crafted() -> None:
+    log = cycle_log()
+    out = analysis.run_mechanisms(log)
+    expected: dict[str, float | int] = {
+        "iterations": 14,
+        "sigma": 3,
+        "repeated_onsets": 1,
+        "sigma_without_cycles": 2,
+        "cycle_iterations": 3,
+        "cycle_share": 3 / 14,
+        "lock_ins": 0,
+        "lock_in_iterations": 0,
+        "lock_in_share": 0.0,
+        "alternatives": 3,
+        "alternative_share": 3 / 14,
+        "alternative_rank_mean": 5.0,  # (2 + 4 + 9) / 3
+    }
+    assert {k: out[k] for k in expected} == expected
+    assert set(out) == {*expected, "memory_share", "weight_median"}
+    assert np.isnan(out["memory_share"]) and np.isnan(out["weight_median"])
+    # every alternative is a one-row run of antibody 7: three lock-ins longer than 0 rows
+    short = analysis.run_mechanisms(log, lock_k=0, cycle_k=2)
+    assert (short["lock_ins"], short["lock_in_iterations"]) == (3, 3)
+    assert short["repeated_onsets"] == 0 and short["cycle_iterations"] == 0
+    # I_D: argmax(sg) is the executed antibody except at row 0 (antibody 3); with b = 100,
+    # k2 = 0.5 and C = 1: weight 16 * 0.5 / (100 * 0.03) = 8 / 3 at row 0, 8 / 1 elsewhere.
+    sg = np.zeros((14, 16))
+    sg[np.arange(14), log["executed"]] = 0.01
+    sg[0, 3] = 0.02
+    network = {**log, "sg": sg, "concentrations": np.ones((14, 16))}
+    out = analysis.run_mechanisms(network, b=100.0, k2=0.5)
+    assert out["memory_share"] == 1 / 14
+    assert out["weight_median"] == pytest.approx(8.0)
+    # a log without alternatives has no mean rank
+    plain = analysis.run_mechanisms(
+        crafted([2] * 4, [2] * 4, [False] * 4) | {"sg": sg[:4], "concentrations": None}
+    )
+    assert plain["alternatives"] == 0 and np.isnan(plain["alternative_rank_mean"])
+
+
+def test_run_mechanisms_passes_errors_through() -> None:
+    with pytest.raises(ConfigError, match="k must be"):
+        analysis.run_mechanisms(cycle_log(), cycle_k=0)
+    log = cycle_log()
+    del log["rank_executed"]
+    with pytest.raises(ConfigError, match="missing column 'rank_executed'"):
+        analysis.run_mechanisms(log)
+
+
+def ranks_a() -> Any:
+    # test_alternative_ranks_crafted's log: stall 2: (1, 1, 0); stall_or_previous 2:
+    # (2, 2, 1); free 3: (2, 1, 1) as (count, scored, successes).
+    return analysis.alternative_ranks(
+        crafted(
+            executed=[4, 5, 5, 0, 4],
+            alpha=[0, 0, 0, 0, 0],
+            stalled=[False, True, False, False, False],
+            rank=[3, 2, 2, 1, 3],
+            verdict=[-1, 1, 0, 1, 0],
+        )
+    )
+
+
+def ranks_b() -> Any:
+    # free 2: (1, 1, 1); free 5: (1, 0, 0) (the last row, unscored); nothing stalled.
+    return analysis.alternative_ranks(
+        crafted([3, 3], [0, 0], [False, False], rank=[2, 5], verdict=[-1, 1])
+    )
+
+
+def counts(table: Any, condition: str, rank: int) -> tuple[int, int, int]:
+    r = row(table, condition, rank)
+    return (int(r["count"]), int(r["scored"]), int(r["successes"]))
+
+
+def test_pool_alternative_ranks_crafted() -> None:
+    pooled = analysis.pool_alternative_ranks([ranks_a(), ranks_b()])
+    assert len(pooled) == 45
+    assert pooled[["condition", "rank"]].equals(ranks_a()[["condition", "rank"]])
+    assert counts(pooled, "free", 2) == (1, 1, 1)
+    assert counts(pooled, "free", 3) == (2, 1, 1)
+    assert counts(pooled, "free", 5) == (1, 0, 0)
+    assert counts(pooled, "stall_or_previous", 2) == (2, 2, 1)
+    assert row(pooled, "free", 3)["success_rate"] == 1.0
+    assert np.isnan(row(pooled, "free", 5)["success_rate"])
+    assert row(pooled, "stall_or_previous", 2)["success_rate"] == 0.5
+    # free: 4 alternatives, at ranks 2, 3, 3 and 5
+    assert [row(pooled, "free", r)["share"] for r in (2, 3, 4, 5)] == [0.25, 0.5, 0.0, 0.25]
+    assert row(pooled, "stall", 2)["share"] == 1.0
+    # B alone has no stall alternative: its stall shares are NaN
+    alone = analysis.pool_alternative_ranks([ranks_b()])
+    assert alone[alone["condition"] == "stall"]["share"].isna().all()
+    assert alone[alone["condition"] == "free"]["share"].sum() == pytest.approx(1.0)
+
+
+def test_pool_alternative_ranks_by_system() -> None:
+    tables = [
+        ranks_a().assign(system="ID"),
+        ranks_b().assign(system="ID"),
+        ranks_a().assign(system="R8"),
+    ]
+    pooled = analysis.pool_alternative_ranks(tables, by=["system"])
+    assert len(pooled) == 90
+    assert pooled["system"].tolist() == ["ID"] * 45 + ["R8"] * 45
+    for system in ("ID", "R8"):
+        block = pooled[pooled["system"] == system].reset_index(drop=True)
+        assert block[["condition", "rank"]].equals(ranks_a()[["condition", "rank"]])
+    r8 = pooled[pooled["system"] == "R8"]
+    assert counts(r8, "free", 3) == (2, 1, 1) and row(r8, "free", 3)["share"] == 1.0
+    assert counts(r8, "free", 2) == (0, 0, 0)
+    ident = pooled[pooled["system"] == "ID"]
+    assert counts(ident, "free", 2) == (1, 1, 1) and row(ident, "free", 2)["share"] == 0.25
+
+
+def test_pool_alternative_ranks_errors() -> None:
+    with pytest.raises(ConfigError, match=r"table 1 has no column\(s\) \['successes'\]"):
+        analysis.pool_alternative_ranks([ranks_a(), ranks_b().drop(columns="successes")])
+    with pytest.raises(ConfigError, match="'system'"):
+        analysis.pool_alternative_ranks([ranks_a()], by=["system"])
+    with pytest.raises(ConfigError, match="no tables"):
+        analysis.pool_alternative_ranks([])
+    bad = ranks_a()
+    bad.loc[0, "condition"] = "stalled"
+    with pytest.raises(ConfigError, match="condition 'stalled'"):
+        analysis.pool_alternative_ranks([bad])
+    bad = ranks_a()
+    bad.loc[0, "rank"] = 1
+    with pytest.raises(ConfigError, match="'rank'"):
+        analysis.pool_alternative_ranks([bad])
+    bad = ranks_a().astype({"count": float})
+    bad.loc[0, "count"] = np.nan
+    with pytest.raises(ConfigError, match="'count' is not a count"):
+        analysis.pool_alternative_ranks([bad])
+
+
+def room_log() -> dict[str, Any]:
+    # doors_passed per row; room 2 is crossed between two readings (rows 6 -> 7). Onsets at
+    # rows 1, 4 and 8 (rooms 0, 1, 3); alternatives at rows 2, 5, 6, 9 (rooms 0, 1, 1, 3).
+    stalled = [False, True, True, False, True, False, False, False, True, False]
+    executed = [0, 0, 4, 0, 0, 4, 4, 0, 0, 4]
+    log = crafted(executed, [0] * 10, stalled)
+    log["doors_passed"] = np.array([0, 0, 0, 1, 1, 1, 1, 3, 3, 3], dtype=np.uint16)
+    return log
+
+
+def test_room_times_crafted() -> None:
+    table = analysis.room_times(room_log())
+    assert table["room"].tolist() == [0, 1, 2, 3]
+    assert table["iterations"].tolist() == [3, 4, 0, 3]
+    assert table["seconds"].tolist() == [1.5, 2.0, 0.0, 1.5]  # t steps by 0.5
+    assert table["stall_onsets"].tolist() == [1, 1, 0, 1]
+    assert table["alternatives"].tolist() == [1, 2, 0, 1]
+    assert analysis.time_step(room_log()) == 0.5
+    one = {k: v[:1] for k, v in room_log().items()}
+    single = analysis.room_times(one)
+    assert single["iterations"].tolist() == [1] and np.isnan(single["seconds"][0])
+    assert len(analysis.room_times({k: v[:0] for k, v in room_log().items()})) == 0
+
+
+def test_room_times_errors() -> None:
+    log = room_log()
+    del log["doors_passed"]
+    with pytest.raises(ConfigError, match="missing column 'doors_passed'"):
+        analysis.room_times(log)
+    log = room_log()
+    log["doors_passed"][5] = 0
+    with pytest.raises(ConfigError, match="'doors_passed' decreases"):
+        analysis.room_times(log)
+    log = room_log()
+    log["t"][3] = 1.6
+    with pytest.raises(ConfigError, match="'t' is not evenly spaced"):
+        analysis.room_times(log)
+
+
+@pytest.mark.parametrize("system", ["ID", "R8"])
+def test_run_mechanisms_on_real_runs(
+    real_runs: dict[str, tuple[dict[str, Any], dict[str, Any]]], system: str
+) -> None:
+    log, summary = real_runs[system]
+    out = analysis.run_mechanisms(log)
+    n = len(log["t"])
+    assert out["iterations"] == n == summary["iterations"]
+    assert out["sigma"] == summary["sigma"]
+    assert out["repeated_onsets"] + out["sigma_without_cycles"] == out["sigma"]
+    assert out["repeated_onsets"] <= out["sigma"]
+    assert out["cycle_iterations"] <= out["iterations"]
+    assert out["cycle_share"] == out["cycle_iterations"] / n
+    assert out["alternatives"] == int(np.count_nonzero(log["executed"] != log["alpha"]))
+    assert out["alternative_share"] == pytest.approx(summary["mu_rate"])
+    assert out["lock_in_iterations"] <= out["alternatives"]
+    assert 2.0 <= out["alternative_rank_mean"] <= 16.0
+    mask = log["executed"] != log["alpha"]
+    assert out["alternative_rank_mean"] == pytest.approx(log["rank_executed"][mask].mean())
+    if system == "ID":
+        memory = analysis.concentration_memory(log)
+        assert out["memory_share"] == memory["memory_share"]
+        assert out["weight_median"] == memory["weight_median"]
+    else:
+        assert np.isnan(out["memory_share"]) and np.isnan(out["weight_median"])
+
+
+def test_pool_alternative_ranks_on_real_runs(real_logs: dict[str, dict[str, Any]]) -> None:
+    tables = [analysis.alternative_ranks(log).assign(system=s) for s, log in real_logs.items()]
+    pooled = analysis.pool_alternative_ranks(tables, by=["system"])
+    assert pooled["system"].tolist() == ["ID"] * 45 + ["R8"] * 45
+    for table in tables:
+        block = pooled[pooled["system"] == table["system"].iloc[0]].reset_index(drop=True)
+        assert block["count"].tolist() == table["count"].tolist()
+        shares = block.groupby("condition")["share"].sum()
+        totals = block.groupby("condition")["count"].sum()
+        for condition in analysis.CONDITIONS:
+            if totals[condition]:
+                assert shares[condition] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("system", ["ID", "R8"])
+def test_room_times_on_real_runs(
+    real_runs: dict[str, tuple[dict[str, Any], dict[str, Any]]], system: str
+) -> None:
+    log, summary = real_runs[system]
+    if "doors_passed" not in log:
+        pytest.skip("the native module's full log has no 'doors_passed' column yet")
+    table = analysis.room_times(log)
+    n = len(log["t"])
+    assert int(table["iterations"].sum()) == n
+    assert int(table["stall_onsets"].sum()) == summary["sigma"]
+    assert int(table["alternatives"].sum()) == int(
+        np.count_nonzero(log["executed"] != log["alpha"])
+    )
+    assert table["seconds"].sum() == pytest.approx(n * 0.5)
+    assert log["doors_passed"][0] == 0
+    # a door passed by the last step is in the summary but was not yet read by any row
+    assert summary["doors_passed"] - len(table) + 1 in (0, 1)

@@ -21,7 +21,7 @@ Conventions used throughout:
 from __future__ import annotations
 
 import itertools
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, Final, Literal
 
 import numpy as np
@@ -321,3 +321,192 @@ def concentration_vs_use(log: Mapping[str, Any], decay: float = 0.9) -> pd.DataF
             }
         )
     return pd.DataFrame(rows)
+
+
+def _no_network(log: Mapping[str, Any], n: int) -> bool:
+    """Whether the log is of a system without a network: ``concentrations`` None or every
+    ``sg`` NaN (a partly NaN ``sg`` is left to :func:`concentration_memory` to refuse)."""
+    if log.get("concentrations", ()) is None:
+        return True
+    sg = _column(log, "sg", n, wide=True).astype(np.float64)
+    return bool(np.all(np.isnan(sg)))
+
+
+def run_mechanisms(
+    log: Mapping[str, Any],
+    *,
+    cycle_k: int = 5,
+    lock_k: int = 20,
+    b: float = PAPER_B,
+    k2: float = PAPER_K2,
+) -> dict[str, float | int]:
+    """One flat row of a run's mechanism figures, from :func:`limit_cycles` (``cycle_k``),
+    :func:`lock_ins` (``lock_k``), :func:`alternative_ranks` and :func:`concentration_memory`
+    (``b``, ``k2``).
+
+    Keys: ``iterations``, ``sigma``, ``repeated_onsets``, ``sigma_without_cycles``,
+    ``cycle_iterations``, ``cycle_share``, ``lock_ins`` (their count), ``lock_in_iterations``,
+    ``lock_in_share``, ``alternatives`` (rows with ``executed != alpha``),
+    ``alternative_share`` (that over the rows), ``alternative_rank_mean`` (the mean
+    ``rank_executed`` over those rows; NaN if none), ``memory_share`` and ``weight_median``
+    (NaN for a system without a network: ``concentrations`` None or ``sg`` all NaN). Shares
+    are NaN for an empty log.
+    """
+    n = _rows(log)
+    cycles = limit_cycles(log, cycle_k)
+    locks = lock_ins(log, lock_k)
+    ranks = alternative_ranks(log)
+    # stall_or_previous and free partition the run: each alternative is counted once there.
+    partition = ranks[ranks["condition"] != "stall"]
+    alternatives = int(partition["count"].sum())
+    rank_total = int((partition["count"] * partition["rank"]).sum())
+    if _no_network(log, n):
+        memory_share, weight_median = float("nan"), float("nan")
+    else:
+        memory = concentration_memory(log, b=b, k2=k2)
+        memory_share, weight_median = memory["memory_share"], memory["weight_median"]
+    return {
+        "iterations": n,
+        "sigma": cycles["sigma"],
+        "repeated_onsets": cycles["repeated"],
+        "sigma_without_cycles": cycles["sigma_without_cycles"],
+        "cycle_iterations": cycles["cycle_iterations"],
+        "cycle_share": cycles["cycle_share"],
+        "lock_ins": locks["count"],
+        "lock_in_iterations": locks["lock_in_iterations"],
+        "lock_in_share": locks["share"],
+        "alternatives": alternatives,
+        "alternative_share": alternatives / n if n else float("nan"),
+        "alternative_rank_mean": rank_total / alternatives if alternatives else float("nan"),
+        "memory_share": float(memory_share),
+        "weight_median": float(weight_median),
+    }
+
+
+#: The count columns of an :func:`alternative_ranks` table, summed by
+#: :func:`pool_alternative_ranks`.
+_RANK_COUNTS: Final = ("count", "scored", "successes")
+
+
+def pool_alternative_ranks(tables: Iterable[pd.DataFrame], by: Sequence[str] = ()) -> pd.DataFrame:
+    """Several runs' :func:`alternative_ranks` tables added up per (``*by``, ``condition``,
+    ``rank``).
+
+    ``by`` names extra columns the tables carry (``"system"``, ``"world"``...): one pooled
+    block per combination of their values, in order of first appearance, each with the 45
+    rows of :func:`alternative_ranks` in its order (conditions of :data:`CONDITIONS`, ranks
+    2..16; rows absent from every table count 0). ``count``, ``scored`` and ``successes`` are
+    summed, ``success_rate`` recomputed (``successes / scored``, NaN when nothing is scored)
+    and ``share`` added: ``count`` over the block's and condition's total ``count`` (NaN when
+    that is 0), so a condition's shares add up to 1. A table missing a column, or with a
+    condition, rank or count outside the table's ranges, raises ConfigError naming it.
+    """
+    by = list(by)
+    needed = [*by, "condition", "rank", *_RANK_COUNTS]
+    frames = []
+    for i, table in enumerate(tables):
+        missing = [c for c in needed if c not in table.columns]
+        if missing:
+            raise ConfigError(f"pool_alternative_ranks: table {i} has no column(s) {missing}")
+        frame = table[needed]
+        bad_condition = ~frame["condition"].isin(CONDITIONS)
+        if bad_condition.any():
+            value = frame["condition"][bad_condition].iloc[0]
+            raise ConfigError(
+                f"pool_alternative_ranks: table {i} has condition {value!r}, not one of "
+                f"{list(CONDITIONS)}"
+            )
+        rank = pd.to_numeric(frame["rank"], errors="coerce")
+        if not rank.isin(range(2, N_ANTIBODIES + 1)).all():
+            raise ConfigError(
+                f"pool_alternative_ranks: table {i} column 'rank' has a value outside "
+                f"2..{N_ANTIBODIES}"
+            )
+        for name in _RANK_COUNTS:
+            values = pd.to_numeric(frame[name], errors="coerce")
+            if values.isna().any() or (values < 0).any() or (values % 1 != 0).any():
+                raise ConfigError(
+                    f"pool_alternative_ranks: table {i} column {name!r} is not a count "
+                    "(an integer >= 0)"
+                )
+        frames.append(frame)
+    if not frames:
+        raise ConfigError("pool_alternative_ranks: no tables to pool")
+    stacked = pd.concat(frames, ignore_index=True)
+    keys = [*by, "condition", "rank"]
+    sums = stacked.groupby(keys, sort=False, dropna=False)[list(_RANK_COUNTS)].sum()
+    groups = list(stacked[by].drop_duplicates().itertuples(index=False, name=None)) if by else [()]
+    index = pd.MultiIndex.from_tuples(
+        [
+            (*g, condition, r)
+            for g in groups
+            for condition in CONDITIONS
+            for r in range(2, N_ANTIBODIES + 1)
+        ],
+        names=keys,
+    )
+    pooled = sums.reindex(index, fill_value=0).astype(np.int64).reset_index()
+    scored = pooled["scored"].to_numpy(dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pooled["success_rate"] = np.where(
+            scored > 0, pooled["successes"] / np.where(scored > 0, scored, 1.0), np.nan
+        )
+    totals = pooled.groupby([*by, "condition"], sort=False, dropna=False)["count"].transform("sum")
+    total = totals.to_numpy(dtype=np.float64)
+    pooled["share"] = np.where(total > 0, pooled["count"] / np.where(total > 0, total, 1.0), np.nan)
+    return pooled
+
+
+def time_step(log: Mapping[str, Any]) -> float:
+    """The control interval: the step of the ``t`` column (0, 0.5, 1.0, ... gives 0.5).
+
+    ``t`` must be evenly spaced (to a relative 1e-9) and increasing; a log of fewer than two
+    rows has no step and gives NaN."""
+    n = _rows(log)
+    t = _column(log, "t", n).astype(np.float64)
+    if n < 2:
+        return float("nan")
+    steps = np.diff(t)
+    step = float(steps[0])
+    if not step > 0 or not np.allclose(steps, step, rtol=1e-9, atol=0.0):
+        raise ConfigError("log: column 't' is not evenly spaced and increasing")
+    return step
+
+
+def room_times(log: Mapping[str, Any]) -> pd.DataFrame:
+    """Where a run spends its time: one row per course segment ("room") ``0 ..
+    max(doors_passed)``, room ``k`` being the rows after the ``k``-th door (0: the start
+    room).
+
+    Columns: ``room``, ``iterations`` (rows whose ``doors_passed`` is ``room``; 0 for a room
+    crossed between two readings), ``seconds`` (``iterations`` times :func:`time_step`, the
+    control interval; NaN for a log of one row), ``stall_onsets`` and ``alternatives`` (rows
+    with ``executed != alpha``). The rows add up to the run's iterations, sigma and
+    alternatives. Needs ``doors_passed`` (a full log's; non-decreasing), ``t``, ``stalled``,
+    ``stalled_previous``, ``executed`` and ``alpha``. An empty log gives an empty table.
+    """
+    n = _rows(log)
+    if "doors_passed" not in log:
+        raise ConfigError(
+            "log: missing column 'doors_passed' (a log='full' run of a native module that "
+            "logs it has it)"
+        )
+    rooms = _column(log, "doors_passed", n).astype(np.int64)
+    if rooms.size and rooms.min() < 0:
+        raise ConfigError("log: column 'doors_passed' has a negative value")
+    if np.any(np.diff(rooms) < 0):
+        raise ConfigError("log: column 'doors_passed' decreases (doors are never un-passed)")
+    onsets = stall_onsets(log)
+    alternative = _antibodies(log, "executed", n) != _antibodies(log, "alpha", n)
+    step = time_step(log)
+    count = int(rooms.max()) + 1 if n else 0
+    iterations = np.bincount(rooms, minlength=count)
+    return pd.DataFrame(
+        {
+            "room": np.arange(count, dtype=np.int64),
+            "iterations": iterations.astype(np.int64),
+            "seconds": iterations * step,
+            "stall_onsets": np.bincount(rooms[onsets], minlength=count).astype(np.int64),
+            "alternatives": np.bincount(rooms[alternative], minlength=count).astype(np.int64),
+        }
+    )
