@@ -37,9 +37,10 @@ from typing import TYPE_CHECKING, Final
 
 import pandas as pd
 
-from idiorust import plots, stats
+from idiorust import inference, plots, stats
 from idiorust._files import output_path, safe_name
 from idiorust._markdown import md_table
+from idiorust.errors import ConfigError
 from idiorust.paper import (
     ABOUT_TOLERANCE,
     ID_DIFFERENCE_RATE,
@@ -57,6 +58,7 @@ from idiorust.paper import (
     paper_phi,
     significant_pairs,
 )
+from idiorust.plan import PAPER_RUNS
 from idiorust.systems import PROBABILISTIC_SYSTEMS
 
 if TYPE_CHECKING:
@@ -70,6 +72,9 @@ __all__ = [
     "MIN_RUNS",
     "MU_TOLERANCE",
     "PAPER_MAZES",
+    "POWER_EFFECTS",
+    "ROBUSTNESS_LABELS",
+    "ROBUSTNESS_REQUIRED",
     "Analysis",
     "Finding",
     "FindingResult",
@@ -78,6 +83,7 @@ __all__ = [
     "Verdict",
     "classify_findings",
     "plot_requests",
+    "read_robustness",
     "render_report",
     "write_outputs",
 ]
@@ -89,6 +95,46 @@ MU_TOLERANCE: Final = ABOUT_TOLERANCE
 TEN_SYSTEMS: Final = ("ID", *PROBABILISTIC_SYSTEMS)
 #: The paper's worlds and their mazes: a world of ours is the paper's when both match.
 PAPER_MAZES: Final[Mapping[str, str]] = WORLD_MAZES
+#: The paper's one-tailed level as a probability (its 99% threshold).
+ALPHA: Final = 1.0 - SIGNIFICANCE_LEVEL / 100.0
+#: The true effects (Cohen's d) whose power the report states for one draw.
+POWER_EFFECTS: Final = (0.5, 0.8, 1.2)
+#: The effect and the power the report sizes a design for.
+DESIGN_EFFECT: Final = 0.8
+DESIGN_POWER: Final = 0.8
+#: The columns of a robustness table (``idiorust.robustness.robustness``) the report reads.
+ROBUSTNESS_REQUIRED: Final = (
+    "finding",
+    "world",
+    "blocks",
+    "holds_blocks",
+    "share",
+    "pooled_verdict",
+    "label",
+)
+#: The robustness labels and what each means (``docs/robustness.md``), in the order tried.
+ROBUSTNESS_LABELS: Final[Mapping[str, str]] = {
+    "robust": "holds on the pooled runs and in more than half of the blocks",
+    "refuted": (
+        f"the opposite holds on the pooled runs at the one-tailed {ALPHA:.0%} level "
+        f"(Mann-Whitney for a comparison; for a rate, the mean's {1 - 2 * ALPHA:.0%} bootstrap "
+        "interval lies outside the claimed value's tolerance)"
+    ),
+    "fragile": (
+        "does not hold on the pooled runs, but holds at the protocol's seeds (block 0) or in "
+        "at least one block"
+    ),
+    "inconclusive": (
+        "everything else: it never holds and is not reversed, or it holds pooled but in at "
+        "most half of the blocks"
+    ),
+}
+#: How to get a robustness table, for a report without one.
+ROBUSTNESS_HOWTO: Final = (
+    "No robustness study is cited: `idiorust study robustness --out DIR` runs the protocol "
+    "in disjoint seed blocks and writes `DIR/study/robustness/robustness.csv`; "
+    "`idiorust reproduce --robustness FILE` cites its labels beside each verdict."
+)
 
 
 class Verdict(StrEnum):
@@ -760,6 +806,197 @@ def _skipped_note(skipped: Sequence[Finding]) -> str:
     return "Not evaluated: findings " + "; ".join(parts) + "."
 
 
+# -- robustness and power ---------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Robustness:
+    """A robustness table checked and indexed by (finding, world)."""
+
+    source: str
+    blocks: int
+    size: int | None
+    cells: Mapping[tuple[int, str], str]
+
+
+def _source_name(source: str | None) -> str:
+    return "robustness table" if source is None else f"robustness table {source}"
+
+
+def _whole(value: object, what: str, where: str) -> int:
+    x = _num(value)
+    if math.isnan(x) or x != int(x) or x < 0:
+        raise ConfigError(f"{where}: {what} must be a whole number >= 0, got {value!r}")
+    return int(x)
+
+
+def _one_value(table: pd.DataFrame, column: str, where: str) -> int:
+    values = {_whole(v, column, where) for v in table[column]}
+    if len(values) != 1:
+        raise ConfigError(f"{where}: {column} must be one value in every row, got {sorted(values)}")
+    value = values.pop()
+    if value < 1:
+        raise ConfigError(f"{where}: {column} must be >= 1, got {value}")
+    return value
+
+
+def _text(value: object) -> str:
+    """A cell as text; an empty cell (NaN once a CSV is read back) is ``""``."""
+    return "" if value is None or (isinstance(value, float) and math.isnan(value)) else str(value)
+
+
+def _check_robustness(table: pd.DataFrame, source: str | None) -> _Robustness:
+    """The robustness table's cells for the findings table, or a ConfigError naming what is
+    wrong and where the table came from."""
+    where = _source_name(source)
+    if not isinstance(table, pd.DataFrame):
+        raise ConfigError(f"{where}: must be a DataFrame, got {type(table).__name__}")
+    missing = [c for c in ROBUSTNESS_REQUIRED if c not in table.columns]
+    if missing:
+        raise ConfigError(f"{where}: missing column(s) {', '.join(missing)}")
+    if table.empty:
+        raise ConfigError(f"{where}: no rows")
+    blocks = _one_value(table, "blocks", where)
+    size = _one_value(table, "size", where) if "size" in table.columns else None
+    cells: dict[tuple[int, str], str] = {}
+    for i, row in enumerate(table.to_dict("records")):
+        at = f"{where}, row {i}"
+        key = (_whole(row["finding"], "finding", at), _text(row["world"]))
+        if key in cells:
+            raise ConfigError(f"{at}: a second row for finding {key[0]} on {key[1]}")
+        label = _text(row["label"])
+        if label not in ROBUSTNESS_LABELS:
+            raise ConfigError(
+                f"{at}: label must be one of {', '.join(ROBUSTNESS_LABELS)}, got {label!r}"
+            )
+        holds = _whole(row["holds_blocks"], "holds_blocks", at)
+        if holds > blocks:
+            raise ConfigError(f"{at}: holds_blocks {holds} exceeds blocks {blocks}")
+        pooled = _text(row["pooled_verdict"]) or "not decided"
+        cells[key] = f"{label}: holds in {holds} of {blocks} blocks, pooled: {pooled}"
+    return _Robustness(where if source is None else source, blocks, size, cells)
+
+
+def read_robustness(path: str | Path) -> pd.DataFrame:
+    """A robustness table's CSV (as ``idiorust.robustness.robustness`` writes it) read back,
+    for :func:`render_report`'s ``robustness``; a file that cannot be read is a ConfigError
+    naming it (the columns are checked by the report)."""
+    try:
+        return pd.read_csv(path)
+    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
+        raise ConfigError(f"robustness table {path}: cannot be read as CSV: {e}") from e
+
+
+def _robustness_header(r: _Robustness) -> str:
+    return (
+        f"Robustness ({r.blocks} blocks x {r.size})"
+        if r.size
+        else f"Robustness ({r.blocks} blocks)"
+    )
+
+
+def _findings_md(findings: Sequence[FindingResult], r: _Robustness | None) -> str:
+    headers = ["Finding", "World", "Verdict (one draw)"]
+    if r is not None:
+        headers.append(_robustness_header(r))
+    rows = []
+    for f in findings:
+        row = [str(f.number), f.world, str(f.verdict)]
+        if r is not None:
+            row.append(r.cells.get((f.number, f.world), "-"))
+        rows.append(row)
+    return md_table(headers, rows)
+
+
+def _robustness_note(r: _Robustness) -> str:
+    design = (
+        f"{r.blocks} disjoint seed blocks of {r.size} runs per system"
+        if r.size
+        else f"{r.blocks} disjoint seed blocks"
+    )
+    labels = "; ".join(f"*{k}*: {v}" for k, v in ROBUSTNESS_LABELS.items())
+    return (
+        f"Robustness: from {r.source}, the protocol run in {design} (block 0 the protocol's "
+        "seeds), each finding decided in every block and on the pooled runs. "
+        f"The labels, the first that applies: {labels}. A dash: no row for that finding and "
+        "world. Definitions in docs/robustness.md."
+    )
+
+
+def _design_sizes(a: Analysis) -> dict[int, list[str]]:
+    """Runs per system -> the worlds with a system of that many runs (table and baseline)."""
+    out: dict[int, list[str]] = {}
+    for world, runs in zip(a.summary["world"], a.summary["runs"], strict=True):
+        worlds = out.setdefault(int(runs), [])
+        if str(world) not in worlds:
+            worlds.append(str(world))
+    return dict(sorted(out.items()))
+
+
+def _one_draw_md(a: Analysis, has_robustness: bool) -> list[str]:
+    """The section on what one draw of n runs per system can and cannot show: every number
+    from :mod:`idiorust.inference` and the report's own runs and tests."""
+    sizes = _design_sizes(a)
+    if not sizes:
+        return []
+    ns = list(sizes)
+    title = f"{ns[0]}" if len(ns) == 1 else f"{ns[0]}-{ns[-1]}"
+    lines = [f"## What one draw of {title} can and cannot show", ""]
+    where = "; ".join(
+        f"{n} runs per system in {', '.join(worlds)}"
+        + (" (the paper's design)" if n == PAPER_RUNS else "")
+        for n, worlds in sizes.items()
+    )
+    lines.append(f"Every verdict above comes from one draw of seeds: {where}.")
+    level = f"{ALPHA:.0%}"
+    for n in ns:
+        if n < 2:
+            lines.append(f"With {n} run per system no test is possible.")
+            continue
+        powers = [f"{inference.power(d, n, alpha=ALPHA):.3f}" for d in POWER_EFFECTS]
+        effects = [f"{d:g}" for d in POWER_EFFECTS]
+        detects = ", ".join(
+            f"d = {d} with probability {p}" for d, p in zip(effects, powers, strict=True)
+        )
+        mde = inference.minimum_detectable_effect(n, power=DESIGN_POWER, alpha=ALPHA)
+        lines.append(
+            f"With {n} runs per group, the paper's one-tailed t-test at the {level} level "
+            f"detects a true effect of Cohen's {detects}; the smallest d it finds "
+            f"{DESIGN_POWER:.0%} of the time is {mde:.2f}."
+        )
+    need = inference.n_per_group(DESIGN_EFFECT, power=DESIGN_POWER, alpha=ALPHA)
+    lines[-1] += (
+        f" {DESIGN_POWER:.0%} power at d = {DESIGN_EFFECT:g} needs {math.ceil(need)} runs per "
+        f"group ({need:.2f}). These assume the t-test's model (normal data, equal variances)."
+    )
+    defined = a.tests["student_p"].notna()
+    m = int(defined.sum())
+    na = len(a.tests) - m
+    if m:
+        fwer = 1.0 - (1.0 - ALPHA) ** m
+        na_text = f" ({na} more n/a)" if na else ""
+        lines.append(
+            f"Table 6 here makes {m} tests at the {level} level{na_text}: if no effect were "
+            f"real, the chance of at least one 'significant' entry is 1 - (1 - {ALPHA:g})^{m} "
+            f"= {fwer:.2f}, assuming independent tests."
+        )
+    study = (
+        "the robustness study cited above"
+        if has_robustness
+        else "the robustness study (`idiorust study robustness`)"
+    )
+    lines += [
+        "",
+        "- **Can show**: a large effect, and the direction of a big difference.",
+        "- **Cannot show**: that a *does not hold* means no effect; a small or moderate "
+        "effect; that a ranking is stable (another draw of seeds can reorder close systems).",
+        f"- For those, {study} repeats the protocol on disjoint seed blocks and pools them "
+        "(docs/robustness.md).",
+        "",
+    ]
+    return lines
+
+
 def _relative(path: Path, base: Path | None) -> Path:
     return path.relative_to(base) if base is not None and path.is_relative_to(base) else path
 
@@ -771,9 +1008,16 @@ def render_report(
     base: Path | None = None,
     meta: Mapping[str, str] | None = None,
     notes: Sequence[str] = (),
+    robustness: pd.DataFrame | None = None,
+    robustness_source: str | None = None,
 ) -> str:
     """The report as Markdown. ``plots`` maps a caption to files (links relative to
-    ``base``); ``meta`` adds lines to the header; ``notes`` adds warnings."""
+    ``base``); ``meta`` adds lines to the header; ``notes`` adds warnings. ``robustness``
+    (the table of ``idiorust.robustness.robustness``, or its CSV read back by
+    :func:`read_robustness`) puts each finding's robustness label beside its verdict;
+    ``robustness_source`` names where it came from (a path). A table without the columns of
+    :data:`ROBUSTNESS_REQUIRED` is a ConfigError naming the column and the source."""
+    cited = None if robustness is None else _check_robustness(robustness, robustness_source)
     a = analysis if isinstance(analysis, Analysis) else Analysis(analysis)
     findings = a.findings
     paper_worlds = [w for w in a.world_names() if a.paper_world(w) is not None]
@@ -851,6 +1095,12 @@ def render_report(
     skipped = [f for f in FINDINGS if f.number not in evaluated]
     if skipped:
         lines += [_skipped_note(skipped), ""]
+    if findings:
+        lines += [_findings_md(findings, cited), ""]
+        if cited is not None:
+            lines += [_robustness_note(cited), ""]
+        elif paper_worlds:
+            lines += [ROBUSTNESS_HOWTO, ""]
     for finding in FINDINGS:
         if finding.number not in evaluated:
             continue
@@ -860,6 +1110,7 @@ def render_report(
             paper = f" Paper: {r.paper}." if r.paper else ""
             lines.append(f"   - **{r.world}: {r.verdict}**. Ours: {r.ours}.{paper}")
         lines.append("")
+    lines += _one_draw_md(a, cited is not None)
     lines += ["## Where our results differ from the paper's", ""]
     lines += [
         "Absolute values are not expected to match: the paper ran Player/Stage 2.0.3 in mazes "
@@ -992,6 +1243,8 @@ def write_outputs(
     geometries: Mapping[str, Mapping[str, object]] | None = None,
     make_plots: bool = True,
     meta: Mapping[str, str] | None = None,
+    robustness: pd.DataFrame | None = None,
+    robustness_source: str | None = None,
 ) -> Outputs:
     """Write the CSVs, Parquet, plots and ``report.md`` of a finished plan into ``out_dir``:
     ``runs.csv`` / ``runs.parquet`` (one row per run, with F, good and bad), ``table5.csv``,
@@ -1000,7 +1253,11 @@ def write_outputs(
     plots draw ``geometries`` (maze name -> native ``Maze.geometry()``) with the
     trajectories of ``logged`` (the runs of :func:`plot_requests`, run by the caller), the
     concentration plots come from ``logged`` too. Every file lands under ``out_dir``: world
-    names become file names through :func:`~idiorust._files.safe_name`."""
+    names become file names through :func:`~idiorust._files.safe_name`. ``robustness`` and
+    ``robustness_source`` go to :func:`render_report` (checked before anything is written);
+    only ``report.md`` depends on them."""
+    if robustness is not None:
+        _check_robustness(robustness, robustness_source)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     analysis = Analysis(result.frame)
@@ -1057,7 +1314,15 @@ def write_outputs(
         f"{result.reused} reused from the store)",
     )
     info.setdefault("Generated", _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"))
-    report = render_report(analysis, plots=plot_files, base=out, meta=info, notes=notes)
+    report = render_report(
+        analysis,
+        plots=plot_files,
+        base=out,
+        meta=info,
+        notes=notes,
+        robustness=robustness,
+        robustness_source=robustness_source,
+    )
     rpath = out / "report.md"
     rpath.write_text(report, encoding="utf-8")
     files["report.md"] = rpath
