@@ -10,6 +10,12 @@ global pyplot state or interactive backend is involved.
   of the alternatives to alpha (stall vs free).
 * :func:`heatmap_figure`: a value over a two-parameter grid (a sweep's cells), with an
   optional rectangle outlined (the earlier study's optimal region).
+* :func:`rank_histogram_figure`: the S1 ranks of the alternatives to alpha per condition and
+  system (``analysis.pool_alternative_ranks``), with the RL success rate per rank.
+* :func:`cycle_timeline_figure`: stall onsets, repeated onsets and lock-ins of several runs
+  over time, one lane per run.
+* :func:`forest_figure`: effects (A12 by default) with their intervals, one row each.
+* :func:`concentration_use_figure`: I_D's concentrations against past use and over time.
 
 Every ``plot_*`` function saves its figure with :func:`save_figure` and returns the files.
 """
@@ -24,6 +30,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from idiorust.analysis import (
+    CONDITIONS,
+    N_ANTIBODIES,
+    concentration_vs_use,
+    limit_cycles,
+    lock_ins,
+    stall_onsets,
+    time_step,
+    usage_trace,
+)
+from idiorust.errors import ConfigError
 from idiorust.stats import mechanism_table, system_order
 
 if TYPE_CHECKING:
@@ -34,15 +51,23 @@ if TYPE_CHECKING:
 __all__ = [
     "Trajectory",
     "boxplots_figure",
+    "concentration_use_figure",
     "concentrations_figure",
+    "cycle_timeline_figure",
+    "forest_figure",
     "heatmap_figure",
     "maze_figure",
     "mu_rates_figure",
     "plot_boxplots",
+    "plot_concentration_use",
     "plot_concentrations",
+    "plot_cycle_timeline",
+    "plot_forest",
     "plot_heatmap",
     "plot_maze",
     "plot_mu_rates",
+    "plot_rank_histogram",
+    "rank_histogram_figure",
     "save_figure",
     "wall_outlines",
 ]
@@ -477,3 +502,321 @@ def plot_heatmap(
 ) -> list[Path]:
     """:func:`heatmap_figure` saved with :func:`save_figure`."""
     return save_figure(heatmap_figure(values, x_values, y_values, **options), path, formats)
+
+
+# -- mechanisms ------------------------------------------------------------------------------
+
+
+def _require(frame: pd.DataFrame, columns: Sequence[str], what: str) -> None:
+    missing = [c for c in columns if c not in frame.columns]
+    if missing:
+        raise ConfigError(f"{what}: the table has no column(s) {missing}")
+
+
+def rank_histogram_figure(table: pd.DataFrame, *, title: str | None = None) -> Figure:
+    """Where the alternatives to alpha rank in S1, per system: ``table`` is
+    ``analysis.pool_alternative_ranks(tables, by=["system"])``. One panel per condition; at
+    each S1 rank 2..16 one bar per system, the share of that system's alternatives (in that
+    condition) at that rank; on a twin axis each system's RL success rate per rank as markers
+    (a rank with nothing scored has none)."""
+    _require(table, ("system", "condition", "rank", "share", "success_rate"), "rank histogram")
+    systems = list(dict.fromkeys(table["system"]))
+    if not systems:
+        raise ConfigError("rank histogram: the table has no rows")
+    ranks = np.arange(2, N_ANTIBODIES + 1)
+    fig = _new_figure(15.0, 3.8)
+    fig.subplots_adjust(left=0.05, right=0.95, bottom=0.2, top=0.84, wspace=0.35)
+    axes = fig.subplots(1, len(CONDITIONS))
+    width = 0.8 / len(systems)
+    colours = [f"C{i % 10}" for i in range(len(systems))]
+    twins = [ax.twinx() for ax in axes]
+    for ax, twin, condition in zip(axes, twins, CONDITIONS, strict=True):
+        for i, (system, colour) in enumerate(zip(systems, colours, strict=True)):
+            rows = table[(table["system"] == system) & (table["condition"] == condition)]
+            by_rank = rows.set_index("rank")
+            share = by_rank["share"].reindex(ranks).to_numpy(dtype=float)
+            rate = by_rank["success_rate"].reindex(ranks).to_numpy(dtype=float)
+            x = ranks + (i - (len(systems) - 1) / 2) * width
+            ax.bar(x, np.nan_to_num(share, nan=0.0), width, color=colour, label=system)
+            twin.plot(
+                x,
+                rate,
+                ls="none",
+                marker="D",
+                ms=3.5,
+                mec="black",
+                mew=0.4,
+                color=colour,
+                label=f"{system} RL success",
+            )
+        ax.set_xticks(ranks)
+        ax.tick_params(axis="x", labelsize=7)
+        ax.set_xlabel("S1 rank of the executed alternative")
+        ax.set_ylabel("share of the alternatives")
+        twin.set_ylim(0.0, 1.05)
+        twin.set_ylabel("RL success rate (markers)")
+        ax.set_title(condition)
+        ax.grid(axis="y", alpha=0.3)
+    handles, labels = axes[0].get_legend_handles_labels()
+    marks, mark_labels = twins[0].get_legend_handles_labels()
+    axes[-1].legend(handles + marks, labels + mark_labels, fontsize=7, loc="upper right")
+    fig.suptitle(title or "S1 rank of the alternatives to alpha, and their RL success")
+    return fig
+
+
+def plot_rank_histogram(
+    table: pd.DataFrame,
+    path: str | Path,
+    *,
+    title: str | None = None,
+    formats: Sequence[str] | None = None,
+) -> list[Path]:
+    return save_figure(rank_histogram_figure(table, title=title), path, formats)
+
+
+def cycle_timeline_figure(
+    runs: Sequence[tuple[str, Mapping[str, np.ndarray]]],
+    *,
+    k: int = 5,
+    lock_k: int = 20,
+    title: str | None = None,
+) -> Figure:
+    """One lane per labelled run over simulated time ``t``: every stall onset a grey tick,
+    the repeated onsets (``analysis.limit_cycles(log, k)["repeated_rows"]``) red ticks, and
+    the lock-ins (``analysis.lock_ins(log, lock_k)``) shaded bars from the first locked row's
+    ``t`` to the last's plus one control interval (``analysis.time_step``)."""
+    if not runs:
+        raise ConfigError("cycle timeline: no runs to draw")
+    fig = _new_figure(10.0, 1.2 + 0.45 * len(runs))
+    fig.subplots_adjust(left=0.14, right=0.98, bottom=0.3 if len(runs) < 3 else 0.15, top=0.85)
+    ax = fig.add_subplot()
+    labels = []
+    for lane, (label, log) in enumerate(runs):
+        step = time_step(log)  # checks 't' (a one-row log has no step: spans of width 0)
+        step = 0.0 if math.isnan(step) else step
+        t = np.asarray(log["t"], dtype=float)
+        onsets = np.flatnonzero(stall_onsets(log))
+        cycles = limit_cycles(log, k)
+        locks = lock_ins(log, lock_k)
+        y = float(len(runs) - 1 - lane)
+        spans = [
+            (float(t[s]), float(t[s + n - 1] - t[s] + step))
+            for s, n in zip(locks["starts"], locks["lengths"], strict=True)
+        ]
+        if spans:
+            ax.broken_barh(
+                spans,
+                (y - 0.35, 0.7),
+                facecolors="tab:orange",
+                alpha=0.35,
+                label=f"lock-in (> {lock_k} rows)" if lane == 0 else None,
+                gid=f"lock-ins {label}",
+            )
+        ax.plot(
+            t[onsets],
+            np.full(onsets.size, y),
+            ls="none",
+            marker="|",
+            ms=12,
+            mew=1.0,
+            color="0.45",
+            label="stall onset" if lane == 0 else None,
+        )
+        repeated = cycles["repeated_rows"]
+        ax.plot(
+            t[repeated],
+            np.full(repeated.size, y),
+            ls="none",
+            marker="|",
+            ms=12,
+            mew=1.6,
+            color="tab:red",
+            label=f"repeated onset (within {k})" if lane == 0 else None,
+        )
+        labels.append(label)
+    ax.set_yticks(range(len(runs)))
+    ax.set_yticklabels(labels[::-1], fontsize=8)
+    ax.set_ylim(-0.6, len(runs) - 0.4)
+    ax.set_xlabel("t (s)")
+    ax.grid(axis="x", alpha=0.3)
+    # Lanes after the first carry no labels: one legend entry per kind.
+    ax.legend(loc="upper left", bbox_to_anchor=(0.0, 1.2), ncol=3, fontsize=7, frameon=False)
+    if title:
+        fig.suptitle(title, x=0.98, ha="right", fontsize=10)
+    return fig
+
+
+def plot_cycle_timeline(
+    runs: Sequence[tuple[str, Mapping[str, np.ndarray]]],
+    path: str | Path,
+    *,
+    k: int = 5,
+    lock_k: int = 20,
+    title: str | None = None,
+    formats: Sequence[str] | None = None,
+) -> list[Path]:
+    return save_figure(cycle_timeline_figure(runs, k=k, lock_k=lock_k, title=title), path, formats)
+
+
+def forest_figure(
+    effects: pd.DataFrame,
+    *,
+    estimate: str = "a12",
+    low: str = "a12_low",
+    high: str = "a12_high",
+    label: str = "label",
+    group: str | None = None,
+    reference: float = 0.5,
+    xlabel: str = "A12",
+    title: str | None = None,
+) -> Figure:
+    """A forest plot: one row per effect (top to bottom in table order, or grouped by
+    ``group`` in order of first appearance, a colour per group and a line between groups),
+    a point at ``estimate`` with a horizontal interval from ``low`` to ``high`` (a point only
+    when either bound is NaN), and a vertical dotted line at ``reference``."""
+    needed = [label, estimate, low, high] + ([group] if group is not None else [])
+    _require(effects, needed, "forest")
+    if len(effects) == 0:
+        raise ConfigError("forest: the table has no rows")
+    frame = effects.reset_index(drop=True)
+    groups: list[Any] = list(dict.fromkeys(frame[group])) if group is not None else [None]
+    height = 1.3 + 0.28 * len(frame)
+    fig = _new_figure(7.5, height)
+    # Fixed margins in inches (x label below, title above), whatever the number of rows.
+    fig.subplots_adjust(
+        left=0.3,
+        right=0.97 if group is None else 0.84,
+        bottom=0.55 / height,
+        top=1.0 - 0.4 / height,
+    )
+    ax = fig.add_subplot()
+    ax.axvline(reference, ls=":", color="0.3", lw=1.0, gid="reference")
+    y = float(len(frame))
+    ticks: list[float] = []
+    names: list[str] = []
+    for g_index, value in enumerate(groups):
+        rows = frame if group is None else frame[frame[group] == value]
+        colour = f"C{g_index % 10}"
+        ys = y - np.arange(1, len(rows) + 1, dtype=float)
+        est = rows[estimate].to_numpy(dtype=float)
+        lo = rows[low].to_numpy(dtype=float)
+        hi = rows[high].to_numpy(dtype=float)
+        if np.any(lo > hi):
+            bad = rows[label].to_numpy()[np.flatnonzero(lo > hi)[0]]
+            raise ConfigError(f"forest: row {bad!r} has {low} > {high}")
+        both = np.isfinite(lo) & np.isfinite(hi)
+        if both.any():
+            ax.hlines(ys[both], lo[both], hi[both], color=colour, lw=1.4, gid="intervals")
+        ax.plot(
+            est,
+            ys,
+            ls="none",
+            marker="o",
+            ms=4.5,
+            color=colour,
+            label=None if group is None else str(value),
+        )
+        ticks.extend(ys)
+        names.extend(str(v) for v in rows[label])
+        y -= len(rows)
+        if group is not None and g_index < len(groups) - 1:
+            ax.axhline(y - 0.5, color="0.7", lw=0.6, gid="separator")
+    ax.set_yticks(ticks)
+    ax.set_yticklabels(names, fontsize=8)
+    ax.set_ylim(-0.5, len(frame) - 0.5)
+    ax.set_xlabel(xlabel)
+    ax.grid(axis="x", alpha=0.3)
+    if group is not None:
+        # Outside the axes: intervals may reach any corner.
+        ax.legend(
+            fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), title=group, title_fontsize=7
+        )
+    if title:
+        ax.set_title(title, fontsize=10)
+    return fig
+
+
+def plot_forest(
+    effects: pd.DataFrame,
+    path: str | Path,
+    *,
+    formats: Sequence[str] | None = None,
+    **options: Any,
+) -> list[Path]:
+    """:func:`forest_figure` saved with :func:`save_figure`."""
+    return save_figure(forest_figure(effects, **options), path, formats)
+
+
+def concentration_use_figure(
+    log: Mapping[str, np.ndarray],
+    *,
+    decay: float = 0.9,
+    antibodies: Sequence[int] | None = None,
+    title: str | None = None,
+) -> Figure:
+    """I_D's concentrations against use (an I_D log only). Left: each chosen antibody's
+    ``concentrations`` column against its ``analysis.usage_trace(log, decay)`` (one scatter
+    per antibody, its Pearson r in the legend); right: the same antibodies' concentrations
+    over ``t``. ``antibodies`` defaults to the four most executed (ties to the lowest
+    index)."""
+    table = concentration_vs_use(log, decay)  # refuses a log without concentrations
+    conc = np.asarray(log["concentrations"], dtype=float)
+    trace = usage_trace(log, decay)
+    if antibodies is None:
+        order = sorted(range(N_ANTIBODIES), key=lambda i: (-int(table["uses"][i]), i))
+        chosen = order[:4]
+    else:
+        chosen = [int(a) for a in antibodies]
+        if not chosen:
+            raise ConfigError("concentration use: antibodies is empty")
+        bad = [a for a in chosen if not 0 <= a < N_ANTIBODIES]
+        if bad:
+            raise ConfigError(f"concentration use: antibodies {bad} outside 0..{N_ANTIBODIES - 1}")
+        if len(set(chosen)) != len(chosen):
+            raise ConfigError(f"concentration use: antibodies {chosen} repeat one")
+    t = np.asarray(log["t"], dtype=float)
+    fig = _new_figure(11.0, 3.8)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.14, top=0.86, wspace=0.25)
+    left, right = fig.subplots(1, 2)
+    for i, antibody in enumerate(chosen):
+        colour = f"C{i % 10}"
+        r = float(table["correlation"][antibody])
+        name = f"antibody {antibody}"
+        left.scatter(
+            trace[:, antibody],
+            conc[:, antibody],
+            s=5,
+            alpha=0.5,
+            color=colour,
+            label=f"{name} (r = {r:.2f})" if math.isfinite(r) else f"{name} (r undefined)",
+            rasterized=True,
+        )
+        right.plot(t, conc[:, antibody], lw=0.8, color=colour, label=name)
+    left.set_xlabel(f"usage trace (decay {decay:g})")
+    left.set_ylabel("concentration")
+    left.set_title("concentration against past use", fontsize=9)
+    right.set_xlabel("t (s)")
+    right.set_ylabel("concentration")
+    right.set_title("concentration over time", fontsize=9)
+    for ax in (left, right):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def plot_concentration_use(
+    log: Mapping[str, np.ndarray],
+    path: str | Path,
+    *,
+    decay: float = 0.9,
+    antibodies: Sequence[int] | None = None,
+    title: str | None = None,
+    formats: Sequence[str] | None = None,
+) -> list[Path]:
+    return save_figure(
+        concentration_use_figure(log, decay=decay, antibodies=antibodies, title=title),
+        path,
+        formats,
+    )
