@@ -158,9 +158,9 @@ class FakeBackend:
         return summary, log
 
     def run_logged_many(
-        self, requests: Sequence[RunRequest], threads: int | None = None
+        self, requests: Sequence[RunRequest], threads: int | None = None, full: bool = False
     ) -> list[tuple[Summary, RunLog]]:
-        return [self.run_logged(r) for r in requests]
+        return [self.run_logged(r, full=full) for r in requests]
 
     def systems(self) -> list[str]:
         return list(SYSTEMS)

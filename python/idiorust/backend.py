@@ -66,7 +66,7 @@ class Backend(Protocol):
         ...
 
     def run_logged_many(
-        self, requests: Sequence[RunRequest], threads: int | None = None
+        self, requests: Sequence[RunRequest], threads: int | None = None, full: bool = False
     ) -> list[tuple[Summary, RunLog]]:
         """:meth:`run_logged` for several requests (in parallel where possible), in order."""
         ...
