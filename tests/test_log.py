@@ -37,6 +37,7 @@ FULL: dict[str, tuple[type, bool]] = {
     "rl_verdict": (np.int8, False),
     "stalled": (np.bool_, False),
     "stalled_previous": (np.bool_, False),
+    "doors_passed": (np.uint16, False),
 }
 
 

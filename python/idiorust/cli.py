@@ -6,6 +6,9 @@ Commands::
     idiorust run --system ID --maze m1 --paratope D1 --seed 3 [--plot FILE] [--log FILE]
     idiorust sweep --system ID --maze m1 --b 1,2,5 --k1 0.5:0.7:0.025 [--param NAME=VALUES]
                    [--runs 12] [--engine dask [--scheduler ADDR]] --out DIR
+    idiorust study robustness [--out DIR] [--blocks 20] [--size 12] [--systems all|paper]
+    idiorust study mechanisms [--out DIR] [--runs 48] [--maze m1] [--world M1]
+    idiorust study mazes [--out DIR] [--layouts chain,ring,grid] [--count 3] [--maze FILE ...]
     idiorust mazes list | show NAME | validate FILE... [--no-course-check]
                    | render NAME [--out FILE]
                    | generate --layout ring --rooms 6 --seed 3 [--obstacles N | --free-fraction F]
@@ -37,7 +40,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, Final, NoReturn
 
-from idiorust import _core
+from idiorust import _core, study
 from idiorust._files import output_dir, safe_name
 from idiorust.backend import Backend, NativeBackend
 from idiorust.engine import ENGINES, Engine
@@ -46,7 +49,7 @@ from idiorust.errors import ConfigError, IdiorustError, MazeError
 from idiorust.plan import Params, Plan, PlanError, RunRequest, load_plan, paper_protocol
 from idiorust.plots import plot_maze
 from idiorust.progress import Progress
-from idiorust.report import LoggedRun, plot_requests, write_outputs
+from idiorust.report import LoggedRun, plot_requests, read_robustness, write_outputs
 from idiorust.runner import PlanResult, run_plan
 from idiorust.store import ResultStore
 from idiorust.sweep import (
@@ -221,6 +224,15 @@ def build_parser() -> argparse.ArgumentParser:
         "DIR/report.md, the CSVs, the plots and DIR/results.sqlite. Rerunning resumes.",
     )
     _experiment_options(p, "out")
+    p.add_argument(
+        "--robustness",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="a robustness table (robustness.csv of `idiorust study robustness`) whose label "
+        "the report cites beside each finding (default: DIR/study/robustness/robustness.csv "
+        "when it exists and was made with the same parameters and model)",
+    )
 
     p = sub.add_parser(
         "experiment",
@@ -260,6 +272,7 @@ def build_parser() -> argparse.ArgumentParser:
     _param_options(p)
 
     _sweep_parser(sub)
+    _study_parser(sub)
 
     p = sub.add_parser(
         "mazes",
@@ -442,6 +455,169 @@ def _sweep_parser(sub: Any) -> None:
     _engine_options(p)
 
 
+def _study_common(q: argparse.ArgumentParser) -> None:
+    q.add_argument(
+        "--out",
+        type=Path,
+        default=Path("out"),
+        help="output directory: the store DIR/results.sqlite (shared with `reproduce --out "
+        "DIR`), the section's files in DIR/study/SECTION (out)",
+    )
+    q.add_argument("--threads", type=_positive_int, default=None, help="worker threads (all cores)")
+    q.add_argument("--no-plots", action="store_true", help="skip the pictures")
+    q.add_argument("--quiet", action="store_true", help="no progress bar")
+    _exact_option(q)
+    _engine_options(q)
+
+
+def _study_parser(sub: Any) -> None:
+    p = sub.add_parser(
+        "study",
+        help="robustness, mechanism and maze-family studies (report, CSVs, pictures)",
+        description="Studies beyond the single draw of `reproduce`, each resumable through "
+        "the store DIR/results.sqlite and writing DIR/study/SECTION/report.md, its CSVs and "
+        "pictures. See docs/study.md.",
+    )
+    ssub = p.add_subparsers(dest="study_section", required=True, metavar="SECTION")
+    q = ssub.add_parser(
+        "robustness",
+        help="the protocol in disjoint seed blocks: each finding's share, pooled verdict, label",
+        description="Run the paper's protocol in --blocks disjoint seed blocks of --size runs "
+        "per system and world (block 0: the protocol's own seeds) and label each finding "
+        "robust, fragile, refuted or inconclusive; effect sizes per block and pooled.",
+    )
+    q.add_argument("--blocks", type=_positive_int, default=20, help="seed blocks (20)")
+    q.add_argument("--size", type=_positive_int, default=12, help="runs per system per block (12)")
+    q.add_argument(
+        "--systems",
+        choices=("all", "paper"),
+        default="all",
+        help="all: every system in both worlds (default); paper: the protocol's systems only",
+    )
+    q.add_argument(
+        "--resamples", type=_positive_int, default=1999, help="bootstrap resamples (1999)"
+    )
+    _study_common(q)
+    q = ssub.add_parser(
+        "mechanisms",
+        help="full logs of every system: alternative ranks, limit cycles, lock-ins, memory",
+        description="Run --runs full-logged runs per system in one world, stream the logs to "
+        "DIR/study/mechanisms/logs (Parquet) and analyse them: the S1 rank of the "
+        "alternatives by condition with their RL success rate, limit cycles, lock-ins, the "
+        "concentration memory, per paratope and per course segment.",
+    )
+    q.add_argument("--runs", type=_positive_int, default=48, help="runs per system (48)")
+    q.add_argument("--maze", default="m1", help="builtin maze name or maze file (m1)")
+    q.add_argument("--world", default="M1", help="world name in the store (M1)")
+    q.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over")
+    q.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
+    q.add_argument("--cycle-k", type=_positive_int, default=5, help="limit-cycle window (5)")
+    q.add_argument("--lock-k", type=_positive_int, default=20, help="lock-in length (20)")
+    q.add_argument("--decay", type=float, default=0.9, help="usage trace decay (0.9)")
+    _study_common(q)
+    q = ssub.add_parser(
+        "mazes",
+        help="M1's design on a family of generated mazes: each claim per maze and pooled",
+        description="Generate --count mazes of each --layouts (seeded; every one passes the "
+        "course check), add any --maze given, run every system --runs times on each and "
+        "report each claim per maze and pooled over the mazes.",
+    )
+    q.add_argument("--layouts", default="chain,ring,grid", help="generated layouts")
+    q.add_argument("--count", type=_positive_int, default=3, help="mazes per layout (3)")
+    q.add_argument("--family-seed", type=_seed, default=0, help="first generator seed (0)")
+    q.add_argument("--no-family", action="store_true", help="only the --maze mazes")
+    q.add_argument(
+        "--maze",
+        action="append",
+        default=[],
+        dest="mazes",
+        metavar="MAZE",
+        help="a builtin maze or maze file to add (repeatable)",
+    )
+    q.add_argument("--runs", type=_positive_int, default=12, help="runs per system (12)")
+    q.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over")
+    q.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
+    q.add_argument(
+        "--resamples", type=_positive_int, default=1999, help="bootstrap resamples (1999)"
+    )
+    _study_common(q)
+
+
+def _cmd_study(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
+    params = Params().with_overrides({"exact": True}) if args.exact else None
+    common: dict[str, Any] = {
+        "threads": args.threads,
+        "progress": not args.quiet,
+        "make_plots": not args.no_plots,
+        "params": params,
+    }
+    section = args.study_section
+    if section == "mechanisms":
+        paratopes = parse_paratopes(args.paratopes)
+        backend.load_maze(args.maze)
+    elif section == "mazes":
+        paratopes = parse_paratopes(args.paratopes)
+        layouts = tuple(x.strip() for x in args.layouts.split(",") if x.strip())
+        if args.no_family and not args.mazes:
+            raise UsageError("--no-family needs at least one --maze")
+        for maze in args.mazes:
+            backend.load_maze(maze)
+    engine = _make_engine(args)
+    with contextlib.closing(engine):
+        if section == "robustness":
+            result = study.robustness_study(
+                backend,
+                args.out,
+                blocks=args.blocks,
+                size=args.size,
+                systems=args.systems,
+                engine=engine,
+                n_resamples=args.resamples,
+                **common,
+            )
+        elif section == "mechanisms":
+            result = study.mechanisms_study(
+                backend,
+                args.out,
+                runs=args.runs,
+                world=args.world,
+                maze=args.maze,
+                paratopes=paratopes,
+                seed_salt=args.seed_salt,
+                cycle_k=args.cycle_k,
+                lock_k=args.lock_k,
+                decay=args.decay,
+                engine=engine,
+                **common,
+            )
+        else:
+            family = None
+            if not args.no_family:
+                family = study.MazeFamily(layouts=layouts, count=args.count, seed=args.family_seed)
+            result = study.mazes_study(
+                backend,
+                args.out,
+                family=family,
+                mazes=args.mazes,
+                runs=args.runs,
+                paratopes=paratopes,
+                seed_salt=args.seed_salt,
+                engine=engine,
+                n_resamples=args.resamples,
+                **common,
+            )
+    print(f"report: {result.files['report.md']}")
+    print(f"runs: {result.executed} executed, {result.reused} reused")
+    labels = result.tables.get("claims")
+    if section == "robustness":
+        for _, row in result.tables["robustness"].iterrows():
+            print(f"finding {row['finding']} ({row['world']}): {row['label']}")
+    if labels is not None:
+        for _, row in labels.iterrows():
+            print(f"claim {row['claim']} ({row['world']}): {row['label']}")
+    return 0
+
+
 def _cmd_sweep(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
     axes = [(n, getattr(args, f"axis_{n}")) for n in CLI_AXES if getattr(args, f"axis_{n}")]
     for text in args.param:
@@ -488,6 +664,27 @@ def _cmd_sweep(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
 # -- commands --------------------------------------------------------------------------------
 
 
+def _robustness_table(
+    args: argparse.Namespace, plan: Plan, out: Path, err: IO[str]
+) -> tuple[Any, str | None]:
+    """The robustness table the reproduce report cites, and its source: ``--robustness``, or
+    the study's table in ``out`` when its ``meta.json`` says it was made with this plan's
+    parameters and the current model (a table of another model or parameters is no evidence
+    about these runs)."""
+    explicit: Path | None = args.robustness
+    path = explicit or study.section_path(out, "robustness") / "robustness.csv"
+    if explicit is None and not path.is_file():
+        return None, None
+    meta_path = path.parent / "meta.json"
+    problem = study.robustness_mismatch(meta_path, plan.params)
+    if problem is not None:
+        if explicit is None:
+            err.write(f"note: not citing {path}: {problem}\n")
+            return None, None
+        err.write(f"warning: {path}: {problem}\n")
+    return read_robustness(path), str(path)
+
+
 def _experiment(args: argparse.Namespace, plan: Plan, backend: Backend, err: IO[str]) -> int:
     if args.runs is not None:
         plan = plan.with_runs(args.runs)
@@ -511,9 +708,19 @@ def _experiment(args: argparse.Namespace, plan: Plan, backend: Backend, err: IO[
             engine=engine,
         )
     meta = {"Backend": backend.label, "Engine": engine.describe()}
+    table, source = (
+        _robustness_table(args, plan, out, err) if args.command == "reproduce" else (None, None)
+    )
     logged, geometries = _plot_inputs(result, backend, args) if not args.no_plots else ([], {})
     outputs = write_outputs(
-        result, out, logged=logged, geometries=geometries, make_plots=not args.no_plots, meta=meta
+        result,
+        out,
+        logged=logged,
+        geometries=geometries,
+        make_plots=not args.no_plots,
+        meta=meta,
+        robustness=table,
+        robustness_source=source,
     )
     print(f"report: {outputs.files['report.md']}")
     print(f"runs: {len(result.frame)} ({result.executed} executed, {result.reused} reused)")
@@ -694,6 +901,7 @@ def main(argv: Sequence[str] | None = None, backend: Backend | None = None) -> i
         "experiment": _cmd_experiment,
         "run": _cmd_run,
         "sweep": _cmd_sweep,
+        "study": _cmd_study,
         "mazes": _cmd_mazes,
     }
     prog = f"{PROG} {args.command}"

@@ -167,6 +167,10 @@ class Analysis:
     t5: pd.DataFrame = field(init=False)
     t6: pd.DataFrame = field(init=False)
     _findings: list[FindingResult] | None = field(init=False, default=None, repr=False)
+    _indexes: dict[str, dict[tuple[object, ...], int]] = field(
+        init=False, default_factory=dict, repr=False
+    )
+    _table_systems: dict[str, list[str]] = field(init=False, default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         self.runs = stats.add_fitness(self.frame)
@@ -195,27 +199,48 @@ class Analysis:
             self._findings = classify_findings(self)
         return self._findings
 
+    # The findings look rows up thousands of times: by position through indexes built once
+    # (the first row of each key, as a boolean selection's first match would be).
+    def _index(
+        self, name: str, frame: pd.DataFrame, keys: Sequence[str]
+    ) -> dict[tuple[object, ...], int]:
+        if name not in self._indexes:
+            index: dict[tuple[object, ...], int] = {}
+            for i, key in enumerate(zip(*(frame[k].tolist() for k in keys), strict=True)):
+                index.setdefault(key, i)
+            self._indexes[name] = index
+        return self._indexes[name]
+
+    def _at(
+        self,
+        name: str,
+        frame: pd.DataFrame,
+        keys: Sequence[str],
+        key: tuple[object, ...],
+        column: str,
+    ) -> float:
+        i = self._index(name, frame, keys).get(key)
+        return math.nan if i is None else float(frame[column].iat[i])
+
     def table_systems(self, world: str) -> list[str]:
-        rows = self.summary[(self.summary["world"] == world) & ~self.summary["baseline"]]
-        return [str(s) for s in rows["system"]]
+        if world not in self._table_systems:
+            rows = self.summary[(self.summary["world"] == world) & ~self.summary["baseline"]]
+            self._table_systems[world] = [str(s) for s in rows["system"]]
+        return list(self._table_systems[world])
 
     def runs_of(self, world: str, system: str) -> int:
-        rows = self.summary[(self.summary["world"] == world) & (self.summary["system"] == system)]
-        return int(rows["runs"].iloc[0]) if len(rows) else 0
+        runs = self._at("summary", self.summary, ("world", "system"), (world, system), "runs")
+        return 0 if math.isnan(runs) else int(runs)
 
     def mean(self, world: str, system: str, column: str) -> float:
-        rows = self.summary[(self.summary["world"] == world) & (self.summary["system"] == system)]
-        return float(rows[column].iloc[0]) if len(rows) else math.nan
+        return self._at("summary", self.summary, ("world", "system"), (world, system), column)
 
     def mech(self, world: str, system: str, column: str) -> float:
-        m = self.mechanism
-        rows = m[(m["world"] == world) & (m["system"] == system)]
-        return float(rows[column].iloc[0]) if len(rows) else math.nan
+        return self._at("mechanism", self.mechanism, ("world", "system"), (world, system), column)
 
     def level(self, world: str, system: str, metric: str, test: str = "student") -> float:
-        t = self.tests
-        rows = t[(t["world"] == world) & (t["system"] == system) & (t["metric"] == metric)]
-        return float(rows[f"{test}_level"].iloc[0]) if len(rows) else math.nan
+        keys = ("world", "system", "metric")
+        return self._at("tests", self.tests, keys, (world, system, metric), f"{test}_level")
 
     def missing(self, world: str, systems: Sequence[str]) -> list[str]:
         """Named systems absent from the world's table systems or with too few runs."""

@@ -55,6 +55,7 @@ __all__ = [
     "SYSTEM_SETS",
     "Comparison",
     "block_plans",
+    "block_verdicts",
     "main_comparison",
     "protocol_frame",
     "robustness",
@@ -314,8 +315,23 @@ def _label(pooled: Verdict | None, share: float, protocol: Verdict | None, oppos
     return "inconclusive"
 
 
+def block_verdicts(frames_by_block: Sequence[pd.DataFrame]) -> pd.DataFrame:
+    """Every block's verdicts: one row per block, finding and world decided on it
+    (``block``, ``finding``, ``world``, ``verdict``), by ``classify_findings``."""
+    rows = [
+        {"block": b, "finding": f.number, "world": f.world, "verdict": str(f.verdict)}
+        for b, frame in enumerate(frames_by_block)
+        for f in classify_findings(frame)
+    ]
+    return pd.DataFrame(rows, columns=["block", "finding", "world", "verdict"])
+
+
 def robustness(
-    frames_by_block: Sequence[pd.DataFrame], *, n_resamples: int = 1999, seed: int = 0
+    frames_by_block: Sequence[pd.DataFrame],
+    *,
+    n_resamples: int = 1999,
+    seed: int = 0,
+    verdicts: pd.DataFrame | None = None,
 ) -> pd.DataFrame:
     """For each finding on each world (one row each, :data:`ROBUSTNESS_COLUMNS`): the blocks
     where it holds and their share of all blocks, the verdict at block 0 (the protocol's
@@ -323,16 +339,20 @@ def robustness(
     its A12 and mean difference (95% bootstrap intervals) or its mean and (1 - 2 ALPHA)
     interval (``difference*``: the mean minus the claimed value), whether the opposite holds
     at :data:`ALPHA`, and the label
-    (``docs/robustness.md``)."""
+    (``docs/robustness.md``). ``verdicts``: :func:`block_verdicts` of the same frames, when
+    the caller has them already."""
     if not frames_by_block:
         raise ConfigError("frames_by_block: no blocks")
     for i, frame in enumerate(frames_by_block):
         if not isinstance(frame, pd.DataFrame) or frame.empty:
             raise ConfigError(f"frames_by_block[{i}]: must be a non-empty DataFrame of runs")
-    per_block = [
-        {(f.number, f.world): f.verdict for f in classify_findings(frame)}
-        for frame in frames_by_block
-    ]
+    if verdicts is None:
+        verdicts = block_verdicts(frames_by_block)
+    per_block: list[dict[tuple[int, str], Verdict]] = [{} for _ in frames_by_block]
+    for b, number, world, verdict in verdicts[["block", "finding", "world", "verdict"]].itertuples(
+        index=False
+    ):
+        per_block[int(b)][(int(number), str(world))] = Verdict(verdict)
     pooled_frame = pd.concat(list(frames_by_block), ignore_index=True)
     pooled_a = Analysis(pooled_frame)
     pooled = {(f.number, f.world): f.verdict for f in pooled_a.findings}

@@ -1,0 +1,125 @@
+"""``idiorust study`` and ``reproduce --robustness`` on the real simulator (small sizes)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from idiorust.cli import main
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_study_mechanisms_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(
+        capsys,
+        "study",
+        "mechanisms",
+        "--out",
+        str(tmp_path),
+        "--runs",
+        "2",
+        "--quiet",
+        "--no-plots",
+        "--threads",
+        "2",
+    )
+    assert code == 0
+    assert f"report: {tmp_path / 'study' / 'mechanisms' / 'report.md'}" in out
+    assert "runs: 22 executed, 0 reused" in out
+    code, out, _ = run(
+        capsys,
+        "study",
+        "mechanisms",
+        "--out",
+        str(tmp_path),
+        "--runs",
+        "2",
+        "--quiet",
+        "--no-plots",
+    )
+    assert code == 0 and "runs: 0 executed, 22 reused" in out
+
+
+def test_study_mazes_cli_needs_a_maze(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = run(capsys, "study", "mazes", "--out", str(tmp_path), "--no-family")
+    assert code == 2 and "--no-family needs at least one --maze" in err
+    code, _, err = run(
+        capsys, "study", "mazes", "--out", str(tmp_path), "--no-family", "--maze", "nowhere.toml"
+    )
+    assert code == 1 and "nowhere.toml" in err
+    code, out, _ = run(
+        capsys,
+        "study",
+        "mazes",
+        "--out",
+        str(tmp_path),
+        "--no-family",
+        "--maze",
+        "m2",
+        "--runs",
+        "2",
+        "--quiet",
+        "--no-plots",
+        "--resamples",
+        "50",
+    )
+    assert code == 0
+    assert "claim id_vs_r8 (pooled):" in out
+
+
+def test_reproduce_cites_the_robustness_study(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = str(tmp_path)
+    code, printed, _ = run(
+        capsys,
+        "study",
+        "robustness",
+        "--out",
+        out,
+        "--blocks",
+        "2",
+        "--size",
+        "2",
+        "--quiet",
+        "--no-plots",
+        "--resamples",
+        "50",
+        "--systems",
+        "paper",
+    )
+    assert code == 0 and "finding 5 (M2):" in printed
+    code, printed, err = run(
+        capsys, "reproduce", "--out", out, "--runs", "2", "--no-plots", "--quiet"
+    )
+    assert code == 0, err
+    report = (tmp_path / "report.md").read_text()
+    assert "Robustness (2 blocks x 2)" in report
+    # block 0 of the study is the protocol at its size: nothing runs again
+    assert "(0 executed," in printed
+    # runs of another parameter set are not what the study measured: not cited
+    code, _, err = run(
+        capsys, "reproduce", "--out", out, "--runs", "2", "--no-plots", "--quiet", "--exact"
+    )
+    assert code == 0
+    assert "not citing" in err and "parameters" in err
+    assert "Robustness (2 blocks" not in (tmp_path / "report.md").read_text()
+    code, _, err = run(
+        capsys,
+        "reproduce",
+        "--out",
+        out,
+        "--runs",
+        "2",
+        "--no-plots",
+        "--quiet",
+        "--robustness",
+        str(tmp_path / "missing.csv"),
+    )
+    assert code == 1 and "missing.csv" in err
