@@ -221,6 +221,7 @@ class LogDataset:
                 continue
             with _open_part(file) as pf:
                 yield from _read_part(pf, file, part.keys, systems, worlds, wanted, columns)
+            _release_arrow_memory()
 
     # -- writing ---------------------------------------------------------------------------
 
@@ -294,6 +295,7 @@ class LogDataset:
             raise
         _fsync_dir(self.path)
         self._part(final)
+        _release_arrow_memory()
         return final
 
 
@@ -340,6 +342,8 @@ def stream_logged_runs(
             for (key, same), (summary, _) in zip(part, results, strict=True):
                 for request in same:
                     on_run(request, key, summary)
+        # Dropped before the next chunk runs: otherwise two chunks' logs are alive at once.
+        del results
     return len(todo)
 
 
@@ -586,7 +590,7 @@ def _constant(
 
 def _row_group_keys(pf: pq.ParquetFile, file: Path) -> list[str]:
     try:
-        column = pf.read(columns=["key"]).column("key")
+        column = pf.read(columns=["key"], use_threads=False).column("key")
     except (pa.ArrowException, OSError) as exc:
         raise StoreError(f"log dataset part {str(file)!r}: unreadable key column ({exc})") from exc
     return [
@@ -614,7 +618,7 @@ def _read_part(
             )
         names = columns
     try:
-        ident = pf.read(columns=list(LOG_IDENTITY))
+        ident = pf.read(columns=list(LOG_IDENTITY), use_threads=False)
     except (pa.ArrowException, OSError) as exc:
         raise StoreError(f"log dataset part {str(file)!r}: unreadable identity ({exc})") from exc
     for group, (start, n) in enumerate(_row_groups(pf)):
@@ -628,7 +632,7 @@ def _read_part(
         if worlds is not None and identity["world"] not in worlds:
             continue
         try:
-            table = pf.read_row_group(group, columns=names)
+            table = pf.read_row_group(group, columns=names, use_threads=False)
         except (pa.ArrowException, OSError) as exc:
             raise StoreError(
                 f"log dataset part {str(file)!r}: unreadable run {keys[group]!r} ({exc})"
@@ -659,6 +663,12 @@ def _to_numpy(column: pa.ChunkedArray, n: int, file: Path, name: str) -> np.ndar
             f"log dataset part {str(file)!r}: column {name!r} has type {kind}, not a number column"
         )
     return out
+
+
+def _release_arrow_memory() -> None:
+    # Arrow's default allocator (mimalloc) keeps freed pages of every part read or written:
+    # over a thousand parts that, not the logs, would set the process's peak RSS.
+    pa.default_memory_pool().release_unused()
 
 
 def _fsync_dir(path: Path) -> None:
