@@ -25,7 +25,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     # the package's face, file helpers, the names derived from the native module, the summary
     ("__init__", "_files", "systems", "summary"),
     # the statistics; plan data (Params, RunRequest, World, Plan, seeds, loaders)
-    ("stats", "inference", "analysis", "plan"),
+    ("stats", "inference", "analysis", "optimum", "plan"),
     # the sweep specification
     ("sweep_spec",),
     # the native backend, the results store, the Parquet log datasets
@@ -45,6 +45,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("robustness",),
     # the studies (robustness, mechanisms, maze families: runs, tables, pictures, report)
     ("study",),
+    # the stall mu optimum study (sweeps of the stall mu rate, the optimum's interval)
+    ("study_mu",),
     # one-call facades for users
     ("sweep", "experiments"),
     # the command line

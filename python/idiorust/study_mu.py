@@ -1,0 +1,1 @@
+"""The stall mu optimum study (under construction)."""
