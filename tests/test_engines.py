@@ -349,3 +349,38 @@ def test_sigkill_of_a_dask_sweep_loses_and_repeats_nothing(tmp_path: Path) -> No
     assert len(after) == total  # nothing lost
     assert len(executed_again) == total - len(before)  # nothing repeated
     assert not set(executed_again) & before
+
+
+def test_dask_logged_runs_match_the_local_engine(client: Any) -> None:
+    import numpy as np
+
+    backend = NativeBackend()
+    plan = small_plan(runs=3)
+    requests = plan.requests(plan.worlds[0])
+    local = LocalEngine().run_logged(backend, requests, threads=2, full=True)
+    engine = DaskEngine(client=client)
+    remote = engine.run_logged(backend, requests, full=True)
+    assert len(remote) == len(local) == 6
+    for (s_local, log_local), (s_remote, log_remote) in zip(local, remote, strict=True):
+        assert same(s_local, s_remote)
+        assert set(log_local) == set(log_remote) and "doors_passed" in log_remote
+        for name, column in log_local.items():
+            if column is None or column.dtype == object:
+                assert log_remote[name] is None or log_remote[name].dtype == object
+            else:
+                np.testing.assert_array_equal(column, log_remote[name], err_msg=name)
+    assert engine.run_logged(backend, [], full=True) == []
+
+
+def test_mechanisms_study_on_dask_is_the_local_study(client: Any, tmp_path: Path) -> None:
+    from idiorust import study
+
+    backend = NativeBackend()
+    options: dict[str, Any] = {"runs": 2, "params": SHORT, "make_plots": False}
+    local = study.mechanisms_study(backend, tmp_path / "local", threads=2, **options)
+    remote = study.mechanisms_study(
+        backend, tmp_path / "dask", engine=DaskEngine(client=client), **options
+    )
+    assert remote.executed == local.executed == 22
+    assert local.tables["runs"].equals(remote.tables["runs"])
+    assert local.tables["alternative_ranks"].equals(remote.tables["alternative_ranks"])

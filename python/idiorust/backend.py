@@ -28,8 +28,8 @@ __all__ = [
 ]
 
 #: One run's per-iteration log: name -> array with one row per iteration (the columns of
-#: ``_core.RunLog``).
-RunLog = dict[str, np.ndarray]
+#: ``_core.RunLog``); ``concentrations`` is None for systems without a network.
+RunLog = dict[str, np.ndarray | None]
 
 #: How many specs a backend keeps between ``key`` and ``run_batch`` (built once, run once).
 _SPEC_CACHE_SIZE: Final = 1 << 16
@@ -157,7 +157,11 @@ class NativeBackend:
         specs = [self.spec(r, log="full" if full else True) for r in requests]
         out = []
         for result in self._core.run_batch(specs, threads=threads):
-            log = {} if result.log is None else {k: np.asarray(v) for k, v in result.log.items()}
+            log: RunLog = (
+                {}
+                if result.log is None
+                else {k: None if v is None else np.asarray(v) for k, v in result.log.items()}
+            )
             out.append((normalise_summary(result.summary), log))
         return out
 

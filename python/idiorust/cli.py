@@ -736,11 +736,17 @@ def _plot_inputs(
     nothing itself)."""
     requests = plot_requests(result)
     runs = backend.run_logged_many(requests, args.threads) if requests else []
-    logged = [LoggedRun(r, s, log) for r, (s, log) in zip(requests, runs, strict=True)]
+    logged = [LoggedRun(r, s, _arrays(log)) for r, (s, log) in zip(requests, runs, strict=True)]
     geometries: dict[str, Mapping[str, Any]] = {
         w.maze: backend.load_maze(w.maze).geometry for w in result.plan.worlds
     }
     return logged, geometries
+
+
+def _arrays(log: Mapping[str, np.ndarray | None]) -> dict[str, np.ndarray]:
+    """A log's columns that exist for this run (``concentrations`` is None without a
+    network: such a column is left out, not written as an empty object)."""
+    return {name: column for name, column in log.items() if column is not None}
 
 
 def _cmd_reproduce(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
@@ -814,7 +820,8 @@ def _cmd_run(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         params=params,
     )
     if args.plot is not None or args.log is not None:
-        summary, log = backend.run_logged(request, full=args.log_level == "full")
+        summary, columns = backend.run_logged(request, full=args.log_level == "full")
+        log = _arrays(columns)
         if args.log is not None:
             write_log(log, args.log)
         if args.plot is not None:

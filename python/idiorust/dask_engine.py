@@ -31,12 +31,12 @@ from collections.abc import Iterator, Sequence
 from typing import TYPE_CHECKING, Any, Final
 
 from idiorust._closing import Closing
-from idiorust.dask_worker import BatchOutcome, progress_name, run_batch_task
+from idiorust.dask_worker import BatchOutcome, logged_batch_task, progress_name, run_batch_task
 from idiorust.engine import DASK_MISSING, dask_available, distributed
 from idiorust.errors import ConfigError, IdiorustError
 
 if TYPE_CHECKING:
-    from idiorust.backend import Backend
+    from idiorust.backend import Backend, RunLog
     from idiorust.plan import RunRequest
     from idiorust.summary import Summary
 
@@ -221,6 +221,62 @@ class DaskEngine(Closing):
             for variable in progress.values():
                 with contextlib.suppress(Exception):
                     variable.delete()
+
+    def run_logged(
+        self,
+        backend: Backend,
+        requests: Sequence[RunRequest],
+        threads: int | None = None,
+        full: bool = False,
+    ) -> list[tuple[Summary, RunLog]]:
+        """The requests with their logs, in order: one task per worker thread's share (the
+        logs come back in the tasks' results). A failed task fails the call; the caller
+        commits nothing of it, so running the chunk again repeats only its own runs."""
+        if not requests:
+            return []
+        dist = distributed()
+        expected = [backend.key(r) for r in requests]  # invalid specs fail before any work
+        client = self.client
+        try:
+            slots = max(int(sum(client.nthreads().values())), 1)
+        except Exception:
+            slots = 1
+        size = max(1, math.ceil(len(requests) / slots))
+        starts = list(range(0, len(requests), size))
+        futures = [
+            client.submit(
+                logged_batch_task,
+                backend,
+                list(requests[start : start + size]),
+                self.task_threads,
+                full,
+                key=f"idiorust-logged-{uuid.uuid4().hex[:12]}",
+                retries=self.retries,
+                pure=False,
+            )
+            for start in starts
+        ]
+        out: list[tuple[Summary, RunLog]] = []
+        try:
+            for start, fut in zip(starts, futures, strict=True):
+                try:
+                    keys, runs = fut.result()
+                except IdiorustError:
+                    raise
+                except Exception as exc:  # KilledWorker, CancelledError, a worker's bug
+                    raise IdiorustError(
+                        f"a logged batch of the Dask run failed: {type(exc).__name__}: {exc}"
+                    ) from exc
+                if list(keys) != expected[start : start + len(keys)]:
+                    raise IdiorustError(
+                        "a Dask worker computed different spec keys than the client"
+                    )
+                out.extend(runs)
+        finally:
+            with contextlib.suppress(Exception):
+                client.cancel(futures)
+        del dist
+        return out
 
     @staticmethod
     def _forget_topic(client: Any, channel: str) -> None:

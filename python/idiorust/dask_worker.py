@@ -16,11 +16,18 @@ from typing import TYPE_CHECKING, Any, Final
 from idiorust.engine import distributed
 
 if TYPE_CHECKING:
-    from idiorust.backend import Backend
+    from idiorust.backend import Backend, RunLog
     from idiorust.plan import RunRequest
     from idiorust.summary import Summary
 
-__all__ = ["STREAM_SECONDS", "BatchOutcome", "progress_name", "read_progress", "run_batch_task"]
+__all__ = [
+    "STREAM_SECONDS",
+    "BatchOutcome",
+    "logged_batch_task",
+    "progress_name",
+    "read_progress",
+    "run_batch_task",
+]
 
 #: A worker publishes its finished runs at most this often: a run that finishes later than
 #: this after the last publication goes out at once, quicker ones are gathered (a timer sends
@@ -146,3 +153,13 @@ def run_batch_task(
     finally:
         stream.close()
     return BatchOutcome(pid=os.getpid(), keys=keys, runs=tuple(ran))
+
+
+def logged_batch_task(
+    backend: Backend, requests: Sequence[RunRequest], threads: int = 1, full: bool = False
+) -> tuple[tuple[str, ...], list[tuple[Summary, RunLog]]]:
+    """The task of a logged batch: the spec keys the worker computed (checked against the
+    client's) and every run with its log, in order. Logs are large, so they travel once, in
+    the result, and a batch is small; nothing streams."""
+    keys = tuple(backend.key(r) for r in requests)
+    return keys, backend.run_logged_many(requests, threads=threads, full=full)

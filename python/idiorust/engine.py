@@ -18,7 +18,7 @@ from idiorust._closing import Closing
 from idiorust.errors import ConfigError
 
 if TYPE_CHECKING:
-    from idiorust.backend import Backend
+    from idiorust.backend import Backend, RunLog
     from idiorust.plan import RunRequest
     from idiorust.summary import Summary
 
@@ -42,6 +42,17 @@ class Engine(Protocol):
         self, backend: Backend, requests: Sequence[RunRequest], threads: int | None = None
     ) -> Iterator[tuple[RunRequest, Summary]]: ...
 
+    def run_logged(
+        self,
+        backend: Backend,
+        requests: Sequence[RunRequest],
+        threads: int | None = None,
+        full: bool = False,
+    ) -> list[tuple[Summary, RunLog]]:
+        """Every request run with its per-iteration log (``full``: every column), in the
+        order given (a chunk of logged runs: logs are large, callers pass a few at a time)."""
+        ...
+
     def describe(self) -> str:
         """One line for reports and logs."""
         ...
@@ -58,6 +69,15 @@ class LocalEngine(Closing):
         self, backend: Backend, requests: Sequence[RunRequest], threads: int | None = None
     ) -> Iterator[tuple[RunRequest, Summary]]:
         return backend.run_batch(requests, threads=threads)
+
+    def run_logged(
+        self,
+        backend: Backend,
+        requests: Sequence[RunRequest],
+        threads: int | None = None,
+        full: bool = False,
+    ) -> list[tuple[Summary, RunLog]]:
+        return backend.run_logged_many(requests, threads=threads, full=full)
 
     def describe(self) -> str:
         return "local"

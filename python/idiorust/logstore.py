@@ -308,13 +308,15 @@ def stream_logged_runs(
     chunk: int = 32,
     full: bool = True,
     on_run: Callable[[RunRequest, str, Summary], None] | None = None,
+    run_chunk: Callable[[Sequence[RunRequest]], Sequence[tuple[Summary, Any]]] | None = None,
 ) -> int:
     """Run the requests whose key is not in ``dataset`` yet, ``chunk`` at a time
-    (``backend.run_logged_many(..., threads=threads, full=full)``), writing each chunk as one
-    part; then ``on_run(request, key, summary)`` for every request of the chunk (after its
-    part is on disk, so a committed summary always has its log). Requests sharing a key run
-    once. Returns the number of runs executed (0 when every key is stored: a resumed study).
-    Memory is bounded by one chunk's logs."""
+    (``backend.run_logged_many(..., threads=threads, full=full)``, or ``run_chunk(requests)``
+    when given: another executor of a chunk, e.g. an engine's, returning the runs in order),
+    writing each chunk as one part; then ``on_run(request, key, summary)`` for every request
+    of the chunk (after its part is on disk, so a committed summary always has its log).
+    Requests sharing a key run once. Returns the number of runs executed (0 when every key
+    is stored: a resumed study). Memory is bounded by one chunk's logs."""
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise ConfigError(f"stream_logged_runs: chunk must be an integer >= 1, got {chunk!r}")
     keyed = [(r, backend.key(r)) for r in requests]  # every spec validated before any run
@@ -327,7 +329,11 @@ def stream_logged_runs(
     for start in range(0, len(todo), chunk):
         part = todo[start : start + chunk]
         batch = [same[0] for _, same in part]
-        results = backend.run_logged_many(batch, threads=threads, full=full)
+        results = (
+            backend.run_logged_many(batch, threads=threads, full=full)
+            if run_chunk is None
+            else run_chunk(batch)
+        )
         if len(results) != len(batch):
             raise InternalError(
                 f"backend returned {len(results)} logged runs for {len(batch)} requests"

@@ -40,7 +40,7 @@ from idiorust import _core, analysis, inference, plots, stats
 from idiorust._files import output_dir, output_path, safe_name
 from idiorust._markdown import md_table
 from idiorust.backend import Backend
-from idiorust.engine import Engine
+from idiorust.engine import Engine, LocalEngine
 from idiorust.errors import ConfigError
 from idiorust.logstore import LogDataset, stream_logged_runs
 from idiorust.plan import PAPER_RUNS, Params, Plan, World
@@ -722,8 +722,9 @@ def mechanisms_study(
     ``systems.csv`` and ``paratopes.csv`` (their means per system, and per system and
     paratope), ``alternative_ranks.csv`` (the paper's future-work table per system),
     ``rooms.csv`` (time and stalls per course segment), ``concentration_use.csv`` (I_D),
-    the pictures and ``report.md``. ``engine`` runs any summary the logs' pass did not store
-    (normally none); the logged runs themselves run on this machine."""
+    the pictures and ``report.md``. ``engine`` (default: this machine's cores) runs the
+    logged runs, a chunk of ``chunk`` at a time; the logs come back to this process and are
+    written here."""
     backend.load_maze(maze)
     plan = _mechanism_plan(world, maze, runs, systems, baselines, paratopes, params, seed_salt)
     directory = section_dir(out, "mechanisms")
@@ -736,8 +737,16 @@ def mechanisms_study(
             if on_run is not None:
                 on_run(1)
 
+        runner = engine if engine is not None else LocalEngine()
         executed = stream_logged_runs(
-            backend, requests, dataset, threads=threads, chunk=chunk, full=True, on_run=commit
+            backend,
+            requests,
+            dataset,
+            threads=threads,
+            chunk=chunk,
+            full=True,
+            on_run=commit,
+            run_chunk=lambda batch: runner.run_logged(backend, batch, threads=threads, full=True),
         )
         summaries: dict[str, Any] = {}
 
