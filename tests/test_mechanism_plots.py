@@ -324,3 +324,58 @@ def test_mechanism_figures_on_real_runs(
     with pytest.raises(ConfigError, match="'concentrations' is None"):
         plots.concentration_use_figure(real_logs["R8"])
     rendered(plots.plot_cycle_timeline(runs, tmp_path / "real-cycles.png"))
+
+
+# -- breakdowns and the concentration memory -------------------------------------------------
+
+
+def test_grouped_bars_one_bar_per_group_and_x(tmp_path: Path) -> None:
+    frame = pd.DataFrame(
+        {
+            "system": ["ID", "ID", "ID", "R8", "R8"],
+            "room": [0, 1, 2, 0, 2],
+            "seconds": [10.0, 20.0, 30.0, 5.0, 15.0],
+        }
+    )
+    fig = plots.grouped_bars_figure(frame, x="room", value="seconds", title="rooms")
+    (ax,) = fig.axes
+    heights = {
+        (str(p.get_label()), round(float(r.get_height()), 6))
+        for p in ax.containers
+        for r in p.patches
+    }
+    assert heights == {("ID", 10.0), ("ID", 20.0), ("ID", 30.0), ("R8", 5.0), ("R8", 15.0)}
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["0", "1", "2"]
+    # R8 has no room 1: its bars sit at rooms 0 and 2
+    r8 = next(c for c in ax.containers if c.get_label() == "R8")
+    centres = sorted(round(r.get_x() + r.get_width() / 2) for r in r8.patches)
+    assert centres == [0, 2]
+    rendered(plots.save_figure(fig, tmp_path / "bars.png"))
+    with pytest.raises(ConfigError, match="'value'"):
+        plots.grouped_bars_figure(frame, x="room", value="value")
+    with pytest.raises(ConfigError, match="no rows"):
+        plots.grouped_bars_figure(frame.iloc[:0], x="room", value="seconds")
+
+
+def test_memory_weight_marks_where_the_memory_decided(tmp_path: Path) -> None:
+    n = 4
+    sg = np.zeros((n, 16))
+    sg[:, 3] = 1.0  # argmax Sg is antibody 3 at every row
+    executed = np.array([3, 5, 3, 5], dtype=np.uint8)  # the memory decided at rows 1 and 3
+    log = {
+        "t": np.arange(n) * 0.5,
+        "executed": executed,
+        "sg": sg,
+        "concentrations": np.ones((n, 16)),
+    }
+    fig = plots.memory_weight_figure(log, b=80.0, k2=0.05)
+    (ax,) = fig.axes
+    weight, marks = ax.get_lines()
+    # the weight: 16 x 0.95 x 1 against 80 x 1 at every row
+    np.testing.assert_allclose(weight.get_ydata(), [16 * 0.95 / 80.0] * n)
+    np.testing.assert_array_equal(marks.get_xdata(), [0.5, 1.5])
+    assert "2 of 4" in str(marks.get_label())
+    assert ax.get_yscale() == "log"
+    rendered(plots.save_figure(fig, tmp_path / "memory.png"))
+    with pytest.raises(ConfigError, match="sg"):
+        plots.memory_weight_figure({k: v for k, v in log.items() if k != "sg"})

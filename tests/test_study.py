@@ -152,7 +152,17 @@ def test_mechanisms_study_end_to_end_and_resumes(tmp_path: Path) -> None:
     rooms = result.tables["rooms"]
     assert (rooms["room"] >= 0).all()
     assert set(result.tables["concentration_use"]["antibody"]) == set(range(16))
-    for name in ("rank-histograms.png", "cycle-timelines.png", "concentration-use.png"):
+    pictures = (
+        "rank-histograms.png",
+        "rank-histograms-all.png",
+        "cycle-timelines.png",
+        "concentration-use.png",
+        "memory-weight.png",
+        "rooms.png",
+        "paratopes-T.png",
+        "paratopes-repeated_onsets.png",
+    )
+    for name in pictures:
         assert (result.directory / name).is_file(), name
     assert (result.directory / "logs").is_dir()
     again = study.mechanisms_study(

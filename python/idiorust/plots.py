@@ -33,6 +33,9 @@ import numpy as np
 from idiorust.analysis import (
     CONDITIONS,
     N_ANTIBODIES,
+    PAPER_B,
+    PAPER_K2,
+    concentration_memory,
     concentration_vs_use,
     limit_cycles,
     lock_ins,
@@ -55,8 +58,10 @@ __all__ = [
     "concentrations_figure",
     "cycle_timeline_figure",
     "forest_figure",
+    "grouped_bars_figure",
     "heatmap_figure",
     "maze_figure",
+    "memory_weight_figure",
     "mu_rates_figure",
     "plot_boxplots",
     "plot_concentration_use",
@@ -820,3 +825,93 @@ def plot_concentration_use(
         path,
         formats,
     )
+
+
+def grouped_bars_figure(
+    frame: pd.DataFrame,
+    *,
+    x: str,
+    value: str,
+    group: str = "system",
+    ylabel: str | None = None,
+    title: str | None = None,
+) -> Figure:
+    """One bar per ``group`` value at every ``x`` value, of height ``value`` (a breakdown:
+    seconds per course segment and system, T per paratope and system, ...). Missing
+    combinations are gaps; groups keep their order of appearance."""
+    for column in (x, value, group):
+        if column not in frame.columns:
+            raise ConfigError(f"grouped bars: missing column {column!r}")
+    if frame.empty:
+        raise ConfigError("grouped bars: no rows")
+    xs = list(dict.fromkeys(frame[x].tolist()))
+    groups = list(dict.fromkeys(frame[group].tolist()))
+    fig = _new_figure(max(6.0, 0.6 * len(xs) * max(1, len(groups)) / 3 + 3), 3.6)
+    fig.subplots_adjust(left=0.09, right=0.82, bottom=0.15, top=0.87)
+    ax = fig.add_subplot(1, 1, 1)
+    width = 0.8 / len(groups)
+    positions = np.arange(len(xs), dtype=float)
+    for k, name in enumerate(groups):
+        rows = frame[frame[group] == name]
+        heights = {key: float(v) for key, v in zip(rows[x], rows[value], strict=True)}
+        at = [i for i, key in enumerate(xs) if key in heights]
+        ax.bar(
+            positions[at] - 0.4 + width * (k + 0.5),
+            [heights[xs[i]] for i in at],
+            width=width,
+            color=f"C{k % 10}",
+            label=str(name),
+        )
+    ax.set_xticks(positions)
+    ax.set_xticklabels([str(v) for v in xs])
+    ax.set_xlabel(x)
+    ax.set_ylabel(ylabel if ylabel is not None else value)
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    if title:
+        ax.set_title(title)
+    return fig
+
+
+def memory_weight_figure(
+    log: Mapping[str, np.ndarray],
+    *,
+    b: float = PAPER_B,
+    k2: float = PAPER_K2,
+    title: str | None = None,
+) -> Figure:
+    """I_D's concentration memory over one run (an I_D full log): the weight of the carried
+    term ``(1 - k2) C`` against ``b Sg`` in Eq. (11) per iteration (log scale), with the
+    iterations where beta differs from argmax(Sg), i.e. where the memory decided, marked
+    (``analysis.concentration_memory``)."""
+    memory = concentration_memory(log, b=b, k2=k2)
+    t = np.asarray(log["t"], dtype=float)
+    weight = np.asarray(memory["weight"], dtype=float)
+    decided = np.asarray(log["executed"]) != np.argmax(np.asarray(log["sg"]), axis=1)
+    fig = _new_figure(10.0, 3.4)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.16, top=0.86)
+    ax = fig.add_subplot(1, 1, 1)
+    finite = np.isfinite(weight) & (weight > 0)
+    ax.plot(t[finite], weight[finite], lw=0.7, color="C0", label="(1 - k2) |C| / (b |Sg|)")
+    if decided.any():
+        ax.plot(
+            t[decided & finite],
+            weight[decided & finite],
+            "o",
+            ms=4,
+            color="C3",
+            label=f"memory decided ({int(decided.sum())} of {t.size})",
+        )
+    ax.set_yscale("log")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("weight of the memory")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title(
+        title
+        if title
+        else f"median weight {memory['weight_median']:.3g}, memory share "
+        f"{memory['memory_share']:.2%}",
+        fontsize=9,
+    )
+    return fig

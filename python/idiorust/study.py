@@ -806,7 +806,8 @@ def mechanisms_study(
     write.csv("runs", run_table)
     by_system = _group_means(run_table, ["system"])
     write.csv("systems", by_system)
-    write.csv("paratopes", _group_means(run_table, ["system", "paratope"]))
+    by_paratope = _group_means(run_table, ["system", "paratope"])
+    write.csv("paratopes", by_paratope)
     rank_table = analysis.pool_alternative_ranks(ranks, by=["system"])
     write.csv("alternative_ranks", rank_table)
     room_runs = pd.concat(rooms, ignore_index=True)
@@ -880,6 +881,21 @@ def mechanisms_study(
             pictures.append(
                 ("I_D concentration vs past use", write.figure("concentration-use", fig))
             )
+            fig = plots.memory_weight_figure(concentration_log)
+            pictures.append(("I_D concentration memory", write.figure("memory-weight", fig)))
+        fig = plots.grouped_bars_figure(
+            room_table,
+            x="room",
+            value="seconds",
+            ylabel="mean time in the segment (s)",
+            title=f"{world}: time per course segment (0: the start room)",
+        )
+        pictures.append(("time per course segment", write.figure("rooms", fig)))
+        for metric, label in (("T", "mean T (s)"), ("repeated_onsets", "repeated stall onsets")):
+            fig = plots.grouped_bars_figure(
+                by_paratope, x="paratope", value=metric, ylabel=label, title=f"{world}: {label}"
+            )
+            pictures.append((f"{label} per paratope", write.figure(f"paratopes-{metric}", fig)))
     write.report(_mechanisms_report(by_system, rank_table, room_table, use_table, meta, pictures))
     return StudyResult(
         "mechanisms", directory, write.tables, write.files, executed, len(requests) - executed, meta
