@@ -441,6 +441,16 @@ class _Writer:
         self.files["report.md"] = path
 
 
+def _meta(section: str, params: Params | None, **fields: Any) -> dict[str, Any]:
+    """A section's ``meta.json``: its arguments, the run parameters and the versions."""
+    return {
+        "section": section,
+        **fields,
+        "params": (params or Params()).as_dict(),
+        **_versions(),
+    }
+
+
 def _versions() -> dict[str, int]:
     return {"key_version": int(_core.KEY_VERSION), "model_version": int(_core.MODEL_VERSION)}
 
@@ -546,18 +556,17 @@ def robustness_study(
     labels = claim_labels(effects_blocks, effects_pooled)
     write.csv("claims", labels)
     write.csv("runs", all_runs)
-    meta = {
-        "section": "robustness",
-        "blocks": blocks,
-        "size": size,
-        "systems": systems,
-        "params": (params or Params()).as_dict(),
-        "alpha": ALPHA,
-        "n_resamples": n_resamples,
-        "seed": seed,
-        "runs": len(all_runs),
-        **_versions(),
-    }
+    meta = _meta(
+        "robustness",
+        params,
+        blocks=blocks,
+        size=size,
+        systems=systems,
+        alpha=ALPHA,
+        n_resamples=n_resamples,
+        seed=seed,
+        runs=len(all_runs),
+    )
     write.json("meta", meta)
     pictures = []
     if make_plots:
@@ -836,22 +845,21 @@ def mechanisms_study(
             .reset_index()
         )
         write.csv("concentration_use", use_table)
-    meta = {
-        "section": "mechanisms",
-        "world": world,
-        "maze": maze,
-        "runs_per_system": runs,
-        "systems": [*systems, *baselines],
-        "paratopes": list(paratopes),
-        "seed_salt": seed_salt,
-        "params": (params or Params()).as_dict(),
-        "cycle_k": cycle_k,
-        "lock_k": lock_k,
-        "decay": decay,
-        "runs": len(run_table),
-        "logs": str(dataset.path),
-        **_versions(),
-    }
+    meta = _meta(
+        "mechanisms",
+        params,
+        world=world,
+        maze=maze,
+        runs_per_system=runs,
+        systems=[*systems, *baselines],
+        paratopes=list(paratopes),
+        seed_salt=seed_salt,
+        cycle_k=cycle_k,
+        lock_k=lock_k,
+        decay=decay,
+        runs=len(run_table),
+        logs=str(dataset.path),
+    )
     write.json("meta", meta)
     pictures: list[tuple[str, str]] = []
     if make_plots:
@@ -1143,10 +1151,11 @@ def mazes_study(
     write.csv("claims", labels)
     write.csv("findings", findings)
     write.csv("runs", frame)
-    meta = {
-        "section": "mazes",
-        "mazes": [names[p] for p in paths],
-        "family": None
+    meta = _meta(
+        "mazes",
+        params,
+        mazes=[names[p] for p in paths],
+        family=None
         if family is None
         else {
             "layouts": list(family.layouts),
@@ -1155,17 +1164,15 @@ def mazes_study(
             "count": family.count,
             "seed": family.seed,
         },
-        "runs_per_system": runs,
-        "systems": [*systems, *baselines],
-        "paratopes": list(paratopes),
-        "seed_salt": seed_salt,
-        "params": (params or Params()).as_dict(),
-        "alpha": ALPHA,
-        "n_resamples": n_resamples,
-        "seed": seed,
-        "runs": len(frame),
-        **_versions(),
-    }
+        runs_per_system=runs,
+        systems=[*systems, *baselines],
+        paratopes=list(paratopes),
+        seed_salt=seed_salt,
+        alpha=ALPHA,
+        n_resamples=n_resamples,
+        seed=seed,
+        runs=len(frame),
+    )
     write.json("meta", meta)
     pictures = []
     if make_plots:
