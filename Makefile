@@ -6,7 +6,7 @@ THREADS ?= 2
 OUT ?= out/reproduce
 
 .DEFAULT_GOAL := help
-.PHONY: help venv build reproduce test test-rust test-python test-slow lint fmt bench clean
+.PHONY: help venv build reproduce study test test-rust test-python test-slow lint fmt bench clean
 
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 16
@@ -33,6 +33,12 @@ build: $(VENV)/.deps ## Build the native module (release) into the virtualenv (F
 		$(if $(FEATURES),--config-settings=build-args="--features $(FEATURES)")
 
 reproduce: build ## The main job: reproduce the paper's Tables 5 and 6 into $(OUT)
+	$(VENV)/bin/idiorust reproduce --out $(OUT) --threads $(THREADS)
+
+study: build ## The studies beyond one draw into $(OUT)/study/ (docs/study.md), then the report citing them
+	$(VENV)/bin/idiorust study robustness --out $(OUT) --threads $(THREADS)
+	$(VENV)/bin/idiorust study mechanisms --out $(OUT) --threads $(THREADS)
+	$(VENV)/bin/idiorust study mazes --out $(OUT) --threads $(THREADS)
 	$(VENV)/bin/idiorust reproduce --out $(OUT) --threads $(THREADS)
 
 test: test-rust test-python ## Build everything and run every test (Rust and Python)
@@ -67,6 +73,7 @@ fmt: ## Format Rust and Python sources
 bench: build ## Benchmarks (criterion and the Python scripts under benchmarks/)
 	cargo bench -p idio-core
 	cargo bench -p idio-sim
+	for script in benchmarks/*.py; do $(PY) $$script --threads $(THREADS) || exit 1; done
 
 clean: ## Remove build products
 	cargo clean
