@@ -1,1 +1,642 @@
-"""The stall mu optimum study (under construction)."""
+"""The stall mu study behind ``idiorust study mu``: where is R7-R9's optimal stall mu rate?
+
+R7, R8 and R9 draw an alternative to alpha at the stall mu rate when stalled (antigen 5 or 6
+now or at the previous iteration) and at the free mu rate otherwise (Table 4, percent). The
+paper's discussion asks for "the optimal value" of the stall mu rate. :func:`mu_optimum_study`
+sweeps ``mu_stall`` for each system (:class:`~idiorust.sweep_spec.SweepSpec`, run by
+:func:`~idiorust.sweep_runner.run_sweep` into ``OUT/results.sqlite``, so a rerun resumes),
+with the free mu rate either
+
+* ``"fixed"``: the system's own Table 4 rate (the native default), or
+* ``"tied"``: chosen per cell so that the overall mu rate stays at the paper's target
+  (:data:`~idiorust.paper.TARGET_MU`, 20 %) given the stall share measured from the system's
+  runs at its default rates (:func:`stall_regime_share`, :func:`tied_mu_free`),
+
+computes F with one phi over all the study's swept runs of the world (so F is comparable
+across cells and systems), and locates the optimum with :func:`idiorust.optimum.optimum`
+(bootstrap interval of the argmin, the cells not distinguishable from it). It writes
+``OUT/study/mu/``: ``cells.csv``, ``optimum.csv``, ``runs.csv``, ``meta.json``,
+``report.md`` and ``mu-optimum.png``. Definitions: ``docs/optimum.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any, Final
+
+import numpy as np
+import pandas as pd
+
+from idiorust import _core, plots, stats
+from idiorust._files import output_dir, output_path
+from idiorust._markdown import md_table
+from idiorust.backend import Backend
+from idiorust.engine import Engine
+from idiorust.errors import ConfigError
+from idiorust.optimum import N_RESAMPLES, cell_means, optimum
+from idiorust.paper import STALL_MU_THEORETICAL, TARGET_MU
+from idiorust.plan import Params, RunRequest, crn_seed, split_runs
+from idiorust.progress import Progress
+from idiorust.runner import execute_requests
+from idiorust.store import ResultStore
+from idiorust.study import StudyResult
+from idiorust.summary import SUMMARY_FIELDS, Summary
+from idiorust.sweep_runner import run_sweep
+from idiorust.sweep_spec import SweepSpec, parse_values
+
+__all__ = [
+    "DEFAULT_MU_STALL",
+    "FREE_MODES",
+    "MU_RUNS",
+    "MU_SECTION",
+    "MU_SYSTEMS",
+    "mu_optimum_study",
+    "mu_section_path",
+    "stall_regime_share",
+    "tied_mu_free",
+]
+
+#: The section's name: its files go to ``OUT/study/mu``.
+MU_SECTION: Final = "mu"
+#: The systems that have a stall mu rate.
+MU_SYSTEMS: Final = ("R7", "R8", "R9")
+#: The swept stall mu rates by default: 0, 5, ..., 100 percent.
+DEFAULT_MU_STALL: Final = tuple(float(v) for v in range(0, 101, 5))
+#: Runs per cell by default (split over the paratopes).
+MU_RUNS: Final = 48
+#: How the free mu rate is set in each cell.
+FREE_MODES: Final = ("fixed", "tied")
+#: The tied free mu rate is rounded to this many decimals (percent), so cell labels and store
+#: keys stay readable.
+TIED_DECIMALS: Final = 2
+
+
+def mu_section_path(out: str | Path) -> Path:
+    """``OUT/study/mu`` (not created)."""
+    return output_path(out, "study", MU_SECTION)
+
+
+def stall_regime_share(runs: pd.DataFrame) -> float:
+    """The share of iterations in R7-R9's stall condition (stalled now or at the previous
+    iteration), as a fraction: the mean over runs of
+    ``(stalled_iterations + sigma) / iterations``. Each stall episode (``sigma`` counts them)
+    is followed by one free iteration that still counts as stalled, except an episode that
+    lasts to the run's last iteration, so a run's share is exact, or one iteration too many
+    when it ends stalled. The mean over runs, as the cells' mu rate is averaged."""
+    missing = [c for c in ("stalled_iterations", "sigma", "iterations") if c not in runs.columns]
+    if missing:
+        raise ConfigError(f"stall_regime_share: missing column(s) {', '.join(missing)}")
+    if runs.empty:
+        raise ConfigError("stall_regime_share: no runs")
+    iterations = runs["iterations"].to_numpy(dtype=float)
+    if (iterations <= 0).any():
+        raise ConfigError("stall_regime_share: a run with no iterations")
+    recent = runs["stalled_iterations"].to_numpy(dtype=float) + runs["sigma"].to_numpy(float)
+    return float(np.mean(np.minimum(recent, iterations) / iterations))
+
+
+def tied_mu_free(mu_stall: float, share: float, target: float = TARGET_MU) -> tuple[float, bool]:
+    """The free mu rate (percent) that makes the overall rate ``share * mu_stall + (1 -
+    share) * mu_free`` equal ``target``: ``(target - share * mu_stall) / (1 - share)``,
+    clipped to [0, 100] and rounded to :data:`TIED_DECIMALS`; the flag says whether the
+    target is met (False when clipped). ``share`` is :func:`stall_regime_share`'s."""
+    if not 0.0 <= share < 1.0 or not math.isfinite(share):
+        raise ConfigError(
+            f"tied mu_free: the stall share must be in [0, 1), got {share!r} (a system always "
+            "stalled has no free iterations to tie)"
+        )
+    raw = (target - share * mu_stall) / (1.0 - share)
+    value = round(min(100.0, max(0.0, raw)), TIED_DECIMALS)
+    return value, 0.0 <= raw <= 100.0
+
+
+class _SharedProgress(Progress):
+    """One bar over several sweeps: the sweeps' closes are ignored until :meth:`finish`."""
+
+    def close(self) -> None:
+        pass
+
+    def finish(self) -> None:
+        super().close()
+
+
+def _mu_values(mu_stall: Sequence[float] | str) -> tuple[float, ...]:
+    if isinstance(mu_stall, str):
+        values = parse_values(mu_stall, "mu_stall")
+    else:
+        try:
+            values = tuple(float(v) for v in mu_stall)
+        except (TypeError, ValueError):
+            raise ConfigError(f"mu_stall: not a sequence of numbers: {mu_stall!r}") from None
+    if len(values) < 2:
+        raise ConfigError(f"mu_stall: an optimum needs at least two values, got {list(values)}")
+    if len(set(values)) != len(values):
+        raise ConfigError(f"mu_stall: duplicate values in {list(values)}")
+    return tuple(sorted(values))
+
+
+def _check(
+    systems: Sequence[str], free: str, runs: int, params: Params | None
+) -> tuple[tuple[str, ...], Params]:
+    if isinstance(systems, str):
+        systems = tuple(s.strip() for s in systems.split(",") if s.strip())
+    chosen = tuple(systems)
+    if not chosen:
+        raise ConfigError("systems: give at least one of R7, R8, R9")
+    other = [s for s in chosen if s not in MU_SYSTEMS]
+    if other:
+        raise ConfigError(
+            f"systems: {', '.join(map(repr, other))} have no stall mu rate (only "
+            f"{', '.join(MU_SYSTEMS)})"
+        )
+    if len(set(chosen)) != len(chosen):
+        raise ConfigError(f"systems: a system named twice in {list(chosen)}")
+    if free not in FREE_MODES:
+        raise ConfigError(f"free: must be one of {', '.join(FREE_MODES)}, got {free!r}")
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise ConfigError(f"runs (per cell): must be an int >= 1, got {runs!r}")
+    base = params if params is not None else Params()
+    if not isinstance(base, Params):
+        raise ConfigError("params must be a Params")
+    for name in ("mu_stall", "mu_free"):
+        if getattr(base, name) is not None:
+            raise ConfigError(
+                f"params.{name} = {getattr(base, name):g}: the study sets it (mu_stall is "
+                "swept; mu_free follows free='fixed' or 'tied')"
+            )
+    return chosen, base
+
+
+def _default_runs(
+    backend: Backend,
+    store: ResultStore,
+    *,
+    system: str,
+    maze: str,
+    world: str,
+    runs: int,
+    paratopes: Sequence[str],
+    params: Params,
+    seed_salt: int,
+    engine: Engine | None,
+    threads: int | None,
+) -> tuple[pd.DataFrame, int, int]:
+    """The system at its default (Table 4) rates with the cells' seeds: the runs whose stall
+    share ties the free mu rate."""
+    requests = [
+        RunRequest(
+            world=world,
+            maze=maze,
+            system=system,
+            paratope=p,
+            replicate=k,
+            seed=crn_seed(world, p, k, seed_salt),
+            params=params,
+        )
+        for p, n in zip(paratopes, split_runs(runs, len(paratopes)), strict=True)
+        for k in range(n)
+    ]
+    rows: dict[RunRequest, Summary] = {}
+
+    def done(request: RunRequest, key: str, summary: Summary) -> None:
+        rows[request] = summary
+
+    executed, reused = execute_requests(
+        requests,
+        backend,
+        store,
+        plan=f"study-mu-{system}-{Path(maze).stem}-default",
+        engine=engine,
+        threads=threads,
+        on_done=done,
+    )
+    frame = pd.DataFrame.from_records(
+        [
+            {
+                "system": r.system,
+                "paratope": r.paratope,
+                "replicate": r.replicate,
+                "seed": r.seed,
+                **{name: rows[r].get(name) for name in SUMMARY_FIELDS},
+            }
+            for r in requests
+        ]
+    )
+    return frame, executed, reused
+
+
+def _specs(
+    system: str,
+    values: tuple[float, ...],
+    *,
+    free: str,
+    share: float | None,
+    maze: str,
+    world: str,
+    runs: int,
+    paratopes: Sequence[str],
+    params: Params,
+    seed_salt: int,
+) -> list[tuple[SweepSpec, float, bool]]:
+    """The sweeps of one system: one over every value (fixed), or one per cell (tied: each
+    cell has its own free mu rate, which is not a grid), with each cell's free mu rate
+    (NaN: the system's Table 4 rate) and whether the target rate is met."""
+    stem = Path(maze).stem
+    common: dict[str, Any] = {
+        "maze": maze,
+        "world": world,
+        "runs": runs,
+        "paratopes": tuple(paratopes),
+        "params": params,
+        "seed_salt": seed_salt,
+    }
+    if free == "fixed":
+        spec = SweepSpec(
+            system, (("mu_stall", values),), name=f"study-mu-{system}-{stem}-fixed", **common
+        )
+        return [(spec, math.nan, True)]
+    assert share is not None
+    out = []
+    for v in values:
+        mu_free, met = tied_mu_free(v, share)
+        spec = SweepSpec(
+            system,
+            (("mu_stall", (v,)), ("mu_free", (mu_free,))),
+            name=f"study-mu-{system}-{stem}-tied-{v:g}",
+            **common,
+        )
+        out.append((spec, mu_free, met))
+    return out
+
+
+_CELL_EXTRAS: Final = (
+    ("completed", "completed_pct", 100.0),
+    ("T", "T_mean", 1.0),
+    ("sigma", "sigma_mean", 1.0),
+    ("mu_rate", "mu_pct", 100.0),
+    ("mu_rate_stall_recent", "mu_stall_recent_pct", 100.0),
+    ("mu_rate_free", "mu_free_pct", 100.0),
+    ("stall_regime", "stall_regime_pct", 100.0),
+)
+
+
+def _cell_extras(runs: pd.DataFrame) -> pd.DataFrame:
+    frame = runs.assign(
+        completed=runs["completed"].astype(float),
+        stall_regime=np.minimum(runs["stalled_iterations"] + runs["sigma"], runs["iterations"])
+        / runs["iterations"],
+    )
+    grouped = frame.groupby(["system", "mu_stall"], sort=True)
+    out = pd.DataFrame(
+        {name: grouped[column].mean() * scale for column, name, scale in _CELL_EXTRAS}
+    )
+    out["mu_free_set"] = grouped["mu_free_set"].first()
+    out["target_met"] = grouped["target_met"].all()
+    return out.reset_index().rename(columns={"mu_stall": "value"})
+
+
+def _figure(cells: pd.DataFrame, best: pd.DataFrame, *, title: str) -> Any:
+    systems = list(pd.unique(cells["system"]))
+    fig = plots._new_figure(3.6 * len(systems) + 0.6, 3.4)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.15, top=0.78, wspace=0.08)
+    first = None
+    for i, system in enumerate(systems):
+        ax = fig.add_subplot(1, len(systems), i + 1, sharey=first)
+        first = first or ax
+        rows = cells[cells["system"] == system]
+        row = best[best["system"] == system].iloc[0]
+        x = rows["value"].to_numpy(float)
+        # the interval is a set of cells: shade each cell's half-gap on both sides, so an
+        # interval of one cell still shows
+        half = float(np.min(np.diff(x))) / 2.0
+        ax.axvspan(row["low"] - half, row["high"] + half, color="tab:orange", alpha=0.18, lw=0)
+        y = rows["mean"].to_numpy(float)
+        err = np.vstack([y - rows["low"].to_numpy(float), rows["high"].to_numpy(float) - y])
+        ax.errorbar(x, y, yerr=err, fmt="-", color="tab:blue", lw=1, capsize=2, zorder=2)
+        close = rows["indistinguishable"].to_numpy(bool)
+        ax.plot(x[close], y[close], "o", color="tab:blue", ms=4, zorder=3)
+        ax.plot(x[~close], y[~close], "o", mfc="white", color="tab:blue", ms=4, zorder=3)
+        ax.plot([row["best"]], [row["best_mean"]], "*", color="tab:red", ms=11, zorder=4)
+        table4 = STALL_MU_THEORETICAL.get(str(system))
+        if table4 is not None:
+            ax.axvline(table4, color="grey", ls="--", lw=0.8)
+        ax.set_title(
+            f"{system}: optimum {row['best']:g} [{row['low']:g}, {row['high']:g}]", fontsize=9
+        )
+        ax.set_xlim(x.min() - half, x.max() + half)
+        ax.set_xlabel("stall mu rate (%)")
+        if i == 0:
+            ax.set_ylabel("mean F (95% interval)")
+        else:
+            ax.tick_params(labelleft=False)
+        ax.grid(alpha=0.3)
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def _fmt(value: object, digits: int = 1) -> str:
+    if isinstance(value, (bool, np.bool_)):
+        return "yes" if value else "no"
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return str(value)
+    return "n/a" if not math.isfinite(number) else f"{number:.{digits}f}"
+
+
+def _changed(params: Mapping[str, Any]) -> str:
+    defaults = Params().as_dict()
+    changed = {k: v for k, v in params.items() if defaults.get(k) != v}
+    if not changed:
+        return "the defaults"
+    return ", ".join(f"{k} = {v}" for k, v in sorted(changed.items())) + ", the rest default"
+
+
+def _versions() -> dict[str, int]:
+    return {"key_version": int(_core.KEY_VERSION), "model_version": int(_core.MODEL_VERSION)}
+
+
+def mu_optimum_study(
+    backend: Backend,
+    out: str | Path,
+    *,
+    systems: Sequence[str] = MU_SYSTEMS,
+    maze: str = "m1",
+    world: str = "M1",
+    mu_stall: Sequence[float] | str = DEFAULT_MU_STALL,
+    free: str = "fixed",
+    runs: int = MU_RUNS,
+    paratopes: Sequence[str] = ("D1", "D2"),
+    params: Params | None = None,
+    seed_salt: int = 0,
+    threads: int | None = None,
+    engine: Engine | None = None,
+    progress: bool = False,
+    make_plots: bool = True,
+    n_resamples: int = N_RESAMPLES,
+    seed: int = 0,
+) -> StudyResult:
+    """Sweep the stall mu rate of each of ``systems`` over ``mu_stall`` (values, or a value
+    list such as ``"0:100:5"``) on ``maze``, ``runs`` runs per cell split over ``paratopes``
+    with the seeds ``crn_seed(world, paratope, k, seed_salt)`` in every cell, the free mu rate
+    ``free`` (``"fixed"``: Table 4's; ``"tied"``: :func:`tied_mu_free` of the stall share at
+    the default rates), every other parameter from ``params``; runs into
+    ``OUT/results.sqlite`` (resuming). F has one phi over all the swept runs; the optimum per
+    system and every cell's mean with its interval come from ``n_resamples`` bootstrap
+    resamples seeded by ``seed``. Writes ``OUT/study/mu``: ``cells.csv``, ``optimum.csv``,
+    ``runs.csv``, ``meta.json``, ``report.md`` and (``make_plots``) ``mu-optimum.png``."""
+    chosen, base = _check(systems, free, runs, params)
+    values = _mu_values(mu_stall)
+    paratopes = tuple(paratopes)
+    world = str(world)
+    backend.load_maze(maze)  # a bad maze fails before anything runs
+    for system in chosen:  # every stall rate, paratope and parameter, before anything runs
+        _specs(
+            system,
+            values,
+            free="fixed",
+            share=None,
+            maze=maze,
+            world=world,
+            runs=runs,
+            paratopes=paratopes,
+            params=base,
+            seed_salt=seed_salt,
+        )
+    directory = output_dir(mu_section_path(out))
+    bar = _SharedProgress(0, enabled=bool(progress), unit="cells")
+    frames: list[pd.DataFrame] = []
+    shares: dict[str, float] = {}
+    default_runs = 0
+    executed = reused = 0
+    try:
+        with ResultStore(output_path(out, "results.sqlite")) as store:
+            for system in chosen:
+                share = None
+                if free == "tied":
+                    pilot, e, r = _default_runs(
+                        backend,
+                        store,
+                        system=system,
+                        maze=maze,
+                        world=world,
+                        runs=runs,
+                        paratopes=paratopes,
+                        params=base,
+                        seed_salt=seed_salt,
+                        engine=engine,
+                        threads=threads,
+                    )
+                    executed, reused, default_runs = executed + e, reused + r, default_runs + e + r
+                    share = stall_regime_share(pilot)
+                    shares[system] = share
+                for spec, mu_free, met in _specs(
+                    system,
+                    values,
+                    free=free,
+                    share=share,
+                    maze=maze,
+                    world=world,
+                    runs=runs,
+                    paratopes=paratopes,
+                    params=base,
+                    seed_salt=seed_salt,
+                ):
+                    frame, e, r = run_sweep(
+                        spec, backend, store, engine=engine, threads=threads, progress=bar
+                    )
+                    executed, reused = executed + e, reused + r
+                    frames.append(frame.assign(mu_free_set=mu_free, target_met=met))
+    finally:
+        bar.finish()
+    swept = pd.concat(frames, ignore_index=True)
+    swept.insert(0, "world", world)
+    swept = swept.drop(columns=["cell"]).assign(free=free)
+    fitted = stats.add_fitness(swept)
+    phi = float(fitted["phi"].iloc[0])
+    boot = {"n_resamples": n_resamples, "seed": seed}
+    cells = cell_means(fitted, "mu_stall", "F", by=["system"], **boot)
+    cells = cells.merge(_cell_extras(fitted), on=["system", "value"], how="left")
+    best = optimum(fitted, parameter="mu_stall", metric="F", by=["system"], **boot)
+    table4 = best["system"].map(lambda s: STALL_MU_THEORETICAL.get(str(s), math.nan))
+    best["table4_mu_stall"] = table4.astype(float)
+    best["table4_in_interval"] = (best["low"] <= table4) & (table4 <= best["high"])
+    files: dict[str, Path] = {}
+    tables = {"cells": cells, "optimum": best, "runs": fitted}
+    for name, frame in tables.items():
+        path = output_path(directory, f"{name}.csv")
+        frame.to_csv(path, index=False)
+        files[f"{name}.csv"] = path
+    meta: dict[str, Any] = {
+        "section": MU_SECTION,
+        "systems": list(chosen),
+        "maze": maze,
+        "world": world,
+        "mu_stall": list(values),
+        "free": free,
+        "target_mu": TARGET_MU,
+        "stall_share": shares,
+        "runs_per_cell": runs,
+        "paratopes": list(paratopes),
+        "seed_salt": seed_salt,
+        "params": base.as_dict(),
+        "phi": phi,
+        "swept_runs": len(fitted),
+        "default_runs": default_runs,
+        "executed": executed,
+        "reused": reused,
+        "n_resamples": n_resamples,
+        "confidence": 0.95,
+        "seed": seed,
+        **_versions(),
+    }
+    path = output_path(directory, "meta.json")
+    path.write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+    files["meta.json"] = path
+    picture = None
+    if make_plots:
+        fig = _figure(cells, best, title=_figure_title(maze, free))
+        path = output_path(directory, "mu-optimum.png")
+        plots.save_figure(fig, path)
+        files[path.name] = path
+        picture = path.name
+    path = output_path(directory, "report.md")
+    path.write_text("\n".join(_report(cells, best, meta, picture)).rstrip() + "\n", "utf-8")
+    files["report.md"] = path
+    return StudyResult(MU_SECTION, directory, tables, files, executed, reused, meta)
+
+
+def _figure_title(maze: str, free: str) -> str:
+    how = "free mu rate of Table 4" if free == "fixed" else f"free mu rate tied to {TARGET_MU:g}%"
+    return (
+        f"{Path(maze).stem}: mean F against the stall mu rate ({how})\nshaded: the optimum's "
+        "95% interval; star: the best cell; open: distinguishable from it; dashed: Table 4"
+    )
+
+
+def _report(
+    cells: pd.DataFrame,
+    best: pd.DataFrame,
+    meta: Mapping[str, Any],
+    picture: str | None,
+) -> list[str]:
+    values = meta["mu_stall"]
+    per = split_runs(int(meta["runs_per_cell"]), len(meta["paratopes"]))
+    split = ", ".join(f"{n} on {p}" for p, n in zip(meta["paratopes"], per, strict=True))
+    if meta["free"] == "fixed":
+        free_text = (
+            "The free mu rate is each system's own (Table 4's, the native default) in every cell."
+        )
+    else:
+        share_text = ", ".join(f"{s} {100 * v:.1f}%" for s, v in meta["stall_share"].items())
+        free_text = (
+            f"The free mu rate is tied: in each cell mu_free = (target - s mu_stall) / (1 - s), "
+            f"clipped to [0, 100] and rounded to {TIED_DECIMALS} decimals, with target = "
+            f"{meta['target_mu']:g}% (the paper's overall rate) "
+            f"and s the system's stall share (stalled now or at the previous iteration) "
+            f"measured from its {meta['runs_per_cell']} runs at its default rates with the "
+            f"same seeds: {share_text}. Cells where the clip applies miss the target "
+            "(`target_met` in cells.csv); the realised overall rate is `mu_pct`."
+        )
+    lines = [
+        "# The optimal stall mu rate",
+        "",
+        f"Systems {', '.join(meta['systems'])} on {meta['maze']} (world {meta['world']}), the "
+        f"stall mu rate swept over {len(values)} values ({values[0]:g} to {values[-1]:g}%: "
+        f"{', '.join(f'{v:g}' for v in values)}), {meta['runs_per_cell']} runs per cell "
+        f"({split}). Seeds: replicate k of paratope p uses crn_seed({meta['world']}, p, k, "
+        f"{meta['seed_salt']}) in every cell (common random numbers). {free_text} Other "
+        f"parameters: {_changed(meta['params'])}. Runs: {meta['swept_runs']} swept"
+        + (f" and {meta['default_runs']} at the default rates" if meta["default_runs"] else "")
+        + f"; {meta['executed']} executed now, {meta['reused']} reused from the store.",
+        "",
+        f"F = (T + phi sigma) / 2 with one phi = {meta['phi']:.4g} (mean T / mean sigma over "
+        "every swept run of the world, all systems and cells), so F is comparable across "
+        "cells and systems; lower is better. The optimum is the cell with the lowest mean F "
+        "(ties: the lowest rate). Its 95% interval is the percentile interval of the argmin's "
+        f"location over {meta['n_resamples']} bootstrap resamples (seed {meta['seed']}; the "
+        "runs of every cell resampled independently, ties in a resample splitting its vote); "
+        "a cell is indistinguishable from the best when it is at least as good in at least "
+        "2.5% of the resamples (no correction for the number of cells). Definitions: "
+        "docs/optimum.md.",
+        "",
+        "## The optimum per system",
+        "",
+    ]
+    rows = []
+    for _, r in best.iterrows():
+        rows.append(
+            [
+                str(r["system"]),
+                f"{r['best']:g}",
+                f"[{r['low']:g}, {r['high']:g}]",
+                _fmt(100.0 * r["best_share"]),
+                f"{_fmt(r['best_mean'])} [{_fmt(r['best_mean_low'])}, {_fmt(r['best_mean_high'])}]",
+                ", ".join(r["indistinguishable"].split(";")),
+                f"{r['table4_mu_stall']:g} ({'inside' if r['table4_in_interval'] else 'outside'})",
+            ]
+        )
+    lines.append(
+        md_table(
+            [
+                "system",
+                "optimal stall mu (%)",
+                "95% interval",
+                "chosen in (% of resamples)",
+                "mean F [95%]",
+                "indistinguishable cells",
+                "Table 4's rate",
+            ],
+            rows,
+        )
+    )
+    lines.append("")
+    if picture:
+        lines += [f"![mean F against the stall mu rate]({picture})", ""]
+    lines += ["## The cells", ""]
+    head = [
+        "system",
+        "stall mu",
+        "free mu",
+        "runs",
+        "mean F [95%]",
+        "argmin share %",
+        "indistinguishable",
+        "completed %",
+        "mu %",
+        "stall mu %",
+        "stall share %",
+    ]
+    body = []
+    for _, c in cells.iterrows():
+        body.append(
+            [
+                str(c["system"]),
+                f"{c['value']:g}",
+                "Table 4"
+                if not math.isfinite(float(c["mu_free_set"]))
+                else f"{c['mu_free_set']:g}",
+                str(int(c["n"])),
+                f"{_fmt(c['mean'])} [{_fmt(c['low'])}, {_fmt(c['high'])}]",
+                _fmt(100.0 * c["share"]),
+                _fmt(bool(c["indistinguishable"])),
+                _fmt(c["completed_pct"]),
+                _fmt(c["mu_pct"]),
+                _fmt(c["mu_stall_recent_pct"]),
+                _fmt(c["stall_regime_pct"]),
+            ]
+        )
+    lines += [
+        md_table(head, body),
+        "",
+        "`mu %`: the realised overall mu rate (mean over runs); `stall mu %`: the rate in "
+        "stall (now or at the previous iteration, R7-R9's condition); `stall share %`: the "
+        "share of iterations in that condition.",
+        "",
+        "Files: `optimum.csv` (one row per system), `cells.csv` (one row per system and "
+        "stall mu rate), `runs.csv` (every swept run with its F), `meta.json`.",
+    ]
+    return lines
