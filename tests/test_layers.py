@@ -40,6 +40,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("sweep_runner",),
     # drawing, then the reports (the findings live in report)
     ("plots",),
+    # replays of logged runs (animations, the interactive page)
+    ("replay",),
     ("report", "sweep_report"),
     # the robustness of the findings (blocks of the protocol, pooled)
     ("robustness",),

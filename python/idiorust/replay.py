@@ -1,0 +1,1 @@
+"""Replays of logged runs: animations and an interactive page (under construction)."""
