@@ -123,3 +123,31 @@ def test_reproduce_cites_the_robustness_study(
         str(tmp_path / "missing.csv"),
     )
     assert code == 1 and "missing.csv" in err
+
+
+def test_study_mu_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run(
+        capsys,
+        "study",
+        "mu",
+        "--out",
+        str(tmp_path),
+        "--systems",
+        "R8",
+        "--mu-stall",
+        "0,50",
+        "--runs",
+        "2",
+        "--quiet",
+        "--no-plots",
+        "--resamples",
+        "50",
+        "--threads",
+        "2",
+    )
+    assert code == 0, err
+    assert f"report: {tmp_path / 'study' / 'mu' / 'report.md'}" in out
+    assert "optimum R8: mu_stall " in out
+    with pytest.raises(SystemExit) as exit_info:
+        main(["study", "mu", "--out", str(tmp_path), "--free", "loose"])
+    assert exit_info.value.code == 2 and "--free" in capsys.readouterr().err

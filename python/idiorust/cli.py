@@ -9,6 +9,7 @@ Commands::
     idiorust study robustness [--out DIR] [--blocks 20] [--size 12] [--systems all|paper]
     idiorust study mechanisms [--out DIR] [--runs 48] [--maze m1] [--world M1]
     idiorust study mazes [--out DIR] [--layouts chain,ring,grid] [--count 3] [--maze FILE ...]
+    idiorust study mu [--out DIR] [--systems R7,R8,R9] [--mu-stall 0:100:5] [--free fixed|tied]
     idiorust mazes list | show NAME | validate FILE... [--no-course-check]
                    | render NAME [--out FILE]
                    | generate --layout ring --rooms 6 --seed 3 [--obstacles N | --free-fraction F]
@@ -40,7 +41,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, Final, NoReturn
 
-from idiorust import _core, study
+from idiorust import _core, study, study_mu
 from idiorust._files import output_dir, safe_name
 from idiorust.backend import Backend, NativeBackend
 from idiorust.engine import ENGINES, Engine
@@ -541,6 +542,27 @@ def _study_parser(sub: Any) -> None:
         "--resamples", type=_positive_int, default=1999, help="bootstrap resamples (1999)"
     )
     _study_common(q)
+    q = ssub.add_parser(
+        "mu",
+        help="the stall mu optimum of R7-R9: a sweep of the stall mu rate, the optimum's interval",
+        description="Sweep the stall mu rate of each system (the free rate fixed, or tied so "
+        "the overall rate stays at the paper's 20%%), --runs runs per cell, and locate the "
+        "optimum of mean F with a bootstrap interval. See docs/optimum.md.",
+    )
+    q.add_argument("--systems", default="R7,R8,R9", help="systems swept (R7,R8,R9)")
+    q.add_argument(
+        "--mu-stall", default="0:100:5", help="stall mu rates, percent: a,b,c or start:stop:step"
+    )
+    q.add_argument("--free", choices=("fixed", "tied"), default="fixed", help="free mu rate")
+    q.add_argument("--runs", type=_positive_int, default=48, help="runs per cell (48)")
+    q.add_argument("--maze", default="m1", help="builtin maze name or maze file (m1)")
+    q.add_argument("--world", default="M1", help="world name in the store (M1)")
+    q.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over")
+    q.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
+    q.add_argument(
+        "--resamples", type=_positive_int, default=1999, help="bootstrap resamples (1999)"
+    )
+    _study_common(q)
 
 
 def _cmd_study(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
@@ -562,9 +584,28 @@ def _cmd_study(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
             raise UsageError("--no-family needs at least one --maze")
         for maze in args.mazes:
             backend.load_maze(maze)
+    elif section == "mu":
+        paratopes = parse_paratopes(args.paratopes)
+        backend.load_maze(args.maze)
     engine = _make_engine(args)
     with contextlib.closing(engine):
-        if section == "robustness":
+        if section == "mu":
+            result = study_mu.mu_optimum_study(
+                backend,
+                args.out,
+                systems=args.systems,
+                mu_stall=args.mu_stall,
+                free=args.free,
+                runs=args.runs,
+                maze=args.maze,
+                world=args.world,
+                paratopes=paratopes,
+                seed_salt=args.seed_salt,
+                n_resamples=args.resamples,
+                engine=engine,
+                **common,
+            )
+        elif section == "robustness":
             result = study.robustness_study(
                 backend,
                 args.out,
@@ -615,6 +656,12 @@ def _cmd_study(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
     if labels is not None:
         for _, row in labels.iterrows():
             print(f"claim {row['claim']} ({row['world']}): {row['label']}")
+    if section == "mu":
+        for _, row in result.tables["optimum"].iterrows():
+            print(
+                f"optimum {row['system']}: mu_stall {row['best']:g} "
+                f"[{row['low']:g}, {row['high']:g}]"
+            )
     return 0
 
 
