@@ -6,7 +6,7 @@ THREADS ?= 2
 OUT ?= out/reproduce
 
 .DEFAULT_GOAL := help
-.PHONY: help venv build reproduce study test test-rust test-python test-slow lint fmt bench clean
+.PHONY: help venv build browser reproduce study test test-rust test-python test-slow lint fmt bench clean
 
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 16
@@ -31,6 +31,14 @@ build: $(VENV)/.deps ## Build the native module (release) into the virtualenv (F
 	rm -f python/idiorust/_core*.so
 	$(PY) -m pip install --quiet --no-build-isolation --no-deps -e . \
 		$(if $(FEATURES),--config-settings=build-args="--features $(FEATURES)")
+
+# The replay page's test (tests/test_replay_browser.py) drives a headless Chromium, which CI
+# requires: install the system's package when no Chromium is on the PATH (Debian / Ubuntu).
+SUDO := $(shell [ "$$(id -u)" -eq 0 ] || echo sudo)
+browser: ## Install a headless Chromium (the system's package) unless one is installed
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+		{ $(SUDO) apt-get update -qq && \
+		  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
 
 reproduce: build ## The main job: reproduce the paper's Tables 5 and 6 into $(OUT)
 	$(VENV)/bin/idiorust reproduce --out $(OUT) --threads $(THREADS)
