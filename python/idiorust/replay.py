@@ -54,6 +54,7 @@ __all__ = [
     "laser_ranges",
     "load_log",
     "load_replay",
+    "page_data",
     "render_frame",
     "run_replay",
     "write_animation",
