@@ -10,6 +10,7 @@ Commands::
     idiorust study mechanisms [--out DIR] [--runs 48] [--maze m1] [--world M1]
     idiorust study mazes [--out DIR] [--layouts chain,ring,grid] [--count 3] [--maze FILE ...]
     idiorust study mu [--out DIR] [--systems R7,R8,R9] [--mu-stall 0:100:5] [--free fixed|tied]
+    idiorust replay LOG --out FILE.gif|.mp4|.html [--maze NAME] [--key KEY] [--speed 20]
     idiorust mazes list | show NAME | validate FILE... [--no-course-check]
                    | render NAME [--out FILE]
                    | generate --layout ring --rooms 6 --seed 3 [--obstacles N | --free-fraction F]
@@ -41,7 +42,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, Final, NoReturn
 
-from idiorust import _core, study, study_mu
+from idiorust import _core, replay, study, study_mu
 from idiorust._files import output_dir, safe_name
 from idiorust.backend import Backend, NativeBackend
 from idiorust.engine import ENGINES, Engine
@@ -262,6 +263,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=_seed, default=0, help="run seed (0)")
     p.add_argument("--plot", type=Path, help="write the maze with the trajectory (.png, .svg)")
     p.add_argument(
+        "--replay",
+        type=Path,
+        help="write a replay of the run from its log (.gif, .mp4 with idiorust[video], .html)",
+    )
+    p.add_argument(
+        "--replay-speed",
+        type=float,
+        default=replay.DEFAULT_SPEED,
+        help=f"simulated seconds per replay second ({replay.DEFAULT_SPEED:g})",
+    )
+    p.add_argument(
         "--log", type=Path, help=f"write the per-iteration log ({', '.join(LOG_FORMATS)})"
     )
     p.add_argument(
@@ -274,6 +286,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     _sweep_parser(sub)
     _study_parser(sub)
+    _replay_parser(sub)
 
     p = sub.add_parser(
         "mazes",
@@ -454,6 +467,50 @@ def _sweep_parser(sub: Any) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _exact_option(p)
     _engine_options(p)
+
+
+def _replay_parser(sub: Any) -> None:
+    p = sub.add_parser(
+        "replay",
+        help="replay a logged run as a GIF, an MP4 or an interactive HTML page",
+        description="Replay a logged run from its log alone (nothing is simulated again): a "
+        "log file written by `idiorust run --log` (.npz, .parquet, .csv; give --maze) or a run "
+        "of a log dataset directory (--key; its maze is in the dataset). See docs/replay.md.",
+    )
+    p.add_argument("log", type=Path, help="a log file or a log dataset directory")
+    p.add_argument(
+        "--out", type=Path, required=True, help=f"output file ({', '.join(replay.REPLAY_FORMATS)})"
+    )
+    p.add_argument("--maze", default=None, help="the run's maze (builtin name or maze file)")
+    p.add_argument("--key", default=None, help="the run's key in a log dataset")
+    p.add_argument(
+        "--speed",
+        type=float,
+        default=replay.DEFAULT_SPEED,
+        help=f"simulated seconds per replay second ({replay.DEFAULT_SPEED:g})",
+    )
+    p.add_argument(
+        "--fps",
+        type=float,
+        default=replay.DEFAULT_FPS,
+        help=f"frames per second ({replay.DEFAULT_FPS:g})",
+    )
+
+
+def _replay_suffix(path: Path, option: str) -> None:
+    if path.suffix.lower() not in replay.REPLAY_FORMATS:
+        raise UsageError(
+            f"{option}: unsupported format {path.suffix!r} ({', '.join(replay.REPLAY_FORMATS)})"
+        )
+
+
+def _cmd_replay(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
+    _replay_suffix(args.out, "--out")
+    path = replay.cli_replay(
+        args.log, args.out, maze=args.maze, key=args.key, speed=args.speed, fps=args.fps
+    )
+    print(path)
+    return 0
 
 
 def _study_common(q: argparse.ArgumentParser) -> None:
@@ -866,7 +923,9 @@ def _cmd_run(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         seed=args.seed,
         params=params,
     )
-    if args.plot is not None or args.log is not None:
+    if args.replay is not None:
+        _replay_suffix(args.replay, "--replay")
+    if args.plot is not None or args.log is not None or args.replay is not None:
         summary, columns = backend.run_logged(request, full=args.log_level == "full")
         log = _arrays(columns)
         if args.log is not None:
@@ -875,6 +934,10 @@ def _cmd_run(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
             geometry = backend.load_maze(args.maze).geometry
             label = f"{args.system} {args.paratope} seed {args.seed}"
             plot_maze(geometry, args.plot, [(label, log["x"], log["y"])], title=label)
+        if args.replay is not None:
+            label = f"{args.system} {args.paratope} seed {args.seed}"
+            replay.run_replay(log, args.maze, args.replay, title=label, speed=args.replay_speed)
+            print(f"replay: {args.replay}", file=err)
     else:
         ((_, summary),) = list(backend.run_batch([request], threads=1))
     print(json.dumps({k: _json_value(v) for k, v in summary.items()}, indent=2))
@@ -956,6 +1019,7 @@ def main(argv: Sequence[str] | None = None, backend: Backend | None = None) -> i
         "run": _cmd_run,
         "sweep": _cmd_sweep,
         "study": _cmd_study,
+        "replay": _cmd_replay,
         "mazes": _cmd_mazes,
     }
     prog = f"{PROG} {args.command}"
