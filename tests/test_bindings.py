@@ -56,7 +56,7 @@ def test_defaults_come_from_rust() -> None:
 
 
 def test_tables_and_names() -> None:
-    assert _core.systems() == ["ID", *[f"R{k}" for k in range(1, 10)], "RL"]
+    assert _core.systems() == ["ID", *[f"R{k}" for k in range(1, 10)], "RL", "RM"]
     assert idiorust.system_name("I_D") == "ID"
     assert [a["priority"] for a in idiorust.antigens()] == [2, 2, 2, 0, 3, 4, 5, 1]
     abs_ = idiorust.antibodies()
@@ -95,7 +95,7 @@ def test_unknown_names_are_config_errors(open20: idiorust.Maze) -> None:
         idiorust.RunSpec(open20, "R10")
     with pytest.raises(idiorust.ConfigError, match="D9"):
         idiorust.RunSpec(open20, "ID", "D9")
-    with pytest.raises(idiorust.ConfigError, match="R7, R8 and R9 only"):
+    with pytest.raises(idiorust.ConfigError, match="R7, R8, R9 and RM only"):
         idiorust.RunSpec(open20, "R1", mu_stall=40.0)
     with pytest.raises(idiorust.ConfigError, match="parameter b"):
         idiorust.RunSpec(open20, "ID", b=math.nan)
@@ -499,7 +499,7 @@ def test_check_params_applies_the_rules_of_runspec(open20: idiorust.Maze) -> Non
             with pytest.raises(idiorust.ConfigError) as check_error:
                 _core.check_params("R8", **kwargs)
             assert str(spec_error.value) == str(check_error.value)
-    with pytest.raises(idiorust.ConfigError, match="mu_stall applies to R7, R8 and R9 only"):
+    with pytest.raises(idiorust.ConfigError, match="mu_stall applies to R7, R8, R9 and RM only"):
         _core.check_params("R1", mu_stall=40.0)
     with pytest.raises(idiorust.ConfigError, match="R10"):
         _core.check_params("R10")
@@ -508,7 +508,7 @@ def test_check_params_applies_the_rules_of_runspec(open20: idiorust.Maze) -> Non
     _core.check_params(mu_stall=40.0, mu_free=10.0)
     with pytest.raises(idiorust.ConfigError, match="mu_stall"):
         _core.check_params(mu_stall=100.5)
-    with pytest.raises(idiorust.ConfigError, match="mu_stall applies to R7, R8 and R9 only"):
+    with pytest.raises(idiorust.ConfigError, match="mu_stall applies to R7, R8, R9 and RM only"):
         _core.check_params("ID", mu_stall=40.0)
 
 
@@ -523,7 +523,8 @@ def test_eta_zero_switches_learning_off() -> None:
 
 def test_names_come_from_the_native_module(open20: idiorust.Maze) -> None:
     assert tuple(_core.systems()) == _core.SYSTEMS
-    assert _core.SYSTEMS[0] == "ID" and _core.SYSTEMS[-1] == "RL" and len(_core.SYSTEMS) == 11
+    assert _core.SYSTEMS[0] == "ID" and _core.SYSTEMS[10] == "RL" and len(_core.SYSTEMS) == 12
+    assert _core.SYSTEMS[11:] == _core.EXTENSION_SYSTEMS == ("RM",)
     assert _core.PARATOPES == ("D1", "D2", "D3")
     assert _core.MAX_SEED == 2**63 - 1
     # System names are case-insensitive and normalised; I_D is an alias of ID.

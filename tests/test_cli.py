@@ -85,7 +85,7 @@ def test_run_writes_plot_and_log(
         (["run", "--system", "ID", "--maze", "nowhere"], "nowhere: no such maze", 1),
         (["run", "--system", "ID", "--maze", "m1", "--paratope", "D7"], "unknown paratope", 1),
         (["run", "--system", "ID", "--maze", "m1", "--eta", "-1"], "eta = -1 is invalid", 1),
-        (["run", "--system", "ID", "--maze", "m1", "--mu-stall", "20"], "R7, R8 and R9 only", 1),
+        (["run", "--system", "ID", "--maze", "m1", "--mu-stall", "20"], "R9 and RM only", 1),
         (["experiment", "missing.toml"], "cannot read plan file", 1),
         (["mazes", "show", "nowhere"], "nowhere: no such maze", 1),
     ],

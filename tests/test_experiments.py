@@ -159,7 +159,7 @@ def test_params_learning_off_and_noise_off() -> None:
 def test_system_dependent_rules_name_the_world_and_system() -> None:
     params = Params(mu_stall=50.0)
     params.check("R8")
-    with pytest.raises(PlanError, match=r"world 'A', ID: .*mu_stall applies to R7, R8 and R9"):
+    with pytest.raises(PlanError, match=r"world 'A', ID: .*mu_stall applies to R7, R8, R9 and RM"):
         Plan("p", (World("A", "m1", ("R8", "ID"), ("D1",), runs=1),), params=params)
     with pytest.raises(ConfigError, match="mu_stall = 150 is invalid"):
         Params(mu_stall=150.0).check("R8")

@@ -8,12 +8,15 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
-#: The canonical system names, in the paper's order (RL-only last).
+#: The canonical system names: the paper's in its order (RL-only last), then the
+#: extensions (RM).
 SYSTEMS: tuple[str, ...]
 #: The probabilistic systems R1-R9 (those with a row in Table 4).
 PROBABILISTIC_SYSTEMS: tuple[str, ...]
 #: The RL-only baseline, reported beside the paper's tables.
 BASELINE_SYSTEMS: tuple[str, ...]
+#: The systems beyond the paper (RM): in none of its tables or its protocol.
+EXTENSION_SYSTEMS: tuple[str, ...]
 #: The built-in paratope names.
 PARATOPES: tuple[str, ...]
 #: The largest seed: seeds are integers in [0, 2**63).
@@ -22,6 +25,7 @@ MAX_SEED: int
 MAX_THREADS: int
 __all__ = [
     "BASELINE_SYSTEMS",
+    "EXTENSION_SYSTEMS",
     "KEY_VERSION",
     "MAX_SEED",
     "MAX_THREADS",
@@ -179,6 +183,10 @@ class Controller:
         stall_epsilon: _Num = None,
         mu_stall: _Num = None,
         mu_free: _Num = None,
+        memory_decay: _Num = None,
+        memory_weight: _Num = None,
+        match_weight: _Num = None,
+        similarity_weight: _Num = None,
     ) -> Controller: ...
     def step(self, summary: dict[str, Any]) -> dict[str, Any]: ...
     @property
@@ -257,6 +265,10 @@ class RunSpec:
         rl_magnitude: _Num = None,
         mu_stall: _Num = None,
         mu_free: _Num = None,
+        memory_decay: _Num = None,
+        memory_weight: _Num = None,
+        match_weight: _Num = None,
+        similarity_weight: _Num = None,
         interval: _Num = None,
         substep: _Num = None,
         t_max: _Num = None,

@@ -25,10 +25,17 @@ from idiorust.plan import (
 )
 from idiorust.progress import Progress
 from idiorust.runner import PlanResult, execute_requests, run_plan
-from idiorust.systems import BASELINE_SYSTEMS, PARATOPES, PROBABILISTIC_SYSTEMS, SYSTEMS
+from idiorust.systems import (
+    BASELINE_SYSTEMS,
+    EXTENSION_SYSTEMS,
+    PARATOPES,
+    PROBABILISTIC_SYSTEMS,
+    SYSTEMS,
+)
 
 __all__ = [
     "BASELINE_SYSTEMS",
+    "EXTENSION_SYSTEMS",
     "MAX_REPLICATES",
     "PAPER_RUNS",
     "PARATOPES",

@@ -103,8 +103,10 @@ class Params:
     """Controller and simulator parameters of a run: the keyword arguments of the native
     ``RunSpec`` (the defaults are the paper's and the project's). ``b``, ``k1`` and ``k2``
     only affect I_D. ``rl_magnitude`` switches from the bounded RL score (default) to a
-    fixed-magnitude one; ``mu_stall`` / ``mu_free`` override R7-R9's mu rates (percent, as in
-    Table 4: R8 is 50 / 13). Optional parameters left at ``None`` take the native default.
+    fixed-magnitude one; ``mu_stall`` / ``mu_free`` override R7-R9's and RM's mu rates
+    (percent, as in Table 4: R8 is 50 / 13). ``memory_decay``, ``memory_weight``,
+    ``match_weight`` and ``similarity_weight`` are RM's (``docs/model.md``, "RM"). Optional
+    parameters left at ``None`` take the native default.
     ``exact`` switches every source of noise off (the native ``SimParams::exact()``).
 
     Python keeps the names and types; the native ``check_params`` applies every range rule
@@ -118,6 +120,10 @@ class Params:
     rl_magnitude: float | None = None
     mu_stall: float | None = None
     mu_free: float | None = None
+    memory_decay: float | None = None
+    memory_weight: float | None = None
+    match_weight: float | None = None
+    similarity_weight: float | None = None
     interval: float = _NATIVE["interval"]
     substep: float | None = None
     t_max: float = _NATIVE["t_max"]
@@ -154,7 +160,8 @@ class Params:
 
     def check(self, system: str) -> None:
         """The native rules that depend on the system (e.g. ``mu_stall`` applies to R7-R9
-        only): a :class:`~idiorust.errors.ConfigError` naming the parameter."""
+        and RM only, ``memory_weight`` to RM only): a :class:`~idiorust.errors.ConfigError`
+        naming the parameter."""
         _core.check_params(system, **self.as_dict())
 
     def with_overrides(self, overrides: Mapping[str, object], where: str = "params") -> Params:

@@ -1,8 +1,8 @@
 """The names of the systems and of the builtin paratopes, from the native module.
 
 Their one home is Rust (``idio_core``); Python derives every list it needs from
-``_core.SYSTEMS``, ``_core.PROBABILISTIC_SYSTEMS``, ``_core.BASELINE_SYSTEMS`` and
-``_core.PARATOPES``.
+``_core.SYSTEMS``, ``_core.PROBABILISTIC_SYSTEMS``, ``_core.BASELINE_SYSTEMS``,
+``_core.EXTENSION_SYSTEMS`` and ``_core.PARATOPES``.
 """
 
 from __future__ import annotations
@@ -11,14 +11,17 @@ from typing import Final
 
 from idiorust import _core
 
-__all__ = ["BASELINE_SYSTEMS", "PARATOPES", "PROBABILISTIC_SYSTEMS", "SYSTEMS"]
+__all__ = ["BASELINE_SYSTEMS", "EXTENSION_SYSTEMS", "PARATOPES", "PROBABILISTIC_SYSTEMS", "SYSTEMS"]
 
 #: The idiotypic system, the nine probabilistic systems and the RL-only baseline, in the
-#: paper's order.
+#: paper's order, then the extensions (RM): every name a run, plan or sweep accepts.
 SYSTEMS: Final[tuple[str, ...]] = tuple(_core.SYSTEMS)
 #: The RL-only baseline (reported beside the paper's tables, outside their statistics).
 BASELINE_SYSTEMS: Final[tuple[str, ...]] = tuple(_core.BASELINE_SYSTEMS)
 #: The probabilistic systems, R1-R9 (those with a row in Table 4).
 PROBABILISTIC_SYSTEMS: Final[tuple[str, ...]] = tuple(_core.PROBABILISTIC_SYSTEMS)
+#: The systems beyond the paper (RM, the memory controller its discussion asks for): they
+#: run in any plan or sweep but join none of the paper's tables or its protocol.
+EXTENSION_SYSTEMS: Final[tuple[str, ...]] = tuple(_core.EXTENSION_SYSTEMS)
 #: The paper's three initial paratope matrices.
 PARATOPES: Final[tuple[str, ...]] = tuple(_core.PARATOPES)

@@ -3,6 +3,7 @@
 use crate::antibody::{self, MotorCommand, N};
 use crate::antigen::{self, AntigenSet, SensorSummary};
 use crate::error::{Error, check_param};
+use crate::memory::{self, MemoryRule, UsageMemory};
 use crate::network::{self, NetworkParams, NetworkStep, initial_concentrations};
 use crate::paratope::Paratope;
 use crate::rl::{self, RlOutcome, RlParams, Selected};
@@ -37,7 +38,8 @@ pub struct ControllerConfig {
     /// See [`DEFAULT_STALL_EPSILON`]. The episode runner sets it from the simulator's
     /// `SimParams::stall_epsilon`, the one setting of a run.
     pub stall_epsilon: f64,
-    /// Replaces Table 4's rule of an R system (for example to sweep its mu rates).
+    /// Replaces Table 4's rule of an R system (for example to sweep its mu rates), or RM's
+    /// default rule ([`Selection::Memory`]).
     pub selection: Option<Selection>,
 }
 
@@ -62,12 +64,12 @@ impl ControllerConfig {
         check_interval(self.interval)?;
         check_stall_epsilon(self.stall_epsilon)?;
         if let Some(sel) = &self.selection {
-            if self.system.table4().is_none() {
+            if !sel.fits(self.system) {
                 // Checked here too, so a hand-made configuration cannot skip it.
                 return Err(Error::InvalidParameter {
                     name: "selection",
                     value: f64::NAN,
-                    reason: "only R1-R9 take a probabilistic selection rule",
+                    reason: "only R1-R9 take a Table 4 rule, and only RM the memory rule",
                 });
             }
             sel.validate()?;
@@ -129,6 +131,8 @@ pub struct Controller {
     stall_epsilon: f64,
     paratope: Paratope,
     concentrations: [f64; N],
+    /// RM's usage memory (every trace 0 for the other systems).
+    memory: UsageMemory,
     rng: StreamRng,
     pending: Option<Selected>,
     last_moved: bool,
@@ -142,13 +146,14 @@ impl Controller {
         config.validate()?;
         Ok(Controller {
             system: config.system,
-            selection: config.selection.or_else(|| config.system.table4()),
+            selection: config.selection.or_else(|| config.system.default_selection()),
             network: config.network,
             rl: config.rl,
             interval: config.interval,
             stall_epsilon: config.stall_epsilon,
             paratope: config.paratope,
             concentrations: initial_concentrations(),
+            memory: UsageMemory::new(),
             rng: stream_rng(seed, Stream::Choice),
             pending: None,
             last_moved: false,
@@ -170,6 +175,12 @@ impl Controller {
     /// I_D's current concentrations (all 1.0 for the other systems).
     pub fn concentrations(&self) -> &[f64; N] {
         &self.concentrations
+    }
+
+    /// RM's usage memory so far: each antibody's decayed count of past executions (`None`
+    /// for the other systems).
+    pub fn memory(&self) -> Option<&[f64; N]> {
+        (self.system == System::Rm).then(|| self.memory.trace())
     }
 
     /// One control iteration: scores the previous action from these sensors (Eq. 14),
@@ -195,8 +206,11 @@ impl Controller {
                 (step.beta, Some(step))
             }
             System::Rl => (alpha, None),
-            _ => (self.choose(&ranking, dominant, stall_condition), None),
+            _ => (self.choose(&ranking, &s1, dominant, stall_condition, summary), None),
         };
+        if let Some(Selection::Memory(rule)) = self.selection {
+            self.memory.record(executed, rule.decay);
+        }
         let command = antibody::action(executed as usize, summary, self.interval);
         self.pending = Some(Selected {
             executed,
@@ -252,11 +266,18 @@ impl Controller {
         }
     }
 
-    /// R1-R9: alpha, or an alternative mu, by Table 4's regime in force.
-    fn choose(&mut self, ranking: &[u8; N], dominant: u8, stall_condition: bool) -> u8 {
+    /// R1-R9 and RM: alpha, or an alternative mu, by the regime in force.
+    fn choose(
+        &mut self,
+        ranking: &[u8; N],
+        s1: &[f64; N],
+        dominant: u8,
+        stall_condition: bool,
+        summary: &SensorSummary,
+    ) -> u8 {
         let alpha = ranking[0];
         let Some(selection) = self.selection else { return alpha };
-        let regime: Regime = *selection.regime(self.prev_success, stall_condition);
+        let regime: Regime = selection.regime(self.prev_success, stall_condition);
         let u = 100.0 * uniform01(&mut self.rng);
         if u < regime.alpha {
             return alpha;
@@ -299,7 +320,20 @@ impl Controller {
                 }
                 last // rounding at the top of the range
             }
+            Alternative::Memory => {
+                let Selection::Memory(rule) = selection else { return self.uniform_other(alpha) };
+                self.memory_alternative(alpha, s1, summary, &rule)
+            }
         }
+    }
+
+    /// RM's alternative: one draw from [`memory::alternative_probabilities`], the commands
+    /// compared being those the antibodies would issue on these sensors.
+    fn memory_alternative(&mut self, alpha: u8, s1: &[f64; N], summary: &SensorSummary, rule: &MemoryRule) -> u8 {
+        let commands: [MotorCommand; N] = std::array::from_fn(|i| antibody::action(i, summary, self.interval));
+        let similarity = memory::similarity(&commands, alpha);
+        let p = memory::alternative_probabilities(alpha, s1, self.memory.trace(), &similarity, rule);
+        memory::draw(&p, uniform01(&mut self.rng))
     }
 
     fn uniform_other(&mut self, alpha: u8) -> u8 {

@@ -4,7 +4,8 @@
 //! AIS Robot Controllers Using Probabilistic Systems*: antigens (sensed situations, Table 1),
 //! antibodies (behaviours, Table 2), the fixed idiotope (Table 3), the learning paratope,
 //! the idiotypic network (Eqs. 6-13), the probabilistic systems R1-R9 (Table 4), RL-only,
-//! and the reinforcement learning of Eq. (14).
+//! the reinforcement learning of Eq. (14), and the extension RM (the memory controller the
+//! paper's discussion asks for).
 //!
 //! No physics and no Python: any Rust robot that can fill in a [`SensorSummary`] can run a
 //! [`Controller`].
@@ -34,6 +35,7 @@ pub mod antigen;
 pub mod controller;
 pub mod error;
 pub mod idiotope;
+pub mod memory;
 pub mod network;
 pub mod paratope;
 pub mod rl;
@@ -45,7 +47,11 @@ pub use antigen::{ANTIGENS, AntigenInfo, AntigenSet, L, LaserSummary, MarkerObse
 pub use controller::{Controller, ControllerConfig, IterationRecord};
 pub use error::Error;
 pub use idiotope::IDIOTOPE;
+pub use memory::{MemoryOverrides, MemoryRule, UsageMemory};
 pub use network::{NetworkParams, NetworkStep, network_step};
 pub use paratope::Paratope;
 pub use rl::{RL_RULES, RlOutcome, RlParams, RlScheme, SuccessRule};
-pub use systems::{Alternative, Regime, SYSTEM_CANONICAL_NAMES, SYSTEMS, Selection, System, TABLE4};
+pub use systems::{
+    ALL_SYSTEM_NAMES, ALL_SYSTEMS, Alternative, EXTENSION_SYSTEMS, Regime, SYSTEM_CANONICAL_NAMES, SYSTEMS, Selection,
+    System, TABLE4,
+};

@@ -1,12 +1,14 @@
-//! The eleven control systems: I_D, the probabilistic R1-R9 of Table 4, and RL-only.
+//! The control systems: the paper's eleven (I_D, the probabilistic R1-R9 of Table 4, and
+//! RL-only) and the extension RM (`crate::memory`), which is outside the paper's protocol.
 
 use std::fmt;
 use std::str::FromStr;
 
 use crate::error::{Error, Names};
+use crate::memory::{MemoryOverrides, MemoryRule};
 
 /// A control system, named as everywhere in the project: `ID` (alias `I_D`), `R1`..`R9`,
-/// `RL`.
+/// `RL`, and the extension `RM`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
 pub enum System {
     /// The idiotypic network (Eqs. 6-13); executes beta.
@@ -22,9 +24,12 @@ pub enum System {
     R9,
     /// Reinforcement learning only: always executes alpha.
     Rl,
+    /// The memory controller the paper's discussion asks for (`crate::memory`): an extension,
+    /// in none of the paper's tables.
+    Rm,
 }
 
-/// Every system in the paper's order, RL-only last.
+/// The paper's systems in its order, RL-only last (the extensions are [`EXTENSION_SYSTEMS`]).
 pub const SYSTEMS: [System; 11] = [
     System::Id,
     System::R1,
@@ -39,7 +44,26 @@ pub const SYSTEMS: [System; 11] = [
     System::Rl,
 ];
 
-const SYSTEM_NAMES: &[&str] = &["ID", "I_D", "R1", "R2", "R3", "R4", "R5", "R6", "R7", "R8", "R9", "RL"];
+/// The systems beyond the paper: RM. They run like any other but join none of the paper's
+/// tables or its protocol.
+pub const EXTENSION_SYSTEMS: [System; 1] = [System::Rm];
+
+/// Every system: the paper's ([`SYSTEMS`]), then the extensions.
+pub const ALL_SYSTEMS: [System; 12] = {
+    let mut all = [System::Id; 12];
+    let mut k = 0;
+    while k < SYSTEMS.len() {
+        all[k] = SYSTEMS[k];
+        k += 1;
+    }
+    while k < all.len() {
+        all[k] = EXTENSION_SYSTEMS[k - SYSTEMS.len()];
+        k += 1;
+    }
+    all
+};
+
+const SYSTEM_NAMES: &[&str] = &["ID", "I_D", "R1", "R2", "R3", "R4", "R5", "R6", "R7", "R8", "R9", "RL", "RM"];
 
 /// The canonical system names, in the order of [`SYSTEMS`].
 pub const SYSTEM_CANONICAL_NAMES: [&str; 11] = {
@@ -47,6 +71,17 @@ pub const SYSTEM_CANONICAL_NAMES: [&str; 11] = {
     let mut k = 0;
     while k < SYSTEMS.len() {
         names[k] = SYSTEMS[k].name();
+        k += 1;
+    }
+    names
+};
+
+/// The canonical names of every system, in the order of [`ALL_SYSTEMS`].
+pub const ALL_SYSTEM_NAMES: [&str; 12] = {
+    let mut names = [""; 12];
+    let mut k = 0;
+    while k < ALL_SYSTEMS.len() {
+        names[k] = ALL_SYSTEMS[k].name();
         k += 1;
     }
     names
@@ -67,6 +102,7 @@ impl System {
             System::R8 => "R8",
             System::R9 => "R9",
             System::Rl => "RL",
+            System::Rm => "RM",
         }
     }
 
@@ -81,6 +117,20 @@ impl System {
         matches!(self, System::Rl)
     }
 
+    /// The extensions beyond the paper (RM): outside its protocol and its tables.
+    pub const fn is_extension(self) -> bool {
+        matches!(self, System::Rm)
+    }
+
+    /// The selection rule a run of this system follows unless given another: Table 4's for
+    /// R1-R9, RM's defaults for RM, none for I_D and RL.
+    pub fn default_selection(self) -> Option<Selection> {
+        match self {
+            System::Rm => Some(Selection::Memory(MemoryRule::DEFAULT)),
+            _ => self.table4(),
+        }
+    }
+
     /// Table 4's selection rule, for R1-R9 only.
     pub fn table4(self) -> Option<Selection> {
         let row = match self {
@@ -93,7 +143,7 @@ impl System {
             System::R7 => 6,
             System::R8 => 7,
             System::R9 => 8,
-            System::Id | System::Rl => return None,
+            System::Id | System::Rl | System::Rm => return None,
         };
         Some(TABLE4[row])
     }
@@ -114,7 +164,7 @@ impl FromStr for System {
         if t.eq_ignore_ascii_case("I_D") {
             return Ok(System::Id);
         }
-        SYSTEMS
+        ALL_SYSTEMS
             .iter()
             .copied()
             .find(|sys| sys.name().eq_ignore_ascii_case(t))
@@ -132,6 +182,9 @@ pub enum Alternative {
     RlWeighted,
     /// The 2nd, 3rd and 4th best by S1, with these percentages.
     Ranked([f64; 3]),
+    /// RM's draw: a softmax of usage memory, S1 and similarity to alpha
+    /// (`crate::memory::alternative_probabilities`); only inside [`Selection::Memory`].
+    Memory,
 }
 
 /// One row of Table 4: percent chance of alpha, and how the rest is spent.
@@ -168,7 +221,7 @@ impl Regime {
         crate::error::check_param("alpha share", self.alpha, true)?;
         let mut total = self.alpha;
         match self.alternative {
-            Alternative::Uniform | Alternative::RlWeighted => total = 100.0,
+            Alternative::Uniform | Alternative::RlWeighted | Alternative::Memory => total = 100.0,
             Alternative::Ranked(shares) => {
                 for s in shares {
                     crate::error::check_param("ranked share", s, true)?;
@@ -187,7 +240,8 @@ impl Regime {
     }
 }
 
-/// When a probabilistic system switches between its regimes.
+/// How a probabilistic system chooses between alpha and an alternative, and when it switches
+/// between its regimes.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum Selection {
     /// One regime always (R1-R5).
@@ -196,26 +250,32 @@ pub enum Selection {
     PreviousSuccess { unsuccessful: Regime, successful: Regime },
     /// R7-R9: by whether antigen 5 or 6 presents now or presented at the previous iteration.
     Stall { stalled: Regime, otherwise: Regime },
+    /// RM: R7-R9's stall condition switches between its two mu rates, and the alternative is
+    /// drawn by [`Alternative::Memory`].
+    Memory(MemoryRule),
 }
 
 impl Selection {
     /// The regime in force.
-    pub fn regime(&self, previous_success: bool, stall_condition: bool) -> &Regime {
+    pub fn regime(&self, previous_success: bool, stall_condition: bool) -> Regime {
         match self {
-            Selection::Always(r) => r,
+            Selection::Always(r) => *r,
             Selection::PreviousSuccess { unsuccessful, successful } => {
                 if previous_success {
-                    successful
+                    *successful
                 } else {
-                    unsuccessful
+                    *unsuccessful
                 }
             }
             Selection::Stall { stalled, otherwise } => {
                 if stall_condition {
-                    stalled
+                    *stalled
                 } else {
-                    otherwise
+                    *otherwise
                 }
+            }
+            Selection::Memory(rule) => {
+                Regime { alpha: 100.0 - rule.mu(stall_condition), alternative: Alternative::Memory }
             }
         }
     }
@@ -230,8 +290,9 @@ impl Selection {
     }
 
     /// The selection rule of `system` with its stall and free mu rates replaced where given
-    /// (the other one keeps Table 4's rate): `None` when neither is given. Only R7, R8 and
-    /// R9 have these rates; giving one for another system is an error naming it.
+    /// (the other one keeps Table 4's rate, or RM's default): `None` when neither is given.
+    /// Only R7, R8, R9 and RM have these rates; giving one for another system is an error
+    /// naming it.
     pub fn with_stall_mu(
         system: System,
         mu_stall: Option<f64>,
@@ -240,13 +301,43 @@ impl Selection {
         if mu_stall.is_none() && mu_free.is_none() {
             return Ok(None);
         }
+        if system == System::Rm {
+            let o = MemoryOverrides { mu_stall, mu_free, ..MemoryOverrides::default() };
+            return Ok(Some(Selection::Memory(MemoryRule::DEFAULT.with(&o)?)));
+        }
         let Some(Selection::Stall { stalled, otherwise }) = system.table4() else {
             let name = if mu_stall.is_some() { "mu_stall" } else { "mu_free" };
-            return Err(Error::NotApplicable { name, applies_to: "R7, R8 and R9", system: system.name() });
+            return Err(Error::NotApplicable { name, applies_to: "R7, R8, R9 and RM", system: system.name() });
         };
         let stall = mu_stall.unwrap_or(stalled.mu());
         let free = mu_free.unwrap_or(otherwise.mu());
         Ok(Some(Selection::stall_with_mu(stall, free)?))
+    }
+
+    /// The selection rule of a run of `system` with the run parameters given: RM's rule with
+    /// every value given replaced (always a rule, so a run's spec states RM's parameters in
+    /// full), [`Selection::with_stall_mu`] for the other systems. The memory parameters apply
+    /// to RM only; giving one for another system is an error naming it.
+    pub fn for_system(system: System, o: &MemoryOverrides) -> Result<Option<Selection>, Error> {
+        if system == System::Rm {
+            return Ok(Some(Selection::Memory(MemoryRule::DEFAULT.with(o)?)));
+        }
+        if let Some(name) = o.first_memory_parameter() {
+            return Err(Error::NotApplicable { name, applies_to: "RM", system: system.name() });
+        }
+        Selection::with_stall_mu(system, o.mu_stall, o.mu_free)
+    }
+
+    /// Whether this rule is one `system` can follow: RM's memory rule for RM, a Table 4 rule
+    /// (drawing no alternative by memory) for R1-R9.
+    pub fn fits(&self, system: System) -> bool {
+        let table4 = |r: &Regime| system.is_probabilistic() && !matches!(r.alternative, Alternative::Memory);
+        match self {
+            Selection::Memory(_) => system == System::Rm,
+            Selection::Always(a) => table4(a),
+            Selection::PreviousSuccess { unsuccessful: a, successful: b }
+            | Selection::Stall { stalled: a, otherwise: b } => table4(a) && table4(b),
+        }
     }
 
     pub fn validate(&self) -> Result<(), Error> {
@@ -257,6 +348,7 @@ impl Selection {
                 a.validate()?;
                 b.validate()
             }
+            Selection::Memory(rule) => rule.validate(),
         }
     }
 }
@@ -285,7 +377,7 @@ mod tests {
 
     #[test]
     fn names_round_trip_and_alias() {
-        for s in SYSTEMS {
+        for s in ALL_SYSTEMS {
             assert_eq!(s.name().parse::<System>(), Ok(s));
         }
         assert_eq!("I_D".parse::<System>(), Ok(System::Id));
@@ -299,6 +391,46 @@ mod tests {
         let names = |f: fn(&System) -> bool| SYSTEMS.iter().filter(|s| f(s)).map(|s| s.name()).collect::<Vec<_>>();
         assert_eq!(names(|s| s.is_probabilistic()), ["R1", "R2", "R3", "R4", "R5", "R6", "R7", "R8", "R9"]);
         assert_eq!(names(|s| s.is_baseline()), ["RL"]);
+        // RM is an extension: none of the paper's categories, not in its list.
+        assert_eq!(ALL_SYSTEM_NAMES[..11], SYSTEM_CANONICAL_NAMES);
+        assert_eq!(ALL_SYSTEM_NAMES[11], "RM");
+        let all = |f: fn(&System) -> bool| ALL_SYSTEMS.iter().filter(|s| f(s)).map(|s| s.name()).collect::<Vec<_>>();
+        assert_eq!(all(|s| s.is_extension()), ["RM"]);
+        assert!(!System::Rm.is_probabilistic() && !System::Rm.is_baseline());
+        assert_eq!("rm".parse::<System>(), Ok(System::Rm));
+    }
+
+    #[test]
+    fn rm_takes_the_memory_rule_and_the_others_refuse_it() {
+        let default = Some(Selection::Memory(MemoryRule::DEFAULT));
+        assert_eq!(System::Rm.default_selection(), default);
+        assert_eq!(Selection::for_system(System::Rm, &MemoryOverrides::default()), Ok(default));
+        let o = MemoryOverrides { memory_weight: Some(2.0), mu_stall: Some(40.0), ..MemoryOverrides::default() };
+        let Ok(Some(Selection::Memory(rule))) = Selection::for_system(System::Rm, &o) else { panic!("no rule") };
+        assert_eq!((rule.memory_weight, rule.mu_stall, rule.mu_free), (2.0, 40.0, MemoryRule::DEFAULT.mu_free));
+        // mu_stall and mu_free are R7-R9's and RM's.
+        let Ok(Some(Selection::Memory(rule))) = Selection::with_stall_mu(System::Rm, None, Some(5.0)) else {
+            panic!("no rule")
+        };
+        assert_eq!(rule.mu_free, 5.0);
+        for system in [System::Id, System::R1, System::R8, System::Rl] {
+            let e = Selection::for_system(system, &o).unwrap_err().to_string();
+            assert!(e.contains("memory_weight") && e.contains("RM") && e.contains(system.name()), "{e}");
+        }
+        assert_eq!(Selection::for_system(System::R8, &MemoryOverrides::default()), Ok(None));
+        let e = Selection::for_system(System::Rm, &MemoryOverrides { decay: Some(2.0), ..Default::default() });
+        assert!(e.unwrap_err().to_string().contains("memory_decay"));
+        // Each rule fits its own systems only.
+        let memory = Selection::Memory(MemoryRule::DEFAULT);
+        assert!(memory.fits(System::Rm) && !memory.fits(System::R8) && !memory.fits(System::Id));
+        assert!(TABLE4[7].fits(System::R8) && !TABLE4[7].fits(System::Rm) && !TABLE4[7].fits(System::Rl));
+        let smuggled = Selection::Always(Regime { alpha: 80.0, alternative: Alternative::Memory });
+        assert!(!smuggled.fits(System::R1) && !smuggled.fits(System::Rm));
+        // RM's regime: alpha at 100 - mu, by R7-R9's stall condition.
+        let r = MemoryRule { mu_stall: 30.0, mu_free: 10.0, ..MemoryRule::DEFAULT };
+        assert_eq!(Selection::Memory(r).regime(true, true).alpha, 70.0);
+        assert_eq!(Selection::Memory(r).regime(false, false).alpha, 90.0);
+        assert_eq!(Selection::Memory(r).regime(true, false).alternative, Alternative::Memory);
     }
 
     #[test]

@@ -1,12 +1,15 @@
 //! Argument extraction: every Python argument becomes a Rust value here. A wrong type, an
 //! integer that does not fit or a missing value is a `ConfigError` naming the argument;
 //! every range rule is then the Rust crates' own (`NetworkParams::validate`,
-//! `RlParams::validate`, `Selection::with_stall_mu`, `ControllerConfig::validate`,
+//! `RlParams::validate`, `Selection::for_system`, `ControllerConfig::validate`,
 //! `SimParams::validate`), so no rule is written here.
 
 use idio_core::controller::{DEFAULT_INTERVAL, DEFAULT_STALL_EPSILON};
 use idio_core::rl::DEFAULT_ETA;
-use idio_core::{ControllerConfig, MotorCommand, NetworkParams, Paratope, RlParams, RlScheme, Selection, System};
+use idio_core::{
+    ControllerConfig, MemoryOverrides, MemoryRule, MotorCommand, NetworkParams, Paratope, RlParams, RlScheme,
+    Selection, System,
+};
 use idio_sim::{RobotPose, SimParams};
 use pyo3::PyClass;
 use pyo3::prelude::*;
@@ -213,6 +216,10 @@ given!(
     rl_magnitude,
     mu_stall,
     mu_free,
+    memory_decay,
+    memory_weight,
+    match_weight,
+    similarity_weight,
     interval,
     substep,
     t_max,
@@ -278,14 +285,22 @@ impl<'py> Given<'py> {
         self.rl_magnitude.as_ref().is_some_and(|v| !v.is_none())
     }
 
-    /// R7-R9's rule with the mu rates given, for `system`; with no system, the rates' own
-    /// ranges only.
+    /// The selection rule with the mu rates and RM's parameters given, for `system` (R7-R9's
+    /// rule, RM's); with no system, the values' own ranges only.
     pub fn selection(&self, system: Option<System>) -> PyResult<Option<Selection>> {
-        let mu_stall = opt_float(self.mu_stall.as_ref(), "mu_stall")?;
-        let mu_free = opt_float(self.mu_free.as_ref(), "mu_free")?;
+        let o = MemoryOverrides {
+            mu_stall: opt_float(self.mu_stall.as_ref(), "mu_stall")?,
+            mu_free: opt_float(self.mu_free.as_ref(), "mu_free")?,
+            decay: opt_float(self.memory_decay.as_ref(), "memory_decay")?,
+            memory_weight: opt_float(self.memory_weight.as_ref(), "memory_weight")?,
+            match_weight: opt_float(self.match_weight.as_ref(), "match_weight")?,
+            similarity_weight: opt_float(self.similarity_weight.as_ref(), "similarity_weight")?,
+        };
         let selection = match system {
-            Some(system) => Selection::with_stall_mu(system, mu_stall, mu_free),
-            None => Selection::stall_with_mu(mu_stall.unwrap_or(0.0), mu_free.unwrap_or(0.0)).map(Some),
+            Some(system) => Selection::for_system(system, &o),
+            None => Selection::stall_with_mu(o.mu_stall.unwrap_or(0.0), o.mu_free.unwrap_or(0.0))
+                .and_then(|_| MemoryRule::DEFAULT.with(&o))
+                .map(|rule| Some(Selection::Memory(rule))),
         };
         Ok(selection.map_err(Error::from)?)
     }

@@ -22,7 +22,8 @@ pub struct Controller {
 impl Controller {
     #[new]
     #[pyo3(signature = (system, paratope = None, seed = Seed(0), *, b = None, k1 = None, k2 = None, eta = None,
-        rl_magnitude = None, interval = None, stall_epsilon = None, mu_stall = None, mu_free = None))]
+        rl_magnitude = None, interval = None, stall_epsilon = None, mu_stall = None, mu_free = None,
+        memory_decay = None, memory_weight = None, match_weight = None, similarity_weight = None))]
     #[allow(clippy::too_many_arguments)]
     fn new<'py>(
         py: Python<'py>,
@@ -38,10 +39,28 @@ impl Controller {
         stall_epsilon: Option<Bound<'py, PyAny>>,
         mu_stall: Option<Bound<'py, PyAny>>,
         mu_free: Option<Bound<'py, PyAny>>,
+        memory_decay: Option<Bound<'py, PyAny>>,
+        memory_weight: Option<Bound<'py, PyAny>>,
+        match_weight: Option<Bound<'py, PyAny>>,
+        similarity_weight: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Self> {
         guard(|| {
-            let given =
-                Given { b, k1, k2, eta, rl_magnitude, interval, stall_epsilon, mu_stall, mu_free, ..Given::default() };
+            let given = Given {
+                b,
+                k1,
+                k2,
+                eta,
+                rl_magnitude,
+                interval,
+                stall_epsilon,
+                mu_stall,
+                mu_free,
+                memory_decay,
+                memory_weight,
+                match_weight,
+                similarity_weight,
+                ..Given::default()
+            };
             let cfg = given.controller(args::system(system)?, paratope)?;
             if given.fixed_rl_score() {
                 args::warn_fixed_rl_score(py)?;
@@ -113,10 +132,10 @@ pub fn network_step<'py>(
     })
 }
 
-/// The systems' names: ID, R1..R9, RL.
+/// The systems' names: ID, R1..R9, RL, then the extension RM.
 #[pyfunction]
 pub fn systems() -> Vec<&'static str> {
-    idio_core::SYSTEM_CANONICAL_NAMES.to_vec()
+    idio_core::ALL_SYSTEM_NAMES.to_vec()
 }
 
 /// The canonical name of a system (accepts the alias I_D and any case).
@@ -223,15 +242,16 @@ pub fn defaults<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
-/// The canonical system names as a tuple (`_core.SYSTEMS`).
+/// The canonical names of every system as a tuple (`_core.SYSTEMS`): the paper's, then the
+/// extensions.
 pub fn system_names<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-    PyTuple::new(py, idio_core::SYSTEM_CANONICAL_NAMES)
+    PyTuple::new(py, idio_core::ALL_SYSTEM_NAMES)
 }
 
-/// The names of the systems `keep` selects, in the paper's order, as a tuple
-/// (`_core.PROBABILISTIC_SYSTEMS`, `_core.BASELINE_SYSTEMS`).
+/// The names of the systems `keep` selects, in the order of `_core.SYSTEMS`, as a tuple
+/// (`_core.PROBABILISTIC_SYSTEMS`, `_core.BASELINE_SYSTEMS`, `_core.EXTENSION_SYSTEMS`).
 pub fn system_names_where<'py>(py: Python<'py>, keep: fn(idio_core::System) -> bool) -> PyResult<Bound<'py, PyTuple>> {
-    let names: Vec<&str> = idio_core::SYSTEMS.iter().filter(|s| keep(**s)).map(|s| s.name()).collect();
+    let names: Vec<&str> = idio_core::ALL_SYSTEMS.iter().filter(|s| keep(**s)).map(|s| s.name()).collect();
     PyTuple::new(py, names)
 }
 

@@ -31,6 +31,7 @@ mod _core {
         m.add("SYSTEMS", crate::core::system_names(m.py())?)?;
         m.add("PROBABILISTIC_SYSTEMS", crate::core::system_names_where(m.py(), idio_core::System::is_probabilistic)?)?;
         m.add("BASELINE_SYSTEMS", crate::core::system_names_where(m.py(), idio_core::System::is_baseline)?)?;
+        m.add("EXTENSION_SYSTEMS", crate::core::system_names_where(m.py(), idio_core::System::is_extension)?)?;
         m.add("PARATOPES", crate::core::paratope_names(m.py())?)?;
         m.add("MAX_SEED", idio_core::rng::MAX_SEED)?;
         m.add("MAX_THREADS", crate::args::MAX_THREADS)?;

@@ -285,7 +285,8 @@ pub struct RunSpec {
 impl RunSpec {
     #[new]
     #[pyo3(signature = (maze, system, paratope = None, seed = Seed(0), *, b = None, k1 = None, k2 = None, eta = None,
-        rl_magnitude = None, mu_stall = None, mu_free = None, interval = None, substep = None, t_max = None,
+        rl_magnitude = None, mu_stall = None, mu_free = None, memory_decay = None, memory_weight = None,
+        match_weight = None, similarity_weight = None, interval = None, substep = None, t_max = None,
         laser_noise = None, sonar_noise = None, pose_jitter_xy = None, pose_jitter_theta = None,
         stall_epsilon = None, exact = None, log = None))]
     #[allow(clippy::too_many_arguments)]
@@ -302,6 +303,10 @@ impl RunSpec {
         rl_magnitude: Option<Bound<'py, PyAny>>,
         mu_stall: Option<Bound<'py, PyAny>>,
         mu_free: Option<Bound<'py, PyAny>>,
+        memory_decay: Option<Bound<'py, PyAny>>,
+        memory_weight: Option<Bound<'py, PyAny>>,
+        match_weight: Option<Bound<'py, PyAny>>,
+        similarity_weight: Option<Bound<'py, PyAny>>,
         interval: Option<Bound<'py, PyAny>>,
         substep: Option<Bound<'py, PyAny>>,
         t_max: Option<Bound<'py, PyAny>>,
@@ -323,6 +328,10 @@ impl RunSpec {
                 rl_magnitude,
                 mu_stall,
                 mu_free,
+                memory_decay,
+                memory_weight,
+                match_weight,
+                similarity_weight,
                 interval,
                 substep,
                 t_max,

@@ -143,9 +143,11 @@ mod tests {
         swept.selection = Some(Selection::stall_with_mu(40.0, 10.0).unwrap());
         let mut fixed = RunSpec::new(Arc::clone(&maze), System::Rl, d1.clone(), 9);
         fixed.rl.scheme = RlScheme::Fixed { magnitude: 0.3 };
-        let mut r6 = RunSpec::new(maze, System::R6, d1, 10);
+        let mut r6 = RunSpec::new(Arc::clone(&maze), System::R6, d1.clone(), 10);
         r6.selection = System::R6.table4();
-        vec![plain, swept, fixed, r6]
+        let mut rm = RunSpec::new(maze, System::Rm, d1, 11);
+        rm.selection = System::Rm.default_selection();
+        vec![plain, swept, fixed, r6, rm]
     }
 
     /// Every leaf of a JSON value, as a path of object keys and array indices.
@@ -232,6 +234,7 @@ mod tests {
             ("eta", Box::new(|s| s.rl.scheme = RlScheme::Bounded { eta: 0.2 })),
             ("progress", Box::new(|s| s.rl.progress_fraction = 0.4)),
             ("selection", Box::new(|s| s.selection = System::R2.table4())),
+            ("memory rule", Box::new(|s| s.selection = System::Rm.default_selection())),
             ("t_max", Box::new(|s| s.sim.t_max = 1200.0 + 1e-10)),
             ("stall_epsilon", Box::new(|s| s.sim.stall_epsilon *= 2.0)),
             ("laser", Box::new(|s| s.sim.laser.samples = 181)),

@@ -13,7 +13,7 @@ use idio_sim::{Next, RunOutput, RunSpec, SimParams, run, run_batch, run_stream, 
 fn specs() -> Vec<RunSpec> {
     let m1 = common::load("m1.toml");
     let mut out = Vec::new();
-    for (k, system) in [System::Id, System::R8, System::R2, System::Rl].into_iter().enumerate() {
+    for (k, system) in [System::Id, System::R8, System::R2, System::Rl, System::Rm].into_iter().enumerate() {
         for seed in 1..=3u64 {
             let mut spec = RunSpec::new(Arc::clone(&m1), system, Paratope::builtin("D1").unwrap(), seed);
             spec.sim = SimParams { t_max: 150.0, ..SimParams::default() };
