@@ -38,6 +38,7 @@ __all__ = [
     "RunSummary",
     "Simulation",
     "__version__",
+    "ablations",
     "antibodies",
     "antigens",
     "builtin_mazes",
@@ -51,6 +52,7 @@ __all__ = [
     "run_stream",
     "system_name",
     "systems",
+    "variants",
 ]
 
 _ParatopeLike = str | PathLike[str] | npt.ArrayLike
@@ -266,6 +268,17 @@ class RunSpec:
         pose_jitter_theta: _Num = None,
         stall_epsilon: _Num = None,
         exact: bool | None = None,
+        rl_scheme: Literal["bounded", "fixed"] | None = None,
+        idiotypic_sums: Literal["all", "presenting"] | None = None,
+        concentration_total: Literal["n", "one"] | None = None,
+        competitors: Literal["positive", "matching"] | None = None,
+        stimulation: Literal["on", "off"] | None = None,
+        memory: Literal["on", "off"] | None = None,
+        ties: Literal["lowest", "random"] | None = None,
+        epsilon: _Num = None,
+        steering: Literal["interval", "proportional", "cap"] | None = None,
+        steer_gain: _Num = None,
+        away: Literal["behind", "abeam"] | None = None,
         log: bool | Literal["off", "basic", "full"] | None = None,
     ) -> RunSpec: ...
     def key(self) -> str:
@@ -348,6 +361,27 @@ def network_step(
 ) -> dict[str, Any]: ...
 def systems() -> list[str]: ...
 def defaults() -> dict[str, float]: ...
+
+@type_check_only
+class VariantInfo(TypedDict):
+    """One model variant (``docs/model.md``): ``values`` are the accepted names, the default
+    first (empty for a number)."""
+
+    name: str
+    values: tuple[str, ...]
+    default: str
+    changes: str
+    #: (alternative, why it is plausible)
+    alternatives: list[tuple[str, str]]
+
+def variants() -> list[VariantInfo]:
+    """Every model variant, in one list (the native ``VARIANTS``)."""
+    ...
+
+def ablations() -> list[tuple[str, str, str]]:
+    """The network ablations: (name, setting, what it removes)."""
+    ...
+
 def check_params(system: str | None = None, /, **params: object) -> None:
     """Every range rule of a run's parameters, without a maze: raises ConfigError naming the
     first bad one. Keywords: those of RunSpec (None: the default), plus paratope, seed, threads

@@ -4,11 +4,13 @@ Commands::
     idiorust reproduce [--out DIR] [--threads N] [--runs K] [--no-plots] [--quiet]
     idiorust experiment PLAN.toml [--out DIR] [--threads N] [--runs K] [--no-plots] [--quiet]
     idiorust run --system ID --maze m1 --paratope D1 --seed 3 [--plot FILE] [--log FILE]
+                 [--variant NAME=VALUE ...]   (also on reproduce, experiment and sweep)
     idiorust sweep --system ID --maze m1 --b 1,2,5 --k1 0.5:0.7:0.025 [--param NAME=VALUES]
                    [--runs 12] [--engine dask [--scheduler ADDR]] --out DIR
     idiorust study robustness [--out DIR] [--blocks 20] [--size 12] [--systems all|paper]
     idiorust study mechanisms [--out DIR] [--runs 48] [--maze m1] [--world M1]
     idiorust study mazes [--out DIR] [--layouts chain,ring,grid] [--count 3] [--maze FILE ...]
+    idiorust variants                      (the model's variants and ablations)
     idiorust mazes list | show NAME | validate FILE... [--no-course-check]
                    | render NAME [--out FILE]
                    | generate --layout ring --rooms 6 --seed 3 [--obstacles N | --free-fraction F]
@@ -46,7 +48,15 @@ from idiorust.backend import Backend, NativeBackend
 from idiorust.engine import ENGINES, Engine
 from idiorust.engines import get_engine
 from idiorust.errors import ConfigError, IdiorustError, MazeError
-from idiorust.plan import Params, Plan, PlanError, RunRequest, load_plan, paper_protocol
+from idiorust.plan import (
+    VARIANT_CHOICES,
+    Params,
+    Plan,
+    PlanError,
+    RunRequest,
+    load_plan,
+    paper_protocol,
+)
 from idiorust.plots import plot_maze
 from idiorust.progress import Progress
 from idiorust.report import LoggedRun, plot_requests, read_robustness, write_outputs
@@ -133,6 +143,38 @@ def _exact_option(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _variant_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--variant",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="select a model variant (repeatable), e.g. --variant ties=random; "
+        "`idiorust variants` lists them",
+    )
+
+
+def _variants(texts: Sequence[str]) -> dict[str, object]:
+    """``--variant NAME=VALUE`` options as Params overrides (the values are checked by the
+    native rules when the Params is made)."""
+    out: dict[str, object] = {}
+    for text in texts:
+        name, sep, value = text.partition("=")
+        name = name.strip().replace("-", "_")
+        if not sep or not name or not value.strip():
+            raise UsageError(f"--variant: expected NAME=VALUE, got {text!r}")
+        if name not in VARIANT_CHOICES:
+            raise UsageError(
+                f"--variant: unknown variant {name!r} (categorical variants: "
+                f"{', '.join(VARIANT_CHOICES)}; numbers such as epsilon are --NAME X on run "
+                "and --param / --set on sweep)"
+            )
+        if name in out:
+            raise UsageError(f"--variant: {name} given twice")
+        out[name] = value.strip()
+    return out
+
+
 def _experiment_options(p: argparse.ArgumentParser, default_out: str) -> None:
     p.add_argument(
         "--out", type=Path, default=Path(default_out), help=f"output directory ({default_out})"
@@ -148,6 +190,7 @@ def _experiment_options(p: argparse.ArgumentParser, default_out: str) -> None:
     p.add_argument("--no-plots", action="store_true", help="skip the plots")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _exact_option(p)
+    _variant_option(p)
     _engine_options(p)
 
 
@@ -193,7 +236,7 @@ def _param_options(p: argparse.ArgumentParser) -> None:
     defaults = Params()
     g = p.add_argument_group("parameters (the native RunSpec's keyword arguments)")
     for f in dataclasses.fields(Params):
-        if f.name == "exact":
+        if f.name == "exact" or f.name in VARIANT_CHOICES:  # the categorical: --variant
             continue
         value = getattr(defaults, f.name)
         g.add_argument(
@@ -205,6 +248,7 @@ def _param_options(p: argparse.ArgumentParser) -> None:
             help="default: native" if value is None else f"default {value:g}",
         )
     _exact_option(p)
+    _variant_option(p)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -273,6 +317,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     _sweep_parser(sub)
     _study_parser(sub)
+
+    sub.add_parser(
+        "variants",
+        help="list the model's variants and ablations",
+        description="List every model variant (name, accepted values, default, what it changes, "
+        "why each alternative is plausible) and the network ablations. Select one with "
+        "--variant NAME=VALUE (run, reproduce, experiment, sweep), a number with --NAME X "
+        "(run) or --param / --set (sweep), or in a plan's [params] table. See docs/model.md.",
+    )
 
     p = sub.add_parser(
         "mazes",
@@ -434,14 +487,16 @@ def _sweep_parser(sub: Any) -> None:
         action="append",
         default=[],
         metavar="NAME=VALUES",
-        help="sweep any numeric parameter (repeatable), e.g. --param t_max=600,1200",
+        help="sweep any parameter (repeatable), e.g. --param t_max=600,1200, or a "
+        "categorical variant's values, --param ties=lowest,random",
     )
     p.add_argument(
         "--set",
         action="append",
         default=[],
         metavar="NAME=X",
-        help="fix a parameter for every cell (repeatable), e.g. --set t_max=600",
+        help="fix a parameter for every cell (repeatable), e.g. --set t_max=600 or "
+        "--set ties=random",
     )
     p.add_argument("--runs", type=_positive_int, default=12, help="runs per cell (12)")
     p.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over (D1,D2)")
@@ -452,6 +507,7 @@ def _sweep_parser(sub: Any) -> None:
     p.add_argument("--no-plots", action="store_true", help="skip the plots")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _exact_option(p)
+    _variant_option(p)
     _engine_options(p)
 
 
@@ -625,14 +681,21 @@ def _cmd_sweep(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         if not sep:
             raise SweepError(f"--param: expected NAME=VALUES, got {text!r}")
         axes.append((name.strip().replace("-", "_"), values))
-    fixed: dict[str, float] = {}
+    fixed: dict[str, float | str] = {}
     for text in args.set:
         name, _, value = text.partition("=")
         name = name.strip().replace("-", "_")
+        if name in VARIANT_CHOICES:
+            fixed[name] = value.strip()
+            continue
         try:
             fixed[name] = float(value)
         except ValueError:
             raise SweepError(f"--set: expected NAME=NUMBER, got {text!r}") from None
+    for name, value in _variants(args.variant).items():
+        if name in fixed:
+            raise UsageError(f"{name} given by both --set and --variant")
+        fixed[name] = str(value)
     spec = spec_from_options(
         system=args.system,
         maze=args.maze,
@@ -688,8 +751,11 @@ def _robustness_table(
 def _experiment(args: argparse.Namespace, plan: Plan, backend: Backend, err: IO[str]) -> int:
     if args.runs is not None:
         plan = plan.with_runs(args.runs)
+    overrides = _variants(args.variant)
     if args.exact:
-        plan = dataclasses.replace(plan, params=plan.params.with_overrides({"exact": True}))
+        overrides["exact"] = True
+    if overrides:
+        plan = dataclasses.replace(plan, params=plan.params.with_overrides(overrides))
     # Every world's maze loads (and so validates) before the store is opened or anything runs.
     for world in plan.worlds:
         try:
@@ -801,6 +867,7 @@ def _cmd_run(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
     }
     if args.exact:
         overrides["exact"] = True
+    overrides.update(_variants(args.variant))
     params = Params().with_overrides(overrides, "run")
     if args.paratope not in PARATOPES and not Path(args.paratope).is_file():
         raise PlanError(f"unknown paratope {args.paratope!r} (known: {', '.join(PARATOPES)})")
@@ -824,6 +891,20 @@ def _cmd_run(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
     else:
         ((_, summary),) = list(backend.run_batch([request], threads=1))
     print(json.dumps({k: _json_value(v) for k, v in summary.items()}, indent=2))
+    return 0
+
+
+def _cmd_variants(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
+    """The native list of variants (one home, ``_core.variants()``) and the ablations."""
+    for v in _core.variants():
+        values = ", ".join(v["values"]) if v["values"] else "a number"
+        print(f"{v['name']}: {values} (default {v['default']})")
+        print(f"    changes: {v['changes']}")
+        for alternative, why in v["alternatives"]:
+            print(f"    {alternative}: {why}")
+    print("ablations:")
+    for name, setting, what in _core.ablations():
+        print(f"    {name}: {setting} ({what})")
     return 0
 
 
@@ -902,6 +983,7 @@ def main(argv: Sequence[str] | None = None, backend: Backend | None = None) -> i
         "run": _cmd_run,
         "sweep": _cmd_sweep,
         "study": _cmd_study,
+        "variants": _cmd_variants,
         "mazes": _cmd_mazes,
     }
     prog = f"{PROG} {args.command}"

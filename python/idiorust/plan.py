@@ -39,6 +39,7 @@ from idiorust.systems import BASELINE_SYSTEMS, PARATOPES, PROBABILISTIC_SYSTEMS,
 __all__ = [
     "MAX_REPLICATES",
     "PAPER_RUNS",
+    "VARIANT_CHOICES",
     "Params",
     "Plan",
     "PlanError",
@@ -97,6 +98,12 @@ def _canonical_system(name: object) -> object:
 # The defaults live once, in the Rust crates (the paper's values and the project's).
 _NATIVE: Final[dict[str, float]] = _core.defaults()
 
+#: The categorical model variants (name -> accepted values, the default first), from the
+#: native list (``_core.variants()``, the one home): string-valued fields of :class:`Params`.
+VARIANT_CHOICES: Final[dict[str, tuple[str, ...]]] = {
+    v["name"]: tuple(v["values"]) for v in _core.variants() if v["values"]
+}
+
 
 @dataclass(frozen=True)
 class Params:
@@ -107,9 +114,15 @@ class Params:
     Table 4: R8 is 50 / 13). Optional parameters left at ``None`` take the native default.
     ``exact`` switches every source of noise off (the native ``SimParams::exact()``).
 
+    The model variants (``docs/model.md``; :data:`VARIANT_CHOICES`, ``idiorust variants``)
+    are strings (``ties="random"``) and two numbers (``epsilon``, ``steer_gain``); ``None``
+    is the documented model's reading. ``rl_scheme`` names the RL score ("bounded", or
+    "fixed" with ``rl_magnitude``).
+
     Python keeps the names and types; the native ``check_params`` applies every range rule
-    on construction (a :class:`~idiorust.errors.ConfigError` naming the parameter). Numbers
-    are stored as floats."""
+    and every variant's accepted values on construction (a
+    :class:`~idiorust.errors.ConfigError` naming the parameter). Numbers are stored as
+    floats."""
 
     b: float = _NATIVE["b"]
     k1: float = _NATIVE["k1"]
@@ -127,6 +140,17 @@ class Params:
     pose_jitter_theta: float | None = None
     stall_epsilon: float = _NATIVE["stall_epsilon"]
     exact: bool = False
+    rl_scheme: str | None = None
+    idiotypic_sums: str | None = None
+    concentration_total: str | None = None
+    competitors: str | None = None
+    stimulation: str | None = None
+    memory: str | None = None
+    ties: str | None = None
+    epsilon: float | None = None
+    steering: str | None = None
+    steer_gain: float | None = None
+    away: str | None = None
 
     def __post_init__(self) -> None:
         # Every rule that does not need the system (the mu rates' ranges included); whether
@@ -137,12 +161,12 @@ class Params:
             if f.name != "exact" and isinstance(value, int) and not isinstance(value, bool):
                 object.__setattr__(self, f.name, float(value))
 
-    def as_dict(self) -> dict[str, float | bool]:
+    def as_dict(self) -> dict[str, float | bool | str]:
         """The parameters as keyword arguments of the native ``RunSpec``: ``None`` and
         ``exact=False`` omitted (so the stored parameters of a noisy run stay as they were);
         with ``exact=True`` the parameters left at their defaults are omitted too (the noise
         levels are then the native ``exact()``'s; one set explicitly contradicts it)."""
-        out: dict[str, float | bool] = {}
+        out: dict[str, float | bool | str] = {}
         for f in fields(self):
             value = getattr(self, f.name)
             if value is None or (f.name == "exact" and value is False):

@@ -422,14 +422,14 @@ def plot_mu_rates(
 # -- sweeps ----------------------------------------------------------------------------------
 
 
-def _value_label(value: float) -> str:
-    return f"{value:.6g}"
+def _value_label(value: float | str) -> str:
+    return value if isinstance(value, str) else f"{value:.6g}"
 
 
 def heatmap_figure(
     values: np.ndarray,
-    x_values: Sequence[float],
-    y_values: Sequence[float],
+    x_values: Sequence[float | str],
+    y_values: Sequence[float | str],
     *,
     x_label: str,
     y_label: str,
@@ -474,8 +474,17 @@ def heatmap_figure(
     if region is not None:
         (x0, x1), (y0, y1) = region
         tol = 1e-9
-        cols = [j for j, v in enumerate(x_values) if x0 - tol <= v <= x1 + tol]
-        rows = [i for i, v in enumerate(y_values) if y0 - tol <= v <= y1 + tol]
+        # A region is drawn on numeric axes only (a categorical axis has no range).
+        cols = [
+            j
+            for j, v in enumerate(x_values)
+            if not isinstance(v, str) and x0 - tol <= v <= x1 + tol
+        ]
+        rows = [
+            i
+            for i, v in enumerate(y_values)
+            if not isinstance(v, str) and y0 - tol <= v <= y1 + tol
+        ]
         if cols and rows:
             ax.add_patch(
                 Rectangle(
@@ -495,8 +504,8 @@ def heatmap_figure(
 def plot_heatmap(
     path: str | Path,
     values: np.ndarray,
-    x_values: Sequence[float],
-    y_values: Sequence[float],
+    x_values: Sequence[float | str],
+    y_values: Sequence[float | str],
     formats: Sequence[str] | None = None,
     **options: Any,
 ) -> list[Path]:

@@ -28,7 +28,7 @@ from idiorust.paper import (
 from idiorust.plan import split_runs
 from idiorust.plots import _new_figure, plot_heatmap, save_figure
 from idiorust.stats import fitness, one_tailed_test
-from idiorust.sweep_spec import NETWORK_PARAMS, SweepSpec, _fmt, cell_label
+from idiorust.sweep_spec import NETWORK_PARAMS, AxisValue, SweepSpec, _fmt, axis_value, cell_label
 
 __all__ = [
     "SweepResult",
@@ -82,8 +82,8 @@ def cell_table(spec: SweepSpec, runs: pd.DataFrame) -> pd.DataFrame:
         first = group.iloc[0]
         row: dict[str, Any] = {"cell": int(str(cell))}
         for name in spec.axis_names:
-            row[name] = float(first[name])
-        row["label"] = cell_label({n: float(first[n]) for n in spec.axis_names})
+            row[name] = axis_value(name, first[name])
+        row["label"] = cell_label({n: axis_value(n, first[n]) for n in spec.axis_names})
         row["runs"] = int(group.shape[0])
         row["completed_pct"] = 100.0 * float(group["completed"].astype(float).mean())
         for metric in ("T", "sigma", "F"):
@@ -103,14 +103,16 @@ def cell_table(spec: SweepSpec, runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _grid(cells: pd.DataFrame, x: str, y: str, column: str) -> tuple[Any, list[float], list[float]]:
-    xs = sorted({float(v) for v in cells[x]})
-    ys = sorted({float(v) for v in cells[y]})
+def _grid(
+    cells: pd.DataFrame, x: str, y: str, column: str
+) -> tuple[Any, list[AxisValue], list[AxisValue]]:
+    xs = sorted({axis_value(x, v) for v in cells[x]})
+    ys = sorted({axis_value(y, v) for v in cells[y]})
     grid = np.full((len(ys), len(xs)), np.nan)
     means = cells.groupby([y, x], sort=True)[column].mean()  # averaged over any other axes
     for pair, value in means.items():
-        yv, xv = cast(tuple[float, float], pair)
-        grid[ys.index(float(yv)), xs.index(float(xv))] = float(value)
+        yv, xv = cast(tuple[object, object], pair)
+        grid[ys.index(axis_value(y, yv)), xs.index(axis_value(x, xv))] = float(value)
     return grid, xs, ys
 
 
@@ -299,7 +301,7 @@ def render_sweep_report(
     for _, c in ordered.iterrows():
         rows.append(
             [
-                *(_fmt(float(c[n])) for n in spec.axis_names),
+                *(_fmt(axis_value(n, c[n])) for n in spec.axis_names),
                 str(int(c["runs"])),
                 _num(float(c["completed_pct"]), 0),
                 _num(float(c["T_mean"])),

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any, Final
 
 from idiorust.errors import ConfigError
-from idiorust.plan import Params, PlanError, RunRequest, crn_seed, split_runs
+from idiorust.plan import VARIANT_CHOICES, Params, PlanError, RunRequest, crn_seed, split_runs
 from idiorust.systems import PARATOPES, SYSTEMS
 
 __all__ = [
@@ -28,8 +28,10 @@ __all__ = [
     "MAX_CELLS",
     "MAX_VALUES",
     "NETWORK_PARAMS",
+    "AxisValue",
     "SweepError",
     "SweepSpec",
+    "axis_value",
     "cell_label",
     "parse_param",
     "parse_paratopes",
@@ -42,8 +44,35 @@ MAX_VALUES: Final = 10_000
 MAX_CELLS: Final = 100_000
 #: Parameters that only the idiotypic network reads.
 NETWORK_PARAMS: Final = ("b", "k1", "k2")
-#: The parameters a sweep can vary: every numeric field of :class:`~idiorust.plan.Params`.
+#: The parameters a sweep can vary: every field of :class:`~idiorust.plan.Params` but
+#: ``exact``, the categorical model variants (:data:`~idiorust.plan.VARIANT_CHOICES`) included.
 _SWEEPABLE: Final = tuple(f.name for f in fields(Params) if f.name != "exact")
+
+#: A value of a swept axis: a number, or a categorical variant's value name.
+AxisValue = float | str
+
+
+def axis_value(name: str, value: object) -> AxisValue:
+    """``value`` as axis ``name`` holds it: the name of a categorical variant's value, else a
+    float."""
+    if name in VARIANT_CHOICES:
+        return str(value)
+    return float(value)  # type: ignore[arg-type]
+
+
+def _choices(text: str, name: str) -> tuple[str, ...]:
+    """``"a,b"`` for a categorical variant: its value names, in that order, no duplicates
+    (whether each is accepted is the native rule, applied with every cell)."""
+    where = f"--{name.replace('_', '-')}"
+    items = tuple(p.strip() for p in text.split(","))
+    if not text.strip() or any(not p for p in items):
+        raise SweepError(
+            f"{where}: empty item in {text!r} (values: {', '.join(VARIANT_CHOICES[name])})"
+        )
+    dup = sorted({v for v in items if items.count(v) > 1})
+    if dup:
+        raise SweepError(f"{where}: duplicate value(s) {', '.join(dup)}")
+    return items
 
 
 class SweepError(PlanError):
@@ -101,8 +130,9 @@ def parse_values(text: str, name: str = "values") -> tuple[float, ...]:
     return values
 
 
-def parse_param(text: str) -> tuple[str, tuple[float, ...]]:
-    """``"NAME=VALUES"`` (the generic ``--param`` option) -> ``(name, values)``."""
+def parse_param(text: str) -> tuple[str, tuple[AxisValue, ...]]:
+    """``"NAME=VALUES"`` (the generic ``--param`` option) -> ``(name, values)``; a
+    categorical variant's values are names (``ties=lowest,random``)."""
     name, sep, values = text.partition("=")
     name = name.strip().replace("-", "_")
     if not sep or not name:
@@ -111,19 +141,21 @@ def parse_param(text: str) -> tuple[str, tuple[float, ...]]:
         raise SweepError(
             f"--param: unknown parameter {name!r} (sweepable: {', '.join(_SWEEPABLE)})"
         )
+    if name in VARIANT_CHOICES:
+        return name, _choices(values, name)
     return name, parse_values(values, name)
 
 
-def _fmt(value: float) -> str:
-    return f"{value:.12g}"
+def _fmt(value: AxisValue) -> str:
+    return value if isinstance(value, str) else f"{value:.12g}"
 
 
-def cell_label(cell: Mapping[str, float]) -> str:
+def cell_label(cell: Mapping[str, AxisValue]) -> str:
     """``"b=80,k1=0.65"``: the cell's name in the store and the tables."""
     return ",".join(f"{k}={_fmt(v)}" for k, v in cell.items())
 
 
-def _axes_tuple(axes: object) -> tuple[tuple[str, tuple[float, ...]], ...]:
+def _axes_tuple(axes: object) -> tuple[tuple[str, tuple[AxisValue, ...]], ...]:
     items: Iterable[Any]
     if isinstance(axes, Mapping):
         items = axes.items()
@@ -138,7 +170,10 @@ def _axes_tuple(axes: object) -> tuple[tuple[str, tuple[float, ...]], ...]:
         except (TypeError, ValueError):
             raise SweepError(f"bad axis {item!r}: expected (name, values)") from None
         if isinstance(values, str):
-            values = parse_values(values, str(name))
+            if str(name) in VARIANT_CHOICES:
+                values = _choices(values, str(name))
+            else:
+                values = parse_values(values, str(name))
         elif isinstance(values, int | float):
             values = (values,)
         if not isinstance(values, Iterable):
@@ -156,7 +191,7 @@ class SweepSpec:
     name). Everything is validated on construction, before any run is sent."""
 
     system: str
-    axes: tuple[tuple[str, tuple[float, ...]], ...]
+    axes: tuple[tuple[str, tuple[AxisValue, ...]], ...]
     maze: str = "m1"
     runs: int = 12
     paratopes: tuple[str, ...] = ("D1", "D2")
@@ -200,7 +235,12 @@ class SweepSpec:
             if not values:
                 raise SweepError(f"{n}: no values")
             for v in values:
-                if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                if n in VARIANT_CHOICES:
+                    if not isinstance(v, str):
+                        raise SweepError(
+                            f"{n}: {v!r} is not a value name ({', '.join(VARIANT_CHOICES[n])})"
+                        )
+                elif isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
                     raise SweepError(f"{n}: {v!r} is not a finite number")
             if len(set(values)) != len(values):
                 raise SweepError(f"{n}: duplicate values")
@@ -232,11 +272,11 @@ class SweepSpec:
     def cell_count(self) -> int:
         return math.prod(len(v) for _, v in self.axes)
 
-    def cells(self) -> Iterable[dict[str, float]]:
+    def cells(self) -> Iterable[dict[str, AxisValue]]:
         """The cells in order (first axis slowest), each a name -> value mapping."""
         names = self.axis_names
         for combo in itertools.product(*(v for _, v in self.axes)):
-            yield {n: float(v) for n, v in zip(names, combo, strict=True)}
+            yield {n: axis_value(n, v) for n, v in zip(names, combo, strict=True)}
 
     def requests(self) -> list[RunRequest]:
         """Every run: cell-major, then paratope, then replicate."""
@@ -292,14 +332,14 @@ def spec_from_options(
     axes: Sequence[tuple[str, str]],
     runs: int,
     paratopes: Sequence[str],
-    fixed: Mapping[str, float],
+    fixed: Mapping[str, float | str],
     seed_salt: int = 0,
     name: str | None = None,
     exact: bool = False,
 ) -> SweepSpec:
     """A :class:`SweepSpec` from command-line text: ``axes`` are ``(name, values text)``
     pairs, ``fixed`` the non-swept parameter overrides, ``exact`` switches the noise off."""
-    parsed: list[tuple[str, tuple[float, ...]]] = []
+    parsed: list[tuple[str, tuple[AxisValue, ...]]] = []
     for axis, text in axes:
         parsed.append(parse_param(f"{axis}={text}"))
     swept = {n for n, _ in parsed}

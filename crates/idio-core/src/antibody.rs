@@ -1,6 +1,7 @@
 //! Antibodies: the sixteen behaviours of Table 2 and the motor command each one issues.
 
 use crate::antigen::SensorSummary;
+use crate::variant::{Away, Steering, Variants};
 
 /// The number of antibodies, N.
 pub const N: usize = 16;
@@ -95,22 +96,48 @@ pub const ANTIBODIES: [AntibodyInfo; N] = [
 /// The motor command of antibody `index` given the current sensors; the variable turns aim
 /// to face their target by the end of one control `interval` (seconds), capped.
 pub fn action(index: usize, summary: &SensorSummary, interval: f64) -> MotorCommand {
+    action_with(index, summary, interval, &Variants::DEFAULT)
+}
+
+/// [`action`] under the steering variants (`steering`, `steer_gain`, `away`).
+pub fn action_with(index: usize, summary: &SensorSummary, interval: f64, variants: &Variants) -> MotorCommand {
     let info = &ANTIBODIES[index.min(N - 1)];
     let cap = VARIABLE_TURN_CAP_DEG.to_radians();
-    let toward = |bearing: f64| (bearing / interval).clamp(-cap, cap);
+    let toward = |bearing: f64| steer(bearing, interval, variants).clamp(-cap, cap);
     let angular = match info.turn {
         Turn::Fixed(deg) => deg.to_radians(),
         Turn::TowardZmax => toward(summary.laser.z_max_bearing),
         Turn::AwayFromZmin => {
-            // theta_min + 180 deg, wrapped to (-180, 180]: the far side of an obstacle on
-            // the left is reached turning right, and vice versa.
+            // Behind: theta_min + 180 deg, wrapped to (-180, 180]: the far side of an
+            // obstacle on the left is reached turning right, and vice versa. Abeam: the
+            // obstacle 90 deg to the side, turning the same way.
             let b = summary.laser.z_min_bearing;
-            let away = if b > 0.0 { b - std::f64::consts::PI } else { b + std::f64::consts::PI };
+            let half_turn = match variants.away {
+                Away::Behind => std::f64::consts::PI,
+                Away::Abeam => std::f64::consts::FRAC_PI_2,
+            };
+            let away = if b > 0.0 { b - half_turn } else { b + half_turn };
             toward(away)
         }
         Turn::TowardMarker => toward(summary.largest_marker().map_or(0.0, |m| m.bearing)),
     };
     MotorCommand { linear: info.speed.metres_per_second(), angular }
+}
+
+/// The uncapped angular speed toward a target `bearing`, rad/s.
+fn steer(bearing: f64, interval: f64, variants: &Variants) -> f64 {
+    match variants.steering {
+        Steering::Interval => bearing / interval,
+        Steering::Proportional => variants.steer_gain * bearing,
+        // Straight on when the target is dead ahead; otherwise the cap (clamped by the caller).
+        Steering::Cap => {
+            if bearing == 0.0 {
+                0.0
+            } else {
+                bearing.signum() * f64::INFINITY
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -155,5 +182,34 @@ mod tests {
         let m = |bearing: f64, width: f64| MarkerObservation { bearing, width, range: 2.0 };
         let s = summary(0.0, 0.0, vec![m(0.1, 0.05), m(-0.05, 0.2)]);
         assert!((action(13, &s, 0.5).angular + 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn steering_variants_change_the_variable_turns_only() {
+        let s = summary(0.3, 10f64.to_radians(), vec![]);
+        let with = |f: fn(&mut Variants)| {
+            let mut v = Variants::DEFAULT;
+            f(&mut v);
+            v
+        };
+        let proportional = with(|v| {
+            v.steering = Steering::Proportional;
+            v.steer_gain = 0.5;
+        });
+        // 10 deg x 0.5/s = 5 deg/s, against 20 deg/s by default.
+        assert!((action_with(11, &s, 0.5, &proportional).angular - 5f64.to_radians()).abs() < 1e-12);
+        let cap = with(|v| v.steering = Steering::Cap);
+        assert!((action_with(11, &s, 0.5, &cap).angular - 90f64.to_radians()).abs() < 1e-12);
+        assert_eq!(action_with(13, &s, 0.5, &cap).angular, 0.0, "no marker: straight on");
+        // Obstacle far on the left (80 deg): behind is beyond the cap, abeam is 10 deg right.
+        let s = summary(80f64.to_radians(), 0.0, vec![]);
+        assert!((action(12, &s, 0.5).angular + 90f64.to_radians()).abs() < 1e-12);
+        let abeam = with(|v| v.away = Away::Abeam);
+        assert!((action_with(12, &s, 0.5, &abeam).angular + 20f64.to_radians()).abs() < 1e-12);
+        for v in [proportional, cap, abeam] {
+            for i in (0..N).filter(|i| !(11..=13).contains(i)) {
+                assert_eq!(action_with(i, &s, 0.5, &v), action(i, &s, 0.5));
+            }
+        }
     }
 }

@@ -3,11 +3,12 @@
 use crate::antibody::{self, MotorCommand, N};
 use crate::antigen::{self, AntigenSet, SensorSummary};
 use crate::error::{Error, check_param};
-use crate::network::{self, NetworkParams, NetworkStep, initial_concentrations};
+use crate::network::{self, NetworkParams, NetworkStep, TieBreak};
 use crate::paratope::Paratope;
 use crate::rl::{self, RlOutcome, RlParams, Selected};
 use crate::rng::{Stream, StreamRng, stream_rng, uniform01};
 use crate::systems::{Alternative, Regime, Selection, System};
+use crate::variant::Variants;
 
 /// The default control interval (the paper's "time-loop interval"), seconds.
 pub const DEFAULT_INTERVAL: f64 = 0.5;
@@ -39,6 +40,8 @@ pub struct ControllerConfig {
     pub stall_epsilon: f64,
     /// Replaces Table 4's rule of an R system (for example to sweep its mu rates).
     pub selection: Option<Selection>,
+    /// The model's variants (`Variants::DEFAULT`: the documented model).
+    pub variants: Variants,
 }
 
 impl ControllerConfig {
@@ -52,12 +55,14 @@ impl ControllerConfig {
             interval: DEFAULT_INTERVAL,
             stall_epsilon: DEFAULT_STALL_EPSILON,
             selection: None,
+            variants: Variants::DEFAULT,
         }
     }
 
     pub fn validate(&self) -> Result<(), Error> {
         self.network.validate()?;
         self.rl.validate()?;
+        self.variants.validate()?;
         self.paratope.validate(self.rl.bounded())?;
         check_interval(self.interval)?;
         check_stall_epsilon(self.stall_epsilon)?;
@@ -127,6 +132,7 @@ pub struct Controller {
     rl: RlParams,
     interval: f64,
     stall_epsilon: f64,
+    variants: Variants,
     paratope: Paratope,
     concentrations: [f64; N],
     rng: StreamRng,
@@ -147,8 +153,9 @@ impl Controller {
             rl: config.rl,
             interval: config.interval,
             stall_epsilon: config.stall_epsilon,
+            variants: config.variants,
             paratope: config.paratope,
-            concentrations: initial_concentrations(),
+            concentrations: config.variants.initial_concentrations(),
             rng: stream_rng(seed, Stream::Choice),
             pending: None,
             last_moved: false,
@@ -186,18 +193,40 @@ impl Controller {
         // Exactly one of antigens 3 and 4 always presents, so there is a dominant.
         let dominant = presenting.dominant().unwrap_or(antigen::OPEN_SPACE);
         let s1 = network::strength_of_match(&self.paratope, presenting, dominant);
-        let ranking = network::rank(&s1);
-        let alpha = ranking[0];
-        let (executed, network) = match self.system {
+        let mut ranking = network::rank(&s1);
+        // The closure captures the stream alone, so the network can read the other fields.
+        let mut pick = |count: usize| network::pick_tied(&mut self.rng, count);
+        let mut tie = TieBreak::new(self.variants.ties, &mut pick);
+        let alpha = tie.argmax(&s1);
+        if alpha != ranking[0] {
+            // A random tie-break put another of the tied best first: the rest keep their order.
+            let at = ranking.iter().position(|&a| a == alpha).unwrap_or(0);
+            ranking[..=at].rotate_right(1);
+        }
+        let network = match self.system {
             System::Id => {
-                let step = network::iterate(&self.paratope, &self.concentrations, dominant, s1, &self.network);
+                let step = network::iterate(
+                    &self.paratope,
+                    &self.concentrations,
+                    presenting,
+                    dominant,
+                    s1,
+                    alpha,
+                    &self.network,
+                    &self.variants,
+                    &mut tie,
+                );
                 self.concentrations = step.concentrations;
-                (step.beta, Some(step))
+                Some(step)
             }
-            System::Rl => (alpha, None),
-            _ => (self.choose(&ranking, dominant, stall_condition), None),
+            _ => None,
         };
-        let command = antibody::action(executed as usize, summary, self.interval);
+        let executed = match (self.system, network) {
+            (System::Id, Some(step)) => self.explore(step.beta),
+            (System::Rl, _) => alpha,
+            _ => self.choose(&ranking, dominant, stall_condition),
+        };
+        let command = antibody::action_with(executed as usize, summary, self.interval, &self.variants);
         self.pending = Some(Selected {
             executed,
             dominant,
@@ -300,6 +329,15 @@ impl Controller {
                 last // rounding at the top of the range
             }
         }
+    }
+
+    /// I_D's exploration: with probability epsilon a uniformly drawn antibody instead of
+    /// beta (no draw at all when epsilon is 0, so the default's stream is untouched).
+    fn explore(&mut self, beta: u8) -> u8 {
+        if self.variants.epsilon > 0.0 && uniform01(&mut self.rng) < self.variants.epsilon {
+            return network::pick_tied(&mut self.rng, N) as u8;
+        }
+        beta
     }
 
     fn uniform_other(&mut self, alpha: u8) -> u8 {

@@ -27,6 +27,9 @@ pub enum Error {
     /// A parameter that is non-finite or out of its range.
     #[error("parameter {name} = {} is invalid: {reason}", Shown(*value))]
     InvalidParameter { name: &'static str, value: f64, reason: &'static str },
+    /// A model variant given a value it does not have.
+    #[error("variant {name} = {value:?} is unknown: expected one of {accepted}")]
+    InvalidVariant { name: &'static str, value: String, accepted: Names },
     /// A concentration that is negative or non-finite.
     #[error("concentration C[{index}] = {} is invalid: {reason}", Shown(*value))]
     InvalidConcentration { index: usize, value: f64, reason: &'static str },

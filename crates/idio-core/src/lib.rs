@@ -39,6 +39,7 @@ pub mod paratope;
 pub mod rl;
 pub mod rng;
 pub mod systems;
+pub mod variant;
 
 pub use antibody::{ANTIBODIES, AntibodyInfo, MAX_SPEED, MotorCommand, N};
 pub use antigen::{ANTIGENS, AntigenInfo, AntigenSet, L, LaserSummary, MarkerObservation, SensorSummary};
@@ -49,3 +50,4 @@ pub use network::{NetworkParams, NetworkStep, network_step};
 pub use paratope::Paratope;
 pub use rl::{RL_RULES, RlOutcome, RlParams, RlScheme, SuccessRule};
 pub use systems::{Alternative, Regime, SYSTEM_CANONICAL_NAMES, SYSTEMS, Selection, System, TABLE4};
+pub use variant::{VARIANTS, VariantInfo, Variants};

@@ -2,13 +2,16 @@
 //! (`docs/model.md`): G as Eq. (3) defines it, H_i = 1 for competing antibodies
 //! (i != alpha, S1 > 0), the sums of Eqs. (7)-(8) over all L antigens, concentrations
 //! clamped at 0 then rescaled to total N, all reset to 1 if every one reaches 0, and ties
-//! of every argmax to the lowest index.
+//! of every argmax to the lowest index. Each reading has its alternatives in
+//! [`crate::variant::Variants`].
 
 use crate::antibody::N;
 use crate::antigen::{AntigenSet, L};
 use crate::error::{Error, check_range};
 use crate::idiotope::IDIOTOPE;
 use crate::paratope::Paratope;
+use crate::rng::{Stream, StreamRng, stream_rng, uniform01};
+use crate::variant::{Competitors, IdiotypicSums, Switch, Ties, Variants};
 
 /// G for the dominant antigen when the antibody's paratope entry for it is positive.
 pub const G_DOMINANT: f64 = 2.0;
@@ -119,16 +122,30 @@ pub fn rank(s1: &[f64; N]) -> [u8; N] {
     order
 }
 
-/// One iteration of the network on explicit inputs. `concentrations` must be finite and
-/// non-negative; `presenting` must hold at least one antigen (its dominant is chosen by
-/// Table 1's priorities).
+/// One iteration of the network on explicit inputs, with the documented model's readings.
+/// `concentrations` must be finite and non-negative; `presenting` must hold at least one
+/// antigen (its dominant is chosen by Table 1's priorities).
 pub fn network_step(
     p: &Paratope,
     concentrations: &[f64; N],
     presenting: AntigenSet,
     params: &NetworkParams,
 ) -> Result<NetworkStep, Error> {
+    network_step_with(p, concentrations, presenting, params, &Variants::DEFAULT, 0)
+}
+
+/// [`network_step`] under `variants`; `seed` keys the choice stream random tie-breaks draw
+/// from (unused otherwise).
+pub fn network_step_with(
+    p: &Paratope,
+    concentrations: &[f64; N],
+    presenting: AntigenSet,
+    params: &NetworkParams,
+    variants: &Variants,
+    seed: u64,
+) -> Result<NetworkStep, Error> {
     params.validate()?;
+    variants.validate()?;
     for (index, &value) in concentrations.iter().enumerate() {
         if !value.is_finite() || value < 0.0 {
             let reason = if value.is_finite() { "must not be negative" } else { "must be finite" };
@@ -136,7 +153,12 @@ pub fn network_step(
         }
     }
     let dominant = presenting.dominant().ok_or(Error::NoAntigen)?;
-    let step = iterate(p, concentrations, dominant, strength_of_match(p, presenting, dominant), params);
+    let s1 = strength_of_match(p, presenting, dominant);
+    let mut rng = stream_rng(seed, Stream::Choice);
+    let mut pick = |count: usize| pick_tied(&mut rng, count);
+    let mut tie = TieBreak::new(variants.ties, &mut pick);
+    let alpha = tie.argmax(&s1);
+    let step = iterate(p, concentrations, presenting, dominant, s1, alpha, params, variants, &mut tie);
     // Finite inputs can still overflow (C_i C_alpha at 1e308): refuse rather than return inf.
     let outputs = [
         ("S1", &step.s1),
@@ -153,12 +175,66 @@ pub fn network_step(
     Ok(step)
 }
 
-/// The network iteration proper, from the S1 of Eq. (6) already computed (inputs validated).
+/// A uniform index in `0..count` from the choice stream.
+pub(crate) fn pick_tied(rng: &mut StreamRng, count: usize) -> usize {
+    ((uniform01(rng) * count as f64) as usize).min(count - 1)
+}
+
+/// How an argmax breaks ties: the lowest index, or uniformly through `pick` (which draws
+/// only when there is a tie, so the default draws nothing).
+pub(crate) struct TieBreak<'a> {
+    ties: Ties,
+    pick: &'a mut dyn FnMut(usize) -> usize,
+}
+
+impl<'a> TieBreak<'a> {
+    pub(crate) fn new(ties: Ties, pick: &'a mut dyn FnMut(usize) -> usize) -> Self {
+        TieBreak { ties, pick }
+    }
+
+    pub(crate) fn argmax(&mut self, values: &[f64; N]) -> u8 {
+        let lowest = argmax(values);
+        if self.ties == Ties::Lowest {
+            return lowest;
+        }
+        let top = values[lowest as usize];
+        let count = values.iter().filter(|&&v| v == top).count();
+        if count < 2 {
+            return lowest;
+        }
+        let k = (self.pick)(count);
+        values.iter().enumerate().filter(|(_, v)| **v == top).nth(k).map_or(lowest, |(i, _)| i as u8)
+    }
+}
+
+/// Whether antibody `i` matches the dominant antigen (the `competitors = matching` set H):
+/// its paratope entry for `d` is the largest of its row over the presenting antigens.
+fn matches_dominant(row: &[f64; L], presenting: AntigenSet, d: usize) -> bool {
+    presenting.iter().all(|j| row[j as usize] <= row[d])
+}
+
+/// The network iteration proper, from the S1 of Eq. (6) and its alpha already computed
+/// (inputs validated).
 #[inline]
-pub(crate) fn iterate(p: &Paratope, c: &[f64; N], dominant: u8, s1: [f64; N], params: &NetworkParams) -> NetworkStep {
-    let alpha = argmax(&s1) as usize;
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn iterate(
+    p: &Paratope,
+    c_carried: &[f64; N],
+    presenting: AntigenSet,
+    dominant: u8,
+    s1: [f64; N],
+    alpha: u8,
+    params: &NetworkParams,
+    variants: &Variants,
+    tie: &mut TieBreak<'_>,
+) -> NetworkStep {
+    let alpha = alpha as usize;
     let rows = p.rows();
+    let initial = variants.initial_concentrations();
+    let c = if variants.memory == Switch::On { c_carried } else { &initial };
     let c_alpha = c[alpha];
+    let all = variants.idiotypic_sums == IdiotypicSums::All;
+    let d = dominant as usize;
     let mut s2 = [0.0; N];
     let mut s3 = [0.0; N];
     let mut sg = [0.0; N];
@@ -166,16 +242,24 @@ pub(crate) fn iterate(p: &Paratope, c: &[f64; N], dominant: u8, s1: [f64; N], pa
     let mut total = 0.0;
     for i in 0..N {
         // H_i = 1 only for competing antibodies.
-        if i != alpha && s1[i] > 0.0 {
+        let competing = i != alpha
+            && s1[i] > 0.0
+            && (variants.competitors == Competitors::Positive || matches_dominant(&rows[i], presenting, d));
+        if competing {
             let mut sup = 0.0;
             let mut stim = 0.0;
             for m in 0..L {
+                if !all && !presenting.contains(m as u8) {
+                    continue;
+                }
                 sup += rows[alpha][m] * IDIOTOPE[i][m]; // Eq. (7)
                 stim += (1.0 - rows[i][m]) * IDIOTOPE[alpha][m]; // Eq. (8)
             }
             let cc = c[i] * c_alpha;
             s2[i] = sup * cc;
-            s3[i] = stim * cc;
+            if variants.stimulation == Switch::On {
+                s3[i] = stim * cc;
+            }
         }
         sg[i] = s1[i] - params.k1 * s2[i] + s3[i]; // Eq. (9)
         let ci = (c[i] + params.b * sg[i] - params.k2 * c[i]).max(0.0); // Eq. (11), clamped
@@ -184,17 +268,17 @@ pub(crate) fn iterate(p: &Paratope, c: &[f64; N], dominant: u8, s1: [f64; N], pa
     }
     // Parameters are bounded (see `NetworkParams::validate`), so the total is finite.
     if total > 0.0 {
-        let scale = TOTAL_CONCENTRATION / total; // Eq. (13), rescaled to N
+        let scale = variants.total_concentration() / total; // Eq. (13), rescaled
         for ci in next.iter_mut() {
             *ci *= scale;
         }
     } else {
-        next = initial_concentrations();
+        next = initial;
     }
     NetworkStep {
         dominant,
         alpha: alpha as u8,
-        beta: argmax(&next), // Eq. (12)
+        beta: tie.argmax(&next), // Eq. (12)
         s1,
         s2,
         s3,

@@ -6,7 +6,9 @@
 
 use idio_core::controller::{DEFAULT_INTERVAL, DEFAULT_STALL_EPSILON};
 use idio_core::rl::DEFAULT_ETA;
-use idio_core::{ControllerConfig, MotorCommand, NetworkParams, Paratope, RlParams, RlScheme, Selection, System};
+use idio_core::{
+    ControllerConfig, MotorCommand, NetworkParams, Paratope, RlParams, RlScheme, Selection, System, Variants,
+};
 use idio_sim::{RobotPose, SimParams};
 use pyo3::PyClass;
 use pyo3::prelude::*;
@@ -63,6 +65,14 @@ pub fn float(value: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
         return value.extract::<f64>().map_err(|_| wrong(name, "a number that fits a float", value));
     }
     value.extract::<f64>().map_err(|_| wrong(name, "a number", value))
+}
+
+/// A string (a variant's value name).
+pub fn text(value: &Bound<'_, PyAny>, name: &str) -> PyResult<String> {
+    if !value.is_instance_of::<PyString>() {
+        return Err(wrong(name, "a string", value));
+    }
+    value.extract::<String>().map_err(|_| wrong(name, "a string", value))
 }
 
 /// An optional number: `None` (or absent) is `default`.
@@ -222,6 +232,17 @@ given!(
     pose_jitter_theta,
     stall_epsilon,
     exact,
+    rl_scheme,
+    idiotypic_sums,
+    concentration_total,
+    competitors,
+    stimulation,
+    memory,
+    ties,
+    epsilon,
+    steering,
+    steer_gain,
+    away,
 );
 
 impl<'py> Given<'py> {
@@ -261,16 +282,65 @@ impl<'py> Given<'py> {
     }
 
     /// The RL settings: the bounded score with `eta`, or the fixed one when `rl_magnitude`
-    /// is given.
+    /// is given (`rl_scheme` names the scheme explicitly; it must agree).
     pub fn rl(&self) -> PyResult<RlParams> {
         let eta = float_or(self.eta.as_ref(), "eta", DEFAULT_ETA)?;
-        let scheme = match opt_float(self.rl_magnitude.as_ref(), "rl_magnitude")? {
-            Some(magnitude) => RlScheme::Fixed { magnitude },
-            None => RlScheme::Bounded { eta },
+        let magnitude = opt_float(self.rl_magnitude.as_ref(), "rl_magnitude")?;
+        let named = match self.rl_scheme.as_ref().filter(|v| !v.is_none()) {
+            Some(v) => Some(text(v, "rl_scheme")?),
+            None => None,
+        };
+        let scheme = match (named.as_deref(), magnitude) {
+            (None | Some("fixed"), Some(magnitude)) => RlScheme::Fixed { magnitude },
+            (None | Some("bounded"), None) => RlScheme::Bounded { eta },
+            (Some("fixed"), None) => {
+                return Err(
+                    Error::config("argument `rl_scheme` = 'fixed' needs `rl_magnitude` (the score's size)").into()
+                );
+            }
+            (Some("bounded"), Some(_)) => {
+                return Err(Error::config(
+                    "argument `rl_magnitude` contradicts rl_scheme = 'bounded' (the fixed score's size)",
+                )
+                .into());
+            }
+            (Some(other), _) => {
+                return Err(Error::from(idio_core::Error::InvalidVariant {
+                    name: "rl_scheme",
+                    value: other.to_string(),
+                    accepted: idio_core::error::Names(idio_core::variant::RL_SCHEME_NAMES),
+                })
+                .into());
+            }
         };
         let rl = RlParams { scheme, ..RlParams::default() };
         rl.validate().map_err(Error::from)?;
         Ok(rl)
+    }
+
+    /// The model's variants (validated): each categorical one by name, then the numbers.
+    pub fn variants(&self) -> PyResult<Variants> {
+        let mut v = Variants::DEFAULT;
+        let choices = [
+            ("idiotypic_sums", &self.idiotypic_sums),
+            ("concentration_total", &self.concentration_total),
+            ("competitors", &self.competitors),
+            ("stimulation", &self.stimulation),
+            ("memory", &self.memory),
+            ("ties", &self.ties),
+            ("steering", &self.steering),
+            ("away", &self.away),
+        ];
+        for (name, given) in choices {
+            if let Some(value) = given.as_ref().filter(|g| !g.is_none()) {
+                let known = v.set(name, &text(value, name)?).map_err(Error::from)?;
+                debug_assert!(known, "{name} is a variant");
+            }
+        }
+        v.epsilon = float_or(self.epsilon.as_ref(), "epsilon", v.epsilon)?;
+        v.steer_gain = float_or(self.steer_gain.as_ref(), "steer_gain", v.steer_gain)?;
+        v.validate().map_err(Error::from)?;
+        Ok(v)
     }
 
     /// Whether the fixed-magnitude RL score was asked for (it warns).
@@ -312,6 +382,7 @@ impl<'py> Given<'py> {
         cfg.network = self.network()?;
         cfg.rl = self.rl()?;
         cfg.selection = selection;
+        cfg.variants = self.variants()?;
         cfg.interval = float_or(self.interval.as_ref(), "interval", DEFAULT_INTERVAL)?;
         cfg.stall_epsilon = float_or(self.stall_epsilon.as_ref(), "stall_epsilon", DEFAULT_STALL_EPSILON)?;
         cfg.validate().map_err(Error::from)?;

@@ -220,7 +220,34 @@ pub fn defaults<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("pose_jitter_xy", sim.pose_jitter_xy)?;
     d.set_item("pose_jitter_theta", sim.pose_jitter_theta)?;
     d.set_item("stall_epsilon", sim.stall_epsilon)?;
+    d.set_item("epsilon", idio_core::Variants::DEFAULT.epsilon)?;
+    d.set_item("steer_gain", idio_core::Variants::DEFAULT.steer_gain)?;
     Ok(d)
+}
+
+/// The model's variants (`idio_core::variant::VARIANTS`, the one list), each a dict: name,
+/// values (the accepted names, the default first; empty for a number), default, changes
+/// and alternatives (a list of (alternative, why it is plausible)).
+#[pyfunction]
+pub fn variants<'py>(py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    idio_core::VARIANTS
+        .iter()
+        .map(|v| {
+            let d = PyDict::new(py);
+            d.set_item("name", v.name)?;
+            d.set_item("values", PyTuple::new(py, v.values)?)?;
+            d.set_item("default", v.default)?;
+            d.set_item("changes", v.changes)?;
+            d.set_item("alternatives", v.alternatives.to_vec())?;
+            Ok(d)
+        })
+        .collect()
+}
+
+/// The network ablations as (name, setting, what it removes).
+#[pyfunction]
+pub fn ablations() -> Vec<(&'static str, &'static str, &'static str)> {
+    idio_core::variant::ABLATIONS.to_vec()
 }
 
 /// The canonical system names as a tuple (`_core.SYSTEMS`).

@@ -75,6 +75,7 @@ fn core_kind(e: &idio_core::Error) -> Kind {
         | E::UnknownParatope { .. }
         | E::UnknownSystem { .. }
         | E::InvalidParameter { .. }
+        | E::InvalidVariant { .. }
         | E::InvalidConcentration { .. }
         | E::InvalidSensor { .. }
         | E::InvalidAntigen { .. }

@@ -14,7 +14,8 @@ use pyo3::prelude::*;
 mod _core {
     #[pymodule_export]
     use crate::core::{
-        Controller, antibodies, antigens, check_params, defaults, load_paratope, network_step, system_name, systems,
+        Controller, ablations, antibodies, antigens, check_params, defaults, load_paratope, network_step, system_name,
+        systems, variants,
     };
     #[pymodule_export]
     use crate::sim::{Maze, RunResult, RunSpec, RunStream, builtin_mazes, key_versions, run, run_batch, run_stream};

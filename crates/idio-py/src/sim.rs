@@ -284,55 +284,20 @@ pub struct RunSpec {
 #[pymethods]
 impl RunSpec {
     #[new]
-    #[pyo3(signature = (maze, system, paratope = None, seed = Seed(0), *, b = None, k1 = None, k2 = None, eta = None,
-        rl_magnitude = None, mu_stall = None, mu_free = None, interval = None, substep = None, t_max = None,
-        laser_noise = None, sonar_noise = None, pose_jitter_xy = None, pose_jitter_theta = None,
-        stall_epsilon = None, exact = None, log = None))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (maze, system, paratope = None, seed = Seed(0), **params))]
     fn new<'py>(
         py: Python<'py>,
         maze: &Bound<'py, PyAny>,
         system: &Bound<'py, PyAny>,
         paratope: Option<&Bound<'py, PyAny>>,
         seed: Seed,
-        b: Option<Bound<'py, PyAny>>,
-        k1: Option<Bound<'py, PyAny>>,
-        k2: Option<Bound<'py, PyAny>>,
-        eta: Option<Bound<'py, PyAny>>,
-        rl_magnitude: Option<Bound<'py, PyAny>>,
-        mu_stall: Option<Bound<'py, PyAny>>,
-        mu_free: Option<Bound<'py, PyAny>>,
-        interval: Option<Bound<'py, PyAny>>,
-        substep: Option<Bound<'py, PyAny>>,
-        t_max: Option<Bound<'py, PyAny>>,
-        laser_noise: Option<Bound<'py, PyAny>>,
-        sonar_noise: Option<Bound<'py, PyAny>>,
-        pose_jitter_xy: Option<Bound<'py, PyAny>>,
-        pose_jitter_theta: Option<Bound<'py, PyAny>>,
-        stall_epsilon: Option<Bound<'py, PyAny>>,
-        exact: Option<Bound<'py, PyAny>>,
-        log: Option<Bound<'py, PyAny>>,
+        params: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Self> {
         guard(|| {
-            // Argument parsing and every range rule: `args::Given` (the Rust crates' rules).
-            let given = Given {
-                b,
-                k1,
-                k2,
-                eta,
-                rl_magnitude,
-                mu_stall,
-                mu_free,
-                interval,
-                substep,
-                t_max,
-                laser_noise,
-                sonar_noise,
-                pose_jitter_xy,
-                pose_jitter_theta,
-                stall_epsilon,
-                exact,
-            };
+            // Argument parsing and every range rule: `args::Given` (the Rust crates' rules);
+            // an unknown keyword is a ConfigError listing the known ones.
+            let (given, extra) = Given::from_kwargs(params, &["log"])?;
+            let log = extra.into_iter().next().flatten();
             let cfg = given.controller(args::system(system)?, paratope)?;
             let sim = given.sim()?;
             let (log, log_full) = log_level(log.as_ref())?;
@@ -345,6 +310,7 @@ impl RunSpec {
             inner.network = cfg.network;
             inner.rl = cfg.rl;
             inner.selection = cfg.selection;
+            inner.variants = cfg.variants;
             inner.sim = sim;
             inner.log = log;
             inner.log_full = log_full;

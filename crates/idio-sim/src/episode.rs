@@ -10,6 +10,7 @@ use std::sync::Arc;
 
 use idio_core::{
     Controller, ControllerConfig, IterationRecord, N, NetworkParams, Paratope, RlOutcome, RlParams, Selection, System,
+    Variants,
 };
 use serde::de::{MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -33,6 +34,8 @@ pub struct RunSpec {
     pub rl: RlParams,
     /// Replaces Table 4's selection rule of an R system (parameter sweeps).
     pub selection: Option<Selection>,
+    /// The model's variants (`Variants::DEFAULT`: the documented model).
+    pub variants: Variants,
     pub sim: SimParams,
     /// Keep the per-iteration log (with `log_full`, the only fields that do not change the run).
     #[serde(skip)]
@@ -58,6 +61,7 @@ impl RunSpec {
             network: NetworkParams::PAPER,
             rl: RlParams::default(),
             selection: None,
+            variants: Variants::DEFAULT,
             sim: SimParams::default(),
             log: false,
             log_full: false,
@@ -400,6 +404,7 @@ pub fn run(spec: &RunSpec) -> Result<RunOutput, SimError> {
     config.network = spec.network;
     config.rl = spec.rl;
     config.selection = spec.selection;
+    config.variants = spec.variants;
     config.interval = spec.sim.interval;
     config.stall_epsilon = spec.sim.stall_epsilon;
     let mut controller = Controller::new(config, spec.seed)?;

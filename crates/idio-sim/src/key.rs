@@ -23,8 +23,9 @@ use sha2::{Digest, Sha256};
 use crate::episode::RunSpec;
 
 /// The layout of the key. 1: hand-listed fields with content hashes (no model version);
-/// 2: the SHA-256 of the spec's canonical JSON, with the model version.
-pub const KEY_VERSION: u32 = 2;
+/// 2: the SHA-256 of the spec's canonical JSON, with the model version; 3: the spec holds
+/// the model's variants (`RunSpec::variants`).
+pub const KEY_VERSION: u32 = 3;
 
 /// The behaviour of the model. Bump it with every change that changes the outcome of some
 /// spec (sensors, physics, controllers, RL, the episode loop), then regenerate the golden
@@ -125,6 +126,7 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use std::sync::Arc;
 
+    use idio_core::variant::{Away, Competitors, ConcentrationTotal, IdiotypicSums, Steering, Switch, Ties};
     use idio_core::{Paratope, RlScheme, Selection, System};
 
     use super::*;
@@ -143,9 +145,24 @@ mod tests {
         swept.selection = Some(Selection::stall_with_mu(40.0, 10.0).unwrap());
         let mut fixed = RunSpec::new(Arc::clone(&maze), System::Rl, d1.clone(), 9);
         fixed.rl.scheme = RlScheme::Fixed { magnitude: 0.3 };
-        let mut r6 = RunSpec::new(maze, System::R6, d1, 10);
+        let mut r6 = RunSpec::new(Arc::clone(&maze), System::R6, d1.clone(), 10);
         r6.selection = System::R6.table4();
-        vec![plain, swept, fixed, r6]
+        let mut variant = RunSpec::new(maze, System::Id, d1, 11);
+        variant.variants = idio_core::Variants {
+            idiotypic_sums: IdiotypicSums::Presenting,
+            concentration_total: ConcentrationTotal::One,
+            competitors: Competitors::Matching,
+            stimulation: Switch::Off,
+            memory: Switch::Off,
+            ties: Ties::Random,
+            epsilon: 0.05,
+            steering: Steering::Proportional,
+            steer_gain: 3.0,
+            away: Away::Abeam,
+        };
+        let mut cap = variant.clone();
+        cap.variants.steering = Steering::Cap;
+        vec![plain, swept, fixed, r6, variant, cap]
     }
 
     /// Every leaf of a JSON value, as a path of object keys and array indices.
@@ -232,6 +249,8 @@ mod tests {
             ("eta", Box::new(|s| s.rl.scheme = RlScheme::Bounded { eta: 0.2 })),
             ("progress", Box::new(|s| s.rl.progress_fraction = 0.4)),
             ("selection", Box::new(|s| s.selection = System::R2.table4())),
+            ("ties", Box::new(|s| s.variants.ties = Ties::Random)),
+            ("epsilon", Box::new(|s| s.variants.epsilon = 0.01)),
             ("t_max", Box::new(|s| s.sim.t_max = 1200.0 + 1e-10)),
             ("stall_epsilon", Box::new(|s| s.sim.stall_epsilon *= 2.0)),
             ("laser", Box::new(|s| s.sim.laser.samples = 181)),
