@@ -41,7 +41,8 @@ def test_the_native_list_is_the_one_home_of_the_names() -> None:
         if v["values"]:
             assert v["values"][0] == v["default"]
             assert getattr(Params(), name) is None  # None: the documented model
-    assert {"epsilon", "steer_gain"} <= {n for n, v in listed.items() if not v["values"]}
+    numbers = {n for n, v in listed.items() if not v["values"]}
+    assert numbers == {"epsilon", "steer_gain", "progress_k", "turn_limit"}
     settings = [setting for _, setting, _ in _core.ablations()]
     assert settings == ["k1=0", "stimulation=off", "memory=off", "eta=0"]
     # The stub's Literal types accept exactly the native values.
@@ -76,6 +77,8 @@ ALTERNATIVES = [
     {"steering": "proportional", "steer_gain": 0.5},
     {"steering": "cap"},
     {"away": "abeam"},
+    {"open_space": "progress"},
+    {"open_space": "progress_turn", "turn_limit": 10.0},
     {"k1": 0.0},
     {"eta": 0.0},
 ]
@@ -131,12 +134,16 @@ def test_the_rl_scheme_names_the_existing_scores() -> None:
         ({"epsilon": 1.5}, "epsilon = 1.5 is invalid"),
         ({"steer_gain": -1.0}, "steer_gain = -1 is invalid"),
         ({"steering": "pid"}, "expected one of interval, proportional, cap"),
+        ({"progress_k": 2.5}, "progress_k = 2.5 is invalid"),
+        ({"open_space": "far"}, "expected one of forward, progress, progress_turn"),
     ],
 )
 def test_bad_values_are_refused_by_the_native_rules(params: dict[str, Any], message: str) -> None:
     with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
         _core.RunSpec(M1, "ID", "D1", 1, **params)
-    with pytest.raises(ConfigError, match=r"epsilon|steer_gain|ties|memory|steering"):
+    with pytest.raises(
+        ConfigError, match=r"epsilon|steer_gain|ties|memory|steering|progress_k|open"
+    ):
         Params(**params)
 
 

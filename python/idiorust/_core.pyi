@@ -279,6 +279,9 @@ class RunSpec:
         steering: Literal["interval", "proportional", "cap"] | None = None,
         steer_gain: _Num = None,
         away: Literal["behind", "abeam"] | None = None,
+        open_space: Literal["forward", "progress", "progress_turn"] | None = None,
+        progress_k: _Num = None,
+        turn_limit: _Num = None,
         log: bool | Literal["off", "basic", "full"] | None = None,
     ) -> RunSpec: ...
     def key(self) -> str:

@@ -115,7 +115,8 @@ class Params:
     ``exact`` switches every source of noise off (the native ``SimParams::exact()``).
 
     The model variants (``docs/model.md``; :data:`VARIANT_CHOICES`, ``idiorust variants``)
-    are strings (``ties="random"``) and two numbers (``epsilon``, ``steer_gain``); ``None``
+    are strings (``ties="random"``) and numbers (``epsilon``, ``steer_gain``, ``progress_k``,
+    ``turn_limit``); ``None``
     is the documented model's reading. ``rl_scheme`` names the RL score ("bounded", or
     "fixed" with ``rl_magnitude``).
 
@@ -151,6 +152,9 @@ class Params:
     steering: str | None = None
     steer_gain: float | None = None
     away: str | None = None
+    open_space: str | None = None
+    progress_k: float | None = None
+    turn_limit: float | None = None
 
     def __post_init__(self) -> None:
         # Every rule that does not need the system (the mu rates' ranges included); whether

@@ -27,6 +27,7 @@ fn summaries() -> Vec<SensorSummary> {
                 vec![]
             },
             doors_passed: 0,
+            position: [0.0, 0.0],
         });
     }
     out

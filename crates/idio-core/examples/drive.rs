@@ -42,6 +42,7 @@ fn main() -> Result<(), Error> {
         forward_displacement: 0.0,
         markers: Vec::new(),
         doors_passed: 0,
+        position: [0.0, 0.0],
     };
     println!("system {system}, paratope {}, seed {seed}", controller.paratope().name());
     for (k, (laser, e_av, dist, marker)) in script.into_iter().enumerate() {

@@ -153,6 +153,7 @@ mod tests {
             forward_displacement: 0.5,
             markers,
             doors_passed: 0,
+            position: [0.0, 0.0],
         }
     }
 

@@ -236,6 +236,9 @@ pub struct SensorSummary {
     pub markers: Vec<MarkerObservation>,
     /// Doors passed so far in the course.
     pub doors_passed: u32,
+    /// The centre of rotation's position (x, y) in any fixed frame (odometry or the world),
+    /// metres: only differences are used, by the net-progress RL rules.
+    pub position: [f64; 2],
 }
 
 impl SensorSummary {
@@ -250,6 +253,8 @@ impl SensorSummary {
         check_reading(|| "e_av".into(), self.e_av, true)?;
         check_reading(|| "distance_travelled".into(), self.distance_travelled, true)?;
         check_reading(|| "forward_displacement".into(), self.forward_displacement, false)?;
+        check_reading(|| "position[0]".into(), self.position[0], false)?;
+        check_reading(|| "position[1]".into(), self.position[1], false)?;
         for (k, m) in self.markers.iter().enumerate() {
             check_reading(|| format!("markers[{k}].bearing"), m.bearing, false)?;
             check_reading(|| format!("markers[{k}].width"), m.width, true)?;

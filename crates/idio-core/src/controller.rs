@@ -8,7 +8,7 @@ use crate::paratope::Paratope;
 use crate::rl::{self, RlOutcome, RlParams, Selected};
 use crate::rng::{Stream, StreamRng, stream_rng, uniform01};
 use crate::systems::{Alternative, Regime, Selection, System};
-use crate::variant::Variants;
+use crate::variant::{MAX_PROGRESS_K, Variants};
 
 /// The default control interval (the paper's "time-loop interval"), seconds.
 pub const DEFAULT_INTERVAL: f64 = 0.5;
@@ -137,6 +137,10 @@ pub struct Controller {
     concentrations: [f64; N],
     rng: StreamRng,
     pending: Option<Selected>,
+    /// The positions of the last iterations, a ring (the net-progress RL rules' look-back).
+    positions: [[f64; 2]; MAX_PROGRESS_K + 1],
+    /// Iterations stepped so far.
+    steps: usize,
     last_moved: bool,
     prev_stalled: bool,
     prev_success: bool,
@@ -158,6 +162,8 @@ impl Controller {
             concentrations: config.variants.initial_concentrations(),
             rng: stream_rng(seed, Stream::Choice),
             pending: None,
+            positions: [[0.0; 2]; MAX_PROGRESS_K + 1],
+            steps: 0,
             last_moved: false,
             // At the first iteration the previous action counts as successful and not stalled.
             prev_stalled: false,
@@ -227,7 +233,16 @@ impl Controller {
             _ => self.choose(&ranking, dominant, stall_condition),
         };
         let command = antibody::action_with(executed as usize, summary, self.interval, &self.variants);
+        let ring = self.positions.len();
+        self.positions[self.steps % ring] = summary.position;
+        // `progress_k` is validated as an integer in [1, MAX_PROGRESS_K].
+        let back = (self.variants.progress_k as usize).min(self.steps);
+        let origin = self.positions[(self.steps - back) % ring];
+        self.steps += 1;
         self.pending = Some(Selected {
+            position: summary.position,
+            origin,
+            turn_rate: command.angular.abs(),
             executed,
             dominant,
             was_alpha: executed == alpha,
@@ -266,7 +281,7 @@ impl Controller {
     }
 
     fn learn(&mut self, before: &Selected, after: &SensorSummary, presenting: AntigenSet) -> RlOutcome {
-        let success = rl::judge(before, after, presenting, self.interval, &self.rl);
+        let success = rl::judge(before, after, presenting, self.interval, &self.rl, &self.variants);
         let (e, d) = (before.executed as usize, before.dominant as usize);
         let p = self.paratope.at(e, d);
         let tau = self.rl.tau(success, p);

@@ -22,6 +22,7 @@
 //!     forward_displacement: 0.0,
 //!     markers: vec![],
 //!     doors_passed: 0,
+//!     position: [0.0, 0.0],
 //! };
 //! let (command, record) = controller.step(&summary)?;
 //! assert_eq!(record.dominant, 3); // open space

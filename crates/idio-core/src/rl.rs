@@ -5,6 +5,7 @@
 use crate::antibody::MAX_SPEED;
 use crate::antigen::{self, AntigenSet, L, MarkerObservation, SensorSummary};
 use crate::error::{Error, check_param};
+use crate::variant::{OpenSpaceRule, Variants};
 
 /// How big a reward or penalty is.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -122,6 +123,12 @@ pub(crate) struct Selected {
     pub z_av: f64,
     pub marker: Option<MarkerObservation>,
     pub doors_passed: u32,
+    /// The position at selection, and where the robot was `progress_k` intervals before
+    /// (the oldest position kept, early in a run).
+    pub position: [f64; 2],
+    pub origin: [f64; 2],
+    /// The executed command's turn rate, rad/s (absolute).
+    pub turn_rate: f64,
 }
 
 /// Whether the action taken in `before` succeeded, judged from the sensors after it.
@@ -131,6 +138,7 @@ pub(crate) fn judge(
     after_antigens: AntigenSet,
     interval: f64,
     params: &RlParams,
+    variants: &Variants,
 ) -> bool {
     let stalled_after = after_antigens.stalled();
     match RL_RULES[before.dominant as usize] {
@@ -140,7 +148,14 @@ pub(crate) fn judge(
             let obstacle = [antigen::OBJECT_LEFT, antigen::OBJECT_CENTRE, antigen::OBJECT_RIGHT]
                 .iter()
                 .any(|&k| after_antigens.contains(k));
-            after.forward_displacement >= needed && !obstacle && !stalled_after
+            let progressed = match variants.open_space {
+                OpenSpaceRule::Forward => after.forward_displacement >= needed,
+                OpenSpaceRule::Progress => net_progress(before, after) >= needed,
+                OpenSpaceRule::ProgressTurn => {
+                    net_progress(before, after) >= needed && before.turn_rate <= variants.turn_limit.to_radians()
+                }
+            };
+            progressed && !obstacle && !stalled_after
         }
         SuccessRule::Crowded => after.laser.z_av > before.z_av,
         SuccessRule::Stalled => !stalled_after,
@@ -154,6 +169,12 @@ pub(crate) fn judge(
             }
         }
     }
+}
+
+/// How much farther from its look-back origin the action took the robot, metres.
+fn net_progress(before: &Selected, after: &SensorSummary) -> f64 {
+    let from = |p: [f64; 2]| (p[0] - before.origin[0]).hypot(p[1] - before.origin[1]);
+    from(after.position) - from(before.position)
 }
 
 /// The RL judgement of one action, as applied by Eq. (14).

@@ -111,6 +111,20 @@ choice!(
     }
 );
 
+choice!(
+    /// What counts as progress for the open-space RL rule (antigen 3 dominant), besides no
+    /// obstacle or stall antigen afterwards.
+    OpenSpaceRule {
+        /// Forward displacement over the interval of at least the progress distance.
+        Forward = "forward",
+        /// Net progress: the action took the robot at least the progress distance farther
+        /// from where it was `progress_k` intervals before the action.
+        Progress = "progress",
+        /// Net progress, and the action turned no faster than `turn_limit` deg/s.
+        ProgressTurn = "progress_turn",
+    }
+);
+
 /// The default exploration rate epsilon of I_D (none).
 pub const DEFAULT_EPSILON: f64 = 0.0;
 /// The default gain of proportional steering, 1/s: what facing the target in one default
@@ -118,6 +132,14 @@ pub const DEFAULT_EPSILON: f64 = 0.0;
 pub const DEFAULT_STEER_GAIN: f64 = 2.0;
 /// The largest steering gain accepted, 1/s (the cap bounds the turn anyway).
 pub const MAX_STEER_GAIN: f64 = 1e6;
+/// The default look-back of the net-progress rules, control intervals.
+pub const DEFAULT_PROGRESS_K: f64 = 4.0;
+/// The longest look-back the controller keeps positions for, control intervals.
+pub const MAX_PROGRESS_K: usize = 64;
+/// The default turn-rate limit of `progress_turn`, deg/s: Table 2's sharpest fixed turn
+/// while moving forward (35 deg/s), so only the spins and the variable turns near the cap
+/// exceed it.
+pub const DEFAULT_TURN_LIMIT_DEG: f64 = 35.0;
 
 /// Every variant of a controller; `Variants::default()` is the documented model.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -137,6 +159,11 @@ pub struct Variants {
     /// The gain of proportional steering, 1/s.
     pub steer_gain: f64,
     pub away: Away,
+    pub open_space: OpenSpaceRule,
+    /// The look-back of the net-progress rules, control intervals (an integer in [1, 64]).
+    pub progress_k: f64,
+    /// The turn-rate limit of `progress_turn`, deg/s.
+    pub turn_limit: f64,
 }
 
 impl Default for Variants {
@@ -158,12 +185,24 @@ impl Variants {
         steering: Steering::Interval,
         steer_gain: DEFAULT_STEER_GAIN,
         away: Away::Behind,
+        open_space: OpenSpaceRule::Forward,
+        progress_k: DEFAULT_PROGRESS_K,
+        turn_limit: DEFAULT_TURN_LIMIT_DEG,
     };
 
     /// epsilon is a probability; the steering gain is finite and not negative.
     pub fn validate(&self) -> Result<(), Error> {
         check_range("epsilon", self.epsilon, 0.0, 1.0, "must be in [0, 1] (a probability)")?;
-        check_range("steer_gain", self.steer_gain, 0.0, MAX_STEER_GAIN, "must be in [0, 1e6] (1/s)")
+        check_range("steer_gain", self.steer_gain, 0.0, MAX_STEER_GAIN, "must be in [0, 1e6] (1/s)")?;
+        check_range("progress_k", self.progress_k, 1.0, MAX_PROGRESS_K as f64, "must be an integer in [1, 64]")?;
+        if self.progress_k.fract() != 0.0 {
+            return Err(Error::InvalidParameter {
+                name: "progress_k",
+                value: self.progress_k,
+                reason: "must be an integer in [1, 64]",
+            });
+        }
+        check_range("turn_limit", self.turn_limit, 0.0, 1e3, "must be in [0, 1000] (deg/s)")
     }
 
     /// Sets the categorical variant `name` to `value`. `Ok(false)`: no categorical variant
@@ -193,6 +232,9 @@ impl Variants {
             "ties" => self.ties = parse("ties", value, Ties::NAMES, Ties::from_name)?,
             "steering" => self.steering = parse("steering", value, Steering::NAMES, Steering::from_name)?,
             "away" => self.away = parse("away", value, Away::NAMES, Away::from_name)?,
+            "open_space" => {
+                self.open_space = parse("open_space", value, OpenSpaceRule::NAMES, OpenSpaceRule::from_name)?
+            }
             _ => return Ok(false),
         }
         Ok(true)
@@ -332,6 +374,33 @@ pub const VARIANTS: &[VariantInfo] = &[
             "abeam",
             "'wander away from Z_min' may mean turning until the obstacle is at the side, then wandering along it",
         )],
+    },
+    VariantInfo {
+        name: "open_space",
+        values: OpenSpaceRule::NAMES,
+        default: "forward",
+        changes: "the RL success rule in open space (antigen 3): forward displacement >= 0.25 m, or net progress away from where the robot was progress_k intervals before (progress_turn: and a turn rate <= turn_limit)",
+        alternatives: &[
+            (
+                "progress",
+                "forward displacement rewards wide circles; progress away from the recent past rewards only getting somewhere",
+            ),
+            ("progress_turn", "progress with a turn-rate limit also refuses the spins that reach it by chance"),
+        ],
+    },
+    VariantInfo {
+        name: "progress_k",
+        values: &[],
+        default: "4",
+        changes: "the look-back of the net-progress rules, control intervals (an integer in [1, 64])",
+        alternatives: &[("other k", "how far back 'progress' is measured from is not given")],
+    },
+    VariantInfo {
+        name: "turn_limit",
+        values: &[],
+        default: "35",
+        changes: "the turn-rate limit of open_space = progress_turn, deg/s",
+        alternatives: &[("other limits", "how sharp a turn may still count as progress is not given")],
     },
 ];
 

@@ -13,6 +13,7 @@ pub fn summary(z_min: f64, z_min_deg: f64, z_av: f64, e_av: f64, distance: f64) 
         forward_displacement: distance,
         markers: Vec::new(),
         doors_passed: 0,
+        position: [0.0, 0.0],
     }
 }
 

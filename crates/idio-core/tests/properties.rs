@@ -33,6 +33,7 @@ fn summary_strategy() -> impl Strategy<Value = SensorSummary> {
             forward_displacement: dist,
             markers: marker.map(|(b, w, r)| MarkerObservation { bearing: b, width: w, range: r }).into_iter().collect(),
             doors_passed: doors,
+            position: [0.0, 0.0],
         })
 }
 

@@ -5,7 +5,7 @@
 mod common;
 
 use idio_core::network::{NetworkParams, initial_concentrations, network_step, network_step_with};
-use idio_core::variant::{Competitors, ConcentrationTotal, IdiotypicSums, Switch, Ties};
+use idio_core::variant::{Competitors, ConcentrationTotal, IdiotypicSums, OpenSpaceRule, Switch, Ties};
 use idio_core::{AntigenSet, Controller, ControllerConfig, Paratope, RlScheme, System, Variants};
 
 /// The worked example of `tests/network.rs`: 0.5 everywhere but P[3][4] = 0.9 (alpha for
@@ -151,6 +151,51 @@ fn epsilon_explores_and_zero_never_does() {
     let explored = count(0.5);
     // A uniform draw over 16 antibodies hits beta 1 time in 16.
     assert!((60..=130).contains(&explored), "{explored}");
+}
+
+/// The RL verdicts of open-space actions (RL-only executes alpha) along `positions`, each
+/// interval with a forward displacement of 0.3 m, and the previous command's turn rate.
+fn open_space_verdicts(v: Variants, positions: &[[f64; 2]]) -> Vec<(bool, f64)> {
+    let mut c = controller(System::Rl, Paratope::builtin("D1").unwrap(), v);
+    let mut out = Vec::new();
+    let mut last_turn = 0.0;
+    for &p in positions {
+        let mut s = common::summary(2.0, 0.0, 2.0, 1.0, 0.3);
+        s.position = p;
+        let (command, r) = c.step(&s).unwrap();
+        if let Some(rl) = r.rl {
+            assert_eq!(rl.antigen, 3);
+            out.push((rl.success, last_turn));
+        }
+        last_turn = command.angular.abs();
+    }
+    out
+}
+
+#[test]
+fn net_progress_refuses_going_back_and_forth_that_forward_displacement_rewards() {
+    let shuttle: Vec<[f64; 2]> = (0..20).map(|k| [0.3 * (k % 2) as f64, 0.0]).collect();
+    let line: Vec<[f64; 2]> = (0..20).map(|k| [0.3 * k as f64, 0.0]).collect();
+    let progress = |k: f64| {
+        with(move |v| {
+            v.open_space = OpenSpaceRule::Progress;
+            v.progress_k = k;
+        })
+    };
+    assert!(open_space_verdicts(Variants::DEFAULT, &shuttle).iter().all(|&(s, _)| s));
+    // The first action has no past to measure from (its origin is where it started).
+    assert!(open_space_verdicts(progress(1.0), &shuttle).iter().skip(1).all(|&(s, _)| !s));
+    assert!(open_space_verdicts(progress(4.0), &line).iter().all(|&(s, _)| s));
+    // The turn-rate limit refuses exactly the progress made while turning faster.
+    let limited = with(|v| {
+        v.open_space = OpenSpaceRule::ProgressTurn;
+        v.turn_limit = 10.0;
+    });
+    let verdicts = open_space_verdicts(limited, &line);
+    assert!(verdicts.iter().any(|&(s, _)| s) && verdicts.iter().any(|&(s, _)| !s), "{verdicts:?}");
+    for &(success, turn) in &verdicts {
+        assert_eq!(success, turn <= 10f64.to_radians(), "{turn}");
+    }
 }
 
 #[test]

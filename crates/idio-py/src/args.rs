@@ -243,6 +243,9 @@ given!(
     steering,
     steer_gain,
     away,
+    open_space,
+    progress_k,
+    turn_limit,
 );
 
 impl<'py> Given<'py> {
@@ -330,6 +333,7 @@ impl<'py> Given<'py> {
             ("ties", &self.ties),
             ("steering", &self.steering),
             ("away", &self.away),
+            ("open_space", &self.open_space),
         ];
         for (name, given) in choices {
             if let Some(value) = given.as_ref().filter(|g| !g.is_none()) {
@@ -339,6 +343,8 @@ impl<'py> Given<'py> {
         }
         v.epsilon = float_or(self.epsilon.as_ref(), "epsilon", v.epsilon)?;
         v.steer_gain = float_or(self.steer_gain.as_ref(), "steer_gain", v.steer_gain)?;
+        v.progress_k = float_or(self.progress_k.as_ref(), "progress_k", v.progress_k)?;
+        v.turn_limit = float_or(self.turn_limit.as_ref(), "turn_limit", v.turn_limit)?;
         v.validate().map_err(Error::from)?;
         Ok(v)
     }

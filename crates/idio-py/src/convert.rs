@@ -59,7 +59,7 @@ pub fn antigen_list<'py>(py: Python<'py>, set: AntigenSet) -> PyResult<Bound<'py
     PyList::new(py, set.iter())
 }
 
-const SUMMARY_KEYS: [&str; 12] = [
+const SUMMARY_KEYS: [&str; 13] = [
     "z_min",
     "z_min_bearing",
     "z_av",
@@ -72,6 +72,7 @@ const SUMMARY_KEYS: [&str; 12] = [
     "forward_displacement",
     "markers",
     "doors_passed",
+    "position",
 ];
 
 fn get_f64(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
@@ -82,7 +83,8 @@ fn get_f64(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
 /// A sensor summary from a dict: either the laser metrics (`z_min`, `z_min_bearing`, `z_av`,
 /// `z_max`, `z_max_bearing`) or a scan (`laser_ranges`, `laser_bearings`), plus `e_av`,
 /// `distance_travelled`, optional `forward_displacement` (defaults to the distance),
-/// `markers` (rows of bearing, width, range) and `doors_passed`.
+/// `markers` (rows of bearing, width, range), `doors_passed` and optional `position` (x, y;
+/// defaults to the origin).
 pub fn sensor_summary(d: &Bound<'_, PyDict>) -> PyResult<SensorSummary> {
     for key in d.keys() {
         let k: String = key.extract().map_err(|_| Error::config("sensor summary: keys must be strings"))?;
@@ -128,6 +130,13 @@ pub fn sensor_summary(d: &Bound<'_, PyDict>) -> PyResult<SensorSummary> {
             .map_err(|_| Error::config("sensor summary: doors_passed must be a non-negative integer"))?,
         None => 0,
     };
+    let position = match d.get_item("position")? {
+        Some(p) => {
+            let (xy, _) = float_array(&p, "position", &[Some(2)])?;
+            [xy[0], xy[1]]
+        }
+        None => [0.0, 0.0],
+    };
     let s = SensorSummary {
         laser,
         e_av: get_f64(d, "e_av")?,
@@ -135,6 +144,7 @@ pub fn sensor_summary(d: &Bound<'_, PyDict>) -> PyResult<SensorSummary> {
         forward_displacement,
         markers,
         doors_passed,
+        position,
     };
     s.validate().map_err(Error::from)?;
     Ok(s)
@@ -153,6 +163,7 @@ pub fn summary_dict<'py>(py: Python<'py>, s: &SensorSummary) -> PyResult<Bound<'
     let flat: Vec<f64> = s.markers.iter().flat_map(|m| [m.bearing, m.width, m.range]).collect();
     d.set_item("markers", PyArray1::from_vec(py, flat).reshape([s.markers.len(), 3])?)?;
     d.set_item("doors_passed", s.doors_passed)?;
+    d.set_item("position", (s.position[0], s.position[1]))?;
     Ok(d)
 }
 

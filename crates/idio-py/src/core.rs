@@ -222,6 +222,8 @@ pub fn defaults<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("stall_epsilon", sim.stall_epsilon)?;
     d.set_item("epsilon", idio_core::Variants::DEFAULT.epsilon)?;
     d.set_item("steer_gain", idio_core::Variants::DEFAULT.steer_gain)?;
+    d.set_item("progress_k", idio_core::Variants::DEFAULT.progress_k)?;
+    d.set_item("turn_limit", idio_core::Variants::DEFAULT.turn_limit)?;
     Ok(d)
 }
 

@@ -126,7 +126,9 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use std::sync::Arc;
 
-    use idio_core::variant::{Away, Competitors, ConcentrationTotal, IdiotypicSums, Steering, Switch, Ties};
+    use idio_core::variant::{
+        Away, Competitors, ConcentrationTotal, IdiotypicSums, OpenSpaceRule, Steering, Switch, Ties,
+    };
     use idio_core::{Paratope, RlScheme, Selection, System};
 
     use super::*;
@@ -159,9 +161,13 @@ mod tests {
             steering: Steering::Proportional,
             steer_gain: 3.0,
             away: Away::Abeam,
+            open_space: OpenSpaceRule::Progress,
+            progress_k: 6.0,
+            turn_limit: 20.0,
         };
         let mut cap = variant.clone();
         cap.variants.steering = Steering::Cap;
+        cap.variants.open_space = OpenSpaceRule::ProgressTurn;
         vec![plain, swept, fixed, r6, variant, cap]
     }
 

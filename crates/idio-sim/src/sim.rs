@@ -213,6 +213,7 @@ impl Simulation {
                 forward_displacement: 0.0,
                 markers: Vec::with_capacity(8),
                 doors_passed: 0,
+                position: [0.0, 0.0],
             },
             substeps: n,
             dt,
@@ -416,6 +417,7 @@ impl Simulation {
         self.summary.distance_travelled = self.last.distance;
         self.summary.forward_displacement = self.last.forward;
         self.summary.doors_passed = self.doors_passed;
+        self.summary.position = [pose.x, pose.y];
         Ok(&self.summary)
     }
 
