@@ -4,11 +4,12 @@ use crate::antibody::{self, MotorCommand, N};
 use crate::antigen::{self, AntigenSet, SensorSummary};
 use crate::error::{Error, check_param};
 use crate::memory::{self, MemoryRule, UsageMemory};
-use crate::network::{self, NetworkParams, NetworkStep, initial_concentrations};
+use crate::network::{self, NetworkParams, NetworkStep, TieBreak};
 use crate::paratope::Paratope;
 use crate::rl::{self, RlOutcome, RlParams, Selected};
 use crate::rng::{Stream, StreamRng, stream_rng, uniform01};
 use crate::systems::{Alternative, Regime, Selection, System};
+use crate::variant::{MAX_PROGRESS_K, Variants};
 
 /// The default control interval (the paper's "time-loop interval"), seconds.
 pub const DEFAULT_INTERVAL: f64 = 0.5;
@@ -41,6 +42,8 @@ pub struct ControllerConfig {
     /// Replaces Table 4's rule of an R system (for example to sweep its mu rates), or RM's
     /// default rule ([`Selection::Memory`]).
     pub selection: Option<Selection>,
+    /// The model's variants (`Variants::DEFAULT`: the documented model).
+    pub variants: Variants,
 }
 
 impl ControllerConfig {
@@ -54,12 +57,14 @@ impl ControllerConfig {
             interval: DEFAULT_INTERVAL,
             stall_epsilon: DEFAULT_STALL_EPSILON,
             selection: None,
+            variants: Variants::DEFAULT,
         }
     }
 
     pub fn validate(&self) -> Result<(), Error> {
         self.network.validate()?;
         self.rl.validate()?;
+        self.variants.validate()?;
         self.paratope.validate(self.rl.bounded())?;
         check_interval(self.interval)?;
         check_stall_epsilon(self.stall_epsilon)?;
@@ -129,12 +134,17 @@ pub struct Controller {
     rl: RlParams,
     interval: f64,
     stall_epsilon: f64,
+    variants: Variants,
     paratope: Paratope,
     concentrations: [f64; N],
     /// RM's usage memory (every trace 0 for the other systems).
     memory: UsageMemory,
     rng: StreamRng,
     pending: Option<Selected>,
+    /// The positions of the last iterations, a ring (the net-progress RL rules' look-back).
+    positions: [[f64; 2]; MAX_PROGRESS_K + 1],
+    /// Iterations stepped so far.
+    steps: usize,
     last_moved: bool,
     prev_stalled: bool,
     prev_success: bool,
@@ -151,11 +161,14 @@ impl Controller {
             rl: config.rl,
             interval: config.interval,
             stall_epsilon: config.stall_epsilon,
+            variants: config.variants,
             paratope: config.paratope,
-            concentrations: initial_concentrations(),
+            concentrations: config.variants.initial_concentrations(),
             memory: UsageMemory::new(),
             rng: stream_rng(seed, Stream::Choice),
             pending: None,
+            positions: [[0.0; 2]; MAX_PROGRESS_K + 1],
+            steps: 0,
             last_moved: false,
             // At the first iteration the previous action counts as successful and not stalled.
             prev_stalled: false,
@@ -197,22 +210,53 @@ impl Controller {
         // Exactly one of antigens 3 and 4 always presents, so there is a dominant.
         let dominant = presenting.dominant().unwrap_or(antigen::OPEN_SPACE);
         let s1 = network::strength_of_match(&self.paratope, presenting, dominant);
-        let ranking = network::rank(&s1);
-        let alpha = ranking[0];
-        let (executed, network) = match self.system {
+        let mut ranking = network::rank(&s1);
+        // The closure captures the stream alone, so the network can read the other fields.
+        let mut pick = |count: usize| network::pick_tied(&mut self.rng, count);
+        let mut tie = TieBreak::new(self.variants.ties, &mut pick);
+        let alpha = tie.argmax(&s1);
+        if alpha != ranking[0] {
+            // A random tie-break put another of the tied best first: the rest keep their order.
+            let at = ranking.iter().position(|&a| a == alpha).unwrap_or(0);
+            ranking[..=at].rotate_right(1);
+        }
+        let network = match self.system {
             System::Id => {
-                let step = network::iterate(&self.paratope, &self.concentrations, dominant, s1, &self.network);
+                let step = network::iterate(
+                    &self.paratope,
+                    &self.concentrations,
+                    presenting,
+                    dominant,
+                    s1,
+                    alpha,
+                    &self.network,
+                    &self.variants,
+                    &mut tie,
+                );
                 self.concentrations = step.concentrations;
-                (step.beta, Some(step))
+                Some(step)
             }
-            System::Rl => (alpha, None),
-            _ => (self.choose(&ranking, &s1, dominant, stall_condition, summary), None),
+            _ => None,
+        };
+        let executed = match (self.system, network) {
+            (System::Id, Some(step)) => self.explore(step.beta),
+            (System::Rl, _) => alpha,
+            _ => self.choose(&ranking, &s1, dominant, stall_condition, summary),
         };
         if let Some(Selection::Memory(rule)) = self.selection {
             self.memory.record(executed, rule.decay);
         }
-        let command = antibody::action(executed as usize, summary, self.interval);
+        let command = antibody::action_with(executed as usize, summary, self.interval, &self.variants);
+        let ring = self.positions.len();
+        self.positions[self.steps % ring] = summary.position;
+        // `progress_k` is validated as an integer in [1, MAX_PROGRESS_K].
+        let back = (self.variants.progress_k as usize).min(self.steps);
+        let origin = self.positions[(self.steps - back) % ring];
+        self.steps += 1;
         self.pending = Some(Selected {
+            position: summary.position,
+            origin,
+            turn_rate: command.angular.abs(),
             executed,
             dominant,
             was_alpha: executed == alpha,
@@ -251,7 +295,7 @@ impl Controller {
     }
 
     fn learn(&mut self, before: &Selected, after: &SensorSummary, presenting: AntigenSet) -> RlOutcome {
-        let success = rl::judge(before, after, presenting, self.interval, &self.rl);
+        let success = rl::judge(before, after, presenting, self.interval, &self.rl, &self.variants);
         let (e, d) = (before.executed as usize, before.dominant as usize);
         let p = self.paratope.at(e, d);
         let tau = self.rl.tau(success, p);
@@ -330,10 +374,20 @@ impl Controller {
     /// RM's alternative: one draw from [`memory::alternative_probabilities`], the commands
     /// compared being those the antibodies would issue on these sensors.
     fn memory_alternative(&mut self, alpha: u8, s1: &[f64; N], summary: &SensorSummary, rule: &MemoryRule) -> u8 {
-        let commands: [MotorCommand; N] = std::array::from_fn(|i| antibody::action(i, summary, self.interval));
+        let commands: [MotorCommand; N] =
+            std::array::from_fn(|i| antibody::action_with(i, summary, self.interval, &self.variants));
         let similarity = memory::similarity(&commands, alpha);
         let p = memory::alternative_probabilities(alpha, s1, self.memory.trace(), &similarity, rule);
         memory::draw(&p, uniform01(&mut self.rng))
+    }
+
+    /// I_D's exploration: with probability epsilon a uniformly drawn antibody instead of
+    /// beta (no draw at all when epsilon is 0, so the default's stream is untouched).
+    fn explore(&mut self, beta: u8) -> u8 {
+        if self.variants.epsilon > 0.0 && uniform01(&mut self.rng) < self.variants.epsilon {
+            return network::pick_tied(&mut self.rng, N) as u8;
+        }
+        beta
     }
 
     fn uniform_other(&mut self, alpha: u8) -> u8 {

@@ -23,6 +23,7 @@
 //!     forward_displacement: 0.0,
 //!     markers: vec![],
 //!     doors_passed: 0,
+//!     position: [0.0, 0.0],
 //! };
 //! let (command, record) = controller.step(&summary)?;
 //! assert_eq!(record.dominant, 3); // open space
@@ -41,6 +42,7 @@ pub mod paratope;
 pub mod rl;
 pub mod rng;
 pub mod systems;
+pub mod variant;
 
 pub use antibody::{ANTIBODIES, AntibodyInfo, MAX_SPEED, MotorCommand, N};
 pub use antigen::{ANTIGENS, AntigenInfo, AntigenSet, L, LaserSummary, MarkerObservation, SensorSummary};
@@ -55,3 +57,4 @@ pub use systems::{
     ALL_SYSTEM_NAMES, ALL_SYSTEMS, Alternative, EXTENSION_SYSTEMS, Regime, SYSTEM_CANONICAL_NAMES, SYSTEMS, Selection,
     System, TABLE4,
 };
+pub use variant::{VARIANTS, VariantInfo, Variants};
