@@ -66,6 +66,7 @@ __all__ = [
     "SECTIONS",
     "Claim",
     "MazeFamily",
+    "SectionWriter",
     "StudyResult",
     "claim_effects",
     "claim_labels",
@@ -74,6 +75,7 @@ __all__ = [
     "robustness_mismatch",
     "robustness_study",
     "section_dir",
+    "section_meta",
     "section_path",
 ]
 
@@ -410,8 +412,8 @@ def _table_md(frame: pd.DataFrame, columns: Sequence[str], digits: int = 2) -> s
     return md_table(present, rows)
 
 
-class _Writer:
-    """Collects a section's files: CSVs, PNGs, report.md."""
+class SectionWriter:
+    """Collects a section's files: CSVs, PNGs, meta.json, report.md."""
 
     def __init__(self, directory: Path) -> None:
         self.directory = directory
@@ -441,7 +443,7 @@ class _Writer:
         self.files["report.md"] = path
 
 
-def _meta(section: str, params: Params | None, **fields: Any) -> dict[str, Any]:
+def section_meta(section: str, params: Params | None, **fields: Any) -> dict[str, Any]:
     """A section's ``meta.json``: its arguments, the run parameters and the versions."""
     return {
         "section": section,
@@ -532,7 +534,7 @@ def robustness_study(
     protocol = [protocol_frame(f) for f in frames]
     verdicts = block_verdicts(protocol)
     table = robustness(protocol, verdicts=verdicts)
-    write = _Writer(directory)
+    write = SectionWriter(directory)
     write.csv("robustness", table.assign(size=size))
     write.csv("blocks", verdicts)
     all_runs = pd.concat(frames, ignore_index=True)
@@ -556,7 +558,7 @@ def robustness_study(
     labels = claim_labels(effects_blocks, effects_pooled)
     write.csv("claims", labels)
     write.csv("runs", all_runs)
-    meta = _meta(
+    meta = section_meta(
         "robustness",
         params,
         blocks=blocks,
@@ -811,7 +813,7 @@ def mechanisms_study(
     run_table = run_table.iloc[
         np.argsort([order[keys[k]] for k in run_table["key"]], kind="stable")
     ].reset_index(drop=True)
-    write = _Writer(directory)
+    write = SectionWriter(directory)
     write.csv("runs", run_table)
     by_system = _group_means(run_table, ["system"])
     write.csv("systems", by_system)
@@ -845,7 +847,7 @@ def mechanisms_study(
             .reset_index()
         )
         write.csv("concentration_use", use_table)
-    meta = _meta(
+    meta = section_meta(
         "mechanisms",
         params,
         world=world,
@@ -1145,13 +1147,13 @@ def mazes_study(
             for f in classify_findings(frame)
         ]
     )
-    write = _Writer(directory)
+    write = SectionWriter(directory)
     write.csv("mazes", info)
     write.csv("effects", pd.concat([per_maze, pooled], ignore_index=True))
     write.csv("claims", labels)
     write.csv("findings", findings)
     write.csv("runs", frame)
-    meta = _meta(
+    meta = section_meta(
         "mazes",
         params,
         mazes=[names[p] for p in paths],

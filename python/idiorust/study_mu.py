@@ -21,7 +21,6 @@ across cells and systems), and locates the optimum with :func:`idiorust.optimum.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -30,7 +29,7 @@ from typing import Any, Final
 import numpy as np
 import pandas as pd
 
-from idiorust import _core, plots, stats
+from idiorust import plots, stats
 from idiorust._files import output_dir, output_path
 from idiorust._markdown import md_table
 from idiorust.backend import Backend
@@ -42,7 +41,7 @@ from idiorust.plan import Params, RunRequest, crn_seed, split_runs
 from idiorust.progress import Progress
 from idiorust.runner import execute_requests
 from idiorust.store import ResultStore
-from idiorust.study import StudyResult
+from idiorust.study import SectionWriter, StudyResult, section_meta, section_path
 from idiorust.summary import SUMMARY_FIELDS, Summary
 from idiorust.sweep_runner import run_sweep
 from idiorust.sweep_spec import SweepSpec, parse_values
@@ -76,7 +75,7 @@ TIED_DECIMALS: Final = 2
 
 def mu_section_path(out: str | Path) -> Path:
     """``OUT/study/mu`` (not created)."""
-    return output_path(out, "study", MU_SECTION)
+    return section_path(out, MU_SECTION)
 
 
 def stall_regime_share(runs: pd.DataFrame) -> float:
@@ -355,10 +354,6 @@ def _changed(params: Mapping[str, Any]) -> str:
     return ", ".join(f"{k} = {v}" for k, v in sorted(changed.items())) + ", the rest default"
 
 
-def _versions() -> dict[str, int]:
-    return {"key_version": int(_core.KEY_VERSION), "model_version": int(_core.MODEL_VERSION)}
-
-
 def mu_optimum_study(
     backend: Backend,
     out: str | Path,
@@ -464,49 +459,37 @@ def mu_optimum_study(
     table4 = best["system"].map(lambda s: STALL_MU_THEORETICAL.get(str(s), math.nan))
     best["table4_mu_stall"] = table4.astype(float)
     best["table4_in_interval"] = (best["low"] <= table4) & (table4 <= best["high"])
-    files: dict[str, Path] = {}
-    tables = {"cells": cells, "optimum": best, "runs": fitted}
-    for name, frame in tables.items():
-        path = output_path(directory, f"{name}.csv")
-        frame.to_csv(path, index=False)
-        files[f"{name}.csv"] = path
-    meta: dict[str, Any] = {
-        "section": MU_SECTION,
-        "systems": list(chosen),
-        "maze": maze,
-        "world": world,
-        "mu_stall": list(values),
-        "free": free,
-        "target_mu": TARGET_MU,
-        "stall_share": shares,
-        "runs_per_cell": runs,
-        "paratopes": list(paratopes),
-        "seed_salt": seed_salt,
-        "params": base.as_dict(),
-        "phi": phi,
-        "swept_runs": len(fitted),
-        "default_runs": default_runs,
-        "executed": executed,
-        "reused": reused,
-        "n_resamples": n_resamples,
-        "confidence": 0.95,
-        "seed": seed,
-        **_versions(),
-    }
-    path = output_path(directory, "meta.json")
-    path.write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n", encoding="utf-8")
-    files["meta.json"] = path
+    write = SectionWriter(directory)
+    for name, frame in (("cells", cells), ("optimum", best), ("runs", fitted)):
+        write.csv(name, frame)
+    meta = section_meta(
+        MU_SECTION,
+        base,
+        systems=list(chosen),
+        maze=maze,
+        world=world,
+        mu_stall=list(values),
+        free=free,
+        target_mu=TARGET_MU,
+        stall_share=shares,
+        runs_per_cell=runs,
+        paratopes=list(paratopes),
+        seed_salt=seed_salt,
+        phi=phi,
+        swept_runs=len(fitted),
+        default_runs=default_runs,
+        executed=executed,
+        reused=reused,
+        n_resamples=n_resamples,
+        confidence=0.95,
+        seed=seed,
+    )
+    write.json("meta", meta)
     picture = None
     if make_plots:
-        fig = _figure(cells, best, title=_figure_title(maze, free))
-        path = output_path(directory, "mu-optimum.png")
-        plots.save_figure(fig, path)
-        files[path.name] = path
-        picture = path.name
-    path = output_path(directory, "report.md")
-    path.write_text("\n".join(_report(cells, best, meta, picture)).rstrip() + "\n", "utf-8")
-    files["report.md"] = path
-    return StudyResult(MU_SECTION, directory, tables, files, executed, reused, meta)
+        picture = write.figure("mu-optimum", _figure(cells, best, title=_figure_title(maze, free)))
+    write.report(_report(cells, best, meta, picture))
+    return StudyResult(MU_SECTION, directory, write.tables, write.files, executed, reused, meta)
 
 
 def _figure_title(maze: str, free: str) -> str:
