@@ -22,8 +22,9 @@ PACKAGE_DIR = Path(__file__).resolve().parents[1] / "python" / "idiorust"
 LAYERS: tuple[tuple[str, ...], ...] = (
     # the native module, the errors, the paper's numbers, stdlib-only helpers
     ("_core", "errors", "paper", "_closing", "_markdown", "progress"),
-    # the package's face, file helpers, the names derived from the native module, the summary
-    ("__init__", "_files", "systems", "summary"),
+    # the package's face, file helpers, the names derived from the native module, the summary,
+    # controllers written in Python (the protocol, loading by import path)
+    ("__init__", "_files", "systems", "summary", "controllers"),
     # the statistics; plan data (Params, RunRequest, World, Plan, seeds, loaders)
     ("stats", "inference", "analysis", "optimum", "plan"),
     # the sweep specification
@@ -42,6 +43,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("plots",),
     # replays of logged runs (animations, the interactive page)
     ("replay",),
+    # the Gymnasium environments (single and vector; drawing through replay)
+    ("gym",),
     ("report", "sweep_report"),
     # the robustness of the findings (blocks of the protocol, pooled)
     ("robustness",),
@@ -49,6 +52,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("study",),
     # the stall mu optimum study (sweeps of the stall mu rate, the optimum's interval)
     ("study_mu",),
+    # the sensitivity table (variants and ablations against the paper's findings)
+    ("study_sensitivity",),
     # one-call facades for users
     ("sweep", "experiments"),
     # the command line
