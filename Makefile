@@ -47,6 +47,7 @@ study: build ## The studies beyond one draw into $(OUT)/study/ (docs/study.md), 
 	$(VENV)/bin/idiorust study robustness --out $(OUT) --threads $(THREADS)
 	$(VENV)/bin/idiorust study mechanisms --out $(OUT) --threads $(THREADS)
 	$(VENV)/bin/idiorust study mazes --out $(OUT) --threads $(THREADS)
+	$(VENV)/bin/idiorust study sensitivity --out $(OUT) --threads $(THREADS)
 	$(VENV)/bin/idiorust reproduce --out $(OUT) --threads $(THREADS)
 
 test: test-rust test-python ## Build everything and run every test (Rust and Python)

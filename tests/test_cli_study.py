@@ -31,7 +31,7 @@ def test_study_mechanisms_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     )
     assert code == 0
     assert f"report: {tmp_path / 'study' / 'mechanisms' / 'report.md'}" in out
-    assert "runs: 22 executed, 0 reused" in out
+    assert "runs: 24 executed, 0 reused" in out
     code, out, _ = run(
         capsys,
         "study",
@@ -43,7 +43,7 @@ def test_study_mechanisms_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]
         "--quiet",
         "--no-plots",
     )
-    assert code == 0 and "runs: 0 executed, 22 reused" in out
+    assert code == 0 and "runs: 0 executed, 24 reused" in out
 
 
 def test_study_mazes_cli_needs_a_maze(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

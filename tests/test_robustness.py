@@ -159,7 +159,7 @@ def test_all_systems_blocks_hold_the_protocol_runs() -> None:
     for p, e in zip(paper, every, strict=True):
         assert e.world("M2").best_of is None
         assert e.world("M2").systems == e.world("M1").systems
-        assert e.world("M2").baselines == ("RL",)
+        assert e.world("M2").baselines == e.world("M1").baselines == ("RL", "RM")
         # the protocol's M2 requests (I_D, R8) are among the all-systems block's, same seeds
         wanted = {r.spec_dict()["seed"]: r for r in p.requests(p.world("M2"))}
         got = {(r.system, r.seed) for r in e.requests(e.world("M2"))}
@@ -177,3 +177,13 @@ def test_protocol_frame_keeps_m1_and_m2s_protocol_systems() -> None:
     m2_systems = set(kept.loc[kept["world"] == "M2", "system"])
     assert {"ID", "R8"} <= m2_systems and len(m2_systems) <= 3
     assert m2_systems - {"ID", "R8"} <= {"R1", "R2", "R3", "R4", "R5", "R6", "R7", "R9"}
+
+
+def test_protocol_frame_leaves_out_the_extensions() -> None:
+    frame = paper_like()
+    rm = frame[(frame["world"] == "M1") & (frame["system"] == "R1")].assign(
+        system="RM", baseline=True
+    )
+    kept = protocol_frame(pd.concat([frame, rm], ignore_index=True))
+    assert "RM" not in set(kept["system"])
+    assert len(kept) == len(protocol_frame(frame))

@@ -103,7 +103,8 @@ def test_robustness_study_end_to_end_and_resumes(tmp_path: Path) -> None:
     result = study.robustness_study(
         backend, tmp_path, blocks=2, size=2, params=SHORT, threads=2, n_resamples=100
     )
-    assert result.executed == 2 * 2 * 11 * 2  # blocks x worlds x systems x runs
+    # blocks x worlds x (ID, R1-R9, RL, RM) x runs
+    assert result.executed == 2 * 2 * 12 * 2
     for name in ("robustness.csv", "blocks.csv", "effects.csv", "claims.csv", "runs.csv"):
         assert (result.directory / name).is_file(), name
     assert (result.directory / "forest-M1.png").stat().st_size > 0
@@ -117,6 +118,10 @@ def test_robustness_study_end_to_end_and_resumes(tmp_path: Path) -> None:
     # the pooled comparison has every block's runs
     pooled = effects[(effects["unit"] == "pooled") & (effects["claim"] == "id_vs_r8")]
     assert (pooled["n"] == 4).all()
+    # RM runs beside the tables in both worlds and enters its claims, never the protocol's
+    rm = effects[(effects["unit"] == "pooled") & (effects["claim"] == "rm_vs_r8")]
+    assert set(rm["world"]) == {"M1", "M2"} and (rm["n"] == 4).all()
+    assert "RM" not in set(result.tables["robustness"]["comparison"].str.cat(sep=" ").split())
     meta = json.loads((result.directory / "meta.json").read_text())
     assert meta["blocks"] == 2 and meta["size"] == 2 and meta["systems"] == "all"
     again = study.robustness_study(
@@ -137,7 +142,7 @@ def test_mechanisms_study_end_to_end_and_resumes(tmp_path: Path) -> None:
     backend = NativeBackend()
     result = study.mechanisms_study(backend, tmp_path, runs=2, params=SHORT, threads=2)
     runs = result.tables["runs"]
-    assert len(runs) == 11 * 2 and result.executed == 22
+    assert len(runs) == 12 * 2 and result.executed == 24
     # the log's analyses agree with the run summaries and with each other
     assert (runs["sigma"] == runs["summary_sigma"]).all()
     assert (runs["cycle_iterations"] <= runs["iterations"]).all()
@@ -187,7 +192,7 @@ def test_mazes_study_end_to_end(tmp_path: Path) -> None:
     )
     mazes = result.tables["mazes"]
     assert list(mazes["layout"]) == ["chain", "ring", "given"]
-    assert (mazes["runs"] == 11 * 2).all()
+    assert (mazes["runs"] == 12 * 2).all()  # ID, R1-R9, RL, RM
     assert (result.directory / "worlds" / "gen-chain-4-s0.toml").is_file()
     effects = result.tables["effects"]
     assert set(effects["unit"]) == {*mazes["maze"], "pooled"}

@@ -11,6 +11,8 @@ Commands::
     idiorust study mechanisms [--out DIR] [--runs 48] [--maze m1] [--world M1]
     idiorust study mazes [--out DIR] [--layouts chain,ring,grid] [--count 3] [--maze FILE ...]
     idiorust study mu [--out DIR] [--systems R7,R8,R9] [--mu-stall 0:100:5] [--free fixed|tied]
+    idiorust study sensitivity [--out DIR] [--runs 48] [--settings all|NAME,...] [--no-family]
+                                           (every study: --set NAME=X, --variant NAME=VALUE)
     idiorust replay LOG --out FILE.gif|.mp4|.html [--maze NAME] [--key KEY] [--speed 20]
     idiorust variants                      (the model's variants and ablations)
     idiorust mazes list | show NAME | validate FILE... [--no-course-check]
@@ -44,7 +46,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, Final, NoReturn
 
-from idiorust import _core, replay, study, study_mu
+from idiorust import _core, replay, study, study_mu, study_sensitivity
 from idiorust._files import output_dir, safe_name
 from idiorust.backend import Backend, NativeBackend
 from idiorust.engine import ENGINES, Engine
@@ -175,6 +177,42 @@ def _variants(texts: Sequence[str]) -> dict[str, object]:
             raise UsageError(f"--variant: {name} given twice")
         out[name] = value.strip()
     return out
+
+
+def _set_option(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=X",
+        help=f"fix a parameter for {what} (repeatable), e.g. --set t_max=600 or --set ties=random",
+    )
+
+
+def _fixed_params(
+    set_texts: Sequence[str], variant_texts: Sequence[str], error: type[Exception] = UsageError
+) -> dict[str, float | str]:
+    """``--set NAME=X`` (a number, or a categorical variant's value) and ``--variant
+    NAME=VALUE`` options as parameter overrides; the native rules check them when the
+    Params is made."""
+    fixed: dict[str, float | str] = {}
+    for text in set_texts:
+        name, _, value = text.partition("=")
+        name = name.strip().replace("-", "_")
+        if name in fixed:
+            raise UsageError(f"--set: {name} given twice")
+        if name in VARIANT_CHOICES:
+            fixed[name] = value.strip()
+            continue
+        try:
+            fixed[name] = float(value)
+        except ValueError:
+            raise error(f"--set: expected NAME=NUMBER, got {text!r}") from None
+    for variant, choice in _variants(variant_texts).items():
+        if variant in fixed:
+            raise UsageError(f"{variant} given by both --set and --variant")
+        fixed[variant] = str(choice)
+    return fixed
 
 
 def _experiment_options(p: argparse.ArgumentParser, default_out: str) -> None:
@@ -504,14 +542,7 @@ def _sweep_parser(sub: Any) -> None:
         help="sweep any parameter (repeatable), e.g. --param t_max=600,1200, or a "
         "categorical variant's values, --param ties=lowest,random",
     )
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="NAME=X",
-        help="fix a parameter for every cell (repeatable), e.g. --set t_max=600 or "
-        "--set ties=random",
-    )
+    _set_option(p, "every cell")
     p.add_argument("--runs", type=_positive_int, default=12, help="runs per cell (12)")
     p.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over (D1,D2)")
     p.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
@@ -581,6 +612,8 @@ def _study_common(q: argparse.ArgumentParser) -> None:
     q.add_argument("--no-plots", action="store_true", help="skip the pictures")
     q.add_argument("--quiet", action="store_true", help="no progress bar")
     _exact_option(q)
+    _set_option(q, "every run of the study")
+    _variant_option(q)
     _engine_options(q)
 
 
@@ -676,10 +709,69 @@ def _study_parser(sub: Any) -> None:
         "--resamples", type=_positive_int, default=1999, help="bootstrap resamples (1999)"
     )
     _study_common(q)
+    q = ssub.add_parser(
+        "sensitivity",
+        help="each variant and ablation against I_D vs R8 / best R and findings 1, 5, 8",
+        description="Run the same design under every model variant's alternative, the "
+        "network's ablations and a few numeric settings (`--settings list` names them): every "
+        "table system --runs times in M1 and M2 and at least --runs times over a family of "
+        "generated mazes; report I_D against R8 and the best R (A12, mean F difference, "
+        "Holm-corrected p) and whether findings 1, 5 and 8 flip. See docs/study.md.",
+    )
+    q.add_argument("--runs", type=_positive_int, default=48, help="runs per system (48)")
+    q.add_argument(
+        "--settings",
+        default="all",
+        help="comma-separated setting names, `all` (default) or `list` to print them",
+    )
+    q.add_argument("--layouts", default="chain,ring,grid", help="generated layouts")
+    q.add_argument("--count", type=_positive_int, default=3, help="mazes per layout (3)")
+    q.add_argument("--family-seed", type=_seed, default=0, help="first generator seed (0)")
+    q.add_argument("--no-family", action="store_true", help="M1 and M2 only")
+    q.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over")
+    q.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
+    q.add_argument(
+        "--resamples", type=_positive_int, default=1999, help="bootstrap resamples (1999)"
+    )
+    _study_common(q)
+
+
+def _sensitivity(args: argparse.Namespace, backend: Backend, common: dict[str, Any]) -> Any:
+    if args.settings.strip() == "list":
+        for s in study_sensitivity.default_settings():
+            print(f"{s.name}\t{s.kind}\t{s.why}")
+        return None
+    names = None
+    if args.settings.strip() != "all":
+        names = [x.strip() for x in args.settings.split(",") if x.strip()]
+        study_sensitivity.select_settings(names)  # unknown names fail before anything runs
+    layouts = tuple(x.strip() for x in args.layouts.split(",") if x.strip())
+    family = (
+        None
+        if args.no_family
+        else study.MazeFamily(layouts=layouts, count=args.count, seed=args.family_seed)
+    )
+    engine = _make_engine(args)
+    with contextlib.closing(engine):
+        return study_sensitivity.sensitivity_study(
+            backend,
+            args.out,
+            settings=names,
+            runs=args.runs,
+            family=family,
+            paratopes=parse_paratopes(args.paratopes),
+            seed_salt=args.seed_salt,
+            n_resamples=args.resamples,
+            engine=engine,
+            **common,
+        )
 
 
 def _cmd_study(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
-    params = Params().with_overrides({"exact": True}) if args.exact else None
+    overrides: dict[str, object] = dict(_fixed_params(args.set, args.variant))
+    if args.exact:
+        overrides["exact"] = True
+    params = Params().with_overrides(overrides, "study") if overrides else None
     common: dict[str, Any] = {
         "threads": args.threads,
         "progress": not args.quiet,
@@ -687,6 +779,19 @@ def _cmd_study(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         "params": params,
     }
     section = args.study_section
+    if section == "sensitivity":
+        result = _sensitivity(args, backend, common)
+        if result is None:
+            return 0
+        print(f"report: {result.files['report.md']}")
+        print(f"runs: {result.executed} executed, {result.reused} reused")
+        for _, row in result.tables["findings"].iterrows():
+            if bool(row["flipped"]):
+                print(
+                    f"flipped: finding {row['finding']} ({row['world']}) under "
+                    f"{row['setting']}: {row['baseline_verdict']} -> {row['verdict']}"
+                )
+        return 0
     if section == "mechanisms":
         paratopes = parse_paratopes(args.paratopes)
         backend.load_maze(args.maze)
@@ -785,21 +890,7 @@ def _cmd_sweep(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         if not sep:
             raise SweepError(f"--param: expected NAME=VALUES, got {text!r}")
         axes.append((name.strip().replace("-", "_"), values))
-    fixed: dict[str, float | str] = {}
-    for text in args.set:
-        name, _, value = text.partition("=")
-        name = name.strip().replace("-", "_")
-        if name in VARIANT_CHOICES:
-            fixed[name] = value.strip()
-            continue
-        try:
-            fixed[name] = float(value)
-        except ValueError:
-            raise SweepError(f"--set: expected NAME=NUMBER, got {text!r}") from None
-    for name, value in _variants(args.variant).items():
-        if name in fixed:
-            raise UsageError(f"{name} given by both --set and --variant")
-        fixed[name] = str(value)
+    fixed = _fixed_params(args.set, args.variant, SweepError)
     spec = spec_from_options(
         system=args.system,
         maze=args.maze,

@@ -31,7 +31,7 @@ import numbers
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Final, Literal
+from typing import Any, Final, Literal
 
 import numpy as np
 import pandas as pd
@@ -62,6 +62,7 @@ __all__ = [
     "n_per_group",
     "power",
     "stratified_a12",
+    "stratified_mean_difference",
     "welch_test",
 ]
 
@@ -276,6 +277,36 @@ def mann_whitney(
     return A12Result(float(res.statistic), float(res.pvalue), interval.estimate, interval)
 
 
+def _stratified(
+    strata: Sequence[tuple[Sequence[float] | np.ndarray, Sequence[float] | np.ndarray]],
+    statistic: Callable[..., Any],
+    confidence: float,
+    n_resamples: int,
+    seed: int,
+) -> Interval:
+    if not strata:
+        raise ConfigError("strata: no stratum")
+    conf = _level("confidence", confidence)
+    _positive_int("n_resamples", n_resamples, 2)
+    rng = np.random.default_rng(_seed(seed))
+    samples = [
+        (_sample(f"strata[{i}] a", a), _sample(f"strata[{i}] b", b))
+        for i, (a, b) in enumerate(strata)
+    ]
+    estimate = float(np.mean([statistic(x, y) for x, y in samples]))
+    total = np.zeros(n_resamples)
+    for x, y in samples:
+        xs = x[rng.integers(0, x.size, size=(n_resamples, x.size))]
+        ys = y[rng.integers(0, y.size, size=(n_resamples, y.size))]
+        total += statistic(xs, ys)
+    resampled = total / len(samples)
+    if np.all(resampled == estimate):
+        return Interval(estimate, math.nan, math.nan, conf, "percentile")
+    tail = (1.0 - conf) / 2.0 * 100.0
+    low, high = np.percentile(resampled, [tail, 100.0 - tail])
+    return Interval(estimate, float(low), float(high), conf, "percentile")
+
+
 def stratified_a12(
     strata: Sequence[tuple[Sequence[float] | np.ndarray, Sequence[float] | np.ndarray]],
     *,
@@ -289,27 +320,20 @@ def stratified_a12(
     large maze's longer runs, never mixes with another's). Each stratum needs a value on both
     sides; an interval whose resamples all equal the estimate has NaN bounds, as
     :func:`bootstrap_ci`."""
-    if not strata:
-        raise ConfigError("strata: no stratum")
-    conf = _level("confidence", confidence)
-    _positive_int("n_resamples", n_resamples, 2)
-    rng = np.random.default_rng(_seed(seed))
-    samples = [
-        (_sample(f"strata[{i}] a", a), _sample(f"strata[{i}] b", b))
-        for i, (a, b) in enumerate(strata)
-    ]
-    estimate = float(np.mean([_a12_vectorized(x, y) for x, y in samples]))
-    total = np.zeros(n_resamples)
-    for x, y in samples:
-        xs = x[rng.integers(0, x.size, size=(n_resamples, x.size))]
-        ys = y[rng.integers(0, y.size, size=(n_resamples, y.size))]
-        total += _a12_vectorized(xs, ys)
-    resampled = total / len(samples)
-    if np.all(resampled == estimate):
-        return Interval(estimate, math.nan, math.nan, conf, "percentile")
-    tail = (1.0 - conf) / 2.0 * 100.0
-    low, high = np.percentile(resampled, [tail, 100.0 - tail])
-    return Interval(estimate, float(low), float(high), conf, "percentile")
+    return _stratified(strata, _a12_vectorized, confidence, n_resamples, seed)
+
+
+def stratified_mean_difference(
+    strata: Sequence[tuple[Sequence[float] | np.ndarray, Sequence[float] | np.ndarray]],
+    *,
+    confidence: float = 0.95,
+    n_resamples: int = N_RESAMPLES,
+    seed: int = 0,
+) -> Interval:
+    """The mean over strata of each stratum's ``mean(a) - mean(b)``, every stratum weighing
+    the same, with the percentile bootstrap interval of :func:`stratified_a12` (each sample
+    resampled within its stratum)."""
+    return _stratified(strata, _mean_difference, confidence, n_resamples, seed)
 
 
 def fisher_completion(

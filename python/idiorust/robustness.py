@@ -44,7 +44,7 @@ from idiorust.report import Analysis, Verdict, classify_findings
 from idiorust.runner import run_plan
 from idiorust.stats import best_probabilistic_system
 from idiorust.store import ResultStore
-from idiorust.systems import PROBABILISTIC_SYSTEMS
+from idiorust.systems import EXTENSION_SYSTEMS, PROBABILISTIC_SYSTEMS
 
 __all__ = [
     "ALPHA",
@@ -112,9 +112,9 @@ def block_plans(
     seeds), named ``robustness-<size>-b<b>``.
 
     ``systems="all"`` runs every system in every world (M2 gets R1-R9 and the RL baseline
-    beside I_D, its ``best_of`` is then moot); the protocol's runs are a subset of it, with the
-    same seeds, and :func:`protocol_frame` selects them. Those plans are named
-    ``robustness-all-<size>-b<b>``."""
+    beside I_D, its ``best_of`` is then moot), and the extensions (RM) beside the baseline in
+    both; the protocol's runs are a subset of it, with the same seeds, and
+    :func:`protocol_frame` selects them. Those plans are named ``robustness-all-<size>-b<b>``."""
     for name, value in (("blocks", blocks), ("size", size)):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ConfigError(f"{name}: must be an int >= 1, got {value!r}")
@@ -125,7 +125,12 @@ def block_plans(
     if systems == "all":
         first = base.worlds[0]
         worlds = tuple(
-            replace(w, systems=first.systems, baselines=first.baselines, best_of=None)
+            replace(
+                w,
+                systems=first.systems,
+                baselines=(*first.baselines, *EXTENSION_SYSTEMS),
+                best_of=None,
+            )
             for w in base.worlds
         )
         base, prefix = replace(base, worlds=worlds), "robustness-all"
@@ -134,13 +139,15 @@ def block_plans(
 
 def protocol_frame(frame: pd.DataFrame) -> pd.DataFrame:
     """The runs of the paper's protocol in one block's frame of a ``systems="all"`` plan: M1
-    whole, M2 only I_D, R8 and the best probabilistic system of the block's M1 (by mean F, as
-    the protocol chooses it). A frame of the protocol itself comes back unchanged."""
+    without the extensions (RM), M2 only I_D, R8 and the best probabilistic system of the
+    block's M1 (by mean F, as the protocol chooses it). A frame of the protocol itself comes
+    back unchanged."""
     m1, m2 = WORLD_MAZES
     best = best_probabilistic_system(frame, m1)
     keep = {"ID", "R8"} | ({best} if best is not None else set())
     in_m2 = frame["world"] == m2
-    return frame[~in_m2 | frame["system"].isin(keep)].reset_index(drop=True)
+    protocol = ~frame["system"].isin(EXTENSION_SYSTEMS) & (~in_m2 | frame["system"].isin(keep))
+    return frame[protocol].reset_index(drop=True)
 
 
 @dataclass(frozen=True)

@@ -56,9 +56,10 @@ from idiorust.robustness import (
 )
 from idiorust.runner import execute_requests, run_plan
 from idiorust.store import ResultStore
-from idiorust.systems import BASELINE_SYSTEMS, PROBABILISTIC_SYSTEMS
+from idiorust.systems import BASELINE_SYSTEMS, EXTENSION_SYSTEMS, PROBABILISTIC_SYSTEMS
 
 __all__ = [
+    "BESIDE_SYSTEMS",
     "BEST",
     "CLAIMS",
     "CLAIM_COLUMNS",
@@ -70,6 +71,7 @@ __all__ = [
     "StudyResult",
     "claim_effects",
     "claim_labels",
+    "claim_runs",
     "mazes_study",
     "mechanisms_study",
     "robustness_mismatch",
@@ -79,11 +81,14 @@ __all__ = [
     "section_path",
 ]
 
-SECTIONS: Final = ("robustness", "mechanisms", "mazes", "mu")
+SECTIONS: Final = ("robustness", "mechanisms", "mazes", "mu", "sensitivity")
 #: The comparator "the best probabilistic system" of a claim (lowest pooled mean F).
 BEST: Final = "best R"
 #: Every system the studies run by default: the table systems and the baseline.
 TABLE_SYSTEMS: Final = ("ID", *PROBABILISTIC_SYSTEMS)
+#: The systems every study runs beside the table systems, outside the paper's tables and
+#: findings (their F uses the world's phi): the RL-only baseline and the extensions (RM).
+BESIDE_SYSTEMS: Final = (*BASELINE_SYSTEMS, *EXTENSION_SYSTEMS)
 #: Runs per system of the mechanism study (the issue's design: 48 logged runs per system).
 MECHANISM_RUNS: Final = 48
 #: Bootstrap resamples of the studies' intervals.
@@ -162,6 +167,9 @@ CLAIMS: Final = (
     Claim("r8_vs_best", "R8 has a lower F than the best other probabilistic system", "R8", BEST),
     Claim("r8_vs_r7", "R8 has a lower F than R7", "R8", "R7"),
     Claim("r7_vs_r9", "R7 has a lower F than R9", "R7", "R9"),
+    # RM, the controller the paper's discussion asks for, against the paper's best R and I_D.
+    Claim("rm_vs_r8", "RM has a lower F than R8", "RM", "R8"),
+    Claim("id_vs_rm", "I_D has a lower F than RM", "ID", "RM"),
 )
 #: The columns of :func:`claim_effects`.
 CLAIM_COLUMNS: Final = (
@@ -181,6 +189,13 @@ CLAIM_COLUMNS: Final = (
     "p_opposite",
     "verdict",
 )
+
+
+def claim_runs(fitted: pd.DataFrame) -> pd.DataFrame:
+    """The runs the claims compare: the table systems' and the extensions' (RM), not the
+    RL-only baseline's."""
+    beside = fitted["baseline"].astype(bool) & ~fitted["system"].isin(EXTENSION_SYSTEMS)
+    return fitted[~beside]
 
 
 def _values(runs: pd.DataFrame, system: str, metric: str) -> np.ndarray:
@@ -539,9 +554,9 @@ def robustness_study(
     write.csv("blocks", verdicts)
     all_runs = pd.concat(frames, ignore_index=True)
     per_block = pd.concat([stats.add_fitness(f) for f in frames], ignore_index=True)
-    per_block = per_block[~per_block["baseline"].astype(bool)]
+    per_block = claim_runs(per_block)
     pooled_runs = stats.add_fitness(all_runs)
-    pooled_runs = pooled_runs[~pooled_runs["baseline"].astype(bool)].assign(block="pooled")
+    pooled_runs = claim_runs(pooled_runs).assign(block="pooled")
     comparators = {
         (c.name, str(w)): _resolve(c, rows)
         for w, rows in pooled_runs.groupby("world", sort=False)
@@ -710,7 +725,7 @@ def mechanisms_study(
     world: str = "M1",
     maze: str = "m1",
     systems: Sequence[str] = TABLE_SYSTEMS,
-    baselines: Sequence[str] = BASELINE_SYSTEMS,
+    baselines: Sequence[str] = BESIDE_SYSTEMS,
     paratopes: Sequence[str] = ("D1", "D2"),
     params: Params | None = None,
     seed_salt: int = 0,
@@ -1067,7 +1082,7 @@ def mazes_study(
     mazes: Sequence[str] = (),
     runs: int = PAPER_RUNS,
     systems: Sequence[str] = TABLE_SYSTEMS,
-    baselines: Sequence[str] = BASELINE_SYSTEMS,
+    baselines: Sequence[str] = BESIDE_SYSTEMS,
     paratopes: Sequence[str] = ("D1", "D2"),
     params: Params | None = None,
     seed_salt: int = 0,
@@ -1132,7 +1147,7 @@ def mazes_study(
         result = run_plan(plan, backend, store, threads=threads, progress=progress, engine=engine)
     frame = result.frame
     fitted = stats.add_fitness(frame)
-    table_runs = fitted[~fitted["baseline"].astype(bool)].assign(unit=fitted["world"])
+    table_runs = claim_runs(fitted).assign(unit=fitted["world"])
     per_maze = claim_effects(table_runs, unit="unit", n_resamples=n_resamples, seed=seed)
     pooled = _stratified_pool(per_maze, table_runs, "unit", n_resamples, seed)
     labels = claim_labels(per_maze.assign(world="pooled"), pooled)
