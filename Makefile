@@ -47,6 +47,8 @@ study: build ## The studies beyond one draw into $(OUT)/study/ (docs/study.md), 
 	$(VENV)/bin/idiorust study robustness --out $(OUT) --threads $(THREADS)
 	$(VENV)/bin/idiorust study mechanisms --out $(OUT) --threads $(THREADS)
 	$(VENV)/bin/idiorust study mazes --out $(OUT) --threads $(THREADS)
+	$(VENV)/bin/idiorust study mu --out $(OUT) --threads $(THREADS)
+	$(VENV)/bin/idiorust study rm --out $(OUT) --threads $(THREADS)
 	$(VENV)/bin/idiorust study sensitivity --out $(OUT) --threads $(THREADS)
 	$(VENV)/bin/idiorust reproduce --out $(OUT) --threads $(THREADS)
 

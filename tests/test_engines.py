@@ -381,6 +381,6 @@ def test_mechanisms_study_on_dask_is_the_local_study(client: Any, tmp_path: Path
     remote = study.mechanisms_study(
         backend, tmp_path / "dask", engine=DaskEngine(client=client), **options
     )
-    assert remote.executed == local.executed == 22
+    assert remote.executed == local.executed == 24  # 12 systems (RL, RM beside) x 2
     assert local.tables["runs"].equals(remote.tables["runs"])
     assert local.tables["alternative_ranks"].equals(remote.tables["alternative_ranks"])

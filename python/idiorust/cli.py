@@ -11,6 +11,7 @@ Commands::
     idiorust study mechanisms [--out DIR] [--runs 48] [--maze m1] [--world M1]
     idiorust study mazes [--out DIR] [--layouts chain,ring,grid] [--count 3] [--maze FILE ...]
     idiorust study mu [--out DIR] [--systems R7,R8,R9] [--mu-stall 0:100:5] [--free fixed|tied]
+    idiorust study rm [--out DIR] [--mu-stall 0:100:10] [--weights ...] [--weight-values 0,1,...]
     idiorust study sensitivity [--out DIR] [--runs 48] [--settings all|NAME,...] [--no-family]
                                            (every study: --set NAME=X, --variant NAME=VALUE)
     idiorust replay LOG --out FILE.gif|.mp4|.html [--maze NAME] [--key KEY] [--speed 20]
@@ -710,6 +711,32 @@ def _study_parser(sub: Any) -> None:
     )
     _study_common(q)
     q = ssub.add_parser(
+        "rm",
+        help="RM's optimum: its stall mu rate with and without memory and similarity, its weights",
+        description="Sweep RM's stall mu rate as built and without memory and similarity "
+        "(their weights 0), and each of its weights with the others at their defaults, "
+        "--runs runs per cell; locate each sweep's optimum of mean F with a bootstrap "
+        "interval. See docs/optimum.md.",
+    )
+    q.add_argument("--mu-stall", default="0:100:10", help="stall mu rates, percent (0:100:10)")
+    q.add_argument(
+        "--weights",
+        default="memory_weight,match_weight,similarity_weight",
+        help="the weights swept one at a time",
+    )
+    q.add_argument(
+        "--weight-values", default="0,0.5,1,2,4,8", help="each weight's values (0,0.5,1,2,4,8)"
+    )
+    q.add_argument("--runs", type=_positive_int, default=48, help="runs per cell (48)")
+    q.add_argument("--maze", default="m1", help="builtin maze name or maze file (m1)")
+    q.add_argument("--world", default="M1", help="world name in the store (M1)")
+    q.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over")
+    q.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
+    q.add_argument(
+        "--resamples", type=_positive_int, default=1999, help="bootstrap resamples (1999)"
+    )
+    _study_common(q)
+    q = ssub.add_parser(
         "sensitivity",
         help="each variant and ablation against I_D vs R8 / best R and findings 1, 5, 8",
         description="Run the same design under every model variant's alternative, the "
@@ -802,7 +829,7 @@ def _cmd_study(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
             raise UsageError("--no-family needs at least one --maze")
         for maze in args.mazes:
             backend.load_maze(maze)
-    elif section == "mu":
+    elif section in ("mu", "rm"):
         paratopes = parse_paratopes(args.paratopes)
         backend.load_maze(args.maze)
     engine = _make_engine(args)
@@ -814,6 +841,22 @@ def _cmd_study(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
                 systems=args.systems,
                 mu_stall=args.mu_stall,
                 free=args.free,
+                runs=args.runs,
+                maze=args.maze,
+                world=args.world,
+                paratopes=paratopes,
+                seed_salt=args.seed_salt,
+                n_resamples=args.resamples,
+                engine=engine,
+                **common,
+            )
+        elif section == "rm":
+            result = study_mu.rm_optimum_study(
+                backend,
+                args.out,
+                mu_stall=args.mu_stall,
+                weights=tuple(w.strip() for w in args.weights.split(",") if w.strip()),
+                weight_values=args.weight_values,
                 runs=args.runs,
                 maze=args.maze,
                 world=args.world,
@@ -874,6 +917,10 @@ def _cmd_study(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
     if labels is not None:
         for _, row in labels.iterrows():
             print(f"claim {row['claim']} ({row['world']}): {row['label']}")
+    if section == "rm":
+        for name in ("mu-optimum", "weight-optimum"):
+            for _, row in result.tables[name].iterrows():
+                print(f"optimum {row['system']}: {row['best']:g} [{row['low']:g}, {row['high']:g}]")
     if section == "mu":
         for _, row in result.tables["optimum"].iterrows():
             print(

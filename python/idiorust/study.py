@@ -81,7 +81,7 @@ __all__ = [
     "section_path",
 ]
 
-SECTIONS: Final = ("robustness", "mechanisms", "mazes", "mu", "sensitivity")
+SECTIONS: Final = ("robustness", "mechanisms", "mazes", "mu", "rm", "sensitivity")
 #: The comparator "the best probabilistic system" of a claim (lowest pooled mean F).
 BEST: Final = "best R"
 #: Every system the studies run by default: the table systems and the baseline.

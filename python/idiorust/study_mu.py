@@ -52,8 +52,14 @@ __all__ = [
     "MU_RUNS",
     "MU_SECTION",
     "MU_SYSTEMS",
+    "RM_FORMS",
+    "RM_MU_STALL",
+    "RM_SECTION",
+    "RM_WEIGHTS",
+    "RM_WEIGHT_VALUES",
     "mu_optimum_study",
     "mu_section_path",
+    "rm_optimum_study",
     "stall_regime_share",
     "tied_mu_free",
 ]
@@ -64,6 +70,21 @@ MU_SECTION: Final = "mu"
 MU_SYSTEMS: Final = ("R7", "R8", "R9")
 #: The swept stall mu rates by default: 0, 5, ..., 100 percent.
 DEFAULT_MU_STALL: Final = tuple(float(v) for v in range(0, 101, 5))
+#: The section of RM's optimum: its files go to ``OUT/study/rm``.
+RM_SECTION: Final = "rm"
+#: RM's forms whose stall mu optimum is compared: as built (every weight at its default), and
+#: without memory and similarity (their weights 0: the alternative drawn by S1 alone, as R7-R9
+#: draw it but with RM's weighting of S1), so the optimum's move is what those two add.
+RM_FORMS: Final[tuple[tuple[str, Mapping[str, float]], ...]] = (
+    ("RM", {}),
+    ("RM without memory and similarity", {"memory_weight": 0.0, "similarity_weight": 0.0}),
+)
+#: RM's stall mu rates swept by default: 0, 10, ..., 100 percent.
+RM_MU_STALL: Final = tuple(float(v) for v in range(0, 101, 10))
+#: RM's weights swept one at a time (the others at their defaults).
+RM_WEIGHTS: Final = ("memory_weight", "match_weight", "similarity_weight")
+#: The weights' values by default (the default, 1, among them).
+RM_WEIGHT_VALUES: Final = (0.0, 0.5, 1.0, 2.0, 4.0, 8.0)
 #: Runs per cell by default (split over the paratopes).
 MU_RUNS: Final = 48
 #: How the free mu rate is set in each cell.
@@ -297,7 +318,9 @@ def _cell_extras(runs: pd.DataFrame) -> pd.DataFrame:
     return out.reset_index().rename(columns={"mu_stall": "value"})
 
 
-def _figure(cells: pd.DataFrame, best: pd.DataFrame, *, title: str) -> Any:
+def _figure(
+    cells: pd.DataFrame, best: pd.DataFrame, *, title: str, xlabel: str = "stall mu rate (%)"
+) -> Any:
     systems = list(pd.unique(cells["system"]))
     fig = plots._new_figure(3.6 * len(systems) + 0.6, 3.4)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.15, top=0.78, wspace=0.08)
@@ -326,7 +349,7 @@ def _figure(cells: pd.DataFrame, best: pd.DataFrame, *, title: str) -> Any:
             f"{system}: optimum {row['best']:g} [{row['low']:g}, {row['high']:g}]", fontsize=9
         )
         ax.set_xlim(x.min() - half, x.max() + half)
-        ax.set_xlabel("stall mu rate (%)")
+        ax.set_xlabel(xlabel)
         if i == 0:
             ax.set_ylabel("mean F (95% interval)")
         else:
@@ -621,5 +644,229 @@ def _report(
         "",
         "Files: `optimum.csv` (one row per system), `cells.csv` (one row per system and "
         "stall mu rate), `runs.csv` (every swept run with its F), `meta.json`.",
+    ]
+    return lines
+
+
+def _rm_values(values: Sequence[float] | str, name: str) -> tuple[float, ...]:
+    out = parse_values(values, name) if isinstance(values, str) else tuple(values)
+    try:
+        floats = tuple(float(v) for v in out)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name}: must be numbers, got {list(out)!r}") from None
+    if len(floats) < 2 or len(set(floats)) != len(floats):
+        raise ConfigError(f"{name}: give at least two distinct values, got {list(floats)}")
+    return tuple(sorted(floats))
+
+
+def rm_optimum_study(
+    backend: Backend,
+    out: str | Path,
+    *,
+    maze: str = "m1",
+    world: str = "M1",
+    mu_stall: Sequence[float] | str = RM_MU_STALL,
+    weights: Sequence[str] = RM_WEIGHTS,
+    weight_values: Sequence[float] | str = RM_WEIGHT_VALUES,
+    runs: int = MU_RUNS,
+    paratopes: Sequence[str] = ("D1", "D2"),
+    params: Params | None = None,
+    seed_salt: int = 0,
+    threads: int | None = None,
+    engine: Engine | None = None,
+    progress: bool = False,
+    make_plots: bool = True,
+    n_resamples: int = N_RESAMPLES,
+    seed: int = 0,
+) -> StudyResult:
+    """RM's optimum (``docs/optimum.md``, "RM"): its stall mu rate swept over ``mu_stall`` in
+    each of :data:`RM_FORMS` (so how the optimum moves once memory and similarity are in),
+    and each of ``weights`` swept over ``weight_values`` with the others at their defaults;
+    ``runs`` runs per cell over ``paratopes`` with the seeds of :func:`mu_optimum_study`
+    (common random numbers), into ``OUT/results.sqlite`` (resuming). One phi over all the
+    section's runs; the optimum of each sweep with its bootstrap interval. Writes
+    ``OUT/study/rm``: ``mu-cells.csv``, ``mu-optimum.csv``, ``weight-cells.csv``,
+    ``weight-optimum.csv``, ``runs.csv``, ``meta.json``, ``report.md`` and the pictures."""
+    _, base = _check(("R8",), "fixed", runs, params)  # the shared argument rules
+    for name in (*RM_WEIGHTS, "memory_decay"):
+        if getattr(base, name) is not None:
+            raise ConfigError(f"params.{name}: the RM study sets RM's weights itself")
+    values = _rm_values(mu_stall, "mu_stall")
+    wvalues = _rm_values(weight_values, "weight_values")
+    chosen = tuple(weights)
+    unknown = [w for w in chosen if w not in RM_WEIGHTS]
+    if unknown or not chosen or len(set(chosen)) != len(chosen):
+        raise ConfigError(
+            f"weights: distinct names among {', '.join(RM_WEIGHTS)}, got {list(chosen)}"
+        )
+    paratopes = tuple(paratopes)
+    backend.load_maze(maze)
+    stem = Path(maze).stem
+    common: dict[str, Any] = {
+        "maze": maze,
+        "world": str(world),
+        "runs": runs,
+        "paratopes": paratopes,
+        "seed_salt": seed_salt,
+    }
+    specs: list[tuple[str, str, str, SweepSpec]] = []  # (part, label, parameter, spec)
+    for label, overrides in RM_FORMS:
+        spec = SweepSpec(
+            "RM",
+            (("mu_stall", values),),
+            name=f"study-rm-{stem}-mu-{_safe_label(label)}",
+            params=base.with_overrides(dict(overrides)),
+            **common,
+        )
+        specs.append(("mu", label, "mu_stall", spec))
+    for weight in chosen:
+        spec = SweepSpec(
+            "RM", ((weight, wvalues),), name=f"study-rm-{stem}-{weight}", params=base, **common
+        )
+        specs.append(("weight", weight, weight, spec))
+    directory = output_dir(section_path(out, RM_SECTION))
+    bar = _SharedProgress(0, enabled=bool(progress), unit="cells")
+    frames = []
+    executed = reused = 0
+    try:
+        with ResultStore(output_path(out, "results.sqlite")) as store:
+            for part, label, parameter, spec in specs:
+                frame, e, r = run_sweep(
+                    spec, backend, store, engine=engine, threads=threads, progress=bar
+                )
+                executed, reused = executed + e, reused + r
+                frames.append(
+                    frame.assign(
+                        part=part, system=label, parameter=parameter, value=frame[parameter]
+                    )
+                )
+    finally:
+        bar.finish()
+    swept = pd.concat(frames, ignore_index=True).drop(columns=["cell"])
+    swept.insert(0, "world", str(world))
+    fitted = stats.add_fitness(swept)
+    phi = float(fitted["phi"].iloc[0])
+    boot = {"n_resamples": n_resamples, "seed": seed}
+    tables: dict[str, pd.DataFrame] = {}
+    for part in ("mu", "weight"):
+        rows = fitted[fitted["part"] == part]
+        tables[f"{part}-cells"] = cell_means(rows, "value", "F", by=["system"], **boot)
+        tables[f"{part}-optimum"] = optimum(
+            rows, parameter="value", metric="F", by=["system"], **boot
+        )
+    write = SectionWriter(directory)
+    for name, frame in tables.items():
+        write.csv(name, frame)
+    write.csv("runs", fitted)
+    meta = section_meta(
+        RM_SECTION,
+        base,
+        maze=maze,
+        world=str(world),
+        forms={label: dict(o) for label, o in RM_FORMS},
+        mu_stall=list(values),
+        weights=list(chosen),
+        weight_values=list(wvalues),
+        runs_per_cell=runs,
+        paratopes=list(paratopes),
+        seed_salt=seed_salt,
+        phi=phi,
+        swept_runs=len(fitted),
+        executed=executed,
+        reused=reused,
+        n_resamples=n_resamples,
+        confidence=0.95,
+        seed=seed,
+    )
+    write.json("meta", meta)
+    pictures: list[str] = []
+    if make_plots:
+        for part, xlabel in (("mu", "stall mu rate (%)"), ("weight", "weight")):
+            fig = _figure(
+                tables[f"{part}-cells"],
+                tables[f"{part}-optimum"],
+                title=f"{stem}: RM's mean F against its "
+                + ("stall mu rate" if part == "mu" else "weights (the others at 1)"),
+                xlabel=xlabel,
+            )
+            pictures.append(write.figure(f"rm-{part}", fig))
+    write.report(_rm_report(tables, meta, pictures))
+    return StudyResult(RM_SECTION, directory, write.tables, write.files, executed, reused, meta)
+
+
+def _safe_label(label: str) -> str:
+    """A label as a sweep-name fragment (lower case, words joined by ``-``)."""
+    return "-".join(label.lower().split())
+
+
+def _optimum_rows(best: pd.DataFrame) -> list[list[str]]:
+    return [
+        [
+            str(r["system"]),
+            f"{r['best']:g}",
+            f"[{r['low']:g}, {r['high']:g}]",
+            _fmt(100.0 * r["best_share"]),
+            f"{_fmt(r['best_mean'])} [{_fmt(r['best_mean_low'])}, {_fmt(r['best_mean_high'])}]",
+            ", ".join(r["indistinguishable"].split(";")),
+        ]
+        for _, r in best.iterrows()
+    ]
+
+
+def _rm_report(
+    tables: Mapping[str, pd.DataFrame], meta: Mapping[str, Any], pictures: Sequence[str]
+) -> list[str]:
+    per = split_runs(int(meta["runs_per_cell"]), len(meta["paratopes"]))
+    split = ", ".join(f"{n} on {p}" for p, n in zip(meta["paratopes"], per, strict=True))
+    head = [
+        "sweep",
+        "optimum",
+        "95% interval",
+        "chosen in (%)",
+        "mean F [95%]",
+        "indistinguishable",
+    ]
+    bounds = {
+        str(r["system"]): (float(r["best"]), float(r["low"]), float(r["high"]))
+        for _, r in tables["mu-optimum"].iterrows()
+    }
+    (full_best, full_low, full_high), (plain_best, plain_low, plain_high) = (
+        bounds[label] for label, _ in RM_FORMS
+    )
+    moved = full_best - plain_best
+    overlap = full_low <= plain_high and plain_low <= full_high
+    lines = [
+        "# RM's optimum: its stall mu rate with and without memory and similarity, its weights",
+        "",
+        f"RM on {meta['maze']} (world {meta['world']}), {meta['runs_per_cell']} runs per cell "
+        f"({split}), the seeds of `study mu` (common random numbers, salt {meta['seed_salt']}). "
+        f"Other parameters: {_changed(meta['params'])}. F = (T + phi sigma) / 2 with one phi = "
+        f"{meta['phi']:.4g} over all {meta['swept_runs']} runs of this section; the optimum "
+        "is the cell with the lowest mean F, its 95% interval the bootstrap interval of the "
+        f"argmin's location ({meta['n_resamples']} resamples, seed {meta['seed']}; "
+        "docs/optimum.md). Runs: "
+        f"{meta['executed']} executed now, {meta['reused']} reused.",
+        "",
+        "## The stall mu rate, with and without memory and similarity",
+        "",
+        md_table(head, _optimum_rows(tables["mu-optimum"])),
+        "",
+        f"Adding memory and similarity moves the optimal stall mu rate by {moved:+g} points; "
+        + (
+            "the two intervals overlap, so the move is not resolved at this sample size."
+            if overlap
+            else "the two intervals do not overlap."
+        ),
+        "",
+        "## The weights, one at a time (the others at their defaults)",
+        "",
+        md_table(head, _optimum_rows(tables["weight-optimum"])),
+        "",
+    ]
+    for path in pictures:
+        lines += [f"![{Path(path).stem}]({Path(path).name})", ""]
+    lines += [
+        "Files: `mu-optimum.csv`, `mu-cells.csv`, `weight-optimum.csv`, `weight-cells.csv`, "
+        "`runs.csv`, `meta.json`.",
     ]
     return lines
