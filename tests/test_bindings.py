@@ -605,3 +605,51 @@ def test_maze_error_attributes(tmp_path: Path) -> None:
     # Raised from Python, the attributes exist and are None.
     plain = idiorust.MazeError("by hand")
     assert (plain.kind, plain.file, plain.line, plain.field) == (None, None, None, None)
+
+
+def test_controller_takes_the_variants_and_refuses_simulator_parameters() -> None:
+    def chosen(**params: object) -> list[int]:
+        c = idiorust.Controller("ID", seed=3, **params)  # type: ignore[arg-type]
+        return [int(c.step(free_summary())["executed"]) for _ in range(40)]
+
+    default = chosen()
+    assert chosen() == default  # a pure function of its parameters and seed
+    # I_D exploring half the time executes other antibodies than the network's beta
+    assert chosen(epsilon=0.5) != default
+    assert chosen(ties="lowest") == default  # the default reading, named
+    with pytest.raises(idiorust.ConfigError, match="takes no parameter `t_max`"):
+        idiorust.Controller("ID", t_max=10.0)
+    with pytest.raises(idiorust.ConfigError, match="takes no parameter `colour`"):
+        idiorust.Controller("ID", colour=1.0)
+    with pytest.raises(idiorust.ConfigError, match="ties"):
+        idiorust.Controller("ID", ties="sometimes")
+
+
+def test_network_step_takes_the_network_variants() -> None:
+    p = idiorust.load_paratope("D1")
+    c = np.linspace(0.2, 3.0, 16)
+    default = idiorust.network_step(p, c, [3])
+    forgetful = idiorust.network_step(p, c, [3], memory="off")
+    # without memory every concentration restarts at 1, so beta is the argmax of Sg alone
+    assert forgetful["beta"] == int(np.argmax(forgetful["Sg"]))
+    np.testing.assert_array_equal(forgetful["S1"], default["S1"])
+    assert not np.array_equal(forgetful["concentrations"], default["concentrations"])
+    no_s3 = idiorust.network_step(p, c, [3], stimulation="off")
+    assert np.all(no_s3["S3"] == 0.0) and np.any(default["S3"] != 0.0)
+    with pytest.raises(idiorust.ConfigError, match="network_step takes no parameter `eta`"):
+        idiorust.network_step(p, c, [3], eta=0.2)
+
+
+def test_controller_accepts_every_controller_parameter_by_name() -> None:
+    from dataclasses import fields
+
+    from idiorust.plan import Params
+
+    simulator = {"substep", "t_max", "laser_noise", "sonar_noise", "pose_jitter_xy"}
+    simulator |= {"pose_jitter_theta", "exact"}
+    names = [f.name for f in fields(Params) if f.name not in simulator]
+    assert "ties" in names and "memory_weight" in names
+    idiorust.Controller("RM", **dict.fromkeys(names))  # None: each default
+    for name in simulator:
+        with pytest.raises(idiorust.ConfigError, match=f"takes no parameter `{name}`"):
+            idiorust.Controller("ID", **{name: None})

@@ -175,21 +175,12 @@ class Controller:
         system: str,
         paratope: _ParatopeLike | None = None,
         seed: int = ...,
-        *,
-        b: _Num = None,
-        k1: _Num = None,
-        k2: _Num = None,
-        eta: _Num = None,
-        rl_magnitude: _Num = None,
-        interval: _Num = None,
-        stall_epsilon: _Num = None,
-        mu_stall: _Num = None,
-        mu_free: _Num = None,
-        memory_decay: _Num = None,
-        memory_weight: _Num = None,
-        match_weight: _Num = None,
-        similarity_weight: _Num = None,
-    ) -> Controller: ...
+        **params: _Num | str,
+    ) -> Controller:
+        """A controller on its own (no simulator): ``params`` are the controller's run
+        parameters and variants (``b``, ``k1``, ``k2``, ``eta``, ..., ``ties``,
+        ``open_space``, ...); a simulator parameter (``t_max``, the noise levels) or an
+        unknown name raises ``ConfigError``."""
     def step(self, summary: dict[str, Any]) -> dict[str, Any]: ...
     @property
     def system(self) -> str: ...
@@ -370,9 +361,8 @@ def network_step(
     concentrations: npt.ArrayLike,
     presenting: Iterable[int],
     *,
-    b: _Num = None,
-    k1: _Num = None,
-    k2: _Num = None,
+    seed: int = ...,
+    **params: _Num | str,
 ) -> dict[str, Any]: ...
 def systems() -> list[str]: ...
 def defaults() -> dict[str, float]: ...

@@ -253,6 +253,60 @@ given!(
     turn_limit,
 );
 
+/// The parameters a controller reads (the network's, RL's, the selection rules', the
+/// variants', the control interval and the stall threshold): everything but the simulator's.
+pub const CONTROLLER_PARAMETERS: &[&str] = &[
+    "b",
+    "k1",
+    "k2",
+    "eta",
+    "rl_magnitude",
+    "rl_scheme",
+    "interval",
+    "stall_epsilon",
+    "mu_stall",
+    "mu_free",
+    "memory_decay",
+    "memory_weight",
+    "match_weight",
+    "similarity_weight",
+    "idiotypic_sums",
+    "concentration_total",
+    "competitors",
+    "stimulation",
+    "memory",
+    "ties",
+    "epsilon",
+    "steering",
+    "steer_gain",
+    "away",
+    "open_space",
+    "progress_k",
+    "turn_limit",
+];
+
+/// The parameters one step of the network reads: Eq. (9)'s and the network's variants.
+pub const NETWORK_PARAMETERS: &[&str] =
+    &["b", "k1", "k2", "idiotypic_sums", "concentration_total", "competitors", "stimulation", "memory", "ties"];
+
+/// Keyword parameters limited to `allowed` (a name outside it, even a run parameter, is an
+/// error naming `what` takes, never silently ignored).
+pub fn given_only<'py>(params: Option<&Bound<'py, PyDict>>, allowed: &[&str], what: &str) -> PyResult<Given<'py>> {
+    if let Some(d) = params {
+        for key in d.keys() {
+            let key: String = key.extract()?;
+            if !allowed.contains(&key.as_str()) {
+                return Err(Error::config(format!(
+                    "{what} takes no parameter `{key}` (it takes: {})",
+                    allowed.join(", ")
+                ))
+                .into());
+            }
+        }
+    }
+    Ok(Given::from_kwargs(params, &[])?.0)
+}
+
 impl<'py> Given<'py> {
     /// Parameters from keyword arguments; `extra` names the other keywords the caller takes
     /// itself (removed from the dict and returned in that order).

@@ -21,46 +21,16 @@ pub struct Controller {
 #[pymethods]
 impl Controller {
     #[new]
-    #[pyo3(signature = (system, paratope = None, seed = Seed(0), *, b = None, k1 = None, k2 = None, eta = None,
-        rl_magnitude = None, interval = None, stall_epsilon = None, mu_stall = None, mu_free = None,
-        memory_decay = None, memory_weight = None, match_weight = None, similarity_weight = None))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (system, paratope = None, seed = Seed(0), **params))]
     fn new<'py>(
         py: Python<'py>,
         system: &Bound<'py, PyAny>,
         paratope: Option<&Bound<'py, PyAny>>,
         seed: Seed,
-        b: Option<Bound<'py, PyAny>>,
-        k1: Option<Bound<'py, PyAny>>,
-        k2: Option<Bound<'py, PyAny>>,
-        eta: Option<Bound<'py, PyAny>>,
-        rl_magnitude: Option<Bound<'py, PyAny>>,
-        interval: Option<Bound<'py, PyAny>>,
-        stall_epsilon: Option<Bound<'py, PyAny>>,
-        mu_stall: Option<Bound<'py, PyAny>>,
-        mu_free: Option<Bound<'py, PyAny>>,
-        memory_decay: Option<Bound<'py, PyAny>>,
-        memory_weight: Option<Bound<'py, PyAny>>,
-        match_weight: Option<Bound<'py, PyAny>>,
-        similarity_weight: Option<Bound<'py, PyAny>>,
+        params: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Self> {
         guard(|| {
-            let given = Given {
-                b,
-                k1,
-                k2,
-                eta,
-                rl_magnitude,
-                interval,
-                stall_epsilon,
-                mu_stall,
-                mu_free,
-                memory_decay,
-                memory_weight,
-                match_weight,
-                similarity_weight,
-                ..Given::default()
-            };
+            let given = args::given_only(params, args::CONTROLLER_PARAMETERS, "a Controller")?;
             let cfg = given.controller(args::system(system)?, paratope)?;
             if given.fixed_rl_score() {
                 args::warn_fixed_rl_score(py)?;
@@ -100,25 +70,27 @@ impl Controller {
     }
 }
 
-/// One iteration of the idiotypic network (Eqs. 6-13) on explicit inputs.
+/// One iteration of the idiotypic network (Eqs. 6-13) on explicit inputs, under the network's
+/// parameters and variants (`seed` keys the draws of `ties="random"`).
 #[pyfunction]
-#[pyo3(signature = (paratope, concentrations, presenting, *, b = None, k1 = None, k2 = None))]
+#[pyo3(signature = (paratope, concentrations, presenting, *, seed = Seed(0), **params))]
 pub fn network_step<'py>(
     py: Python<'py>,
     paratope: &Bound<'py, PyAny>,
     concentrations: &Bound<'py, PyAny>,
     presenting: &Bound<'py, PyAny>,
-    b: Option<Bound<'py, PyAny>>,
-    k1: Option<Bound<'py, PyAny>>,
-    k2: Option<Bound<'py, PyAny>>,
+    seed: Seed,
+    params: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
-        let params = Given { b, k1, k2, ..Given::default() }.network()?;
+        let given = args::given_only(params, args::NETWORK_PARAMETERS, "network_step")?;
+        let network_params = given.network()?;
+        let variants = given.variants()?;
         let p = convert::paratope(paratope)?;
         let (c, _) = convert::float_array(concentrations, "concentrations", &[Some(N)])?;
         let c: [f64; N] = c.try_into().map_err(|_| Error::config("concentrations: expected 16 values"))?;
         let set = convert::antigen_set(presenting)?;
-        let step = network::network_step(&p, &c, set, &params).map_err(Error::from)?;
+        let step = network::network_step_with(&p, &c, set, &network_params, &variants, seed.0).map_err(Error::from)?;
         let d = PyDict::new(py);
         d.set_item("dominant", step.dominant)?;
         d.set_item("alpha", step.alpha)?;
