@@ -618,6 +618,33 @@ def _study_common(q: argparse.ArgumentParser) -> None:
     _engine_options(q)
 
 
+def _cell_study_options(q: argparse.ArgumentParser) -> None:
+    """The options of the studies that sweep cells in one world (mu, rm)."""
+    q.add_argument("--runs", type=_positive_int, default=48, help="runs per cell (48)")
+    q.add_argument("--maze", default="m1", help="builtin maze name or maze file (m1)")
+    q.add_argument("--world", default="M1", help="world name in the store (M1)")
+    q.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over")
+    q.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
+    q.add_argument(
+        "--resamples", type=_positive_int, default=1999, help="bootstrap resamples (1999)"
+    )
+    _study_common(q)
+
+
+def _family_options(q: argparse.ArgumentParser) -> None:
+    """The generated maze family's options (mazes, sensitivity)."""
+    q.add_argument("--layouts", default="chain,ring,grid", help="generated layouts")
+    q.add_argument("--count", type=_positive_int, default=3, help="mazes per layout (3)")
+    q.add_argument("--family-seed", type=_seed, default=0, help="first generator seed (0)")
+
+
+def _family(args: argparse.Namespace) -> study.MazeFamily | None:
+    if args.no_family:
+        return None
+    layouts = tuple(x.strip() for x in args.layouts.split(",") if x.strip())
+    return study.MazeFamily(layouts=layouts, count=args.count, seed=args.family_seed)
+
+
 def _study_parser(sub: Any) -> None:
     p = sub.add_parser(
         "study",
@@ -670,9 +697,7 @@ def _study_parser(sub: Any) -> None:
         "course check), add any --maze given, run every system --runs times on each and "
         "report each claim per maze and pooled over the mazes.",
     )
-    q.add_argument("--layouts", default="chain,ring,grid", help="generated layouts")
-    q.add_argument("--count", type=_positive_int, default=3, help="mazes per layout (3)")
-    q.add_argument("--family-seed", type=_seed, default=0, help="first generator seed (0)")
+    _family_options(q)
     q.add_argument("--no-family", action="store_true", help="only the --maze mazes")
     q.add_argument(
         "--maze",
@@ -701,15 +726,7 @@ def _study_parser(sub: Any) -> None:
         "--mu-stall", default="0:100:5", help="stall mu rates, percent: a,b,c or start:stop:step"
     )
     q.add_argument("--free", choices=("fixed", "tied"), default="fixed", help="free mu rate")
-    q.add_argument("--runs", type=_positive_int, default=48, help="runs per cell (48)")
-    q.add_argument("--maze", default="m1", help="builtin maze name or maze file (m1)")
-    q.add_argument("--world", default="M1", help="world name in the store (M1)")
-    q.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over")
-    q.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
-    q.add_argument(
-        "--resamples", type=_positive_int, default=1999, help="bootstrap resamples (1999)"
-    )
-    _study_common(q)
+    _cell_study_options(q)
     q = ssub.add_parser(
         "rm",
         help="RM's optimum: its stall mu rate with and without memory and similarity, its weights",
@@ -727,15 +744,7 @@ def _study_parser(sub: Any) -> None:
     q.add_argument(
         "--weight-values", default="0,0.5,1,2,4,8", help="each weight's values (0,0.5,1,2,4,8)"
     )
-    q.add_argument("--runs", type=_positive_int, default=48, help="runs per cell (48)")
-    q.add_argument("--maze", default="m1", help="builtin maze name or maze file (m1)")
-    q.add_argument("--world", default="M1", help="world name in the store (M1)")
-    q.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over")
-    q.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
-    q.add_argument(
-        "--resamples", type=_positive_int, default=1999, help="bootstrap resamples (1999)"
-    )
-    _study_common(q)
+    _cell_study_options(q)
     q = ssub.add_parser(
         "sensitivity",
         help="each variant and ablation against I_D vs R8 / best R and findings 1, 5, 8",
@@ -751,9 +760,7 @@ def _study_parser(sub: Any) -> None:
         default="all",
         help="comma-separated setting names, `all` (default) or `list` to print them",
     )
-    q.add_argument("--layouts", default="chain,ring,grid", help="generated layouts")
-    q.add_argument("--count", type=_positive_int, default=3, help="mazes per layout (3)")
-    q.add_argument("--family-seed", type=_seed, default=0, help="first generator seed (0)")
+    _family_options(q)
     q.add_argument("--no-family", action="store_true", help="M1 and M2 only")
     q.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over")
     q.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
@@ -772,12 +779,7 @@ def _sensitivity(args: argparse.Namespace, backend: Backend, common: dict[str, A
     if args.settings.strip() != "all":
         names = [x.strip() for x in args.settings.split(",") if x.strip()]
         study_sensitivity.select_settings(names)  # unknown names fail before anything runs
-    layouts = tuple(x.strip() for x in args.layouts.split(",") if x.strip())
-    family = (
-        None
-        if args.no_family
-        else study.MazeFamily(layouts=layouts, count=args.count, seed=args.family_seed)
-    )
+    family = _family(args)
     engine = _make_engine(args)
     with contextlib.closing(engine):
         return study_sensitivity.sensitivity_study(
@@ -824,7 +826,6 @@ def _cmd_study(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         backend.load_maze(args.maze)
     elif section == "mazes":
         paratopes = parse_paratopes(args.paratopes)
-        layouts = tuple(x.strip() for x in args.layouts.split(",") if x.strip())
         if args.no_family and not args.mazes:
             raise UsageError("--no-family needs at least one --maze")
         for maze in args.mazes:
@@ -893,13 +894,10 @@ def _cmd_study(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
                 **common,
             )
         else:
-            family = None
-            if not args.no_family:
-                family = study.MazeFamily(layouts=layouts, count=args.count, seed=args.family_seed)
             result = study.mazes_study(
                 backend,
                 args.out,
-                family=family,
+                family=_family(args),
                 mazes=args.mazes,
                 runs=args.runs,
                 paratopes=paratopes,
