@@ -85,13 +85,20 @@ FINDINGS: Final = (1, 5, 8)
 #: Numeric settings beside the variants' alternatives: (name, overrides, why). Halving and
 #: doubling eta (the RL magnitude the earlier paper's scheme leaves open), an exploration rate,
 #: a shorter and a longer concentration memory b (the b sweep's range is 1-320; the default is
-#: 80), and b = 40 with k1 = 0.575, inside the region the earlier study found optimal.
-NUMERIC_SETTINGS: Final[tuple[tuple[str, Mapping[str, float], str], ...]] = (
+#: 80), proportional steering at half the gain that equals the interval steering, and b = 40
+#: with k1 = 0.575, inside the region the earlier study found optimal.
+NUMERIC_SETTINGS: Final[tuple[tuple[str, Mapping[str, float | str], str], ...]] = (
     ("eta=0.05", {"eta": 0.05}, "the RL magnitude is not given here: half the default"),
     ("eta=0.2", {"eta": 0.2}, "the RL magnitude is not given here: twice the default"),
     ("epsilon=0.05", {"epsilon": 0.05}, "I_D explores: does determinism cause its limit cycles?"),
     ("b=20", {"b": 20.0}, "a shorter concentration memory (a quarter of the default)"),
     ("b=320", {"b": 320.0}, "a longer concentration memory (the b sweep's upper end)"),
+    (
+        "steering=proportional,steer_gain=1",
+        {"steering": "proportional", "steer_gain": 1.0},
+        "a gentler proportional turn: at the default gain, 2 /s, proportional steering is "
+        "the interval steering (bearing / 0.5 s)",
+    ),
     (
         "b=40,k1=0.575",
         {"b": 40.0, "k1": 0.575},
