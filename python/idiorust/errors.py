@@ -35,6 +35,17 @@ class SimulationError(IdiorustError):
     """A simulation that could not be carried out (for example a pose inside a wall)."""
 
 
+class ControllerError(IdiorustError):
+    """A controller written in Python that failed during a run: its ``select`` (or
+    ``reset``, ``learn``) raised, or ``select`` returned what is no antibody index. The
+    message names the controller and the control iteration; so do the attributes
+    ``controller`` (its name) and ``iteration`` (0-based). The exception raised inside the
+    controller is the ``__cause__``."""
+
+    controller: str | None = None
+    iteration: int | None = None
+
+
 class StoreError(IdiorustError):
     """A results store that cannot be used: not a results store, corrupt, a directory,
     read-only, in use by another process, or written by another version; the message names
@@ -47,6 +58,7 @@ class InternalError(IdiorustError):
 
 __all__ = [
     "ConfigError",
+    "ControllerError",
     "IdiorustError",
     "InternalError",
     "MazeError",

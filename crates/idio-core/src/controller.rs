@@ -8,6 +8,7 @@ use crate::network::{self, NetworkParams, NetworkStep, TieBreak};
 use crate::paratope::Paratope;
 use crate::rl::{self, RlOutcome, RlParams, Selected};
 use crate::rng::{Stream, StreamRng, stream_rng, uniform01};
+use crate::selector::{Observation, Scans, Selector};
 use crate::systems::{Alternative, Regime, Selection, System};
 use crate::variant::{MAX_PROGRESS_K, Variants};
 
@@ -199,6 +200,33 @@ impl Controller {
     /// One control iteration: scores the previous action from these sensors (Eq. 14),
     /// detects the antigens, selects an antibody and returns its command.
     pub fn step(&mut self, summary: &SensorSummary) -> Result<(MotorCommand, IterationRecord), Error> {
+        self.step_inner(summary, None)
+    }
+
+    /// [`Controller::step`] for [`System::External`]: the same iteration, with the antibody
+    /// chosen by `selector` (shown the observation, `scans` included). The selector first
+    /// hears the RL verdict on the previous action ([`Selector::learn`]).
+    pub fn step_with(
+        &mut self,
+        summary: &SensorSummary,
+        scans: Scans<'_>,
+        selector: &mut dyn Selector,
+    ) -> Result<(MotorCommand, IterationRecord), Error> {
+        self.step_inner(summary, Some((selector, scans)))
+    }
+
+    fn step_inner(
+        &mut self,
+        summary: &SensorSummary,
+        external: Option<(&mut dyn Selector, Scans<'_>)>,
+    ) -> Result<(MotorCommand, IterationRecord), Error> {
+        if external.is_some() != (self.system == System::External) {
+            return Err(Error::NoSelector(if external.is_some() {
+                "a built-in system chooses its own antibody: only an external controller takes a selector"
+            } else {
+                "an external controller needs its selector: step it with step_with"
+            }));
+        }
         summary.validate()?;
         let stalled = is_stalled(self.last_moved, summary.distance_travelled, self.stall_epsilon);
         let presenting = antigen::detect(summary, stalled);
@@ -238,9 +266,37 @@ impl Controller {
             }
             _ => None,
         };
-        let executed = match (self.system, network) {
-            (System::Id, Some(step)) => self.explore(step.beta),
-            (System::Rl, _) => alpha,
+        let executed = match (self.system, network, external) {
+            (System::Id, Some(step), _) => self.explore(step.beta),
+            (System::Rl, _, _) => alpha,
+            (System::External, _, Some((selector, scans))) => {
+                if let Some(outcome) = rl {
+                    self.tell(selector, outcome.success)?;
+                }
+                let observation = Observation {
+                    iteration: self.steps,
+                    summary,
+                    scans,
+                    presenting,
+                    dominant,
+                    stalled,
+                    stall_condition,
+                    previous_success: self.prev_success,
+                    verdict: rl.map(|o| o.success),
+                    s1: &s1,
+                    ranking: &ranking,
+                    alpha,
+                    paratope: &self.paratope,
+                };
+                let answer = selector.select(&observation).map_err(|f| self.failed(selector, f.message, f.cause))?;
+                match u8::try_from(answer) {
+                    Ok(a) if (a as usize) < N => a,
+                    _ => {
+                        let message = format!("select returned antibody {answer}, expected an index in 0..15");
+                        return Err(self.failed(selector, message, None));
+                    }
+                }
+            }
             _ => self.choose(&ranking, &s1, dominant, stall_condition, summary),
         };
         if let Some(Selection::Memory(rule)) = self.selection {
@@ -292,6 +348,29 @@ impl Controller {
         let stalled = is_stalled(self.last_moved, summary.distance_travelled, self.stall_epsilon);
         let presenting = antigen::detect(summary, stalled);
         Ok(self.pending.take().map(|before| self.learn(&before, summary, presenting)))
+    }
+
+    /// [`Controller::finish`] for [`System::External`]: the selector hears the verdict on
+    /// the last action too.
+    pub fn finish_with(
+        &mut self,
+        summary: &SensorSummary,
+        selector: &mut dyn Selector,
+    ) -> Result<Option<RlOutcome>, Error> {
+        let outcome = self.finish(summary)?;
+        if let Some(o) = outcome {
+            self.tell(selector, o.success)?;
+        }
+        Ok(outcome)
+    }
+
+    fn tell(&self, selector: &mut dyn Selector, success: bool) -> Result<(), Error> {
+        selector.learn(success).map_err(|f| self.failed(selector, f.message, f.cause))
+    }
+
+    /// A selector's failure at the current iteration, naming the selector.
+    fn failed(&self, selector: &dyn Selector, message: String, cause: Option<crate::selector::Cause>) -> Error {
+        Error::Selector { controller: selector.name().to_string(), iteration: self.steps, message, cause }
     }
 
     fn learn(&mut self, before: &Selected, after: &SensorSummary, presenting: AntigenSet) -> RlOutcome {

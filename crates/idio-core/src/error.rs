@@ -54,6 +54,13 @@ pub enum Error {
          (a controller's concentrations stay at most 16)"
     )]
     Overflow { quantity: &'static str, index: usize },
+    /// An external selector (`crate::selector`) failed or answered what is no antibody.
+    #[error("controller {controller}: {message}, at iteration {iteration}")]
+    Selector { controller: String, iteration: usize, message: String, cause: Option<crate::selector::Cause> },
+    /// A controller of `System::External` stepped without its selector, or a built-in
+    /// system given one.
+    #[error("{0}")]
+    NoSelector(&'static str),
 }
 
 /// The list of valid names, printed in error messages.

@@ -41,6 +41,7 @@ pub mod network;
 pub mod paratope;
 pub mod rl;
 pub mod rng;
+pub mod selector;
 pub mod systems;
 pub mod variant;
 
@@ -53,6 +54,7 @@ pub use memory::{MemoryOverrides, MemoryRule, UsageMemory};
 pub use network::{NetworkParams, NetworkStep, network_step};
 pub use paratope::Paratope;
 pub use rl::{RL_RULES, RlOutcome, RlParams, RlScheme, SuccessRule};
+pub use selector::{Observation, Scans, Selector};
 pub use systems::{
     ALL_SYSTEM_NAMES, ALL_SYSTEMS, Alternative, EXTENSION_SYSTEMS, Regime, SYSTEM_CANONICAL_NAMES, SYSTEMS, Selection,
     System, TABLE4,

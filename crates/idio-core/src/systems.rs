@@ -27,6 +27,10 @@ pub enum System {
     /// The memory controller the paper's discussion asks for (`crate::memory`): an extension,
     /// in none of the paper's tables.
     Rm,
+    /// A controller whose choice of antibody is made outside this crate
+    /// ([`crate::selector::Selector`]), every other part of the iteration being the
+    /// controller's own. In none of the name lists: a run names it by its selector.
+    External,
 }
 
 /// The paper's systems in its order, RL-only last (the extensions are [`EXTENSION_SYSTEMS`]).
@@ -103,6 +107,7 @@ impl System {
             System::R9 => "R9",
             System::Rl => "RL",
             System::Rm => "RM",
+            System::External => "external",
         }
     }
 
@@ -117,9 +122,10 @@ impl System {
         matches!(self, System::Rl)
     }
 
-    /// The extensions beyond the paper (RM): outside its protocol and its tables.
+    /// The extensions beyond the paper (RM, and external controllers): outside its protocol
+    /// and its tables.
     pub const fn is_extension(self) -> bool {
-        matches!(self, System::Rm)
+        matches!(self, System::Rm | System::External)
     }
 
     /// The selection rule a run of this system follows unless given another: Table 4's for
@@ -143,7 +149,7 @@ impl System {
             System::R7 => 6,
             System::R8 => 7,
             System::R9 => 8,
-            System::Id | System::Rl | System::Rm => return None,
+            System::Id | System::Rl | System::Rm | System::External => return None,
         };
         Some(TABLE4[row])
     }

@@ -19,18 +19,20 @@ pub enum Kind {
     Config,
     Maze,
     Simulation,
+    Controller,
     Internal,
 }
 
 impl Kind {
     /// Every kind, for the check that `idiorust.errors` defines each class.
-    pub const ALL: [Kind; 4] = [Kind::Config, Kind::Maze, Kind::Simulation, Kind::Internal];
+    pub const ALL: [Kind; 5] = [Kind::Config, Kind::Maze, Kind::Simulation, Kind::Controller, Kind::Internal];
 
     pub fn class_name(self) -> &'static str {
         match self {
             Kind::Config => "ConfigError",
             Kind::Maze => "MazeError",
             Kind::Simulation => "SimulationError",
+            Kind::Controller => "ControllerError",
             Kind::Internal => "InternalError",
         }
     }
@@ -45,17 +47,27 @@ pub struct MazeInfo {
     pub field: Option<String>,
 }
 
+/// A controller error's fields, set as attributes of the Python `ControllerError`; the
+/// Python exception that caused it becomes its `__cause__`.
+#[derive(Debug, Clone)]
+pub struct ControllerInfo {
+    pub controller: String,
+    pub iteration: usize,
+    pub cause: Option<idio_core::selector::Cause>,
+}
+
 /// An error on its way to Python.
 #[derive(Debug)]
 pub struct Error {
     pub kind: Kind,
     pub message: String,
     pub maze: Option<MazeInfo>,
+    pub controller: Option<ControllerInfo>,
 }
 
 impl Error {
     pub fn new(kind: Kind, message: impl Into<String>) -> Self {
-        Error { kind, message: message.into(), maze: None }
+        Error { kind, message: message.into(), maze: None, controller: None }
     }
 
     pub fn config(message: impl Into<String>) -> Self {
@@ -83,19 +95,25 @@ fn core_kind(e: &idio_core::Error) -> Kind {
         | E::NotApplicable { .. }
         | E::InvalidSeed { .. }
         | E::Overflow { .. } => Kind::Config,
+        E::Selector { .. } => Kind::Controller,
+        E::NoSelector(_) => Kind::Internal,
     }
 }
 
 impl From<idio_core::Error> for Error {
     fn from(e: idio_core::Error) -> Self {
-        Error::new(core_kind(&e), e.to_string())
+        let mut out = Error::new(core_kind(&e), e.to_string());
+        if let idio_core::Error::Selector { controller, iteration, cause, .. } = e {
+            out.controller = Some(ControllerInfo { controller, iteration, cause });
+        }
+        out
     }
 }
 
 impl From<idio_sim::MazeError> for Error {
     fn from(e: idio_sim::MazeError) -> Self {
         let info = MazeInfo { kind: e.kind.name(), file: e.file.clone(), line: e.line, field: e.field.clone() };
-        Error { kind: Kind::Maze, message: e.to_string(), maze: Some(info) }
+        Error { kind: Kind::Maze, message: e.to_string(), maze: Some(info), controller: None }
     }
 }
 
@@ -140,6 +158,26 @@ impl From<Error> for PyErr {
                 Err(import_error) => return import_error,
             };
             let err = PyErr::from_type(cls, e.message);
+            if let Some(info) = e.controller {
+                let cause = info.cause.and_then(|c| c.0.downcast_ref::<PyErr>().map(|c| c.clone_ref(py)));
+                // Ctrl-C inside a callback stays an interrupt, not a controller's failure.
+                if let Some(c) = cause.as_ref().filter(|c| {
+                    c.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py)
+                        || c.is_instance_of::<pyo3::exceptions::PySystemExit>(py)
+                }) {
+                    return c.clone_ref(py);
+                }
+                let value = err.value(py);
+                let set = (|| -> PyResult<()> {
+                    value.setattr("controller", info.controller)?;
+                    value.setattr("iteration", info.iteration)
+                })();
+                if let Err(attr_error) = set {
+                    return attr_error;
+                }
+                err.set_cause(py, cause);
+                return err;
+            }
             if let Some(info) = e.maze {
                 let value = err.value(py);
                 let set = (|| -> PyResult<()> {

@@ -8,9 +8,10 @@
 
 use std::sync::Arc;
 
+use idio_core::selector::Scans;
 use idio_core::{
-    Controller, ControllerConfig, IterationRecord, N, NetworkParams, Paratope, RlOutcome, RlParams, Selection, System,
-    Variants,
+    Controller, ControllerConfig, IterationRecord, N, NetworkParams, Paratope, RlOutcome, RlParams, Selection,
+    Selector, System, Variants,
 };
 use serde::de::{MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -37,12 +38,48 @@ pub struct RunSpec {
     /// The model's variants (`Variants::DEFAULT`: the documented model).
     pub variants: Variants,
     pub sim: SimParams,
+    /// The selector of a [`System::External`] run: its name and parameters are part of the
+    /// run's identity. Absent (and so absent from the serialisation, which keeps every other
+    /// run's key) for the built-in systems.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub controller: Option<ExternalController>,
     /// Keep the per-iteration log (with `log_full`, the only fields that do not change the run).
     #[serde(skip)]
     pub log: bool,
     /// Keep the full log: the basic log plus [`FullLog`]'s columns (implies `log`).
     #[serde(skip)]
     pub log_full: bool,
+}
+
+/// Makes the selector of one run of an external controller: a fresh one per run, reset
+/// with the run's seed, so that a run stays a pure function of its spec.
+pub trait SelectorFactory: Send + Sync {
+    fn make(&self, seed: u64) -> Result<Box<dyn Selector>, SimError>;
+}
+
+/// An external controller as a run spec holds it: what identifies it (its name, its
+/// parameters as JSON and its version, all in the run key) and how to make its selector.
+#[derive(Clone, Serialize)]
+pub struct ExternalController {
+    /// The controller's canonical name (for a Python controller, its import path).
+    pub name: String,
+    /// The parameters it is built with, a JSON object.
+    pub params: serde_json::Value,
+    /// The version the controller declares (a change of behaviour without a change of name
+    /// should change it), if any.
+    pub version: Option<String>,
+    #[serde(skip)]
+    pub factory: Arc<dyn SelectorFactory>,
+}
+
+impl std::fmt::Debug for ExternalController {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ExternalController")
+            .field("name", &self.name)
+            .field("params", &self.params)
+            .field("version", &self.version)
+            .finish_non_exhaustive()
+    }
 }
 
 /// A maze is identified by its content: what its file says, not where the file was.
@@ -63,6 +100,7 @@ impl RunSpec {
             selection: None,
             variants: Variants::DEFAULT,
             sim: SimParams::default(),
+            controller: None,
             log: false,
             log_full: false,
         }
@@ -408,6 +446,16 @@ pub fn run(spec: &RunSpec) -> Result<RunOutput, SimError> {
     config.interval = spec.sim.interval;
     config.stall_epsilon = spec.sim.stall_epsilon;
     let mut controller = Controller::new(config, spec.seed)?;
+    let mut selector = match (&spec.controller, spec.system) {
+        (Some(external), System::External) => Some(external.factory.make(spec.seed)?),
+        (None, System::External) => {
+            return Err(idio_core::Error::NoSelector("an external controller's run spec needs its controller").into());
+        }
+        (Some(_), _) => {
+            return Err(idio_core::Error::NoSelector("a run of a built-in system takes no external controller").into());
+        }
+        (None, _) => None,
+    };
 
     let limit = spec.sim.max_iterations();
     let mut log = (spec.log || spec.log_full)
@@ -417,9 +465,21 @@ pub fn run(spec: &RunSpec) -> Result<RunOutput, SimError> {
         let pose = sim.pose();
         let time = sim.time();
         let doors_passed = sim.doors_passed();
-        let summary = sim.sense()?;
+        sim.sense()?;
+        let summary = sim.summary();
         let marker_seen = !summary.markers.is_empty();
-        let (command, rec) = controller.step(summary)?;
+        let (command, rec) = match selector.as_deref_mut() {
+            None => controller.step(summary)?,
+            Some(selector) => {
+                let scans = Scans {
+                    time,
+                    laser_ranges: sim.laser().ranges(),
+                    laser_bearings: sim.laser().bearings(),
+                    sonar_ranges: sim.sonars().ranges(),
+                };
+                controller.step_with(summary, scans, selector)?
+            }
+        };
         tally.iteration(&rec, marker_seen);
         if let Some(log) = log.as_mut() {
             log.time.push(time);
@@ -448,7 +508,11 @@ pub fn run(spec: &RunSpec) -> Result<RunOutput, SimError> {
     }
     // The last action is scored too: it has no next iteration to do it.
     let summary = sim.sense()?;
-    if let Some(o) = controller.finish(summary)? {
+    let last = match selector.as_deref_mut() {
+        None => controller.finish(summary)?,
+        Some(selector) => controller.finish_with(summary, selector)?,
+    };
+    if let Some(o) = last {
         tally.judged(&o);
     }
     let completed = sim.completed();

@@ -51,7 +51,9 @@ fn key_of(spec: &RunSpec, spec_json: &str) -> String {
     key.insert("key_version".into(), KEY_VERSION.into());
     key.insert("model_version".into(), MODEL_VERSION.into());
     key.insert("maze".into(), spec.maze.name.clone().into());
-    key.insert("system".into(), spec.system.name().into());
+    // An external controller is read by its own name.
+    let system = spec.controller.as_ref().map_or(spec.system.name(), |c| c.name.as_str());
+    key.insert("system".into(), system.into());
     key.insert("paratope".into(), spec.paratope.name().into());
     key.insert("seed".into(), spec.seed.into());
     key.insert("spec_sha256".into(), hex(&sha256(spec_json.as_bytes())).into());
@@ -170,7 +172,43 @@ mod tests {
         let mut cap = variant.clone();
         cap.variants.steering = Steering::Cap;
         cap.variants.open_space = OpenSpaceRule::ProgressTurn;
-        vec![plain, swept, fixed, r6, rm, variant, cap]
+        vec![plain, swept, fixed, r6, rm, variant, cap, external(m1())]
+    }
+
+    /// Never asked for a selector: the key does not run anything.
+    struct NoFactory;
+
+    impl crate::episode::SelectorFactory for NoFactory {
+        fn make(&self, _seed: u64) -> Result<Box<dyn idio_core::Selector>, crate::SimError> {
+            Err(idio_core::Error::NoSelector("not made in these tests").into())
+        }
+    }
+
+    fn external(maze: Arc<Maze>) -> RunSpec {
+        let mut spec = RunSpec::new(maze, System::External, Paratope::builtin("D1").unwrap(), 13);
+        spec.controller = Some(crate::episode::ExternalController {
+            name: "mine.module:Chooser".into(),
+            params: serde_json::json!({"epsilon": 0.1, "table": [1, 2], "label": "x", "on": true}),
+            version: Some("2".into()),
+            factory: Arc::new(NoFactory),
+        });
+        spec
+    }
+
+    #[test]
+    fn an_external_controller_is_named_in_its_key_and_absent_from_the_others() {
+        let spec = external(m1());
+        let key: Value = serde_json::from_str(&spec_key(&spec).unwrap()).unwrap();
+        assert_eq!(key["system"], "mine.module:Chooser");
+        let json: Value = serde_json::from_str(&spec_json(&spec).unwrap()).unwrap();
+        assert_eq!(json["controller"]["params"]["epsilon"], 0.1);
+        assert_eq!(json["controller"]["version"], "2");
+        for plain in &specs()[..7] {
+            assert!(serde_json::to_value(plain).unwrap().get("controller").is_none());
+        }
+        let mut other = spec.clone();
+        other.controller.as_mut().unwrap().version = None;
+        assert_ne!(spec_key(&other).unwrap(), spec_key(&spec).unwrap());
     }
 
     /// Every leaf of a JSON value, as a path of object keys and array indices.

@@ -26,7 +26,7 @@ pub mod sonar;
 pub mod world;
 
 pub use batch::{Next, RunStream, run_batch, run_stream};
-pub use episode::{RunLog, RunOutput, RunSpec, RunSummary, run, summary_fields};
+pub use episode::{ExternalController, RunLog, RunOutput, RunSpec, RunSummary, SelectorFactory, run, summary_fields};
 pub use error::{MazeError, MazeErrorKind, SimError};
 pub use generate::{GeneratorSpec, Layout, Obstacles, generate};
 pub use geom::RobotPose;
