@@ -45,6 +45,7 @@ from idiorust._core import (
 )
 from idiorust.errors import (
     ConfigError,
+    ControllerError,
     IdiorustError,
     InternalError,
     MazeError,
@@ -58,6 +59,7 @@ __all__ = [
     "SYSTEMS",
     "ConfigError",
     "Controller",
+    "ControllerError",
     "IdiorustError",
     "InternalError",
     "Maze",

@@ -56,6 +56,7 @@ __all__ = [
     "run_stream",
     "system_name",
     "systems",
+    "table4",
     "variants",
 ]
 
@@ -253,10 +254,14 @@ class Maze:
 
 @final
 class RunSpec:
+    """Everything one run is a function of. ``system`` is a built-in system's name, or a
+    controller written in Python: ``"module:Class"`` (with parameters,
+    ``"module:Class(key=value)"``) or the class itself (``idiorust.controllers``)."""
+
     def __new__(
         cls,
         maze: Maze,
-        system: str,
+        system: str | type,
         paratope: _ParatopeLike | None = None,
         seed: int = ...,
         *,
@@ -397,13 +402,20 @@ def ablations() -> list[tuple[str, str, str]]:
     """The network ablations: (name, setting, what it removes)."""
     ...
 
-def check_params(system: str | None = None, /, **params: object) -> None:
+def check_params(system: str | type | None = None, /, **params: object) -> None:
     """Every range rule of a run's parameters, without a maze: raises ConfigError naming the
     first bad one. Keywords: those of RunSpec (None: the default), plus paratope, seed, threads
     and log; an unknown keyword is an error."""
     ...
 
 def system_name(name: str) -> str: ...
+def table4() -> dict[str, Any]:
+    """Table 4 (``idio_core::TABLE4``): per system R1-R9, its ``condition`` ("always",
+    "previous_success" or "stall") and its ``regimes``, each with ``alpha`` (percent),
+    ``alternative`` ("uniform", "rl_weighted" or "ranked") and ``ranked`` (the 2nd, 3rd and
+    4th best's percent, or None)."""
+    ...
+
 def load_paratope(name_or_path: _ParatopeLike) -> npt.NDArray[np.float64]: ...
 def antigens() -> list[dict[str, Any]]: ...
 def antibodies() -> list[dict[str, Any]]: ...

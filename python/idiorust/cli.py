@@ -47,6 +47,7 @@ from typing import IO, TYPE_CHECKING, Any, Final, NoReturn
 from idiorust import _core, replay, study, study_mu
 from idiorust._files import output_dir, safe_name
 from idiorust.backend import Backend, NativeBackend
+from idiorust.controllers import is_controller_name, resolve
 from idiorust.engine import ENGINES, Engine
 from idiorust.engines import get_engine
 from idiorust.errors import ConfigError, IdiorustError, MazeError
@@ -127,7 +128,16 @@ def _seed(text: str) -> int:
 
 
 def _system(text: str) -> str:
-    """A system name as the API accepts it (any case, the alias I_D), canonical."""
+    """A system name as the API accepts it (any case, the alias I_D), canonical; or a
+    controller written in Python, ``module:Class(key=value, ...)``, imported from the
+    installed packages, PYTHONPATH or the current directory (as ``python -m`` would)."""
+    if is_controller_name(text):
+        if os.getcwd() not in sys.path and "" not in sys.path:
+            sys.path.append(os.getcwd())
+        try:
+            return resolve(text).name
+        except ConfigError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
     try:
         return _core.system_name(text)
     except ConfigError:
@@ -298,7 +308,8 @@ def build_parser() -> argparse.ArgumentParser:
         required=True,
         type=_system,
         metavar="SYSTEM",
-        help=f"controller: {', '.join(SYSTEMS)} (any case)",
+        help=f"controller: {', '.join(SYSTEMS)} (any case), or a controller written in "
+        "Python, module:Class or module:Class(key=value, ...)",
     )
     p.add_argument("--maze", required=True, help="builtin maze name or maze file")
     p.add_argument(
@@ -484,7 +495,8 @@ def _sweep_parser(sub: Any) -> None:
         required=True,
         type=_system,
         metavar="SYSTEM",
-        help=f"controller: {', '.join(SYSTEMS)} (any case)",
+        help=f"controller: {', '.join(SYSTEMS)} (any case), or a controller written in "
+        "Python, module:Class or module:Class(key=value, ...)",
     )
     p.add_argument("--maze", default="m1", help="builtin maze name or maze file (m1)")
     g = p.add_argument_group("swept parameters (VALUES: a,b,c or start:stop:step)")

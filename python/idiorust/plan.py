@@ -32,6 +32,7 @@ from typing import Any, Final
 
 from idiorust import _core
 from idiorust._files import MAX_PLAN_BYTES, read_text_capped
+from idiorust.controllers import is_controller_name, resolve
 from idiorust.errors import ConfigError
 from idiorust.paper import WORLD_MAZES
 from idiorust.systems import BASELINE_SYSTEMS, PARATOPES, PROBABILISTIC_SYSTEMS, SYSTEMS
@@ -88,8 +89,11 @@ def split_runs(runs: int, parts: int) -> tuple[int, ...]:
 
 def _canonical_system(name: object) -> object:
     """The canonical spelling of a system name (any case, the alias I_D), as the native
-    module accepts it; anything else unchanged, for :meth:`World.validate` to report."""
+    module accepts it, or of a controller written in Python (a ``module:Class`` name or a
+    class); anything else unchanged, for :meth:`World.validate` to report."""
     try:
+        if is_controller_name(name):
+            return resolve(name).name  # type: ignore[arg-type]
         return _core.system_name(name)  # type: ignore[arg-type]
     except (ConfigError, TypeError):
         return name
@@ -286,7 +290,12 @@ class World:
         for role in ("systems", "baselines"):
             names: tuple[str, ...] = getattr(self, role)
             for s in names:
-                if s not in SYSTEMS:
+                if is_controller_name(s):
+                    try:
+                        resolve(s)
+                    except ConfigError as exc:
+                        raise PlanError(f"{here}: {role}: {exc}") from None
+                elif s not in SYSTEMS:
                     raise PlanError(
                         f"{here}: unknown system {s!r} in {role} (known: {', '.join(SYSTEMS)})"
                     )

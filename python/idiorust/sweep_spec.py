@@ -19,6 +19,7 @@ from decimal import Decimal, InvalidOperation
 from pathlib import Path
 from typing import Any, Final
 
+from idiorust.controllers import is_controller_name, resolve
 from idiorust.errors import ConfigError
 from idiorust.plan import VARIANT_CHOICES, Params, PlanError, RunRequest, crn_seed, split_runs
 from idiorust.systems import PARATOPES, SYSTEMS
@@ -201,6 +202,11 @@ class SweepSpec:
     name: str | None = None
 
     def __post_init__(self) -> None:
+        if is_controller_name(self.system):  # its canonical name, as the store keeps it
+            try:
+                object.__setattr__(self, "system", resolve(self.system).name)
+            except ConfigError as exc:
+                raise SweepError(str(exc)) from None
         object.__setattr__(self, "axes", _axes_tuple(self.axes))
         if isinstance(self.paratopes, str) or not isinstance(self.paratopes, Iterable):
             raise SweepError("paratopes must be a sequence of names")
@@ -216,7 +222,12 @@ class SweepSpec:
         return f"sweep-{self.system}-{Path(str(self.maze)).stem}-{axes}"
 
     def validate(self) -> None:
-        if self.system not in SYSTEMS:
+        if is_controller_name(self.system):
+            try:
+                resolve(self.system)
+            except ConfigError as exc:
+                raise SweepError(str(exc)) from None
+        elif self.system not in SYSTEMS:
             raise SweepError(f"unknown system {self.system!r} (known: {', '.join(SYSTEMS)})")
         if not isinstance(self.maze, str) or not self.maze.strip():
             raise SweepError("maze must be a builtin maze name or a maze file")

@@ -7,11 +7,19 @@ Their one home is Rust (``idio_core``); Python derives every list it needs from
 
 from __future__ import annotations
 
-from typing import Final
+from types import MappingProxyType
+from typing import Any, Final
 
 from idiorust import _core
 
-__all__ = ["BASELINE_SYSTEMS", "EXTENSION_SYSTEMS", "PARATOPES", "PROBABILISTIC_SYSTEMS", "SYSTEMS"]
+__all__ = [
+    "BASELINE_SYSTEMS",
+    "EXTENSION_SYSTEMS",
+    "PARATOPES",
+    "PROBABILISTIC_SYSTEMS",
+    "SYSTEMS",
+    "TABLE4",
+]
 
 #: The idiotypic system, the nine probabilistic systems and the RL-only baseline, in the
 #: paper's order, then the extensions (RM): every name a run, plan or sweep accepts.
@@ -25,3 +33,8 @@ PROBABILISTIC_SYSTEMS: Final[tuple[str, ...]] = tuple(_core.PROBABILISTIC_SYSTEM
 EXTENSION_SYSTEMS: Final[tuple[str, ...]] = tuple(_core.EXTENSION_SYSTEMS)
 #: The paper's three initial paratope matrices.
 PARATOPES: Final[tuple[str, ...]] = tuple(_core.PARATOPES)
+#: Table 4 (the native ``idio_core::TABLE4``, the one home of its numbers): per system R1-R9,
+#: its ``condition`` ("always", "previous_success" or "stall") and its ``regimes`` (by
+#: condition value), each with ``alpha`` (percent), ``alternative`` ("uniform",
+#: "rl_weighted" or "ranked") and ``ranked`` (the 2nd, 3rd and 4th best's percent, or None).
+TABLE4: Final[MappingProxyType[str, Any]] = MappingProxyType(_core.table4())

@@ -185,10 +185,38 @@ pub fn antibody(value: &Bound<'_, PyAny>) -> PyResult<usize> {
     Ok(integer(value, "antibody", 0, idio_core::N as u64 - 1, "0..16")? as usize)
 }
 
-/// A system name, case-insensitive (`I_D` is an alias of `ID`).
+/// A built-in system name, case-insensitive (`I_D` is an alias of `ID`).
 pub fn system(value: &Bound<'_, PyAny>) -> PyResult<System> {
+    if crate::external::is_external(value) {
+        return Err(wrong(
+            "system",
+            "a built-in system name (a controller written in Python runs through RunSpec and run)",
+            value,
+        ));
+    }
     let name: String = value.extract().map_err(|_| wrong("system", "a system name (str)", value))?;
     Ok(name.parse::<System>().map_err(Error::from)?)
+}
+
+/// The system of a run: a built-in one, or a controller written in Python (a `module:Class`
+/// name, with parameters, or a class) with its selector.
+pub fn run_system(value: &Bound<'_, PyAny>) -> PyResult<(System, Option<idio_sim::ExternalController>)> {
+    if crate::external::is_external(value) {
+        return Ok((System::External, Some(crate::external::resolve(value)?)));
+    }
+    Ok((system(value)?, None))
+}
+
+/// An error of a run's parameters, in the context of its controller written in Python (the
+/// rules name the system "external"; the controller's own name is clearer).
+pub fn in_context(e: PyErr, external: Option<&idio_sim::ExternalController>) -> PyErr {
+    match external {
+        Some(c) => Python::attach(|py| {
+            let message = e.value(py).to_string().replace("not to external", "not to a controller written in Python");
+            Error::config(format!("controller {}: {message}", c.name)).into()
+        }),
+        None => e,
+    }
 }
 
 /// The run parameters a `RunSpec`, `Controller`, `Simulation` or `check_params` takes, as

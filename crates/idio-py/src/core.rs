@@ -132,6 +132,13 @@ pub fn network_step<'py>(
     })
 }
 
+/// Table 4 of the paper (`idio_core::TABLE4`), per system R1-R9: its condition and its
+/// regimes (alpha's share and the alternatives', percent).
+#[pyfunction]
+pub fn table4(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    crate::external::table4(py)
+}
+
 /// The systems' names: ID, R1..R9, RL, then the extension RM.
 #[pyfunction]
 pub fn systems() -> Vec<&'static str> {
@@ -161,10 +168,10 @@ pub fn check_params(system: Option<&Bound<'_, PyAny>>, params: Option<&Bound<'_,
             args::threads(threads.as_ref())?;
         }
         args::flag(log.as_ref(), "log", false)?;
-        let system = system.filter(|s| !s.is_none()).map(args::system).transpose()?;
+        let system = system.filter(|s| !s.is_none()).map(args::run_system).transpose()?;
         match system {
-            Some(system) => {
-                given.controller(system, paratope.as_ref())?;
+            Some((system, external)) => {
+                given.controller(system, paratope.as_ref()).map_err(|e| args::in_context(e, external.as_ref()))?;
             }
             None => {
                 // Every rule that does not need the system: the controller's configuration of

@@ -5,6 +5,7 @@ mod args;
 mod convert;
 mod core;
 mod errors;
+mod external;
 mod sim;
 mod simulation;
 
@@ -15,7 +16,7 @@ mod _core {
     #[pymodule_export]
     use crate::core::{
         Controller, ablations, antibodies, antigens, check_params, defaults, load_paratope, network_step, system_name,
-        systems, variants,
+        systems, table4, variants,
     };
     #[pymodule_export]
     use crate::sim::{Maze, RunResult, RunSpec, RunStream, builtin_mazes, key_versions, run, run_batch, run_stream};

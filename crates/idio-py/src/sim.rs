@@ -298,7 +298,8 @@ impl RunSpec {
             // an unknown keyword is a ConfigError listing the known ones.
             let (given, extra) = Given::from_kwargs(params, &["log"])?;
             let log = extra.into_iter().next().flatten();
-            let cfg = given.controller(args::system(system)?, paratope)?;
+            let (system, external) = args::run_system(system)?;
+            let cfg = given.controller(system, paratope).map_err(|e| args::in_context(e, external.as_ref()))?;
             let sim = given.sim()?;
             let (log, log_full) = log_level(log.as_ref())?;
             if given.fixed_rl_score() {
@@ -312,6 +313,7 @@ impl RunSpec {
             inner.selection = cfg.selection;
             inner.variants = cfg.variants;
             inner.sim = sim;
+            inner.controller = external;
             inner.log = log;
             inner.log_full = log_full;
             Ok(RunSpec { inner, key: OnceLock::new() })
@@ -340,16 +342,17 @@ impl RunSpec {
         self.inner.seed
     }
 
+    /// The system's canonical name (a controller written in Python: its canonical name).
     #[getter]
-    fn system(&self) -> &'static str {
-        self.inner.system.name()
+    fn system(&self) -> &str {
+        self.inner.controller.as_ref().map_or(self.inner.system.name(), |c| c.name.as_str())
     }
 
     fn __repr__(&self) -> String {
         format!(
             "RunSpec(maze={:?}, system={:?}, paratope={:?}, seed={})",
             self.inner.maze.name,
-            self.inner.system.name(),
+            self.system(),
             self.inner.paratope.name(),
             self.inner.seed
         )
