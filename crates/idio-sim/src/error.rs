@@ -47,6 +47,12 @@ pub enum MazeErrorKind {
     DoorOverlap,
     /// The course cannot be completed: a door cannot be reached or passed.
     CourseBlocked,
+    /// A Stage world names a model type or macro that is not defined.
+    UnknownModel,
+    /// A Stage world includes itself, or nests includes too deep.
+    IncludeCycle,
+    /// A bitmap that cannot be read or is not a usable floorplan.
+    BadBitmap,
 }
 
 impl MazeErrorKind {
@@ -77,6 +83,9 @@ impl MazeErrorKind {
             MazeErrorKind::ClosingNotAtDoor => "closing_not_at_door",
             MazeErrorKind::DoorOverlap => "door_overlap",
             MazeErrorKind::CourseBlocked => "course_blocked",
+            MazeErrorKind::UnknownModel => "unknown_model",
+            MazeErrorKind::IncludeCycle => "include_cycle",
+            MazeErrorKind::BadBitmap => "bad_bitmap",
         }
     }
 }

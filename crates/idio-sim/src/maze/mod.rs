@@ -8,6 +8,7 @@
 pub mod format;
 mod parts;
 mod spans;
+pub mod stage;
 mod validate;
 
 use std::fs::File;
@@ -71,9 +72,28 @@ pub struct Maze {
 impl Maze {
     /// Reads and validates a maze file. Only regular files are read: a FIFO, a device or a
     /// socket is refused before it is opened (opening a FIFO would block).
+    ///
+    /// A `.world` file is a Stage world: it is imported ([`stage::import_world`]) and the
+    /// maze it makes is validated. A `.png` needs a scale and is refused with a pointer to
+    /// [`stage::import_png`].
     pub fn load(path: impl AsRef<Path>) -> Result<Maze, MazeError> {
         let path = path.as_ref();
         let name = path.display().to_string();
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("world") => return stage::import_world(path)?.to_maze(),
+            Some("png") => {
+                return Err(MazeError::new(
+                    MazeErrorKind::NotAMaze,
+                    &name,
+                    None,
+                    None,
+                    "a PNG floorplan needs a scale: import it with `idiorust mazes import FILE.png --scale \
+                     M_PER_PX --origin X Y --out maze.toml` (Python: `Maze.import_png`)"
+                        .into(),
+                ));
+            }
+            _ => {}
+        }
         let io_err =
             |e: std::io::Error| MazeError::new(MazeErrorKind::Io, &name, None, None, format!("cannot read: {e}"));
         let not_regular = |meta: &std::fs::Metadata| {
@@ -165,6 +185,13 @@ impl Maze {
             };
             MazeError::new(kind, name, line, field, msg)
         })?;
+        Validator { name, spans: &spans }.validate(spec)
+    }
+
+    /// Validates a parsed maze file (no text: errors carry no line). The importers build
+    /// their mazes through it.
+    pub fn from_spec(spec: MazeFile, name: &str) -> Result<Maze, MazeError> {
+        let spans = SpanIndex::new("");
         Validator { name, spans: &spans }.validate(spec)
     }
 
