@@ -201,7 +201,29 @@ class Controller:
 @final
 class Maze:
     @staticmethod
-    def load(name_or_path: str | PathLike[str]) -> Maze: ...
+    def load(name_or_path: str | PathLike[str]) -> Maze:
+        """A builtin maze by name, a maze file, or a Stage world (``.world``, imported as
+        ``import_world`` does). A ``.png`` needs a scale: ``import_png``."""
+        ...
+    @staticmethod
+    def import_world(path: str | PathLike[str]) -> tuple[Maze, str, list[str]]:
+        """Import a Stage world (2.x or 3-4; includes and bitmaps read relative to it): the
+        validated maze, the equivalent maze file's TOML text (it reloads to the same maze) and
+        one warning line per model not imported. A malformed world raises ``MazeError`` naming
+        the file and line."""
+        ...
+    @staticmethod
+    def import_png(
+        path: str | PathLike[str],
+        scale: float,
+        origin: tuple[float, float] | Sequence[float] | None = None,
+    ) -> tuple[Maze, str, list[str]]:
+        """Import a PNG floorplan: ``scale`` metres per pixel, ``origin`` the (x, y) of the
+        image's bottom-left corner (default (0, 0)). Pixels whose first sample is at most 127 are
+        walls (Stage's rule), the image's edge is closed by thin strips and the start is the free
+        point farthest from any wall (a warning says where). Returns (maze, toml_text,
+        warnings)."""
+        ...
     @staticmethod
     def from_string(text: str, name: str = "<string>") -> Maze: ...
     @staticmethod

@@ -15,6 +15,7 @@ Commands::
     idiorust variants                      (the model's variants and ablations)
     idiorust mazes list | show NAME | validate FILE... [--no-course-check]
                    | render NAME [--out FILE]
+                   | import FILE.world|FILE.png [--scale M_PER_PX --origin X Y] [--out FILE]
                    | generate --layout ring --rooms 6 --seed 3 [--obstacles N | --free-fraction F]
 
 Exit codes: 0 success; 1 input refused or a failure once the command line has parsed (an
@@ -370,6 +371,30 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="skip the search for a path through the doors (the file and geometry are checked)",
     )
+    q = msub.add_parser(
+        "import",
+        help="import a Stage world (.world) or a PNG floorplan as a maze file",
+        description=(
+            "Import a Stage world (Stage 2.x or 3-4: includes, macros, floorplan / map bitmaps, "
+            "blocks and polygons; the first robot's pose is the start) or a PNG floorplan (with "
+            "--scale and --origin) and write the equivalent maze file, which reloads to the same "
+            "maze. Models that cannot be mapped are listed as warnings on stderr. Add doors to the "
+            "written file to make a course (docs/stage.md); without doors a run lasts until t_max."
+        ),
+    )
+    q.add_argument("source", type=Path, help="FILE.world or FILE.png")
+    q.add_argument(
+        "--scale", type=float, default=None, help="metres per pixel (PNG only; required there)"
+    )
+    q.add_argument(
+        "--origin",
+        type=float,
+        nargs=2,
+        metavar=("X", "Y"),
+        default=None,
+        help="world position of the image's bottom-left corner (PNG only; default 0 0)",
+    )
+    q.add_argument("--out", type=Path, default=None, help="write the maze here (default: stdout)")
     q = msub.add_parser(
         "render",
         help="draw a maze (PNG / SVG)",
@@ -1053,6 +1078,8 @@ def _cmd_mazes(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         return 1 if failed else 0
     if action == "generate":
         return _mazes_generate(args, err)
+    if action == "import":
+        return _mazes_import(args, err)
     if action == "render":
         info = backend.load_maze(args.maze)
         out = args.out if args.out is not None else Path(f"maze-{safe_name(info.name)}")
@@ -1060,6 +1087,27 @@ def _cmd_mazes(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
             print(path)
         return 0
     raise UsageError(f"unknown mazes action {action!r}")
+
+
+def _mazes_import(args: argparse.Namespace, err: IO[str]) -> int:
+    source: Path = args.source
+    if source.suffix.lower() == ".png":
+        if args.scale is None:
+            raise UsageError("a PNG floorplan needs --scale M_PER_PX (and --origin X Y)")
+        maze, text, warnings = _core.Maze.import_png(source, args.scale, args.origin)
+    else:
+        if args.scale is not None or args.origin is not None:
+            raise UsageError("--scale and --origin are for PNG floorplans only")
+        maze, text, warnings = _core.Maze.import_world(source)
+    for warning in warnings:
+        print(f"warning: {warning}", file=err)
+    if args.out is None:
+        sys.stdout.write(text)
+    else:
+        args.out.write_text(text, encoding="utf-8")
+    where = f"; wrote {args.out}" if args.out is not None else ""
+    print(f"{maze.name}: imported {maze.obstacles} obstacles, {maze.doors} doors{where}", file=err)
+    return 0
 
 
 def _one_line(exc: BaseException) -> str:

@@ -138,6 +138,66 @@ impl Maze {
         })
     }
 
+    /// Imports a Stage world file (`idio_sim::maze::stage`; its includes and bitmaps are
+    /// read relative to it). Returns `(maze, toml_text, warnings)`: the validated maze, the
+    /// equivalent maze file (it reloads to the same maze) and one line per model not
+    /// imported. A malformed world is a `MazeError` naming the file and line.
+    #[staticmethod]
+    fn import_world(py: Python<'_>, path: std::path::PathBuf) -> PyResult<(Maze, String, Vec<String>)> {
+        guard(|| {
+            let (maze, text, warnings) = py
+                .detach(|| {
+                    let imported = idio_sim::maze::stage::import_world(&path)?;
+                    Ok::<_, idio_sim::MazeError>((imported.to_maze()?, imported.to_toml(), imported.warnings))
+                })
+                .map_err(Error::from)?;
+            Ok((Maze { inner: Arc::new(maze) }, text, warnings))
+        })
+    }
+
+    /// Imports a PNG floorplan: `scale` metres per pixel, `origin` the (x, y) of the image's
+    /// bottom-left corner. Wall pixels by Stage's rule (first sample at most 127), the
+    /// image's edge closed by thin strips, the start at the free point farthest from any
+    /// wall (a warning says where). Returns `(maze, toml_text, warnings)`.
+    #[staticmethod]
+    #[pyo3(signature = (path, scale, origin = None))]
+    fn import_png(
+        py: Python<'_>,
+        path: std::path::PathBuf,
+        scale: &Bound<'_, PyAny>,
+        origin: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<(Maze, String, Vec<String>)> {
+        guard(|| {
+            let scale = args::float(scale, "scale")?;
+            if !(scale.is_finite() && scale > 0.0) {
+                return Err(Error::config(format!(
+                    "argument `scale`: must be a positive number of metres per pixel, got {scale}"
+                ))
+                .into());
+            }
+            let origin = match origin.filter(|o| !o.is_none()) {
+                None => [0.0, 0.0],
+                Some(o) => {
+                    let items: Vec<Bound<'_, PyAny>> = match o.try_iter() {
+                        Ok(it) if !o.is_instance_of::<pyo3::types::PyString>() => it.collect::<PyResult<_>>()?,
+                        _ => return Err(Error::config("argument `origin`: expected a pair (x, y) of numbers").into()),
+                    };
+                    let [x, y] = items.as_slice() else {
+                        return Err(Error::config("argument `origin`: expected a pair (x, y) of numbers").into());
+                    };
+                    [args::float(x, "origin")?, args::float(y, "origin")?]
+                }
+            };
+            let (maze, text, warnings) = py
+                .detach(|| {
+                    let imported = idio_sim::maze::stage::import_png(&path, scale, origin)?;
+                    Ok::<_, idio_sim::MazeError>((imported.to_maze()?, imported.to_toml(), imported.warnings))
+                })
+                .map_err(Error::from)?;
+            Ok((Maze { inner: Arc::new(maze) }, text, warnings))
+        })
+    }
+
     /// Proves the course completable (a path for the robot through every door in order,
     /// each passed door closed); raises `MazeError` naming the door that cannot be reached or
     /// passed. A maze without doors is an open world and passes. Returns `doors`,

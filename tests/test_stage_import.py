@@ -1,0 +1,216 @@
+"""Stage worlds and PNG floorplans in: `idiorust mazes import`, `Maze.load("x.world")`,
+`mazes validate` and `run --maze` on Stage's own `cave.world`, doors added to an exported maze,
+and one-line errors naming the file and line for malformed worlds."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import struct
+import zlib
+from pathlib import Path
+
+import pytest
+
+from helpers import run_cli
+from idiorust import _core
+from idiorust.errors import MazeError
+
+CAVE = Path(__file__).resolve().parent.parent / "crates/idio-sim/tests/data/stage_cave"
+
+#: Two rooms of 4 m x 4 m side by side, a 1 m gap in the wall between them, one robot
+#: (Stage 3-4 syntax, lengths in metres, angles in degrees).
+TWO_ROOMS = """\
+# two rooms, one gap
+define wall model ( color "black" )
+wall ( pose [4 0.05 0 0] size [8 0.1 1] )
+wall ( pose [4 3.95 0 0] size [8 0.1 1] )
+wall ( pose [0.05 2 0 0] size [0.1 4 1] )
+wall ( pose [7.95 2 0 0] size [0.1 4 1] )
+wall ( pose [4 0.75 0 0] size [0.1 1.5 1] )
+wall ( pose [4 3.25 0 0] size [0.1 1.5 1] )
+position ( name "r0" pose [2 2 0 0] )
+position ( name "r1" pose [6 2 0 90] )
+"""
+
+DOOR = """
+[[doors]]
+opening = [[4.0, 1.5], [4.0, 2.5]]
+marker = { centre = [4.0, 2.0], size = 0.3 }
+"""
+
+
+def _png(path: Path, width: int, height: int, value: int = 255) -> Path:
+    """A grey 8-bit PNG of one value (zlib and struct only)."""
+    raw = b"".join(b"\0" + bytes([value]) * width for _ in range(height))
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return (
+            struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+        )
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    path.write_bytes(
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", ihdr)
+        + chunk(b"IDAT", zlib.compress(raw, 9))
+        + chunk(b"IEND", b"")
+    )
+    return path
+
+
+def test_cave_imports_validates_and_reloads_identically(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "cave.toml"
+    code, stdout, err = run_cli(
+        ["mazes", "import", str(CAVE / "cave.world"), "--out", str(out)], capsys
+    )
+    assert code == 0, err
+    assert stdout == ""
+    assert err.strip().startswith("cave: imported ") and f"wrote {out}" in err
+    assert "warning" not in err
+    text = out.read_text()
+    assert text.startswith(f"# Imported from {CAVE / 'cave.world'} by idiorust (Stage 3-4 world)")
+    direct = _core.Maze.load(CAVE / "cave.world")
+    exported = _core.Maze.load(out)
+    assert exported.geometry() == direct.geometry()
+    assert direct.doors == 0 and direct.obstacles > 100
+    code, stdout, err = run_cli(["mazes", "validate", str(CAVE / "cave.world"), str(out)], capsys)
+    assert code == 0, stdout + err
+    for line in stdout.splitlines():
+        assert line.endswith("ok (cave): an open world (no doors): a run lasts until t_max"), line
+
+
+def test_a_doorless_cave_runs_to_t_max(capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["run", "--system", "ID", "--maze", str(CAVE / "cave.world"), "--t-max", "60"]
+    code, out, err = run_cli(args, capsys)
+    assert code == 0, err
+    summary = json.loads(out)
+    assert summary["completed"] is False
+    assert summary["T"] == 60.0
+    assert summary["iterations"] == 120
+
+
+def test_doors_added_to_an_exported_world_make_a_course(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    world = tmp_path / "rooms.world"
+    world.write_text(TWO_ROOMS)
+    out = tmp_path / "rooms.toml"
+    code, _, err = run_cli(["mazes", "import", str(world), "--out", str(out)], capsys)
+    assert code == 0, err
+    # The second robot is listed, not dropped.
+    assert f'warning: {world}:10: position "r1" not imported: a second robot' in err
+    assert "# warning: " in out.read_text()
+    out.write_text(out.read_text() + DOOR)
+    code, stdout, err = run_cli(["mazes", "validate", str(out)], capsys)
+    assert code == 0, stdout + err
+    assert "the course is completable through its 1 doors" in stdout or "1 door" in stdout
+    code, stdout, err = run_cli(
+        ["run", "--system", "ID", "--maze", str(out), "--seed", "1", "--t-max", "600"], capsys
+    )
+    assert code == 0, err
+    assert json.loads(stdout)["iterations"] > 0
+
+
+def test_a_png_floorplan_imports_with_scale_and_origin(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "cave_png.toml"
+    png = CAVE / "bitmaps" / "cave.png"
+    args = ["mazes", "import", str(png), "--scale", "0.032", "--origin", "-8", "-8"]
+    code, _, err = run_cli([*args, "--out", str(out)], capsys)
+    assert code == 0, err
+    assert "warning: a PNG floorplan has no robot: the start is placed at" in err
+    maze = _core.Maze.load(out)
+    assert maze.geometry()["bounds"] == [-8.0, -8.0, 8.0, 8.0]
+    # The same walls as the world file's floorplan (which Stage centres on the origin).
+    world_boxes = _core.Maze.load(CAVE / "cave.world").geometry()["obstacles"]
+    png_boxes = maze.geometry()["obstacles"]
+    assert [b["corners"] for b in png_boxes] == [b["corners"] for b in world_boxes]
+    code, _, err = run_cli(["mazes", "import", str(png), "--out", str(out)], capsys)
+    assert code == 2 and "needs --scale" in err
+    with pytest.raises(MazeError, match="needs a scale"):
+        _core.Maze.load(png)
+    with pytest.raises(ValueError, match="argument `scale`"):
+        _core.Maze.import_png(png, -1.0)
+
+
+def _world(tmp_path: Path, text: str, name: str = "bad.world") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "kind", "message"),
+    [
+        ("model (\n  pose [1 2 0 0]\n", 1, "syntax", "missing `)`"),
+        ("model ( )\n)\n", 2, "syntax", "unbalanced brackets"),
+        ("\n\nfloorplan ( size [16 16 1] )\n", 3, "unknown_model", "unknown model type or macro"),
+        ("define a nothing ( )\na ( )\n", 1, "unknown_model", "unknown parent `nothing`"),
+        ('model ( name "cave )\n', 1, "syntax", "unterminated string"),
+        ("model (\n pose [1 2 0 0\n )\n", 2, "syntax", "bad tuple `pose`"),
+        ("model ( size [1 0 1] )\n", 1, "non_positive", "`size` must be positive"),
+        ('unit_length "furlong"\n', 1, "wrong_type", "`unit_length` must be one of"),
+        ('\nmodel ( bitmap "missing.png" )\n', 2, "bad_bitmap", "cannot read the bitmap"),
+        ('include "bad.world"\n', 1, "include_cycle", "include cycle"),
+    ],
+)
+def test_malformed_worlds_get_one_line_errors_naming_file_and_line(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    text: str,
+    line: int,
+    kind: str,
+    message: str,
+) -> None:
+    path = _world(tmp_path, text)
+    with pytest.raises(MazeError) as info:
+        _core.Maze.load(path)
+    exc = info.value
+    assert (exc.kind, exc.file, exc.line) == (kind, str(path), line), str(exc)
+    assert str(exc).startswith(f"{path}:{line}: ") and message in str(exc)
+    code, out, err = run_cli(["mazes", "validate", str(path)], capsys)
+    assert code == 1
+    assert out.count("\n") == 1 and out.startswith(f"{path}: invalid: {path}:{line}: ")
+    assert "Traceback" not in out + err
+    code, _, err = run_cli(["mazes", "import", str(path)], capsys)
+    assert code == 1 and f"{path}:{line}: " in err and "Traceback" not in err
+
+
+def test_unreadable_and_huge_bitmaps_are_refused(tmp_path: Path) -> None:
+    (tmp_path / "junk.png").write_bytes(b"\x89PNG\r\n\x1a\nnot really")
+    path = _world(tmp_path, 'model (\n  size [4 4 1]\n  bitmap "junk.png"\n)\n')
+    with pytest.raises(MazeError, match=r"bad\.world:3: the bitmap \"junk\.png\".*cannot decode"):
+        _core.Maze.load(path)
+    _png(tmp_path / "huge.png", 5000, 4000)
+    path = _world(tmp_path, 'model ( size [4 4 1] bitmap "huge.png" )\n', "huge.world")
+    with pytest.raises(MazeError) as info:
+        _core.Maze.load(path)
+    assert info.value.kind == "too_large"
+    assert "5000 x 4000 pixels is more than the 16777216 pixels" in str(info.value)
+
+
+def test_a_geometry_error_names_the_stage_model(tmp_path: Path) -> None:
+    # The robot stands inside a box: the error points at the robot's line in the world.
+    path = _world(
+        tmp_path,
+        "model ( pose [0 0 0 0] size [10 10 1] boundary 1 )\n"
+        "model ( pose [1 1 0 0] size [1 1 1] )\nposition ( pose [1 1 0 0] )\n",
+    )
+    with pytest.raises(MazeError) as info:
+        _core.Maze.load(path)
+    assert info.value.kind == "start_overlaps"
+    assert info.value.line == 3, str(info.value)
+
+
+def test_the_bundled_cave_is_stages(tmp_path: Path) -> None:
+    # The world loads from any directory: includes and the bitmap are found relative to it.
+    copy = tmp_path / "copy"
+    shutil.copytree(CAVE, copy)
+    assert (
+        _core.Maze.load(copy / "cave.world").geometry()
+        == _core.Maze.load(CAVE / "cave.world").geometry()
+    )
