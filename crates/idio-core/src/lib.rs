@@ -52,7 +52,7 @@ pub use idiotope::IDIOTOPE;
 pub use memory::{MemoryOverrides, MemoryRule, UsageMemory};
 pub use network::{NetworkParams, NetworkStep, network_step};
 pub use paratope::Paratope;
-pub use rl::{RL_RULES, RlOutcome, RlParams, RlScheme, SuccessRule};
+pub use rl::{Critic, RL_RULES, RlOutcome, RlParams, RlScheme, SuccessRule};
 pub use systems::{
     ALL_SYSTEM_NAMES, ALL_SYSTEMS, Alternative, EXTENSION_SYSTEMS, Regime, SYSTEM_CANONICAL_NAMES, SYSTEMS, Selection,
     System, TABLE4,

@@ -192,3 +192,71 @@ pub struct RlOutcome {
     /// Whether the robot was stalled (antigen 5 or 6) when it was selected.
     pub in_stall: bool,
 }
+
+/// The RL rules as a judge of actions chosen by someone else (an agent stepping the robot
+/// through an environment): the verdict the controller's Eq. (14) would learn from, with no
+/// paratope to update. It keeps what [`Controller`](crate::Controller) keeps of the situation
+/// an action was chosen in, the positions of the last iterations included (the net-progress
+/// rules' look-back), so its verdicts are the controller's for the same sensors and actions.
+#[derive(Debug, Clone)]
+pub struct Critic {
+    interval: f64,
+    params: RlParams,
+    variants: Variants,
+    pending: Option<Selected>,
+    positions: [[f64; 2]; crate::variant::MAX_PROGRESS_K + 1],
+    steps: usize,
+}
+
+impl Critic {
+    /// A critic with nothing to judge; `interval` is the control interval, seconds.
+    pub fn new(interval: f64, params: RlParams, variants: Variants) -> Critic {
+        Critic {
+            interval,
+            params,
+            variants,
+            pending: None,
+            positions: [[0.0; 2]; crate::variant::MAX_PROGRESS_K + 1],
+            steps: 0,
+        }
+    }
+
+    /// Forgets every action: the start of a new run.
+    pub fn reset(&mut self) {
+        self.pending = None;
+        self.steps = 0;
+    }
+
+    /// Notes the action `executed` (an antibody, or none for a bare motor command) whose
+    /// command turns at `angular` rad/s, chosen on `summary` with the antigens `presenting`.
+    pub fn chosen(&mut self, summary: &SensorSummary, presenting: AntigenSet, executed: Option<u8>, angular: f64) {
+        let dominant = presenting.dominant().unwrap_or(antigen::OPEN_SPACE);
+        let ring = self.positions.len();
+        self.positions[self.steps % ring] = summary.position;
+        // `progress_k` is validated as an integer in [1, MAX_PROGRESS_K], as in the controller.
+        let back = (self.variants.progress_k as usize).min(self.steps);
+        let origin = self.positions[(self.steps - back) % ring];
+        self.steps += 1;
+        self.pending = Some(Selected {
+            executed: executed.unwrap_or(0),
+            dominant,
+            was_alpha: false,
+            in_stall: presenting.stalled(),
+            z_min: summary.laser.z_min,
+            z_av: summary.laser.z_av,
+            marker: summary.largest_marker(),
+            doors_passed: summary.doors_passed,
+            position: summary.position,
+            origin,
+            turn_rate: angular.abs(),
+        });
+    }
+
+    /// The verdict on the pending action from the sensors after it (`presenting` their
+    /// antigens): `Some(true)` a success, `Some(false)` a failure, `None` when no action is
+    /// pending. The action is judged once.
+    pub fn judge(&mut self, after: &SensorSummary, presenting: AntigenSet) -> Option<bool> {
+        let before = self.pending.take()?;
+        Some(judge(&before, after, presenting, self.interval, &self.params, &self.variants))
+    }
+}

@@ -7,6 +7,7 @@ mod core;
 mod errors;
 mod sim;
 mod simulation;
+mod vector;
 
 use pyo3::prelude::*;
 
@@ -21,6 +22,8 @@ mod _core {
     use crate::sim::{Maze, RunResult, RunSpec, RunStream, builtin_mazes, key_versions, run, run_batch, run_stream};
     #[pymodule_export]
     use crate::simulation::Simulation;
+    #[pymodule_export]
+    use crate::vector::VectorEnv;
 
     use pyo3::prelude::*;
 

@@ -22,7 +22,7 @@ type Finished = (usize, std::thread::Result<Result<RunOutput, SimError>>);
 
 /// The pool of `threads` threads, built once per thread count; `None` when the system gives
 /// no threads.
-fn pool(threads: usize) -> Option<Arc<rayon::ThreadPool>> {
+pub(crate) fn pool(threads: usize) -> Option<Arc<rayon::ThreadPool>> {
     static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
     let mut pools = POOLS.get_or_init(Default::default).lock().unwrap_or_else(PoisonError::into_inner);
     if let Some(p) = pools.get(&threads) {
@@ -39,7 +39,7 @@ fn pool(threads: usize) -> Option<Arc<rayon::ThreadPool>> {
 }
 
 /// The thread count that 0 stands for: one per core.
-fn thread_count(threads: usize) -> usize {
+pub(crate) fn thread_count(threads: usize) -> usize {
     if threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { threads }
 }
 

@@ -23,6 +23,7 @@ pub mod scenario;
 pub mod sim;
 pub mod solvability;
 pub mod sonar;
+pub mod vector;
 pub mod world;
 
 pub use batch::{Next, RunStream, run_batch, run_stream};
@@ -33,3 +34,4 @@ pub use geom::RobotPose;
 pub use key::{KEY_VERSION, MODEL_VERSION, key_versions, spec_json, spec_key};
 pub use maze::Maze;
 pub use sim::{SimParams, Simulation, StepOutcome};
+pub use vector::{Action, Actions, Env, EnvConfig, Reward, VectorEnv};

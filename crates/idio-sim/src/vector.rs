@@ -1,0 +1,678 @@
+//! Reinforcement-learning environments over one maze: an agent, not a controller, chooses
+//! each control interval's action (an antibody or a motor command), and the environment
+//! returns the robot's sensors, a reward and whether the episode is over.
+//!
+//! [`Env`] is one robot; [`VectorEnv`] steps many in one call on a rayon pool, with
+//! Gymnasium's next-step autoreset. Both write their observations into buffers the caller
+//! owns (the Python binding's numpy arrays), one row per robot, so a step allocates nothing.
+//! Every robot is a pure function of its seed and its actions, so a vector of robots gives
+//! the same bits on any thread count as the same robots stepped one by one.
+
+use std::sync::Arc;
+
+use idio_core::antibody::{ANTIBODIES, MAX_SPEED, Turn, VARIABLE_TURN_CAP_DEG};
+use idio_core::antigen::{self, AntigenSet, L};
+use idio_core::{Critic, MotorCommand, RlParams, SensorSummary, Variants};
+use rayon::prelude::*;
+
+use crate::error::SimError;
+use crate::maze::Maze;
+use crate::sim::{SimParams, Simulation};
+use crate::sonar::REAR_SONARS;
+
+/// Camera blobs an observation holds unless asked otherwise: the largest first.
+pub const DEFAULT_BLOB_SLOTS: usize = 4;
+/// The most blob slots an observation may hold.
+pub const MAX_BLOB_SLOTS: usize = 64;
+/// Numbers per blob slot: visible (1 or 0), bearing (rad), width (rad), range (m).
+pub const BLOB_COLUMNS: usize = 4;
+/// Numbers of the optional pose: x (m), y (m), heading (rad).
+pub const POSE_LEN: usize = 3;
+/// The door bonus of the progress reward unless asked otherwise, per door passed.
+pub const DEFAULT_DOOR_BONUS: f64 = 1.0;
+
+/// What an agent's step earns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reward {
+    /// The RL rule's verdict on the action (`idio_core::rl`, the paper's learning signal):
+    /// +1 success, -1 failure.
+    Verdict,
+    /// Metres gained toward the midpoint of the next door's opening over the interval, plus
+    /// `door_bonus` for each door passed in it.
+    Progress { door_bonus: f64 },
+}
+
+/// One robot's action for one control interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Action {
+    /// Execute antibody k (0-15, Table 2) on the current sensors.
+    Antibody(usize),
+    /// Drive this command (linear m/s, angular rad/s) within [`command_limits`].
+    Command(MotorCommand),
+}
+
+/// The box of motor commands an agent may give: (linear, angular) low and high, the span of
+/// Table 2's commands (reversing at the slowest antibody speed, forward up to M, turning up
+/// to the variable turns' cap either way).
+pub fn command_limits() -> ([f64; 2], [f64; 2]) {
+    let cap = VARIABLE_TURN_CAP_DEG;
+    let (mut v_lo, mut w_max) = (MAX_SPEED, cap);
+    for a in &ANTIBODIES {
+        v_lo = v_lo.min(a.speed.metres_per_second());
+        if let Turn::Fixed(deg) = a.turn {
+            w_max = w_max.max(deg.abs());
+        }
+    }
+    ([v_lo, -w_max.to_radians()], [MAX_SPEED, w_max.to_radians()])
+}
+
+/// Everything an environment is made of beside its maze.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnvConfig {
+    pub sim: SimParams,
+    pub reward: Reward,
+    /// Camera blobs per observation (the largest first; empty slots are zeros).
+    pub blob_slots: usize,
+    /// Whether the observation holds the pose (privileged information).
+    pub pose: bool,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        EnvConfig { sim: SimParams::DEFAULT, reward: Reward::Verdict, blob_slots: DEFAULT_BLOB_SLOTS, pose: false }
+    }
+}
+
+impl EnvConfig {
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.sim.validate()?;
+        if self.blob_slots == 0 || self.blob_slots > MAX_BLOB_SLOTS {
+            return Err(SimError::InvalidParam {
+                name: "blobs",
+                value: self.blob_slots as f64,
+                reason: "must be an integer in [1, 64]",
+            });
+        }
+        if let Reward::Progress { door_bonus } = self.reward
+            && !(door_bonus.is_finite() && door_bonus.abs() <= 1e6)
+        {
+            return Err(SimError::InvalidParam {
+                name: "door_bonus",
+                value: door_bonus,
+                reason: "must be finite, at most 1e6 either way",
+            });
+        }
+        Ok(())
+    }
+
+    /// The float row of one observation: [laser | sonars | blobs | pose], in this order.
+    pub fn layout(&self) -> FloatLayout {
+        let laser = self.sim.laser.samples;
+        let blobs = self.blob_slots * BLOB_COLUMNS;
+        let pose = if self.pose { POSE_LEN } else { 0 };
+        FloatLayout { laser, sonar: REAR_SONARS, blobs, pose }
+    }
+}
+
+/// Lengths of the parts of an observation's float row, in row order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FloatLayout {
+    pub laser: usize,
+    pub sonar: usize,
+    pub blobs: usize,
+    pub pose: usize,
+}
+
+impl FloatLayout {
+    pub fn width(&self) -> usize {
+        self.laser + self.sonar + self.blobs + self.pose
+    }
+}
+
+/// One robot's observation buffers: the float row ([`EnvConfig::layout`]), the presenting
+/// antigens (1 or 0 each) and the stall flag.
+#[derive(Debug)]
+pub struct ObsMut<'a> {
+    pub floats: &'a mut [f32],
+    pub antigens: &'a mut [i8],
+    pub stall: &'a mut i64,
+}
+
+/// The info of an episode so far, one number per [`INFO_FIELDS`] entry.
+pub const INFO_FIELDS: [(&str, InfoKind); 14] = [
+    ("completed", InfoKind::Bool),
+    ("T", InfoKind::Float),
+    ("iterations", InfoKind::Int),
+    ("sigma", InfoKind::Int),
+    ("stalled_iterations", InfoKind::Int),
+    ("longest_stall", InfoKind::Int),
+    ("stall_share", InfoKind::Float),
+    ("distance", InfoKind::Float),
+    ("doors_passed", InfoKind::Int),
+    ("doors_total", InfoKind::Int),
+    ("marker_visible_share", InfoKind::Float),
+    ("rl_success", InfoKind::Float),
+    ("verdict", InfoKind::Int),
+    ("episode_return", InfoKind::Float),
+];
+
+/// How an info number reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InfoKind {
+    Bool,
+    Int,
+    Float,
+}
+
+impl InfoKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            InfoKind::Bool => "bool",
+            InfoKind::Int => "int",
+            InfoKind::Float => "float",
+        }
+    }
+}
+
+/// What a step returns besides the observation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepResult {
+    pub reward: f64,
+    /// The last door was passed.
+    pub terminated: bool,
+    /// `t_max` was used up without completing the course.
+    pub truncated: bool,
+}
+
+/// Counts behind the info, as the episode runner's summary counts them: per iteration, on
+/// the sensors the action was chosen on.
+#[derive(Debug, Clone, Copy, Default)]
+struct Tally {
+    iterations: u32,
+    stalled: u32,
+    sigma: u32,
+    current_stall: u32,
+    longest_stall: u32,
+    marker_seen: u32,
+    judged: u32,
+    successes: u32,
+    verdict: i8,
+    episode_return: f64,
+}
+
+/// One robot in one maze, stepped by an agent.
+#[derive(Debug, Clone)]
+pub struct Env {
+    sim: Simulation,
+    config: EnvConfig,
+    critic: Critic,
+    /// The antigens of the current sensors (the stall judged from the last interval).
+    presenting: AntigenSet,
+    stalled: bool,
+    tally: Tally,
+}
+
+impl Env {
+    /// A robot reset with `seed` to the maze's (jittered) start.
+    pub fn new(maze: Arc<Maze>, config: EnvConfig, seed: u64) -> Result<Env, SimError> {
+        config.validate()?;
+        let sim = Simulation::new(maze, config.sim, seed)?;
+        let critic = Critic::new(config.sim.interval, RlParams::default(), Variants::DEFAULT);
+        let mut env =
+            Env { sim, config, critic, presenting: AntigenSet::EMPTY, stalled: false, tally: Tally::default() };
+        env.start()?;
+        Ok(env)
+    }
+
+    pub fn config(&self) -> &EnvConfig {
+        &self.config
+    }
+
+    pub fn simulation(&self) -> &Simulation {
+        &self.sim
+    }
+
+    /// A new episode from seed `seed`'s streams (start jitter, sensor noise).
+    pub fn reset(&mut self, seed: u64) -> Result<(), SimError> {
+        self.sim.reset(seed, None)?;
+        self.start()
+    }
+
+    fn start(&mut self) -> Result<(), SimError> {
+        self.critic.reset();
+        self.tally = Tally::default();
+        self.stalled = false;
+        let summary = self.sim.sense()?;
+        self.presenting = antigen::detect(summary, false);
+        Ok(())
+    }
+
+    /// Whether the episode is over (the course completed or `t_max` used up).
+    pub fn done(&self) -> bool {
+        self.sim.done()
+    }
+
+    /// One control interval of `action`.
+    pub fn step(&mut self, action: Action) -> Result<StepResult, SimError> {
+        let summary = self.sim.summary();
+        let (command, executed) = match action {
+            Action::Antibody(k) => {
+                if k >= idio_core::N {
+                    return Err(SimError::InvalidAntibody(k));
+                }
+                (idio_core::antibody::action(k, summary, self.config.sim.interval), Some(k as u8))
+            }
+            Action::Command(c) => (check_command(c)?, None),
+        };
+        let no_marker = summary.markers.is_empty();
+        self.critic.chosen(summary, self.presenting, executed, command.angular);
+        self.count(no_marker);
+        let next_door = self.next_door_distance();
+        let outcome = self.sim.step(command)?;
+        let summary = self.sim.sense()?;
+        self.stalled = outcome.stalled;
+        self.presenting = antigen::detect(summary, outcome.stalled);
+        let success = self.critic.judge(summary, self.presenting);
+        let verdict = match success {
+            Some(true) => 1,
+            Some(false) => -1,
+            None => 0,
+        };
+        self.tally.verdict = verdict;
+        self.tally.judged += success.is_some() as u32;
+        self.tally.successes += (success == Some(true)) as u32;
+        let reward = match self.config.reward {
+            Reward::Verdict => f64::from(verdict),
+            Reward::Progress { door_bonus } => {
+                let door = next_door.map_or(0.0, |(k, before)| before - self.door_distance(k));
+                door + door_bonus * f64::from(outcome.doors_closed)
+            }
+        };
+        self.tally.episode_return += reward;
+        let terminated = self.sim.completed();
+        Ok(StepResult { reward, terminated, truncated: !terminated && self.sim.done() })
+    }
+
+    fn count(&mut self, no_marker: bool) {
+        let t = &mut self.tally;
+        t.iterations += 1;
+        if self.presenting.stalled() {
+            t.stalled += 1;
+            if t.current_stall == 0 {
+                t.sigma += 1;
+            }
+            t.current_stall += 1;
+            t.longest_stall = t.longest_stall.max(t.current_stall);
+        } else {
+            t.current_stall = 0;
+        }
+        t.marker_seen += !no_marker as u32;
+    }
+
+    /// The next door and the centre of rotation's distance to its opening's midpoint.
+    fn next_door_distance(&self) -> Option<(usize, f64)> {
+        let k = self.sim.doors_passed() as usize;
+        (k < self.sim.maze().doors.len()).then(|| (k, self.door_distance(k)))
+    }
+
+    fn door_distance(&self, k: usize) -> f64 {
+        let [a, b] = self.sim.maze().doors[k].opening;
+        let p = self.sim.pose();
+        (p.x - 0.5 * (a[0] + b[0])).hypot(p.y - 0.5 * (a[1] + b[1]))
+    }
+
+    /// Writes the current observation into `out` (sized by [`EnvConfig::layout`]).
+    pub fn observe(&self, out: ObsMut<'_>) {
+        let layout = self.config.layout();
+        let (laser, rest) = out.floats.split_at_mut(layout.laser);
+        let (sonar, rest) = rest.split_at_mut(layout.sonar);
+        let (blobs, pose) = rest.split_at_mut(layout.blobs);
+        for (o, r) in laser.iter_mut().zip(self.sim.laser().ranges()) {
+            *o = *r as f32;
+        }
+        for (o, r) in sonar.iter_mut().zip(self.sim.sonars().ranges()) {
+            *o = *r as f32;
+        }
+        write_blobs(self.sim.summary(), blobs);
+        if !pose.is_empty() {
+            let p = self.sim.pose();
+            pose.copy_from_slice(&[p.x as f32, p.y as f32, p.theta as f32]);
+        }
+        for (k, o) in out.antigens.iter_mut().enumerate().take(L) {
+            *o = self.presenting.contains(k as u8) as i8;
+        }
+        *out.stall = self.stalled as i64;
+    }
+
+    /// The episode so far, one number per [`INFO_FIELDS`] entry (NaN for a share without a
+    /// sample).
+    pub fn info(&self, out: &mut [f64]) {
+        let t = &self.tally;
+        let rate = |a: u32, b: u32| if b == 0 { f64::NAN } else { f64::from(a) / f64::from(b) };
+        let values = [
+            f64::from(u8::from(self.sim.completed())),
+            self.sim.time(),
+            f64::from(t.iterations),
+            f64::from(t.sigma),
+            f64::from(t.stalled),
+            f64::from(t.longest_stall),
+            rate(t.stalled, t.iterations),
+            self.sim.path_length(),
+            f64::from(self.sim.doors_passed()),
+            f64::from(self.sim.doors_total()),
+            rate(t.marker_seen, t.iterations),
+            rate(t.successes, t.judged),
+            f64::from(t.verdict),
+            t.episode_return,
+        ];
+        for (o, v) in out.iter_mut().zip(values) {
+            *o = v;
+        }
+    }
+}
+
+/// A motor command inside [`command_limits`] (finite), else an error naming the axis.
+fn check_command(c: MotorCommand) -> Result<MotorCommand, SimError> {
+    let (lo, hi) = command_limits();
+    for (name, value, k) in [("linear", c.linear, 0), ("angular", c.angular, 1)] {
+        if !(value.is_finite() && value >= lo[k] && value <= hi[k]) {
+            return Err(SimError::InvalidParam {
+                name,
+                value,
+                reason: "a command action must lie in the action space's box",
+            });
+        }
+    }
+    Ok(c)
+}
+
+/// The widest blobs first (ties keep the camera's order, as the controller's largest marker
+/// does), as rows of (1, bearing, width, range); unused rows are zeros.
+fn write_blobs(summary: &SensorSummary, out: &mut [f32]) {
+    out.fill(0.0);
+    let slots = out.len() / BLOB_COLUMNS;
+    let mut filled = 0;
+    for m in &summary.markers {
+        // Insertion into the slots by width: strictly wider blobs move ahead.
+        let width = m.width as f32;
+        let at = (0..filled).find(|&s| out[s * BLOB_COLUMNS + 2] < width);
+        let at = match at {
+            Some(s) => s,
+            None if filled < slots => filled,
+            None => continue,
+        };
+        let end = (filled + 1).min(slots);
+        out.copy_within(at * BLOB_COLUMNS..(end - 1) * BLOB_COLUMNS, (at + 1) * BLOB_COLUMNS);
+        out[at * BLOB_COLUMNS..(at + 1) * BLOB_COLUMNS].copy_from_slice(&[
+            1.0,
+            m.bearing as f32,
+            width,
+            m.range as f32,
+        ]);
+        filled = end;
+    }
+}
+
+/// The actions of a vector's robots, one per robot.
+#[derive(Debug, Clone, Copy)]
+pub enum Actions<'a> {
+    /// Antibody indices.
+    Antibodies(&'a [i64]),
+    /// (linear, angular) pairs, row-major.
+    Commands(&'a [f32]),
+}
+
+impl Actions<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Actions::Antibodies(a) => a.len(),
+            Actions::Commands(c) => c.len() / 2,
+        }
+    }
+
+    fn get(&self, i: usize) -> Result<Action, SimError> {
+        match self {
+            Actions::Antibodies(a) => {
+                let k = a[i];
+                if !(0..idio_core::N as i64).contains(&k) {
+                    return Err(SimError::InvalidParam {
+                        name: "actions",
+                        value: k as f64,
+                        reason: "an antibody index must be in 0..16",
+                    });
+                }
+                Ok(Action::Antibody(k as usize))
+            }
+            Actions::Commands(c) => {
+                // The box's float32 bounds are the f64 limits rounded to nearest, so a command
+                // on a float32 bound lies up to half an ulp outside the f64 box: it is taken
+                // as the limit itself.
+                let (lo, hi) = command_limits();
+                let mut v = [0.0; 2];
+                for (k, name) in ["linear", "angular"].into_iter().enumerate() {
+                    let x = c[2 * i + k];
+                    if !(x.is_finite() && x >= lo[k] as f32 && x <= hi[k] as f32) {
+                        return Err(SimError::InvalidParam {
+                            name,
+                            value: f64::from(x),
+                            reason: "a command action must lie in the action space's box",
+                        });
+                    }
+                    v[k] = f64::from(x).clamp(lo[k], hi[k]);
+                }
+                Ok(Action::Command(MotorCommand { linear: v[0], angular: v[1] }))
+            }
+        }
+    }
+}
+
+/// The output buffers of a vector step, one row (or element) per robot.
+#[derive(Debug)]
+pub struct VectorOut<'a> {
+    /// Rows of [`EnvConfig::layout`]'s width.
+    pub floats: &'a mut [f32],
+    /// Rows of 8.
+    pub antigens: &'a mut [i8],
+    pub stall: &'a mut [i64],
+    pub reward: &'a mut [f64],
+    pub terminated: &'a mut [bool],
+    pub truncated: &'a mut [bool],
+    /// Rows of [`INFO_FIELDS`]'s length.
+    pub info: &'a mut [f64],
+}
+
+/// One robot's part of a vector step: the robot, its reset flag and its output rows.
+type Row<'a> = (
+    &'a mut Env,
+    &'a mut bool,
+    &'a mut [f32],
+    &'a mut [i8],
+    &'a mut i64,
+    &'a mut f64,
+    &'a mut bool,
+    &'a mut bool,
+    &'a mut [f64],
+);
+
+/// Many robots in one maze, stepped together.
+#[derive(Debug)]
+pub struct VectorEnv {
+    envs: Vec<Env>,
+    /// The robot's episode ended at the last step: the next step resets it.
+    needs_reset: Vec<bool>,
+    threads: usize,
+    pool: Option<Arc<rayon::ThreadPool>>,
+}
+
+impl VectorEnv {
+    /// `n` robots (at least one), each reset with its seed from `seeds`; `threads` is the
+    /// step's thread count (1: the calling thread; 0: one per core).
+    pub fn new(maze: Arc<Maze>, config: EnvConfig, seeds: &[u64], threads: usize) -> Result<VectorEnv, SimError> {
+        if seeds.is_empty() {
+            return Err(SimError::InvalidParam { name: "num_envs", value: 0.0, reason: "must be at least 1" });
+        }
+        let envs = seeds.iter().map(|&s| Env::new(Arc::clone(&maze), config, s)).collect::<Result<Vec<_>, _>>()?;
+        let threads = crate::batch::thread_count(threads);
+        let pool = if threads > 1 { crate::batch::pool(threads) } else { None };
+        Ok(VectorEnv { needs_reset: vec![false; envs.len()], envs, threads, pool })
+    }
+
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    pub fn config(&self) -> &EnvConfig {
+        self.envs[0].config()
+    }
+
+    pub fn env(&self, i: usize) -> &Env {
+        &self.envs[i]
+    }
+
+    fn check(&self, out: &VectorOut<'_>, rows: usize) {
+        let n = self.envs.len();
+        let width = self.config().layout().width();
+        let sizes = [
+            (out.floats.len(), n * width),
+            (out.antigens.len(), n * L),
+            (out.stall.len(), n),
+            (out.reward.len(), n),
+            (out.terminated.len(), n),
+            (out.truncated.len(), n),
+            (out.info.len(), n * INFO_FIELDS.len()),
+            (rows, n),
+        ];
+        for (k, (got, want)) in sizes.iter().enumerate() {
+            assert_eq!(got, want, "vector buffer {k} has the wrong size");
+        }
+    }
+
+    /// Resets every robot with its seed and writes the first observations (rewards 0,
+    /// nothing terminated or truncated).
+    pub fn reset(&mut self, seeds: &[u64], out: VectorOut<'_>) -> Result<(), SimError> {
+        self.check(&out, seeds.len());
+        self.run(out, |env, reset, i| {
+            env.reset(seeds[i])?;
+            *reset = false;
+            Ok(StepResult::default())
+        })
+    }
+
+    /// One control interval of every robot. A robot whose episode ended at the last step is
+    /// reset instead, with its seed from `next_seeds` (its action is ignored; reward 0,
+    /// nothing terminated or truncated): Gymnasium's next-step autoreset.
+    pub fn step(&mut self, actions: Actions<'_>, next_seeds: &[u64], out: VectorOut<'_>) -> Result<(), SimError> {
+        self.check(&out, actions.len());
+        self.check(&out, next_seeds.len());
+        for i in 0..self.envs.len() {
+            if !self.needs_reset[i] {
+                actions.get(i)?;
+            }
+        }
+        self.run(out, |env, reset, i| {
+            if *reset {
+                env.reset(next_seeds[i])?;
+                *reset = false;
+                return Ok(StepResult::default());
+            }
+            let r = env.step(actions.get(i)?)?;
+            *reset = r.terminated || r.truncated;
+            Ok(r)
+        })
+    }
+
+    /// `f` on every robot (with its reset flag and index), then its observation and info
+    /// written to its rows; on the pool when there is one.
+    fn run<F>(&mut self, out: VectorOut<'_>, f: F) -> Result<(), SimError>
+    where
+        F: Fn(&mut Env, &mut bool, usize) -> Result<StepResult, SimError> + Sync,
+    {
+        let width = self.config().layout().width();
+        let one = |i: usize,
+                   (env, reset, floats, antigens, stall, reward, terminated, truncated, info): Row<'_>|
+         -> Result<(), SimError> {
+            let r = f(env, reset, i)?;
+            env.observe(ObsMut { floats, antigens, stall });
+            env.info(info);
+            (*reward, *terminated, *truncated) = (r.reward, r.terminated, r.truncated);
+            Ok(())
+        };
+        let fields = INFO_FIELDS.len();
+        let VectorOut { floats, antigens, stall, reward, terminated, truncated, info } = out;
+        match &self.pool {
+            Some(pool) => pool.install(|| {
+                (
+                    self.envs.par_iter_mut(),
+                    self.needs_reset.par_iter_mut(),
+                    floats.par_chunks_mut(width),
+                    antigens.par_chunks_mut(L),
+                    stall.par_iter_mut(),
+                    reward.par_iter_mut(),
+                    terminated.par_iter_mut(),
+                    truncated.par_iter_mut(),
+                    info.par_chunks_mut(fields),
+                )
+                    .into_par_iter()
+                    .enumerate()
+                    .try_for_each(|(i, row)| one(i, row))
+            }),
+            None => self
+                .envs
+                .iter_mut()
+                .zip(self.needs_reset.iter_mut())
+                .zip(floats.chunks_mut(width))
+                .zip(antigens.chunks_mut(L))
+                .zip(stall.iter_mut())
+                .zip(reward.iter_mut())
+                .zip(terminated.iter_mut())
+                .zip(truncated.iter_mut())
+                .zip(info.chunks_mut(fields))
+                .enumerate()
+                .try_for_each(|(i, ((((((((e, r), fl), a), s), rw), te), tr), inf))| {
+                    one(i, (e, r, fl, a, s, rw, te, tr, inf))
+                }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use idio_core::MarkerObservation;
+
+    #[test]
+    fn the_command_box_spans_table_2() {
+        let (lo, hi) = command_limits();
+        assert_eq!(lo[0], -0.15);
+        assert_eq!(hi[0], 2.0);
+        assert_eq!(hi[1], 90f64.to_radians());
+        assert_eq!(lo[1], -hi[1]);
+    }
+
+    #[test]
+    fn blobs_are_written_widest_first_and_ties_keep_the_camera_order() {
+        let m = |bearing: f64, width: f64| MarkerObservation { bearing, width, range: 1.0 };
+        let mut s =
+            crate::sim::Simulation::new(Arc::new(crate::builtin::load("m1").expect("m1 loads")), SimParams::exact(), 0)
+                .expect("a simulation")
+                .summary()
+                .clone();
+        s.markers = vec![m(0.1, 0.2), m(0.2, 0.5), m(0.3, 0.2), m(0.4, 0.7), m(0.5, 0.1)];
+        let mut out = [9.0f32; 3 * BLOB_COLUMNS];
+        write_blobs(&s, &mut out);
+        let bearings: Vec<f32> = out.chunks(BLOB_COLUMNS).map(|r| r[1]).collect();
+        assert_eq!(bearings, vec![0.4, 0.2, 0.1]);
+        assert!(out.chunks(BLOB_COLUMNS).all(|r| r[0] == 1.0));
+        s.markers.truncate(1);
+        write_blobs(&s, &mut out);
+        assert_eq!(&out[BLOB_COLUMNS..], &[0.0; 2 * BLOB_COLUMNS]);
+    }
+}
