@@ -44,7 +44,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 from idiorust import _core
 from idiorust.errors import ConfigError, SimulationError
 from idiorust.plots import wall_outlines
-from idiorust.replay import _INDEX, _palette, canvas_transform, footprint_corners
+from idiorust.replay import _INDEX, LASER_MOUNT, _palette, canvas_transform, footprint_corners
 
 if TYPE_CHECKING:
     from PIL import Image as PILImage
@@ -230,15 +230,13 @@ class _Renderer:
         pose: tuple[float, float, float],
         doors_closed: int,
         laser: np.ndarray,
-        limits: Mapping[str, Any],
     ) -> np.ndarray:
         from PIL import ImageDraw
 
         x, y, th = pose
         im: PILImage.Image = self.base.copy()
         draw = ImageDraw.Draw(im)
-        mount = 0.13
-        ox, oy = x + mount * math.cos(th), y + mount * math.sin(th)
+        ox, oy = x + LASER_MOUNT * math.cos(th), y + LASER_MOUNT * math.sin(th)
         n = len(laser)
         bearings = np.linspace(-math.pi / 2, math.pi / 2, n) if n > 1 else np.zeros(1)
         a = th + bearings
@@ -447,7 +445,7 @@ class MazeEnv(gymnasium.Env[dict[str, Any], Any]):
             gymnasium.logger.warn("render() called without a render_mode: nothing to draw")
             return None
         x, y, th, closed = self._native.state(0)
-        frame = self._renderer.frame((x, y, th), closed, self._rows["laser"], self.limits)
+        frame = self._renderer.frame((x, y, th), closed, self._rows["laser"])
         if self.render_mode == "human":
             if self._window is None:
                 self._window = _Window()
@@ -653,7 +651,7 @@ class MazeVectorEnv(VectorEnv[dict[str, Any], np.ndarray, np.ndarray]):
         frames = []
         for i in range(self.num_envs):
             x, y, th, closed = self._native.state(i)
-            frames.append(self._renderer.frame((x, y, th), closed, laser[i], self.limits))
+            frames.append(self._renderer.frame((x, y, th), closed, laser[i]))
         return tuple(frames)
 
 
