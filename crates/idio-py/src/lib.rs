@@ -8,6 +8,7 @@ mod errors;
 mod external;
 mod sim;
 mod simulation;
+mod vector;
 
 use pyo3::prelude::*;
 
@@ -22,6 +23,8 @@ mod _core {
     use crate::sim::{Maze, RunResult, RunSpec, RunStream, builtin_mazes, key_versions, run, run_batch, run_stream};
     #[pymodule_export]
     use crate::simulation::Simulation;
+    #[pymodule_export]
+    use crate::vector::VectorEnv;
 
     use pyo3::prelude::*;
 
