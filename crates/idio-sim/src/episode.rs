@@ -16,6 +16,7 @@ use serde::de::{MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::error::SimError;
+use crate::fan::RayCaster;
 use crate::maze::Maze;
 use crate::sim::{SimParams, Simulation};
 
@@ -399,7 +400,15 @@ impl Tally {
 
 /// Runs one episode.
 pub fn run(spec: &RunSpec) -> Result<RunOutput, SimError> {
+    run_with(spec, RayCaster::default())
+}
+
+/// Runs one episode with the laser's and the camera's rays cast by `caster`: the same run,
+/// bit for bit, with either ([`Simulation::set_ray_caster`]); for the oracle's tests and the
+/// benchmarks.
+pub fn run_with(spec: &RunSpec, caster: RayCaster) -> Result<RunOutput, SimError> {
     let mut sim = Simulation::new(Arc::clone(&spec.maze), spec.sim, spec.seed)?;
+    sim.set_ray_caster(caster);
     let mut config = ControllerConfig::new(spec.system, spec.paratope.clone());
     config.network = spec.network;
     config.rl = spec.rl;

@@ -5,6 +5,7 @@
 use rand_chacha::ChaCha8Rng;
 use rapier2d::prelude::QueryPipeline;
 
+use crate::fan::{FanRays, RayCaster};
 use crate::geom::RobotPose;
 use crate::noise;
 use crate::world::World;
@@ -40,6 +41,10 @@ pub struct Laser {
     /// (cos, sin) of each bearing: a scan rotates these instead of calling sin/cos per ray.
     dirs: Vec<[f64; 2]>,
     ranges: Vec<f64>,
+    /// The fan kernel's scratch: each ray's f32 world direction and nearest hit.
+    dx: Vec<f32>,
+    dy: Vec<f32>,
+    best: Vec<f32>,
 }
 
 impl Laser {
@@ -49,7 +54,15 @@ impl Laser {
         let bearings: Vec<f64> =
             (0..n).map(|i| if n > 1 { -config.fov / 2.0 + i as f64 * step } else { 0.0 }).collect();
         let dirs = bearings.iter().map(|b| [b.cos(), b.sin()]).collect();
-        Laser { config, ranges: vec![config.range; n], bearings, dirs }
+        Laser {
+            config,
+            ranges: vec![config.range; n],
+            bearings,
+            dirs,
+            dx: vec![0.0; n],
+            dy: vec![0.0; n],
+            best: vec![f32::INFINITY; n],
+        }
     }
 
     pub fn config(&self) -> &LaserConfig {
@@ -67,14 +80,42 @@ impl Laser {
     }
 
     /// Casts every ray afresh from `pose`, with Gaussian range noise of deviation `sigma` on
-    /// hits (none, and nothing drawn, at 0).
-    pub fn scan(&mut self, world: &World, q: &QueryPipeline<'_>, pose: &RobotPose, rng: &mut ChaCha8Rng, sigma: f64) {
+    /// hits (none, and nothing drawn, at 0). Both casters give the same readings and draw
+    /// the same noise, ray by ray in sample order.
+    pub fn scan(
+        &mut self,
+        world: &World,
+        q: &QueryPipeline<'_>,
+        pose: &RobotPose,
+        rng: &mut ChaCha8Rng,
+        sigma: f64,
+        caster: RayCaster,
+    ) {
         let origin = pose.transform([self.config.mount_x, 0.0]);
         let (s, c) = pose.theta.sin_cos();
         let max = self.config.range;
-        for (r, d) in self.ranges.iter_mut().zip(&self.dirs) {
-            let dir = [c * d[0] - s * d[1], s * d[0] + c * d[1]];
-            *r = noise::reading(world.cast_ray(q, origin, dir, max), max, sigma, rng);
+        match caster {
+            RayCaster::Parry => {
+                for (r, d) in self.ranges.iter_mut().zip(&self.dirs) {
+                    let dir = [c * d[0] - s * d[1], s * d[0] + c * d[1]];
+                    *r = noise::reading(world.cast_ray(q, origin, dir, max), max, sigma, rng);
+                }
+            }
+            RayCaster::Fan => {
+                // The same f64 directions as the tree walk's rays, rounded to f32 as they are.
+                for ((d, x), y) in self.dirs.iter().zip(&mut self.dx).zip(&mut self.dy) {
+                    *x = (c * d[0] - s * d[1]) as f32;
+                    *y = (s * d[0] + c * d[1]) as f32;
+                }
+                let n = self.bearings.len();
+                let step = if n > 1 { (self.bearings[n - 1] - self.bearings[0]) / (n - 1) as f64 } else { 1.0 };
+                let rays = FanRays { origin, angle0: pose.theta + self.bearings[0], step, dx: &self.dx, dy: &self.dy };
+                world.cast_fan_f32(&rays, max, &mut self.best);
+                let max32 = max as f32;
+                for (r, &t) in self.ranges.iter_mut().zip(&self.best) {
+                    *r = noise::reading((t < max32).then_some(t as f64), max, sigma, rng);
+                }
+            }
         }
     }
 }

@@ -10,6 +10,7 @@ pub mod builtin;
 pub mod camera;
 pub mod episode;
 pub mod error;
+pub mod fan;
 pub mod generate;
 pub mod geom;
 pub mod grid;
@@ -26,8 +27,9 @@ pub mod sonar;
 pub mod world;
 
 pub use batch::{Next, RunStream, run_batch, run_stream};
-pub use episode::{RunLog, RunOutput, RunSpec, RunSummary, run, summary_fields};
+pub use episode::{RunLog, RunOutput, RunSpec, RunSummary, run, run_with, summary_fields};
 pub use error::{MazeError, MazeErrorKind, SimError};
+pub use fan::RayCaster;
 pub use generate::{GeneratorSpec, Layout, Obstacles, generate};
 pub use geom::RobotPose;
 pub use key::{KEY_VERSION, MODEL_VERSION, key_versions, spec_json, spec_key};

@@ -11,6 +11,7 @@ use idio_core::{LaserSummary, MotorCommand, SensorSummary};
 
 use crate::camera::{Camera, CameraConfig};
 use crate::error::SimError;
+use crate::fan::RayCaster;
 use crate::geom::{RobotPose, normalize_angle, projection_parameter, segment_distance};
 use crate::laser::{Laser, LaserConfig};
 use crate::maze::Maze;
@@ -185,6 +186,8 @@ pub struct Simulation {
     dt: f64,
     /// Control intervals stepped since the reset.
     iterations: u64,
+    /// How the laser's rays and the camera's columns are cast (the same readings either way).
+    caster: RayCaster,
 }
 
 impl Simulation {
@@ -218,6 +221,7 @@ impl Simulation {
             substeps: n,
             dt,
             iterations: 0,
+            caster: RayCaster::default(),
             params,
         };
         sim.reset(seed, None)?;
@@ -330,6 +334,17 @@ impl Simulation {
         s
     }
 
+    /// Chooses how the laser's rays and the camera's columns are cast: the fan kernel (the
+    /// default) or parry's tree walk per ray, the oracle it is tested against. The readings,
+    /// the noise drawn and so the runs are the same bits either way.
+    pub fn set_ray_caster(&mut self, caster: RayCaster) {
+        self.caster = caster;
+    }
+
+    pub fn ray_caster(&self) -> RayCaster {
+        self.caster
+    }
+
     pub fn maze(&self) -> &Arc<Maze> {
         &self.maze
     }
@@ -408,7 +423,7 @@ impl Simulation {
     pub fn sense(&mut self) -> Result<&SensorSummary, SimError> {
         let q = self.world.query();
         let pose = self.pose;
-        self.laser.scan(&self.world, &q, &pose, &mut self.noise, self.params.laser_noise);
+        self.laser.scan(&self.world, &q, &pose, &mut self.noise, self.params.laser_noise, self.caster);
         self.sonars.scan(&self.world, &q, &pose, &mut self.noise, self.params.sonar_noise);
         let world = &self.world;
         self.camera.observe(world, &q, &pose, |k| !world.door_closed(k), &mut self.summary.markers);
@@ -425,7 +440,7 @@ impl Simulation {
     /// current pose. For benchmarks and laser-only users.
     pub fn scan_laser(&mut self) -> &[f64] {
         let q = self.world.query();
-        self.laser.scan(&self.world, &q, &self.pose, &mut self.noise, self.params.laser_noise);
+        self.laser.scan(&self.world, &q, &self.pose, &mut self.noise, self.params.laser_noise, self.caster);
         self.laser.ranges()
     }
 

@@ -20,6 +20,7 @@ use rapier2d::prelude::{
     Collider, ColliderBuilder, ColliderHandle, ColliderSet, QueryFilter, QueryPipeline, RigidBodySet,
 };
 
+use crate::fan::{self, FanRays, FanSolid};
 use crate::geom::{RobotPose, SolidShape, normalize_angle, vec2};
 use crate::robot;
 
@@ -55,7 +56,10 @@ pub struct World {
     bvh: Bvh,
     /// The leaves of `bvh`: (collider index, AABB) of every solid currently in the world.
     leaves: Vec<(usize, Aabb)>,
+    /// The fan kernel's copy of each leaf, in the same order.
+    fan_solids: Vec<FanSolid>,
     closing: Vec<(usize, Aabb)>,
+    closing_fan: Vec<FanSolid>,
     closed: Vec<bool>,
     markers: Vec<MarkerGeom>,
     footprint: Cuboid,
@@ -121,13 +125,23 @@ impl World {
             markers.push(MarkerGeom { handle, centre: d.marker_centre, half_size: half, heading: d.heading });
         }
         let bvh = Bvh::from_iter(BvhBuildStrategy::Ploc, leaves.iter().copied());
+        let fan_solids = leaves
+            .iter()
+            .map(|&(idx, aabb)| FanSolid::new(idx, colliders.get_unknown_gen(idx as u32)?.0, &aabb))
+            .collect::<Option<Vec<_>>>()?;
+        let closing_fan = closing
+            .iter()
+            .map(|&(idx, aabb)| FanSolid::new(idx, colliders.get_unknown_gen(idx as u32)?.0, &aabb))
+            .collect::<Option<Vec<_>>>()?;
         Some(World {
             colliders,
             bodies: RigidBodySet::new(),
             bvh,
             leaves,
+            fan_solids,
             closed: vec![false; doors.len()],
             closing,
+            closing_fan,
             markers,
             footprint: robot::footprint_shape(),
             footprint_skin: robot::footprint_with_skin(),
@@ -176,6 +190,7 @@ impl World {
         }
         self.closed[door] = true;
         self.leaves.push(self.closing[door]);
+        self.fan_solids.push(self.closing_fan[door].clone());
         self.bvh = Bvh::from_iter(BvhBuildStrategy::Ploc, self.leaves.iter().copied());
     }
 
@@ -217,6 +232,40 @@ impl World {
             },
         );
         hit.and_then(|(_, t)| (t < max).then_some(t as f64))
+    }
+
+    /// Casts a fan of rays from one origin with the fan kernel ([`crate::fan`]): `best[i]`
+    /// becomes the nearest time of impact of ray `i` (parry's f32 value; `f32::INFINITY`
+    /// for none), so ray `i` reads what [`World::cast_ray`] reads: `Some(best[i])` when
+    /// `best[i] < max as f32`.
+    pub(crate) fn cast_fan_f32(&self, rays: &FanRays<'_>, max: f64, best: &mut [f32]) {
+        fan::cast(&self.fan_solids, rays, max as Real, best, |s, ray| {
+            let (co, _) = self.colliders.get_unknown_gen(s.collider as u32)?;
+            co.shape().cast_ray(co.position(), ray, max as Real, true)
+        });
+    }
+
+    /// The fan kernel on rays from `origin` along `dirs` (into `out`, one reading per ray,
+    /// what [`World::cast_ray`] reads for each), where ray `i` points within a few 1e-7 rad of
+    /// the world angle `angle0 + i * step` (`step` > 0; the kernel finds each solid's rays
+    /// from these angles, widened by a ray). The laser calls the kernel directly; this is
+    /// the entry point of the oracle's tests.
+    pub fn cast_fan(
+        &self,
+        origin: [f64; 2],
+        dirs: &[[f64; 2]],
+        angle0: f64,
+        step: f64,
+        max: f64,
+        out: &mut Vec<Option<f64>>,
+    ) {
+        let dx: Vec<f32> = dirs.iter().map(|d| d[0] as f32).collect();
+        let dy: Vec<f32> = dirs.iter().map(|d| d[1] as f32).collect();
+        let mut best = vec![f32::INFINITY; dirs.len()];
+        self.cast_fan_f32(&FanRays { origin, angle0, step, dx: &dx, dy: &dy }, max, &mut best);
+        let max32 = max as Real;
+        out.clear();
+        out.extend(best.iter().map(|&t| (t < max32).then_some(f64::from(t))));
     }
 
     /// Whether the footprint at `pose` overlaps any solid.

@@ -1,0 +1,123 @@
+//! The sensing targets side by side, the fan kernel and parry's tree walk per ray in the same
+//! process, as one JSON line (read by `benchmarks/sensing_speed.py`):
+//! the full sensor update (noise on) in M1, bench-open20 and bench-open240; the bench-open20
+//! scenario's steps per second; a paper run (I_D, M1, D1) as a multiple of real time.
+//!
+//! `cargo run --release -p idio-sim --example sensing -- [REPEATS] [ONLY]`: each figure is
+//! the best of REPEATS (default 5) timings; ONLY (`sense-m1`, `sense-open240`, `open20`,
+//! `paper`) runs that one part with the fan kernel for a profiler; `sense` prints the sensor
+//! updates alone, with both casters.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+use idio_core::rng::{Stream, stream_rng, uniform01};
+use idio_core::{Paratope, System};
+use idio_sim::{Maze, RayCaster, RobotPose, RunSpec, SimParams, Simulation, run_with, scenario};
+
+fn maze(name: &str) -> Arc<Maze> {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../mazes").join(name);
+    Arc::new(Maze::load(&path).unwrap_or_else(|e| panic!("{e}")))
+}
+
+/// Seeded poses where the robot fits (those of the criterion bench).
+fn free_poses(m: &Maze, n: usize) -> Vec<RobotPose> {
+    let mut rng = stream_rng(2024, Stream::StartPose);
+    let b = m.bounds;
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let p = RobotPose::new(
+            b.min[0] + uniform01(&mut rng) * (b.max[0] - b.min[0]),
+            b.min[1] + uniform01(&mut rng) * (b.max[1] - b.min[1]),
+            std::f64::consts::TAU * uniform01(&mut rng),
+        );
+        if m.world().footprint_clear(&p) {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// Seconds per call of `f`, the best of `repeats` timings of `n` calls.
+fn best_of(repeats: usize, n: usize, mut f: impl FnMut()) -> f64 {
+    (0..repeats)
+        .map(|_| {
+            let start = Instant::now();
+            for _ in 0..n {
+                f();
+            }
+            start.elapsed().as_secs_f64() / n as f64
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn sense_time(m: &Arc<Maze>, caster: RayCaster, repeats: usize, n: usize) -> f64 {
+    let poses = free_poses(m, 256);
+    let mut sim = Simulation::new(Arc::clone(m), SimParams::default(), 1).unwrap_or_else(|e| panic!("{e}"));
+    sim.set_ray_caster(caster);
+    let mut k = 0;
+    best_of(repeats, n, || {
+        k = (k + 1) % poses.len();
+        let _ = sim.place(poses[k]);
+        black_box(sim.sense().map(|s| s.laser.z_av).unwrap_or(0.0));
+    })
+}
+
+fn open20_time(m: &Arc<Maze>, caster: RayCaster, repeats: usize, n: usize) -> f64 {
+    let mut sim = scenario::open20(Arc::clone(m)).unwrap_or_else(|e| panic!("{e}"));
+    sim.set_ray_caster(caster);
+    best_of(repeats, n, || {
+        black_box(scenario::step(&mut sim).unwrap_or(0.0));
+    })
+}
+
+fn paper_spec(m: &Arc<Maze>) -> RunSpec {
+    RunSpec::new(Arc::clone(m), System::Id, Paratope::builtin("D1").unwrap_or_else(|e| panic!("{e}")), 1)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let repeats: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(5);
+    let only = args.get(2).map(String::as_str);
+    let (m1, open20, open240) = (maze("m1.toml"), maze("bench-open20.toml"), maze("bench-open240.toml"));
+    let spec = paper_spec(&m1);
+    match only {
+        Some("sense-m1") => return println!("{}", sense_time(&m1, RayCaster::Fan, repeats, 200_000)),
+        Some("sense-open240") => return println!("{}", sense_time(&open240, RayCaster::Fan, repeats, 100_000)),
+        Some("open20") => return println!("{}", open20_time(&open20, RayCaster::Fan, repeats, 500_000)),
+        Some("sense") => {
+            for (name, m) in [("m1", &m1), ("open20", &open20), ("open240", &open240)] {
+                let (f, p) =
+                    (sense_time(m, RayCaster::Fan, repeats, 1_000), sense_time(m, RayCaster::Parry, repeats, 1_000));
+                println!("{name}: fan {:.2} us, parry {:.2} us", f * 1e6, p * 1e6);
+            }
+            return;
+        }
+        Some("paper") => {
+            return println!("{}", best_of(repeats, 50, || drop(black_box(run_with(&spec, RayCaster::Fan)))));
+        }
+        _ => {}
+    }
+    let simulated = run_with(&spec, RayCaster::Fan).map(|o| o.summary.t).unwrap_or(f64::NAN);
+    let mut fields = Vec::new();
+    for (label, caster) in [("fan", RayCaster::Fan), ("parry", RayCaster::Parry)] {
+        let s_m1 = sense_time(&m1, caster, repeats, 20_000);
+        let s_20 = sense_time(&open20, caster, repeats, 20_000);
+        let s_240 = sense_time(&open240, caster, repeats, 20_000);
+        let step = open20_time(&open20, caster, repeats, 50_000);
+        let paper = best_of(repeats, 10, || drop(black_box(run_with(&spec, caster))));
+        fields.push(format!(
+            "\"{label}\":{{\"sense_m1_us\":{:.3},\"sense_open20_us\":{:.3},\"sense_open240_us\":{:.3},\
+             \"open20_steps_per_s\":{:.0},\"paper_run_ms\":{:.3},\"paper_x_real_time\":{:.0}}}",
+            s_m1 * 1e6,
+            s_20 * 1e6,
+            s_240 * 1e6,
+            1.0 / step,
+            paper * 1e3,
+            simulated / paper
+        ));
+    }
+    println!("{{\"paper_run_simulated_s\":{simulated},{}}}", fields.join(","));
+}

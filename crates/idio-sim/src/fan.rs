@@ -1,0 +1,353 @@
+//! The fan kernel: every ray of a fan that shares one origin (the laser's 361, the camera's
+//! columns) cast at once, as an angular depth buffer.
+//!
+//! From the fan's origin, the solids within range are gathered by a linear pass over their
+//! bounding boxes. For each one, the contiguous range of rays whose bearings its outline
+//! spans is found from the bearings of its vertices (a cheap arctangent, widened by one ray
+//! on each side, so the range is conservative). Every ray of the range is then tested
+//! against the solid exactly and the depth buffer keeps the nearest hit.
+//!
+//! The exact test is parry's own: the ray is moved into the solid's frame with the
+//! collider's f32 pose and the box's slab test (or the disc's quadratic) runs in f32 with
+//! the same operations in the same order, so each solid gives the bits parry's
+//! `Shape::cast_ray` gives, and the nearest of them is the reading of parry's tree walk
+//! ([`crate::world::World::cast_ray`], kept as the oracle). The arithmetic is f32 for that
+//! reason: an f64 kernel would be exact where parry is not, and every reading would move
+//! by parry's f32 rounding (a few 1e-7 m), which is enough to change the bits of every run.
+//! Convex polygons (a GJK ray cast in parry, not a closed form) are cast with parry's own
+//! function, ray by ray over their range.
+
+use rapier2d::math::{Real, Vector};
+use rapier2d::parry::bounding_volume::Aabb;
+use rapier2d::parry::query::Ray;
+use rapier2d::prelude::Collider;
+
+/// How a fan of rays (the laser's, the camera's columns) is cast. Both give the same bits
+/// (`tests/fan_oracle.rs`); the tree walk stays as the oracle and for comparisons.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RayCaster {
+    /// The fan kernel of this module.
+    #[default]
+    Fan,
+    /// One walk of parry's tree per ray ([`crate::world::World::cast_ray`]).
+    Parry,
+}
+
+/// A solid as the kernel sees it: its collider's f32 pose and size, and an outline whose
+/// convex hull holds it (for the ray range).
+#[derive(Debug, Clone)]
+pub(crate) struct FanSolid {
+    kind: Kind,
+    /// The collider's translation and rotation (cos, sin), exactly as parry holds them.
+    tx: f32,
+    ty: f32,
+    re: f32,
+    im: f32,
+    /// Cuboid: half extents; disc: (radius, unused).
+    hx: f32,
+    hy: f32,
+    /// The collider's AABB (f64 copies of parry's f32 bounds).
+    lo: [f64; 2],
+    hi: [f64; 2],
+    /// Points whose convex hull holds the shape: the box's corners, the polygon's vertices,
+    /// the disc's bounding square.
+    outline: Vec<[f64; 2]>,
+    /// A circle about the outline: its centre and radius. A compact solid (a box, a disc, a
+    /// polygon: not a long wall) finds its ray range from this circle, with one arctangent
+    /// instead of one per vertex.
+    centre: [f64; 2],
+    radius: f64,
+    compact: bool,
+    /// The collider's index in the world's set (for the polygon fallback).
+    pub(crate) collider: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Cuboid,
+    Ball,
+    Polygon,
+}
+
+impl FanSolid {
+    /// The kernel's copy of a collider (`None` for a shape the worlds never hold).
+    pub(crate) fn new(collider: usize, co: &Collider, aabb: &Aabb) -> Option<FanSolid> {
+        let pos = co.position();
+        let (tx, ty, re, im) = (pos.translation.x, pos.translation.y, pos.rotation.re, pos.rotation.im);
+        let to_world = |p: Vector| {
+            let (x, y) = (f64::from(p.x), f64::from(p.y));
+            [
+                f64::from(tx) + f64::from(re) * x - f64::from(im) * y,
+                f64::from(ty) + f64::from(im) * x + f64::from(re) * y,
+            ]
+        };
+        let shape = co.shape();
+        let (kind, hx, hy, outline) = if let Some(c) = shape.as_cuboid() {
+            let h = c.half_extents;
+            let corners = [(-h.x, -h.y), (h.x, -h.y), (h.x, h.y), (-h.x, h.y)];
+            (Kind::Cuboid, h.x, h.y, corners.iter().map(|&(x, y)| to_world(Vector::new(x, y))).collect())
+        } else if let Some(b) = shape.as_ball() {
+            let (r, c) = (f64::from(b.radius), [f64::from(tx), f64::from(ty)]);
+            let square = vec![[c[0] - r, c[1] - r], [c[0] + r, c[1] - r], [c[0] + r, c[1] + r], [c[0] - r, c[1] + r]];
+            (Kind::Ball, b.radius, 0.0, square)
+        } else if let Some(p) = shape.as_convex_polygon() {
+            (Kind::Polygon, 0.0, 0.0, p.points().iter().map(|&v| to_world(v)).collect())
+        } else {
+            return None;
+        };
+        let (lo, hi) =
+            ([f64::from(aabb.mins.x), f64::from(aabb.mins.y)], [f64::from(aabb.maxs.x), f64::from(aabb.maxs.y)]);
+        let centre = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
+        let radius = outline.iter().map(|p| (p[0] - centre[0]).hypot(p[1] - centre[1])).fold(0.0, f64::max);
+        let compact = radius <= COMPACT_RADIUS;
+        Some(FanSolid { kind, tx, ty, re, im, hx, hy, lo, hi, outline, centre, radius, compact, collider })
+    }
+}
+
+/// A fan of rays from one origin: ray `i` points at world angle `angle0 + i * step`
+/// (`step` > 0), with the f32 directions the rays are cast along.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FanRays<'a> {
+    pub origin: [f64; 2],
+    pub angle0: f64,
+    pub step: f64,
+    pub dx: &'a [f32],
+    pub dy: &'a [f32],
+}
+
+/// The origin closer than this to a solid's bounding box casts every ray against it (the
+/// outline's bearings say nothing from inside).
+const INSIDE_MARGIN: f64 = 1e-3;
+/// Solids within a circle this wide find their ray range from the circle (see
+/// [`FanSolid::compact`]); longer ones (walls) from their corners, whose range is tighter.
+const COMPACT_RADIUS: f64 = 1.0;
+
+/// Casts every ray of `fan` against `solids` within `max` (f32, as the rays are cast):
+/// `best[i]` becomes the nearest parry time of impact of ray `i`, or `f32::INFINITY`. A
+/// reading is a hit when `best[i] < max`, as in [`crate::world::World::cast_ray`].
+/// `polygon_cast` casts one ray on one polygon solid with parry.
+pub(crate) fn cast(
+    solids: &[FanSolid],
+    fan: &FanRays<'_>,
+    max: f32,
+    best: &mut [f32],
+    polygon_cast: impl Fn(&FanSolid, &Ray) -> Option<f32>,
+) {
+    let n = best.len().min(fan.dx.len()).min(fan.dy.len());
+    let best = &mut best[..n];
+    best.fill(f32::INFINITY);
+    if n == 0 {
+        return;
+    }
+    let [ox, oy] = fan.origin;
+    let o32 = (ox as Real, oy as Real);
+    // A hit at parry's time `max` can lie a few f32 ulps beyond `max` metres (the f32
+    // directions are not exactly unit): the cull keeps a millimetre more.
+    let reach = f64::from(max) + 1e-3;
+    let (u0x, u0y) = fan.angle0.sin_cos();
+    let (u0x, u0y) = (u0y, u0x);
+    let span = (n - 1) as f64 * fan.step;
+    for s in solids {
+        // Out of range: the box is farther than the longest ray.
+        let gx = (s.lo[0] - ox).max(ox - s.hi[0]).max(0.0);
+        let gy = (s.lo[1] - oy).max(oy - s.hi[1]).max(0.0);
+        if gx * gx + gy * gy > reach * reach {
+            continue;
+        }
+        // The solid's bearings relative to ray 0, as an interval [a, b] (radians).
+        let interval = if s.compact {
+            let (vx, vy) = (s.centre[0] - ox, s.centre[1] - oy);
+            let d2 = vx * vx + vy * vy;
+            let r = s.radius + INSIDE_MARGIN;
+            if d2 <= r * r {
+                None
+            } else {
+                // tan(asin(r / d)) bounds the circle's half-width from above.
+                let half = r / (d2 - r * r).sqrt();
+                let centre = atan2_approx(u0x * vy - u0y * vx, u0x * vx + u0y * vy);
+                Some((centre - half, centre + half))
+            }
+        } else if gx < INSIDE_MARGIN && gy < INSIDE_MARGIN {
+            None
+        } else {
+            // Bearings relative to the box's centre (the box, outside the origin, spans
+            // less than pi), then relative to ray 0.
+            let (cx, cy) = (0.5 * (s.lo[0] + s.hi[0]) - ox, 0.5 * (s.lo[1] + s.hi[1]) - oy);
+            let (mut amin, mut amax) = (f64::INFINITY, f64::NEG_INFINITY);
+            for p in &s.outline {
+                let (vx, vy) = (p[0] - ox, p[1] - oy);
+                let a = atan2_approx(cx * vy - cy * vx, cx * vx + cy * vy);
+                amin = amin.min(a);
+                amax = amax.max(a);
+            }
+            let centre = atan2_approx(u0x * cy - u0y * cx, u0x * cx + u0y * cy);
+            Some((centre + amin, centre + amax))
+        };
+        let mut ranges = [(0usize, 0usize); 3];
+        let mut count = 0;
+        match interval {
+            None => {
+                ranges[0] = (0, n);
+                count = 1;
+            }
+            Some((lo, hi)) => {
+                for shift in [-std::f64::consts::TAU, 0.0, std::f64::consts::TAU] {
+                    let (a, b) = (lo + shift, hi + shift);
+                    if b < -fan.step || a > span + fan.step {
+                        continue;
+                    }
+                    // Widened by a ray each side; truncation instead of floor and ceil (a
+                    // library call without SSE4.1) widens by up to one more.
+                    let first = ((a / fan.step).max(0.0) as usize).saturating_sub(1);
+                    let last = ((b / fan.step).max(0.0) as usize + 2).min(n - 1);
+                    if first <= last {
+                        ranges[count] = (first, last + 1);
+                        count += 1;
+                    }
+                }
+            }
+        }
+        // Rays already nearer than the solid can be: no time of impact of the solid's can
+        // be below its box's distance (less a margin for f32 rounding and for the f32
+        // directions' lengths), so those rays keep their minimum.
+        let near = ((gx * gx + gy * gy).sqrt() - 1e-3) * (1.0 - 1e-6);
+        let near = if near > 0.0 { near as f32 } else { 0.0 };
+        for r in &mut ranges[..count] {
+            while r.0 < r.1 && best[r.0] < near {
+                r.0 += 1;
+            }
+            while r.1 > r.0 && best[r.1 - 1] < near {
+                r.1 -= 1;
+            }
+        }
+        for &(a, b) in &ranges[..count] {
+            let (dx, dy, out) = (&fan.dx[a..b], &fan.dy[a..b], &mut best[a..b]);
+            match s.kind {
+                Kind::Cuboid => cuboid(s, o32, dx, dy, max, out),
+                Kind::Ball => ball(s, o32, dx, dy, max, out),
+                Kind::Polygon => {
+                    for ((t, &x), &y) in out.iter_mut().zip(dx).zip(dy) {
+                        let ray = Ray::new(Vector::new(o32.0, o32.1), Vector::new(x, y));
+                        if let Some(hit) = polygon_cast(s, &ray) {
+                            *t = t.min(hit);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The origin in the solid's frame: parry's `Pose::inverse_transform_point`.
+#[inline]
+fn local_origin(s: &FanSolid, o: (f32, f32)) -> (f32, f32) {
+    let (vx, vy) = (o.0 - s.tx, o.1 - s.ty);
+    (s.re * vx + s.im * vy, -s.im * vx + s.re * vy)
+}
+
+/// parry's `Cuboid::cast_ray` (the local ray, then `Aabb::cast_local_ray` with `solid`) on
+/// every ray of a slice, keeping the nearest hit. The early returns of parry's loop over
+/// the two axes become masks: its `tmin` only grows and its `tmax` only shrinks, so testing
+/// `tmin > tmax` once at the end decides the same.
+#[inline]
+fn cuboid(s: &FanSolid, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut [f32]) {
+    let (ox, oy) = local_origin(s, o);
+    let (re, im) = (s.re, s.im);
+    let (nx0, fx0) = (-s.hx - ox, s.hx - ox);
+    let (ny0, fy0) = (-s.hy - oy, s.hy - oy);
+    // An axis the local ray runs parallel to: skipped when the origin lies within the slab,
+    // a miss when it does not.
+    let outside_x = ox < -s.hx || ox > s.hx;
+    let outside_y = oy < -s.hy || oy > s.hy;
+    let (zx_near, zy_near) = (
+        if outside_x { f32::INFINITY } else { f32::NEG_INFINITY },
+        if outside_y { f32::INFINITY } else { f32::NEG_INFINITY },
+    );
+    for ((t, &x), &y) in out.iter_mut().zip(dx).zip(dy) {
+        let lx = re * x + im * y;
+        let ly = -im * x + re * y;
+        let (ix, iy) = (1.0 / lx, 1.0 / ly);
+        let (ax, bx) = (nx0 * ix, fx0 * ix);
+        let (ay, by) = (ny0 * iy, fy0 * iy);
+        let (ax, bx) = if ax > bx { (bx, ax) } else { (ax, bx) };
+        let (ay, by) = if ay > by { (by, ay) } else { (ay, by) };
+        let (ax, bx) = if lx == 0.0 { (zx_near, f32::INFINITY) } else { (ax, bx) };
+        let (ay, by) = if ly == 0.0 { (zy_near, f32::INFINITY) } else { (ay, by) };
+        let tmin = 0.0f32.max(ax).max(ay);
+        let tmax = max.min(bx).min(by);
+        let hit = if tmin > tmax { f32::INFINITY } else { tmin };
+        *t = t.min(hit);
+    }
+}
+
+/// parry's `Ball::cast_ray` (`ray_toi_with_ball` with `solid`, filtered by `max`) on every
+/// ray of a slice, keeping the nearest hit.
+#[inline]
+fn ball(s: &FanSolid, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut [f32]) {
+    let (ox, oy) = local_origin(s, o);
+    let (re, im) = (s.re, s.im);
+    let r = s.hx;
+    let c = (ox * ox + oy * oy) - r * r;
+    for ((t, &x), &y) in out.iter_mut().zip(dx).zip(dy) {
+        let lx = re * x + im * y;
+        let ly = -im * x + re * y;
+        let a = lx * lx + ly * ly;
+        let b = ox * lx + oy * ly;
+        let hit = if a == 0.0 {
+            if c > 0.0 { f32::INFINITY } else { 0.0 }
+        } else if c > 0.0 && b > 0.0 {
+            f32::INFINITY
+        } else {
+            let delta = b * b - a * c;
+            if delta < 0.0 {
+                f32::INFINITY
+            } else {
+                let toi = (-b - delta.sqrt()) / a;
+                if toi <= 0.0 { 0.0 } else { toi }
+            }
+        };
+        let hit = if hit <= max { hit } else { f32::INFINITY };
+        *t = t.min(hit);
+    }
+}
+
+/// atan2 within 1e-5 rad (a minimax polynomial on [0, 1] and the octant's symmetries):
+/// only the ray ranges use it, and they are widened by a whole ray.
+#[inline]
+fn atan2_approx(y: f64, x: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let (ax, ay) = (x.abs(), y.abs());
+    let (lo, hi) = if ax < ay { (ax, ay) } else { (ay, ax) };
+    if hi == 0.0 {
+        return 0.0;
+    }
+    let a = lo / hi;
+    let s = a * a;
+    let mut r = ((((0.0208351 * s - 0.085133) * s + 0.180141) * s - 0.3302995) * s + 0.999866) * a;
+    if ay > ax {
+        r = FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = PI - r;
+    }
+    if y < 0.0 { -r } else { r }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::atan2_approx;
+
+    #[test]
+    fn the_arctangent_is_within_its_bound_all_round() {
+        let mut worst = 0.0f64;
+        for k in 0..100_000 {
+            let a = -std::f64::consts::PI + (k as f64 + 0.5) * std::f64::consts::TAU / 100_000.0;
+            for r in [1e-3, 1.0, 7.5] {
+                let (y, x) = (r * a.sin(), r * a.cos());
+                worst = worst.max((atan2_approx(y, x) - y.atan2(x)).abs());
+            }
+        }
+        assert!(worst < 2e-5, "{worst}");
+        assert_eq!(atan2_approx(0.0, 0.0), 0.0);
+    }
+}
