@@ -6,10 +6,10 @@ with each caster (``RayCaster::Fan``, the default, and ``RayCaster::Parry``, its
   ``bench-open20`` and ``bench-open240`` (targets: <= 6 us in M1; open240 <= 1.5 x open20);
 - the ``bench-open20`` scenario's steps per second (target >= 300,000);
 - a paper run (I_D, M1, D1) as a multiple of real time (target >= 50,000 x).
-Each figure is the best of REPEATS timings, so a shared machine's load shows less; both
-casters run side by side, so their ratio holds on any machine.
+Each figure is the best of REPEATS short timings, the two casters alternating, so a shared
+machine's load shows less and falls on both alike: their ratio holds on any machine.
 
-    python benchmarks/sensing_speed.py [--repeats 5]
+    python benchmarks/sensing_speed.py [--repeats 40]
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=40)
     args = parser.parse_args()
     cmd = ["cargo", "run", "--quiet", "--release", "-p", "idio-sim", "--example", "sensing"]
     done = subprocess.run(

@@ -4,7 +4,7 @@
 //! scenario's steps per second; a paper run (I_D, M1, D1) as a multiple of real time.
 //!
 //! `cargo run --release -p idio-sim --example sensing -- [REPEATS] [ONLY]`: each figure is
-//! the best of REPEATS (default 5) timings; ONLY (`sense-m1`, `sense-open240`, `open20`,
+//! the best of REPEATS (default 5) short timings, the two casters alternating; ONLY (`sense-m1`, `sense-open240`, `open20`,
 //! `paper`) runs that one part with the fan kernel for a profiler; `sense` prints the sensor
 //! updates alone, with both casters.
 
@@ -101,22 +101,52 @@ fn main() {
         _ => {}
     }
     let simulated = run_with(&spec, RayCaster::Fan).map(|o| o.summary.t).unwrap_or(f64::NAN);
+    // The two casters alternate in short timings, so both see the same load of a shared
+    // machine; each keeps its best.
+    let mut best = [[f64::INFINITY; 5]; 2];
+    let mut sims: Vec<Vec<(Simulation, Vec<RobotPose>)>> = Vec::new();
+    let mut steppers: Vec<Simulation> = Vec::new();
+    for caster in [RayCaster::Fan, RayCaster::Parry] {
+        let mut row = Vec::new();
+        for m in [&m1, &open20, &open240] {
+            let mut sim = Simulation::new(Arc::clone(m), SimParams::default(), 1).unwrap_or_else(|e| panic!("{e}"));
+            sim.set_ray_caster(caster);
+            row.push((sim, free_poses(m, 256)));
+        }
+        sims.push(row);
+        let mut step = scenario::open20(Arc::clone(&open20)).unwrap_or_else(|e| panic!("{e}"));
+        step.set_ray_caster(caster);
+        steppers.push(step);
+    }
+    for _ in 0..repeats {
+        for (c, caster) in [RayCaster::Fan, RayCaster::Parry].into_iter().enumerate() {
+            for (j, (sim, poses)) in sims[c].iter_mut().enumerate() {
+                let mut k = 0;
+                let t = best_of(1, 500, || {
+                    k = (k + 1) % poses.len();
+                    let _ = sim.place(poses[k]);
+                    black_box(sim.sense().map(|s| s.laser.z_av).unwrap_or(0.0));
+                });
+                best[c][j] = best[c][j].min(t);
+            }
+            let stepper = &mut steppers[c];
+            best[c][3] = best[c][3].min(best_of(1, 2_000, || {
+                black_box(scenario::step(stepper).unwrap_or(0.0));
+            }));
+            best[c][4] = best[c][4].min(best_of(1, 1, || drop(black_box(run_with(&spec, caster)))));
+        }
+    }
     let mut fields = Vec::new();
-    for (label, caster) in [("fan", RayCaster::Fan), ("parry", RayCaster::Parry)] {
-        let s_m1 = sense_time(&m1, caster, repeats, 20_000);
-        let s_20 = sense_time(&open20, caster, repeats, 20_000);
-        let s_240 = sense_time(&open240, caster, repeats, 20_000);
-        let step = open20_time(&open20, caster, repeats, 50_000);
-        let paper = best_of(repeats, 10, || drop(black_box(run_with(&spec, caster))));
+    for (label, b) in ["fan", "parry"].iter().zip(best) {
         fields.push(format!(
             "\"{label}\":{{\"sense_m1_us\":{:.3},\"sense_open20_us\":{:.3},\"sense_open240_us\":{:.3},\
              \"open20_steps_per_s\":{:.0},\"paper_run_ms\":{:.3},\"paper_x_real_time\":{:.0}}}",
-            s_m1 * 1e6,
-            s_20 * 1e6,
-            s_240 * 1e6,
-            1.0 / step,
-            paper * 1e3,
-            simulated / paper
+            b[0] * 1e6,
+            b[1] * 1e6,
+            b[2] * 1e6,
+            1.0 / b[3],
+            b[4] * 1e3,
+            simulated / b[4]
         ));
     }
     println!("{{\"paper_run_simulated_s\":{simulated},{}}}", fields.join(","));
