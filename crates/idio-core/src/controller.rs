@@ -6,11 +6,11 @@ use crate::error::{Error, check_param};
 use crate::memory::{self, MemoryRule, UsageMemory};
 use crate::network::{self, NetworkParams, NetworkStep, TieBreak};
 use crate::paratope::Paratope;
-use crate::rl::{self, RlOutcome, RlParams, Selected};
+use crate::rl::{self, RlOutcome, RlParams, Selected, Trail};
 use crate::rng::{Stream, StreamRng, stream_rng, uniform01};
 use crate::selector::{Observation, Scans, Selector};
 use crate::systems::{Alternative, Regime, Selection, System};
-use crate::variant::{MAX_PROGRESS_K, Variants};
+use crate::variant::Variants;
 
 /// The default control interval (the paper's "time-loop interval"), seconds.
 pub const DEFAULT_INTERVAL: f64 = 0.5;
@@ -142,10 +142,9 @@ pub struct Controller {
     memory: UsageMemory,
     rng: StreamRng,
     pending: Option<Selected>,
-    /// The positions of the last iterations, a ring (the net-progress RL rules' look-back).
-    positions: [[f64; 2]; MAX_PROGRESS_K + 1],
-    /// Iterations stepped so far.
-    steps: usize,
+    /// The positions of the last iterations (the net-progress RL rules' look-back) and the
+    /// iterations stepped so far.
+    trail: Trail,
     last_moved: bool,
     prev_stalled: bool,
     prev_success: bool,
@@ -168,8 +167,7 @@ impl Controller {
             memory: UsageMemory::new(),
             rng: stream_rng(seed, Stream::Choice),
             pending: None,
-            positions: [[0.0; 2]; MAX_PROGRESS_K + 1],
-            steps: 0,
+            trail: Trail::new(),
             last_moved: false,
             // At the first iteration the previous action counts as successful and not stalled.
             prev_stalled: false,
@@ -274,7 +272,7 @@ impl Controller {
                     self.tell(selector, outcome.success)?;
                 }
                 let observation = Observation {
-                    iteration: self.steps,
+                    iteration: self.trail.steps(),
                     summary,
                     scans,
                     presenting,
@@ -303,12 +301,7 @@ impl Controller {
             self.memory.record(executed, rule.decay);
         }
         let command = antibody::action_with(executed as usize, summary, self.interval, &self.variants);
-        let ring = self.positions.len();
-        self.positions[self.steps % ring] = summary.position;
-        // `progress_k` is validated as an integer in [1, MAX_PROGRESS_K].
-        let back = (self.variants.progress_k as usize).min(self.steps);
-        let origin = self.positions[(self.steps - back) % ring];
-        self.steps += 1;
+        let origin = self.trail.record(summary.position, self.variants.progress_k);
         self.pending = Some(Selected {
             position: summary.position,
             origin,
@@ -370,7 +363,7 @@ impl Controller {
 
     /// A selector's failure at the current iteration, naming the selector.
     fn failed(&self, selector: &dyn Selector, message: String, cause: Option<crate::selector::Cause>) -> Error {
-        Error::Selector { controller: selector.name().to_string(), iteration: self.steps, message, cause }
+        Error::Selector { controller: selector.name().to_string(), iteration: self.trail.steps(), message, cause }
     }
 
     fn learn(&mut self, before: &Selected, after: &SensorSummary, presenting: AntigenSet) -> RlOutcome {

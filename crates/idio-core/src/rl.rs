@@ -204,39 +204,63 @@ pub struct Critic {
     params: RlParams,
     variants: Variants,
     pending: Option<Selected>,
+    trail: Trail,
+}
+
+/// The robot's positions at the last iterations, a ring: the net-progress rules' look-back,
+/// kept the same way by the [`Controller`](crate::Controller) and the [`Critic`].
+#[derive(Debug, Clone)]
+pub struct Trail {
     positions: [[f64; 2]; crate::variant::MAX_PROGRESS_K + 1],
     steps: usize,
+}
+
+impl Trail {
+    pub const fn new() -> Trail {
+        Trail { positions: [[0.0; 2]; crate::variant::MAX_PROGRESS_K + 1], steps: 0 }
+    }
+
+    /// Records this iteration's `position` and returns where the robot was `progress_k`
+    /// iterations before (where it started, early in a run). `progress_k` is validated as an
+    /// integer in [1, MAX_PROGRESS_K].
+    pub fn record(&mut self, position: [f64; 2], progress_k: f64) -> [f64; 2] {
+        let ring = self.positions.len();
+        self.positions[self.steps % ring] = position;
+        let back = (progress_k as usize).min(self.steps);
+        let origin = self.positions[(self.steps - back) % ring];
+        self.steps += 1;
+        origin
+    }
+
+    /// Iterations recorded so far.
+    pub const fn steps(&self) -> usize {
+        self.steps
+    }
+}
+
+impl Default for Trail {
+    fn default() -> Self {
+        Trail::new()
+    }
 }
 
 impl Critic {
     /// A critic with nothing to judge; `interval` is the control interval, seconds.
     pub fn new(interval: f64, params: RlParams, variants: Variants) -> Critic {
-        Critic {
-            interval,
-            params,
-            variants,
-            pending: None,
-            positions: [[0.0; 2]; crate::variant::MAX_PROGRESS_K + 1],
-            steps: 0,
-        }
+        Critic { interval, params, variants, pending: None, trail: Trail::new() }
     }
 
     /// Forgets every action: the start of a new run.
     pub fn reset(&mut self) {
         self.pending = None;
-        self.steps = 0;
+        self.trail = Trail::new();
     }
 
     /// Notes the action `executed` (an antibody, or none for a bare motor command) whose
     /// command turns at `angular` rad/s, chosen on `summary` with the antigens `presenting`.
     pub fn chosen(&mut self, summary: &SensorSummary, presenting: AntigenSet, executed: Option<u8>, angular: f64) {
         let dominant = presenting.dominant().unwrap_or(antigen::OPEN_SPACE);
-        let ring = self.positions.len();
-        self.positions[self.steps % ring] = summary.position;
-        // `progress_k` is validated as an integer in [1, MAX_PROGRESS_K], as in the controller.
-        let back = (self.variants.progress_k as usize).min(self.steps);
-        let origin = self.positions[(self.steps - back) % ring];
-        self.steps += 1;
+        let origin = self.trail.record(summary.position, self.variants.progress_k);
         self.pending = Some(Selected {
             executed: executed.unwrap_or(0),
             dominant,
