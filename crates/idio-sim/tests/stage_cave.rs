@@ -14,54 +14,16 @@ use std::sync::Arc;
 use idio_sim::maze::stage;
 use idio_sim::{Maze, RobotPose, SimParams, Simulation};
 use serde_json::Value;
+use stage_common::{Agreement, floats};
 
-/// Rays where either reading is this long or longer are left out: Stage's rays stop short
-/// of the 8 m maximum (its README).
-const NEAR_MAX: f64 = 7.75;
+mod stage_common;
 
 fn data() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/stage_cave")
 }
 
 fn reference() -> Value {
-    const FILE: &str = "stage_scans_cave.json";
-    let bundled = data().join(FILE);
-    let path = match std::env::var_os("IDIORUST_STAGE_REFERENCE").map(|d| PathBuf::from(d).join(FILE)) {
-        Some(p) if p.is_file() => p,
-        _ => bundled,
-    };
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&text).unwrap()
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
-}
-
-#[derive(Default)]
-struct Agreement {
-    n: usize,
-    within: usize,
-}
-
-impl Agreement {
-    fn add(&mut self, a: f64, b: f64, tol: f64) {
-        if a >= NEAR_MAX || b >= NEAR_MAX {
-            return;
-        }
-        self.n += 1;
-        if (a - b).abs() <= tol {
-            self.within += 1;
-        }
-    }
-
-    fn share(&self) -> f64 {
-        self.within as f64 / self.n as f64
-    }
-
-    fn show(&self) -> String {
-        format!("{}/{} = {:.2}%", self.within, self.n, 100.0 * self.share())
-    }
+    stage_common::reference(&data(), "stage_scans_cave.json")
 }
 
 #[test]

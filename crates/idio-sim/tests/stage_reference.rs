@@ -11,56 +11,20 @@ use std::sync::Arc;
 
 use idio_sim::{Maze, RobotPose, SimParams, Simulation};
 use serde_json::Value;
+use stage_common::{Agreement, floats};
+
+mod stage_common;
 
 /// Stage's frame is centred on the map; ours has its corner at the origin.
 const SHIFT: f64 = 10.0;
-/// Rays where either reading is this long or longer are left out: Stage's rays stop short
-/// of the 8 m maximum (its README).
-const NEAR_MAX: f64 = 7.75;
 
 fn reference() -> Value {
-    const FILE: &str = "stage_scans_boxes.json";
-    let bundled = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(FILE);
-    let path = match std::env::var_os("IDIORUST_STAGE_REFERENCE").map(|d| PathBuf::from(d).join(FILE)) {
-        Some(p) if p.is_file() => p,
-        Some(p) => {
-            eprintln!("{} not found; using the bundled copy", p.display());
-            bundled
-        }
-        None => bundled,
-    };
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&text).unwrap()
+    stage_common::reference(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data"), "stage_scans_boxes.json")
 }
 
 fn maze() -> Arc<Maze> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../mazes/bench-open20.toml");
     Arc::new(Maze::load(path).unwrap())
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
-}
-
-struct Agreement {
-    n: usize,
-    within: usize,
-}
-
-impl Agreement {
-    fn add(&mut self, ours: f64, theirs: f64, tol: f64) {
-        if ours >= NEAR_MAX || theirs >= NEAR_MAX {
-            return;
-        }
-        self.n += 1;
-        if (ours - theirs).abs() <= tol {
-            self.within += 1;
-        }
-    }
-
-    fn share(&self) -> f64 {
-        self.within as f64 / self.n as f64
-    }
 }
 
 #[test]

@@ -22,7 +22,7 @@ pub mod syntax;
 use std::path::Path;
 
 use bitmap::{Bitmap, MAX_BITMAP_BYTES, PixelRect};
-use syntax::{Disk, Doc, Entity, Loc, Source, Val};
+use syntax::{DEVICES, Disk, Doc, Entity, Loc, Source, Val};
 
 use crate::error::{MazeError, MazeErrorKind};
 use crate::geom::{SolidShape, normalize_angle};
@@ -394,26 +394,6 @@ struct Builder<'d> {
     start: Option<(Pose, Loc, String)>,
     warnings: Vec<String>,
 }
-
-/// Model types the importer knows are not obstacles or robots.
-const DEVICES: [&str; 16] = [
-    "ranger",
-    "sensor",
-    "laser",
-    "sonar",
-    "camera",
-    "blobfinder",
-    "fiducial",
-    "fiducialfinder",
-    "gripper",
-    "actuator",
-    "blinkenlight",
-    "lightindicator",
-    "ptz",
-    "wifi",
-    "speech",
-    "bumper",
-];
 
 impl<'d> Builder<'d> {
     fn new(doc: &'d Doc, path: &Path) -> Result<Builder<'d>, MazeError> {

@@ -24,11 +24,8 @@ pub const MAX_ENTITIES: usize = 100_000;
 /// macro instantiated many times is refused rather than parsed for minutes.
 pub const MAX_PARSE_STEPS: usize = 20_000_000;
 
-/// The model types of Stage 2.x and 3-4 (and the GUI's `window`), the names an entity may
-/// have besides a macro's.
-pub const KNOWN_TYPES: [&str; 22] = [
-    "model",
-    "position",
+/// Model types the importer knows are devices (sensors, actuators), not obstacles or robots.
+pub const DEVICES: [&str; 16] = [
     "ranger",
     "sensor",
     "laser",
@@ -45,11 +42,16 @@ pub const KNOWN_TYPES: [&str; 22] = [
     "wifi",
     "speech",
     "bumper",
-    "power",
-    "block",
-    "window",
-    "gui",
 ];
+
+/// The model types of Stage 2.x and 3-4 besides the devices (and the GUI's `window`).
+const OTHER_TYPES: [&str; 6] = ["model", "position", "power", "block", "window", "gui"];
+
+/// Whether `name` is one of Stage's model types (the names an entity may have besides a
+/// macro's).
+pub fn is_known_type(name: &str) -> bool {
+    DEVICES.contains(&name) || OTHER_TYPES.contains(&name)
+}
 
 /// Where something is: an index into [`Doc::files`] and a 1-based line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -603,7 +605,7 @@ impl Parser {
             }
             return Ok(ent);
         }
-        if !KNOWN_TYPES.contains(&name) {
+        if !is_known_type(name) {
             return Err(self.err(
                 MazeErrorKind::UnknownModel,
                 loc,
