@@ -572,19 +572,10 @@ def _report(
         "## The optimum per system",
         "",
     ]
-    rows = []
-    for _, r in best.iterrows():
-        rows.append(
-            [
-                str(r["system"]),
-                f"{r['best']:g}",
-                f"[{r['low']:g}, {r['high']:g}]",
-                _fmt(100.0 * r["best_share"]),
-                f"{_fmt(r['best_mean'])} [{_fmt(r['best_mean_low'])}, {_fmt(r['best_mean_high'])}]",
-                ", ".join(r["indistinguishable"].split(";")),
-                f"{r['table4_mu_stall']:g} ({'inside' if r['table4_in_interval'] else 'outside'})",
-            ]
-        )
+    rows = [
+        [*row, f"{r['table4_mu_stall']:g} ({'inside' if r['table4_in_interval'] else 'outside'})"]
+        for row, (_, r) in zip(_optimum_rows(best), best.iterrows(), strict=True)
+    ]
     lines.append(
         md_table(
             [
