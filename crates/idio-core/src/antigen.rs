@@ -147,17 +147,28 @@ impl LaserSummary {
                 found: format!("{} ranges and {} bearings", ranges.len(), bearings.len()),
             });
         }
+        // One pass gathers the minimum (its first index), the maximum, the sum in reading
+        // order and whether every reading is valid: the reading-by-reading check runs only
+        // to name the first bad one. Plain comparisons keep the loop's dependency chains
+        // short (NaNs, the one case where they differ from `f64::min`/`max`, are errors).
+        let (mut z_min, mut i_min, mut z_max, mut sum) = (f64::INFINITY, 0, f64::NEG_INFINITY, 0.0);
+        let mut valid = true;
         for (k, (&r, &b)) in ranges.iter().zip(bearings).enumerate() {
-            check_reading(|| format!("laser range [{k}]"), r, true)?;
-            check_reading(|| format!("laser bearing [{k}]"), b, false)?;
-        }
-        let (mut i_min, mut z_max, mut sum) = (0, f64::NEG_INFINITY, 0.0);
-        for (k, &r) in ranges.iter().enumerate() {
-            if r < ranges[i_min] {
+            valid &= r.is_finite() & (r >= 0.0) & b.is_finite();
+            if r < z_min {
+                z_min = r;
                 i_min = k;
             }
-            z_max = z_max.max(r);
+            if r > z_max {
+                z_max = r;
+            }
             sum += r;
+        }
+        if !valid {
+            for (k, (&r, &b)) in ranges.iter().zip(bearings).enumerate() {
+                check_reading(|| format!("laser range [{k}]"), r, true)?;
+                check_reading(|| format!("laser bearing [{k}]"), b, false)?;
+            }
         }
         // Widest run of maximal readings; equal widths go to the run centred nearest 0.
         let (mut best_len, mut best_centre) = (0usize, 0.0f64);
@@ -179,7 +190,7 @@ impl LaserSummary {
             }
         }
         Ok(LaserSummary {
-            z_min: ranges[i_min],
+            z_min,
             z_min_bearing: bearings[i_min],
             z_av: sum / ranges.len() as f64,
             z_max,

@@ -62,6 +62,7 @@ const R: f64 = 3.442_619_855_899;
 /// Area of every layer.
 const V: f64 = 9.912_563_035_262_17e-3;
 
+#[derive(Debug)]
 struct Tables {
     /// Layer edges x[0] > x[1] = R > ... > x[128] = 0.
     x: [f64; LAYERS + 1],
@@ -95,31 +96,71 @@ fn tables() -> &'static Tables {
 /// is exact, not an approximation of the normal law.
 #[inline]
 pub fn standard_normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
-    let t = tables();
-    loop {
+    Ziggurat::new().sample(rng)
+}
+
+/// The ziggurat of [`standard_normal`] with its tables fetched once, for loops of many draws
+/// (a scan's readings): the common case inlines to a draw, a compare and a multiply, the
+/// rest (about 1% of draws) is out of line. The same draws as [`standard_normal`].
+#[derive(Debug, Clone, Copy)]
+pub struct Ziggurat {
+    t: &'static Tables,
+}
+
+impl Default for Ziggurat {
+    fn default() -> Self {
+        Ziggurat::new()
+    }
+}
+
+impl Ziggurat {
+    pub fn new() -> Ziggurat {
+        Ziggurat { t: tables() }
+    }
+
+    /// One standard normal deviate.
+    #[inline(always)]
+    pub fn sample<R: Rng + ?Sized>(self, rng: &mut R) -> f64 {
         let bits = rng.next_u64();
         let i = (bits & 0x7f) as usize;
         // Uniform in (-1, 1) from the 53 high bits.
         let u = 2.0 * unit(bits) - 1.0;
-        if u.abs() < t.ratio[i] {
-            return u * t.x[i];
+        if u.abs() < self.t.ratio[i] {
+            return u * self.t.x[i];
         }
-        if i == 0 {
-            // The tail beyond R (Marsaglia's method).
-            loop {
-                let a = (1.0 - unit(rng.next_u64())).ln() / R;
-                let b = (1.0 - unit(rng.next_u64())).ln();
-                if -2.0 * b >= a * a {
-                    return if u < 0.0 { a - R } else { R - a };
+        self.beyond_the_rectangle(i, u, rng)
+    }
+
+    /// A draw `(i, u)` outside layer `i`'s sure rectangle: the tail or the wedge, and a fresh
+    /// draw whenever those reject.
+    #[cold]
+    #[inline(never)]
+    fn beyond_the_rectangle<R: Rng + ?Sized>(self, mut i: usize, mut u: f64, rng: &mut R) -> f64 {
+        let t = self.t;
+        loop {
+            if i == 0 {
+                // The tail beyond R (Marsaglia's method).
+                loop {
+                    let a = (1.0 - unit(rng.next_u64())).ln() / R;
+                    let b = (1.0 - unit(rng.next_u64())).ln();
+                    if -2.0 * b >= a * a {
+                        return if u < 0.0 { a - R } else { R - a };
+                    }
                 }
             }
-        }
-        // The wedge between layer i's rectangle and the curve.
-        let x = u * t.x[i];
-        let f0 = (-0.5 * (t.x[i] * t.x[i] - x * x)).exp();
-        let f1 = (-0.5 * (t.x[i + 1] * t.x[i + 1] - x * x)).exp();
-        if f1 + unit(rng.next_u64()) * (f0 - f1) < 1.0 {
-            return x;
+            // The wedge between layer i's rectangle and the curve.
+            let x = u * t.x[i];
+            let f0 = (-0.5 * (t.x[i] * t.x[i] - x * x)).exp();
+            let f1 = (-0.5 * (t.x[i + 1] * t.x[i + 1] - x * x)).exp();
+            if f1 + unit(rng.next_u64()) * (f0 - f1) < 1.0 {
+                return x;
+            }
+            let bits = rng.next_u64();
+            i = (bits & 0x7f) as usize;
+            u = 2.0 * unit(bits) - 1.0;
+            if u.abs() < t.ratio[i] {
+                return u * t.x[i];
+            }
         }
     }
 }

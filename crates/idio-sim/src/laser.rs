@@ -112,9 +112,8 @@ impl Laser {
                 let rays = FanRays { origin, angle0: pose.theta + self.bearings[0], step, dx: &self.dx, dy: &self.dy };
                 world.cast_fan_f32(&rays, max, &mut self.best);
                 let max32 = max as f32;
-                for (r, &t) in self.ranges.iter_mut().zip(&self.best) {
-                    *r = noise::reading((t < max32).then_some(t as f64), max, sigma, rng);
-                }
+                let hits = self.best.iter().map(|&t| (t < max32).then_some(f64::from(t)));
+                noise::readings(&mut self.ranges, hits, max, sigma, rng);
             }
         }
     }
