@@ -147,14 +147,13 @@ impl LaserSummary {
                 found: format!("{} ranges and {} bearings", ranges.len(), bearings.len()),
             });
         }
-        // One pass gathers the minimum (its first index), the maximum, the sum in reading
-        // order and whether every reading is valid: the reading-by-reading check runs only
-        // to name the first bad one. Plain comparisons keep the loop's dependency chains
-        // short (NaNs, the one case where they differ from `f64::min`/`max`, are errors).
-        let (mut z_min, mut i_min, mut z_max, mut sum) = (f64::INFINITY, 0, f64::NEG_INFINITY, 0.0);
-        let mut valid = true;
+        // One pass gathers the minimum (its first index), the maximum and the sum in reading
+        // order. The readings are valid when the sums are finite and the minimum is not
+        // negative (a NaN or an infinity makes its sum non-finite), so the reading-by-reading
+        // check runs only to name the first bad one.
+        let (mut z_min, mut i_min, mut z_max) = (f64::INFINITY, 0, f64::NEG_INFINITY);
+        let (mut sum, mut bearing_sum) = (0.0, 0.0);
         for (k, (&r, &b)) in ranges.iter().zip(bearings).enumerate() {
-            valid &= r.is_finite() & (r >= 0.0) & b.is_finite();
             if r < z_min {
                 z_min = r;
                 i_min = k;
@@ -163,8 +162,9 @@ impl LaserSummary {
                 z_max = r;
             }
             sum += r;
+            bearing_sum += b;
         }
-        if !valid {
+        if !(sum.is_finite() && bearing_sum.is_finite() && z_min >= 0.0) {
             for (k, (&r, &b)) in ranges.iter().zip(bearings).enumerate() {
                 check_reading(|| format!("laser range [{k}]"), r, true)?;
                 check_reading(|| format!("laser bearing [{k}]"), b, false)?;

@@ -3,10 +3,11 @@
 //! the full sensor update (noise on) in M1, bench-open20 and bench-open240; the bench-open20
 //! scenario's steps per second; a paper run (I_D, M1, D1) as a multiple of real time.
 //!
-//! `cargo run --release -p idio-sim --example sensing -- [REPEATS] [ONLY]`: each figure is
-//! the best of REPEATS (default 5) short timings, the two casters alternating; ONLY (`sense-m1`, `sense-open240`, `open20`,
-//! `paper`) runs that one part with the fan kernel for a profiler; `sense` prints the sensor
-//! updates alone, with both casters.
+//! `cargo run --release -p idio-sim --example sensing -- [REPEATS] [ONLY [N]]`: each figure is
+//! the best of REPEATS (default 5) short timings, the two casters alternating; ONLY
+//! (`sense-m1`, `sense-open20`, `sense-open240`, `open20`, `paper`) runs that one part, N
+//! calls a timing, with the fan kernel for a profiler (an instruction counter wants a small
+//! N); `sense` prints the sensor updates alone, with both casters.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -81,12 +82,14 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let repeats: usize = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(5);
     let only = args.get(2).map(String::as_str);
+    let calls = |default: usize| args.get(3).and_then(|a| a.parse().ok()).unwrap_or(default);
     let (m1, open20, open240) = (maze("m1.toml"), maze("bench-open20.toml"), maze("bench-open240.toml"));
     let spec = paper_spec(&m1);
     match only {
-        Some("sense-m1") => return println!("{}", sense_time(&m1, RayCaster::Fan, repeats, 200_000)),
-        Some("sense-open240") => return println!("{}", sense_time(&open240, RayCaster::Fan, repeats, 100_000)),
-        Some("open20") => return println!("{}", open20_time(&open20, RayCaster::Fan, repeats, 500_000)),
+        Some("sense-m1") => return println!("{}", sense_time(&m1, RayCaster::Fan, repeats, calls(200_000))),
+        Some("sense-open20") => return println!("{}", sense_time(&open20, RayCaster::Fan, repeats, calls(200_000))),
+        Some("sense-open240") => return println!("{}", sense_time(&open240, RayCaster::Fan, repeats, calls(100_000))),
+        Some("open20") => return println!("{}", open20_time(&open20, RayCaster::Fan, repeats, calls(500_000))),
         Some("sense") => {
             for (name, m) in [("m1", &m1), ("open20", &open20), ("open240", &open240)] {
                 let (f, p) =
@@ -96,7 +99,7 @@ fn main() {
             return;
         }
         Some("paper") => {
-            return println!("{}", best_of(repeats, 50, || drop(black_box(run_with(&spec, RayCaster::Fan)))));
+            return println!("{}", best_of(repeats, calls(50), || drop(black_box(run_with(&spec, RayCaster::Fan)))));
         }
         _ => {}
     }

@@ -104,6 +104,54 @@ impl FanSolid {
     }
 }
 
+/// The solids the kernel casts against, with f32 copies of their boxes and circles laid
+/// out field by field for the bounds pass (a loop the compiler vectorises).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct FanSet {
+    solids: Vec<FanSolid>,
+    lo_x: Vec<f32>,
+    lo_y: Vec<f32>,
+    hi_x: Vec<f32>,
+    hi_y: Vec<f32>,
+    centre_x: Vec<f32>,
+    centre_y: Vec<f32>,
+    /// The circle's radius plus the inside margin.
+    radius: Vec<f32>,
+}
+
+impl FanSet {
+    pub(crate) fn push(&mut self, s: FanSolid) {
+        // Rounded outward, so the f32 box and circle hold the f64 ones.
+        let down = |v: f64| {
+            let f = v as f32;
+            if f64::from(f) > v { f.next_down() } else { f }
+        };
+        let up = |v: f64| {
+            let f = v as f32;
+            if f64::from(f) < v { f.next_up() } else { f }
+        };
+        self.lo_x.push(down(s.lo[0]));
+        self.lo_y.push(down(s.lo[1]));
+        self.hi_x.push(up(s.hi[0]));
+        self.hi_y.push(up(s.hi[1]));
+        self.centre_x.push(s.centre[0] as f32);
+        self.centre_y.push(s.centre[1] as f32);
+        // The centre's own rounding (a few 1e-7 m) is far inside the margin.
+        self.radius.push(up(s.radius + INSIDE_MARGIN));
+        self.solids.push(s);
+    }
+}
+
+impl FromIterator<FanSolid> for FanSet {
+    fn from_iter<I: IntoIterator<Item = FanSolid>>(iter: I) -> Self {
+        let mut set = FanSet::default();
+        for s in iter {
+            set.push(s);
+        }
+        set
+    }
+}
+
 /// A fan of rays from one origin: ray `i` points at world angle `angle0 + i * step`
 /// (`step` > 0), with the f32 directions the rays are cast along.
 #[derive(Debug, Clone, Copy)]
@@ -122,15 +170,25 @@ const INSIDE_MARGIN: f64 = 1e-3;
 /// [`FanSolid::compact`]); longer ones (walls) from their corners, whose range is tighter.
 const COMPACT_RADIUS: f64 = 1.0;
 
-/// Casts every ray of `fan` against `solids` within `max` (f32, as the rays are cast):
+/// The kernel's scratch, kept by its sensor so a scan allocates nothing once it has grown:
+/// each solid's bound seen from the origin (see [`cast`]).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct FanScratch {
+    d2: Vec<f32>,
+    lo: Vec<f32>,
+    hi: Vec<f32>,
+}
+
+/// Casts every ray of `fan` against `set` within `max` (f32, as the rays are cast):
 /// `best[i]` becomes the nearest parry time of impact of ray `i`, or `f32::INFINITY`. A
 /// reading is a hit when `best[i] < max`, as in [`crate::world::World::cast_ray`].
 /// `polygon_cast` casts one ray on one polygon solid with parry.
 pub(crate) fn cast(
-    solids: &[FanSolid],
+    set: &FanSet,
     fan: &FanRays<'_>,
     max: f32,
     best: &mut [f32],
+    scratch: &mut FanScratch,
     polygon_cast: impl Fn(&FanSolid, &Ray) -> Option<f32>,
 ) {
     let n = best.len().min(fan.dx.len()).min(fan.dy.len());
@@ -147,26 +205,18 @@ pub(crate) fn cast(
     let (u0x, u0y) = fan.angle0.sin_cos();
     let (u0x, u0y) = (u0y, u0x);
     let span = (n - 1) as f64 * fan.step;
-    for s in solids {
+    bounds(set, o32, (u0x as f32, u0y as f32), scratch);
+    let reach2 = (reach * reach) as f32;
+    for (k, s) in set.solids.iter().enumerate() {
         // Out of range: the box is farther than the longest ray.
-        let gx = (s.lo[0] - ox).max(ox - s.hi[0]).max(0.0);
-        let gy = (s.lo[1] - oy).max(oy - s.hi[1]).max(0.0);
-        if gx * gx + gy * gy > reach * reach {
+        if scratch.d2[k] > reach2 {
             continue;
         }
+        let (gx, gy) = s.gap(ox, oy);
         // The solid's bearings relative to ray 0, as an interval [a, b] (radians).
         let interval = if s.compact {
-            let (vx, vy) = (s.centre[0] - ox, s.centre[1] - oy);
-            let d2 = vx * vx + vy * vy;
-            let r = s.radius + INSIDE_MARGIN;
-            if d2 <= r * r {
-                None
-            } else {
-                // tan(asin(r / d)) bounds the circle's half-width from above.
-                let half = r / (d2 - r * r).sqrt();
-                let centre = atan2_approx(u0x * vy - u0y * vx, u0x * vx + u0y * vy);
-                Some((centre - half, centre + half))
-            }
+            let (lo, hi) = (scratch.lo[k], scratch.hi[k]);
+            (lo > f32::NEG_INFINITY).then_some((f64::from(lo), f64::from(hi)))
         } else if gx < INSIDE_MARGIN && gy < INSIDE_MARGIN {
             None
         } else {
@@ -235,6 +285,47 @@ pub(crate) fn cast(
                 }
             }
         }
+    }
+}
+
+/// Every solid's bound seen from `o`, into `scratch`: its box's squared distance, and the
+/// bearings its circle spans relative to ray 0 (direction `u0`), `lo` = -inf when `o` lies
+/// within the circle. In f32, field by field and without branches, so the compiler
+/// vectorises it: each solid's square root and divisions would otherwise be a long chain
+/// of dependent operations. The f32 rounding (a few 1e-6 rad and m) is far inside the
+/// ray of widening and the millimetre margins the bounds are used with.
+fn bounds(set: &FanSet, o: (f32, f32), u0: (f32, f32), scratch: &mut FanScratch) {
+    let m = set.solids.len();
+    let (ox, oy) = o;
+    let (ux, uy) = u0;
+    let FanScratch { d2, lo, hi } = scratch;
+    d2.resize(m, 0.0);
+    lo.resize(m, 0.0);
+    hi.resize(m, 0.0);
+    let (d2, lo, hi) = (&mut d2[..m], &mut lo[..m], &mut hi[..m]);
+    let (lo_x, lo_y, hi_x, hi_y) = (&set.lo_x[..m], &set.lo_y[..m], &set.hi_x[..m], &set.hi_y[..m]);
+    let (cx, cy, radius) = (&set.centre_x[..m], &set.centre_y[..m], &set.radius[..m]);
+    for i in 0..m {
+        let gx = (lo_x[i] - ox).max(ox - hi_x[i]).max(0.0);
+        let gy = (lo_y[i] - oy).max(oy - hi_y[i]).max(0.0);
+        d2[i] = gx * gx + gy * gy;
+        let (vx, vy) = (cx[i] - ox, cy[i] - oy);
+        let c2 = vx * vx + vy * vy;
+        let r = radius[i];
+        // tan(asin(r / d)) bounds the circle's half-width from above.
+        let half = r / (c2 - r * r).max(f32::MIN_POSITIVE).sqrt();
+        let centre = atan2_approx_f32(ux * vy - uy * vx, ux * vx + uy * vy);
+        let inside = c2 <= r * r;
+        lo[i] = if inside { f32::NEG_INFINITY } else { centre - half };
+        hi[i] = centre + half;
+    }
+}
+
+impl FanSolid {
+    /// How far `(ox, oy)` lies outside the solid's box along each axis (0 within its span).
+    #[inline]
+    fn gap(&self, ox: f64, oy: f64) -> (f64, f64) {
+        ((self.lo[0] - ox).max(ox - self.hi[0]).max(0.0), (self.lo[1] - oy).max(oy - self.hi[1]).max(0.0))
     }
 }
 
@@ -311,43 +402,52 @@ fn ball(s: &FanSolid, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut
     }
 }
 
-/// atan2 within 1e-5 rad (a minimax polynomial on [0, 1] and the octant's symmetries):
-/// only the ray ranges use it, and they are widened by a whole ray.
+/// atan2 within 1e-5 rad (a minimax polynomial on [0, 1] and the octant's symmetries),
+/// without branches: only the ray ranges use it, and they are widened by a whole ray.
 #[inline]
 fn atan2_approx(y: f64, x: f64) -> f64 {
     use std::f64::consts::{FRAC_PI_2, PI};
     let (ax, ay) = (x.abs(), y.abs());
     let (lo, hi) = if ax < ay { (ax, ay) } else { (ay, ax) };
-    if hi == 0.0 {
-        return 0.0;
-    }
-    let a = lo / hi;
+    let a = if hi > 0.0 { lo / hi } else { 0.0 };
     let s = a * a;
-    let mut r = ((((0.0208351 * s - 0.085133) * s + 0.180141) * s - 0.3302995) * s + 0.999866) * a;
-    if ay > ax {
-        r = FRAC_PI_2 - r;
-    }
-    if x < 0.0 {
-        r = PI - r;
-    }
+    let r = ((((0.0208351 * s - 0.085133) * s + 0.180141) * s - 0.3302995) * s + 0.999866) * a;
+    let r = if ay > ax { FRAC_PI_2 - r } else { r };
+    let r = if x < 0.0 { PI - r } else { r };
+    if y < 0.0 { -r } else { r }
+}
+
+/// [`atan2_approx`] in f32 (within 2e-5 rad), for the vectorised bounds pass.
+#[inline]
+fn atan2_approx_f32(y: f32, x: f32) -> f32 {
+    use std::f32::consts::{FRAC_PI_2, PI};
+    let (ax, ay) = (x.abs(), y.abs());
+    let (lo, hi) = if ax < ay { (ax, ay) } else { (ay, ax) };
+    let a = if hi > 0.0 { lo / hi } else { 0.0 };
+    let s = a * a;
+    let r = ((((0.020_835_1 * s - 0.085_133) * s + 0.180_141) * s - 0.330_299_5) * s + 0.999_866) * a;
+    let r = if ay > ax { FRAC_PI_2 - r } else { r };
+    let r = if x < 0.0 { PI - r } else { r };
     if y < 0.0 { -r } else { r }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::atan2_approx;
+    use super::{atan2_approx, atan2_approx_f32};
 
     #[test]
     fn the_arctangent_is_within_its_bound_all_round() {
-        let mut worst = 0.0f64;
+        let (mut worst, mut worst32) = (0.0f64, 0.0f64);
         for k in 0..100_000 {
             let a = -std::f64::consts::PI + (k as f64 + 0.5) * std::f64::consts::TAU / 100_000.0;
             for r in [1e-3, 1.0, 7.5] {
                 let (y, x) = (r * a.sin(), r * a.cos());
                 worst = worst.max((atan2_approx(y, x) - y.atan2(x)).abs());
+                worst32 = worst32.max((f64::from(atan2_approx_f32(y as f32, x as f32)) - y.atan2(x)).abs());
             }
         }
         assert!(worst < 2e-5, "{worst}");
+        assert!(worst32 < 3e-5, "{worst32}");
         assert_eq!(atan2_approx(0.0, 0.0), 0.0);
     }
 }

@@ -5,7 +5,7 @@
 use rand_chacha::ChaCha8Rng;
 use rapier2d::prelude::QueryPipeline;
 
-use crate::fan::{FanRays, RayCaster};
+use crate::fan::{FanRays, FanScratch, RayCaster};
 use crate::geom::RobotPose;
 use crate::noise;
 use crate::world::World;
@@ -45,6 +45,7 @@ pub struct Laser {
     dx: Vec<f32>,
     dy: Vec<f32>,
     best: Vec<f32>,
+    scratch: FanScratch,
 }
 
 impl Laser {
@@ -62,6 +63,7 @@ impl Laser {
             dx: vec![0.0; n],
             dy: vec![0.0; n],
             best: vec![f32::INFINITY; n],
+            scratch: FanScratch::default(),
         }
     }
 
@@ -110,7 +112,7 @@ impl Laser {
                 let n = self.bearings.len();
                 let step = if n > 1 { (self.bearings[n - 1] - self.bearings[0]) / (n - 1) as f64 } else { 1.0 };
                 let rays = FanRays { origin, angle0: pose.theta + self.bearings[0], step, dx: &self.dx, dy: &self.dy };
-                world.cast_fan_f32(&rays, max, &mut self.best);
+                world.cast_fan_f32(&rays, max, &mut self.best, &mut self.scratch);
                 let max32 = max as f32;
                 let hits = self.best.iter().map(|&t| (t < max32).then_some(f64::from(t)));
                 noise::readings(&mut self.ranges, hits, max, sigma, rng);

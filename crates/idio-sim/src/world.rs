@@ -20,7 +20,7 @@ use rapier2d::prelude::{
     Collider, ColliderBuilder, ColliderHandle, ColliderSet, QueryFilter, QueryPipeline, RigidBodySet,
 };
 
-use crate::fan::{self, FanRays, FanSolid};
+use crate::fan::{self, FanRays, FanScratch, FanSet, FanSolid};
 use crate::geom::{RobotPose, SolidShape, normalize_angle, vec2};
 use crate::robot;
 
@@ -57,7 +57,7 @@ pub struct World {
     /// The leaves of `bvh`: (collider index, AABB) of every solid currently in the world.
     leaves: Vec<(usize, Aabb)>,
     /// The fan kernel's copy of each leaf, in the same order.
-    fan_solids: Vec<FanSolid>,
+    fan_solids: FanSet,
     closing: Vec<(usize, Aabb)>,
     closing_fan: Vec<FanSolid>,
     closed: Vec<bool>,
@@ -128,7 +128,7 @@ impl World {
         let fan_solids = leaves
             .iter()
             .map(|&(idx, aabb)| FanSolid::new(idx, colliders.get_unknown_gen(idx as u32)?.0, &aabb))
-            .collect::<Option<Vec<_>>>()?;
+            .collect::<Option<FanSet>>()?;
         let closing_fan = closing
             .iter()
             .map(|&(idx, aabb)| FanSolid::new(idx, colliders.get_unknown_gen(idx as u32)?.0, &aabb))
@@ -238,8 +238,8 @@ impl World {
     /// becomes the nearest time of impact of ray `i` (parry's f32 value; `f32::INFINITY`
     /// for none), so ray `i` reads what [`World::cast_ray`] reads: `Some(best[i])` when
     /// `best[i] < max as f32`.
-    pub(crate) fn cast_fan_f32(&self, rays: &FanRays<'_>, max: f64, best: &mut [f32]) {
-        fan::cast(&self.fan_solids, rays, max as Real, best, |s, ray| {
+    pub(crate) fn cast_fan_f32(&self, rays: &FanRays<'_>, max: f64, best: &mut [f32], scratch: &mut FanScratch) {
+        fan::cast(&self.fan_solids, rays, max as Real, best, scratch, |s, ray| {
             let (co, _) = self.colliders.get_unknown_gen(s.collider as u32)?;
             co.shape().cast_ray(co.position(), ray, max as Real, true)
         });
@@ -262,7 +262,8 @@ impl World {
         let dx: Vec<f32> = dirs.iter().map(|d| d[0] as f32).collect();
         let dy: Vec<f32> = dirs.iter().map(|d| d[1] as f32).collect();
         let mut best = vec![f32::INFINITY; dirs.len()];
-        self.cast_fan_f32(&FanRays { origin, angle0, step, dx: &dx, dy: &dy }, max, &mut best);
+        let mut scratch = FanScratch::default();
+        self.cast_fan_f32(&FanRays { origin, angle0, step, dx: &dx, dy: &dy }, max, &mut best, &mut scratch);
         let max32 = max as Real;
         out.clear();
         out.extend(best.iter().map(|&t| (t < max32).then_some(f64::from(t))));
