@@ -2,12 +2,14 @@
 //! door markers in line of sight. Like Stage's blobfinder it looks through image columns
 //! (80 by default): a column sees a marker when its ray meets the marker before any wall
 //! or obstacle; each run of such columns is one blob, reported with its bearing, apparent
-//! width and range.
+//! width and range. The columns are cast as one fan with the fan kernel ([`crate::fan`]),
+//! or ray by ray on parry's tree (its oracle): both see the same.
 
 use idio_core::MarkerObservation;
 use rapier2d::parry::query::Ray;
 use rapier2d::prelude::QueryPipeline;
 
+use crate::fan::{FanRays, FanScratch, RayCaster};
 use crate::geom::{RobotPose, normalize_angle, vec2};
 use crate::world::World;
 
@@ -41,6 +43,12 @@ pub struct Camera {
     config: CameraConfig,
     /// Bearing of each column's centre, radians: column 0 is the leftmost.
     columns: Vec<f64>,
+    /// The fan kernel's rays (the columns a marker spans, rightmost first, as the kernel
+    /// wants bearings ascending) and scratch.
+    dx: Vec<f32>,
+    dy: Vec<f32>,
+    best: Vec<f32>,
+    scratch: FanScratch,
 }
 
 impl Camera {
@@ -48,7 +56,7 @@ impl Camera {
         let n = config.columns.max(1);
         let w = config.fov / n as f64;
         let columns = (0..n).map(|j| config.fov / 2.0 - (j as f64 + 0.5) * w).collect();
-        Camera { config, columns }
+        Camera { config, columns, dx: Vec::new(), dy: Vec::new(), best: Vec::new(), scratch: FanScratch::default() }
     }
 
     pub fn config(&self) -> &CameraConfig {
@@ -62,12 +70,13 @@ impl Camera {
 
     /// Appends the blobs of every marker `shown` lets through to `out` (which it clears).
     pub fn observe(
-        &self,
+        &mut self,
         world: &World,
         q: &QueryPipeline<'_>,
         pose: &RobotPose,
         shown: impl Fn(usize) -> bool,
         out: &mut Vec<MarkerObservation>,
+        caster: RayCaster,
     ) {
         out.clear();
         let cam = pose.compose([self.config.mount_x, 0.0, 0.0]);
@@ -114,19 +123,41 @@ impl Camera {
                 continue;
             }
             let Some(collider) = world.marker_collider(k) else { continue };
-            let mut run: Option<(usize, usize, f64)> = None; // (first col, last col, range)
-            for j in first..=(last as usize) {
+            let last = last as usize;
+            let dir = |j: usize| {
                 let b = cam.theta + self.columns[j];
-                let dir = [b.cos(), b.sin()];
-                let ray = Ray::new(vec2(o[0], o[1]), vec2(dir[0], dir[1]));
-                let hit = collider
-                    .shape()
-                    .cast_ray(collider.position(), &ray, self.config.range as f32, true)
-                    .map(|t| t as f64);
-                let visible = match hit {
-                    Some(t) => world.cast_ray(q, o, dir, t).is_none().then_some(t),
-                    None => None,
+                [b.cos(), b.sin()]
+            };
+            if caster == RayCaster::Fan {
+                // The columns' nearest solids at once: ray i is column `last - i`.
+                self.dx.clear();
+                self.dy.clear();
+                for j in (first..=last).rev() {
+                    let d = dir(j);
+                    self.dx.push(d[0] as f32);
+                    self.dy.push(d[1] as f32);
+                }
+                self.best.resize(self.dx.len(), f32::INFINITY);
+                let angle0 = cam.theta + self.columns[last];
+                let rays = FanRays { origin: o, angle0, step: w, dx: &self.dx, dy: &self.dy };
+                world.cast_fan_f32(&rays, self.config.range, &mut self.best, &mut self.scratch);
+            }
+            let mut run: Option<(usize, usize, f64)> = None; // (first col, last col, range)
+            for j in first..=last {
+                let dir = match caster {
+                    RayCaster::Fan => [f64::from(self.dx[last - j]), f64::from(self.dy[last - j])],
+                    RayCaster::Parry => dir(j),
                 };
+                let ray = Ray::new(vec2(o[0], o[1]), vec2(dir[0], dir[1]));
+                let hit = collider.shape().cast_ray(collider.position(), &ray, self.config.range as f32, true);
+                // Seen when no solid is nearer than the marker (the tree walk's reading
+                // within the marker's distance is none, that is, the nearest solid's f32
+                // time is not below it).
+                let visible = hit.filter(|&t| match caster {
+                    RayCaster::Fan => self.best[last - j] >= t,
+                    RayCaster::Parry => world.cast_ray(q, o, dir, f64::from(t)).is_none(),
+                });
+                let visible = visible.map(f64::from);
                 match (visible, run.as_mut()) {
                     (Some(t), Some(r)) if r.1 + 1 == j => {
                         r.1 = j;

@@ -426,7 +426,7 @@ impl Simulation {
         self.laser.scan(&self.world, &q, &pose, &mut self.noise, self.params.laser_noise, self.caster);
         self.sonars.scan(&self.world, &q, &pose, &mut self.noise, self.params.sonar_noise);
         let world = &self.world;
-        self.camera.observe(world, &q, &pose, |k| !world.door_closed(k), &mut self.summary.markers);
+        self.camera.observe(world, &q, &pose, |k| !world.door_closed(k), &mut self.summary.markers, self.caster);
         self.summary.laser = LaserSummary::from_scan(self.laser.ranges(), self.laser.bearings())?;
         self.summary.e_av = self.sonars.mean();
         self.summary.distance_travelled = self.last.distance;
