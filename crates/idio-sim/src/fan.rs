@@ -136,8 +136,9 @@ impl FanSet {
         self.hi_y.push(up(s.hi[1]));
         self.centre_x.push(s.centre[0] as f32);
         self.centre_y.push(s.centre[1] as f32);
-        // The centre's own rounding (a few 1e-7 m) is far inside the margin.
-        self.radius.push(up(s.radius + INSIDE_MARGIN));
+        // The centre's own rounding (a few 1e-7 m) is far inside the margin. A solid that is
+        // not compact finds its range from its corners: an infinite circle marks it.
+        self.radius.push(if s.compact { up(s.radius + INSIDE_MARGIN) } else { f32::INFINITY });
         self.solids.push(s);
     }
 }
@@ -177,6 +178,8 @@ pub(crate) struct FanScratch {
     d2: Vec<f32>,
     lo: Vec<f32>,
     hi: Vec<f32>,
+    single: Vec<bool>,
+    in_range: Vec<u32>,
 }
 
 /// Casts every ray of `fan` against `set` within `max` (f32, as the rays are cast):
@@ -205,54 +208,77 @@ pub(crate) fn cast(
     let (u0x, u0y) = fan.angle0.sin_cos();
     let (u0x, u0y) = (u0y, u0x);
     let span = (n - 1) as f64 * fan.step;
-    bounds(set, o32, (u0x as f32, u0y as f32), scratch);
+    let (mx, my) = (fan.angle0 + 0.5 * span).sin_cos();
+    // An interval within this of the middle ray has no copy a turn away within the fan
+    // (widened by two rays).
+    let single_half = (std::f64::consts::PI - 0.5 * span - 2.0 * fan.step) as f32;
+    bounds(set, o32, (my as f32, mx as f32), span as f32, single_half, scratch);
+    // The solids that may meet a ray: in range (the box within the longest ray) and, when
+    // their interval has a single copy, with rays within it. Listed without a branch: which
+    // solids qualify follows no pattern a branch predictor could learn.
     let reach2 = (reach * reach) as f32;
-    for (k, s) in set.solids.iter().enumerate() {
-        // Out of range: the box is farther than the longest ray.
-        if scratch.d2[k] > reach2 {
-            continue;
-        }
+    let (below, above) = (-1.0f32, (span / fan.step) as f32 + 1.0);
+    let FanScratch { d2, lo, hi, single, in_range } = scratch;
+    in_range.resize(set.solids.len(), 0);
+    let mut listed = 0;
+    for k in 0..d2.len().min(lo.len()).min(hi.len()).min(single.len()) {
+        let (a, b) = (lo[k] / fan.step as f32, hi[k] / fan.step as f32);
+        in_range[listed] = k as u32;
+        listed += usize::from((d2[k] <= reach2) & (!single[k] | ((b >= below) & (a <= above))));
+    }
+    for &k in &in_range[..listed] {
+        let k = k as usize;
+        let s = &set.solids[k];
         let (gx, gy) = s.gap(ox, oy);
-        // The solid's bearings relative to ray 0, as an interval [a, b] (radians).
-        let interval = if s.compact {
-            let (lo, hi) = (scratch.lo[k], scratch.hi[k]);
-            (lo > f32::NEG_INFINITY).then_some((f64::from(lo), f64::from(hi)))
-        } else if gx < INSIDE_MARGIN && gy < INSIDE_MARGIN {
-            None
-        } else {
-            // Bearings relative to the box's centre (the box, outside the origin, spans
-            // less than pi), then relative to ray 0.
-            let (cx, cy) = (0.5 * (s.lo[0] + s.hi[0]) - ox, 0.5 * (s.lo[1] + s.hi[1]) - oy);
-            let (mut amin, mut amax) = (f64::INFINITY, f64::NEG_INFINITY);
-            for p in &s.outline {
-                let (vx, vy) = (p[0] - ox, p[1] - oy);
-                let a = atan2_approx(cx * vy - cy * vx, cx * vx + cy * vy);
-                amin = amin.min(a);
-                amax = amax.max(a);
-            }
-            let centre = atan2_approx(u0x * cy - u0y * cx, u0x * cx + u0y * cy);
-            Some((centre + amin, centre + amax))
-        };
         let mut ranges = [(0usize, 0usize); 3];
         let mut count = 0;
-        match interval {
-            None => {
-                ranges[0] = (0, n);
+        if single[k] {
+            // Widened by a ray each side; truncation instead of floor and ceil (a library
+            // call without SSE4.1) widens by up to one more.
+            let (a, b) = (f64::from(lo[k]), f64::from(hi[k]));
+            let first = ((a / fan.step).max(0.0) as usize).saturating_sub(1);
+            let last = ((b / fan.step).max(0.0) as usize + 2).min(n - 1);
+            if first <= last {
+                ranges[0] = (first, last + 1);
                 count = 1;
             }
-            Some((lo, hi)) => {
-                for shift in [-std::f64::consts::TAU, 0.0, std::f64::consts::TAU] {
-                    let (a, b) = (lo + shift, hi + shift);
-                    if b < -fan.step || a > span + fan.step {
-                        continue;
-                    }
-                    // Widened by a ray each side; truncation instead of floor and ceil (a
-                    // library call without SSE4.1) widens by up to one more.
-                    let first = ((a / fan.step).max(0.0) as usize).saturating_sub(1);
-                    let last = ((b / fan.step).max(0.0) as usize + 2).min(n - 1);
-                    if first <= last {
-                        ranges[count] = (first, last + 1);
-                        count += 1;
+        } else {
+            // The solid's bearings relative to ray 0, as an interval [a, b] (radians).
+            let interval = if s.compact {
+                (lo[k] > f32::NEG_INFINITY).then_some((f64::from(lo[k]), f64::from(hi[k])))
+            } else if gx < INSIDE_MARGIN && gy < INSIDE_MARGIN {
+                None
+            } else {
+                // Bearings relative to the box's centre (the box, outside the origin, spans
+                // less than pi), then relative to ray 0.
+                let (cx, cy) = (0.5 * (s.lo[0] + s.hi[0]) - ox, 0.5 * (s.lo[1] + s.hi[1]) - oy);
+                let (mut amin, mut amax) = (f64::INFINITY, f64::NEG_INFINITY);
+                for p in &s.outline {
+                    let (vx, vy) = (p[0] - ox, p[1] - oy);
+                    let a = atan2_approx(cx * vy - cy * vx, cx * vx + cy * vy);
+                    amin = amin.min(a);
+                    amax = amax.max(a);
+                }
+                let centre = atan2_approx(u0x * cy - u0y * cx, u0x * cx + u0y * cy);
+                Some((centre + amin, centre + amax))
+            };
+            match interval {
+                None => {
+                    ranges[0] = (0, n);
+                    count = 1;
+                }
+                Some((lo, hi)) => {
+                    for shift in [-std::f64::consts::TAU, 0.0, std::f64::consts::TAU] {
+                        let (a, b) = (lo + shift, hi + shift);
+                        if b < -fan.step || a > span + fan.step {
+                            continue;
+                        }
+                        let first = ((a / fan.step).max(0.0) as usize).saturating_sub(1);
+                        let last = ((b / fan.step).max(0.0) as usize + 2).min(n - 1);
+                        if first <= last {
+                            ranges[count] = (first, last + 1);
+                            count += 1;
+                        }
                     }
                 }
             }
@@ -289,22 +315,27 @@ pub(crate) fn cast(
 }
 
 /// Every solid's bound seen from `o`, into `scratch`: its box's squared distance, and the
-/// bearings its circle spans relative to ray 0 (direction `u0`), `lo` = -inf when `o` lies
-/// within the circle. In f32, field by field and without branches, so the compiler
-/// vectorises it: each solid's square root and divisions would otherwise be a long chain
-/// of dependent operations. The f32 rounding (a few 1e-6 rad and m) is far inside the
-/// ray of widening and the millimetre margins the bounds are used with.
-fn bounds(set: &FanSet, o: (f32, f32), u0: (f32, f32), scratch: &mut FanScratch) {
+/// bearings its circle spans relative to ray 0 of a fan of `span` radians (direction `u0`,
+/// its middle ray `mid`), `lo` = -inf when `o` lies within the circle or the solid is not
+/// compact. The circle's bearing is taken from the middle ray, so an interval that fits
+/// within pi - span / 2 of it on either side has no copy a turn away that could meet the
+/// fan (`single`). In f32, field by field and without branches, so the compiler vectorises
+/// it: each solid's square root and divisions would otherwise be a long chain of
+/// dependent operations. The f32 rounding (a few 1e-6 rad and m) is far inside the ray of
+/// widening and the millimetre margins the bounds are used with.
+fn bounds(set: &FanSet, o: (f32, f32), mid: (f32, f32), span: f32, single_half: f32, scratch: &mut FanScratch) {
     let m = set.solids.len();
     let (ox, oy) = o;
-    let (ux, uy) = u0;
-    let FanScratch { d2, lo, hi } = scratch;
+    let (ux, uy) = mid;
+    let FanScratch { d2, lo, hi, single, .. } = scratch;
     d2.resize(m, 0.0);
     lo.resize(m, 0.0);
     hi.resize(m, 0.0);
-    let (d2, lo, hi) = (&mut d2[..m], &mut lo[..m], &mut hi[..m]);
+    single.resize(m, false);
+    let (d2, lo, hi, single) = (&mut d2[..m], &mut lo[..m], &mut hi[..m], &mut single[..m]);
     let (lo_x, lo_y, hi_x, hi_y) = (&set.lo_x[..m], &set.lo_y[..m], &set.hi_x[..m], &set.hi_y[..m]);
     let (cx, cy, radius) = (&set.centre_x[..m], &set.centre_y[..m], &set.radius[..m]);
+    let half_span = 0.5 * span;
     for i in 0..m {
         let gx = (lo_x[i] - ox).max(ox - hi_x[i]).max(0.0);
         let gy = (lo_y[i] - oy).max(oy - hi_y[i]).max(0.0);
@@ -314,10 +345,11 @@ fn bounds(set: &FanSet, o: (f32, f32), u0: (f32, f32), scratch: &mut FanScratch)
         let r = radius[i];
         // tan(asin(r / d)) bounds the circle's half-width from above.
         let half = r / (c2 - r * r).max(f32::MIN_POSITIVE).sqrt();
-        let centre = atan2_approx_f32(ux * vy - uy * vx, ux * vx + uy * vy);
-        let inside = c2 <= r * r;
-        lo[i] = if inside { f32::NEG_INFINITY } else { centre - half };
+        let centre = atan2_approx_f32(ux * vy - uy * vx, ux * vx + uy * vy) + half_span;
+        let outside = c2 > r * r;
+        lo[i] = if outside { centre - half } else { f32::NEG_INFINITY };
         hi[i] = centre + half;
+        single[i] = outside & (half <= single_half);
     }
 }
 
