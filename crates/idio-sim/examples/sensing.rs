@@ -90,6 +90,28 @@ fn main() {
         Some("sense-open20") => return println!("{}", sense_time(&open20, RayCaster::Fan, repeats, calls(200_000))),
         Some("sense-open240") => return println!("{}", sense_time(&open240, RayCaster::Fan, repeats, calls(100_000))),
         Some("open20") => return println!("{}", open20_time(&open20, RayCaster::Fan, repeats, calls(500_000))),
+        Some(part) if part.starts_with("laser") => {
+            for (name, m) in [("m1", &m1), ("open20", &open20), ("open240", &open240)] {
+                if part != "laser" && part != format!("laser-{name}") {
+                    continue;
+                }
+                let poses = free_poses(m, 256);
+                let params = SimParams { laser_noise: 0.0, ..SimParams::default() };
+                let mut sim = Simulation::new(Arc::clone(m), params, 1).unwrap_or_else(|e| panic!("{e}"));
+                let mut k = 0;
+                let t = best_of(repeats, calls(2000), || {
+                    k = (k + 1) % poses.len();
+                    let _ = sim.place(poses[k]);
+                    black_box(sim.scan_laser()[0]);
+                });
+                let t2 = best_of(repeats, calls(2000), || {
+                    k = (k + 1) % poses.len();
+                    let _ = black_box(sim.place(poses[k]));
+                });
+                println!("{name}: laser alone, no noise {:.2} us; place alone {:.2} us", t * 1e6, t2 * 1e6);
+            }
+            return;
+        }
         Some("sense") => {
             for (name, m) in [("m1", &m1), ("open20", &open20), ("open240", &open240)] {
                 let (f, p) =

@@ -179,8 +179,17 @@ pub(crate) struct FanScratch {
     lo: Vec<f32>,
     hi: Vec<f32>,
     single: Vec<bool>,
+    listed: Vec<bool>,
     in_range: Vec<u32>,
+    /// The listed solids as (squared box distance's bits << 32 | index).
+    order: Vec<u64>,
+    /// The largest nearest hit so far of each block of rays.
+    block_max: Vec<f32>,
 }
+
+/// Rays are passed over a block at a time where every ray of the block is already nearer
+/// than a solid can be.
+const BLOCK: usize = 8;
 
 /// Casts every ray of `fan` against `set` within `max` (f32, as the rays are cast):
 /// `best[i]` becomes the nearest parry time of impact of ray `i`, or `f32::INFINITY`. A
@@ -212,22 +221,29 @@ pub(crate) fn cast(
     // An interval within this of the middle ray has no copy a turn away within the fan
     // (widened by two rays).
     let single_half = (std::f64::consts::PI - 0.5 * span - 2.0 * fan.step) as f32;
-    bounds(set, o32, (my as f32, mx as f32), span as f32, single_half, scratch);
-    // The solids that may meet a ray: in range (the box within the longest ray) and, when
-    // their interval has a single copy, with rays within it. Listed without a branch: which
-    // solids qualify follows no pattern a branch predictor could learn.
     let reach2 = (reach * reach) as f32;
-    let (below, above) = (-1.0f32, (span / fan.step) as f32 + 1.0);
-    let FanScratch { d2, lo, hi, single, in_range } = scratch;
-    in_range.resize(set.solids.len(), 0);
+    let window = ((-fan.step) as f32, (span + fan.step) as f32);
+    bounds(set, o32, (my as f32, mx as f32), span as f32, single_half, reach2, window, scratch);
+    // The solids that may meet a ray (see `bounds`), listed without a branch: which solids
+    // qualify follows no pattern a branch predictor could learn.
+    let FanScratch { d2, lo, hi, single, listed: flags, in_range, order, block_max } = scratch;
+    block_max.clear();
+    block_max.resize(n.div_ceil(BLOCK), f32::INFINITY);
+    in_range.resize(flags.len(), 0);
     let mut listed = 0;
-    for k in 0..d2.len().min(lo.len()).min(hi.len()).min(single.len()) {
-        let (a, b) = (lo[k] / fan.step as f32, hi[k] / fan.step as f32);
+    for (k, &flag) in flags.iter().enumerate() {
         in_range[listed] = k as u32;
-        listed += usize::from((d2[k] <= reach2) & (!single[k] | ((b >= below) & (a <= above))));
+        listed += usize::from(flag);
     }
-    for &k in &in_range[..listed] {
-        let k = k as usize;
+    // Nearest box first: a ray whose nearest hit so far is nearer than a solid's box cannot
+    // meet that solid first, so the solids behind the near ones keep few rays or none. The
+    // minimum is the same in any order: the order changes no bit. Keyed by the squared
+    // distance (a non-negative f32's bits order as the number does).
+    order.clear();
+    order.extend(in_range[..listed].iter().map(|&k| (u64::from(d2[k as usize].to_bits()) << 32) | u64::from(k)));
+    order.sort_unstable();
+    for &key in order.iter() {
+        let k = (key & u64::from(u32::MAX)) as usize;
         let s = &set.solids[k];
         let (gx, gy) = s.gap(ox, oy);
         let mut ranges = [(0usize, 0usize); 3];
@@ -285,13 +301,22 @@ pub(crate) fn cast(
         }
         // Rays already nearer than the solid can be: no time of impact of the solid's can
         // be below its box's distance (less a margin for f32 rounding and for the f32
-        // directions' lengths), so those rays keep their minimum.
+        // directions' lengths), so those rays keep their minimum. Whole blocks of rays
+        // first, then ray by ray.
         let near = ((gx * gx + gy * gy).sqrt() - 1e-3) * (1.0 - 1e-6);
         let near = if near > 0.0 { near as f32 } else { 0.0 };
         for r in &mut ranges[..count] {
+            while r.0 < r.1 && block_max[r.0 / BLOCK] < near {
+                r.0 = (r.0 / BLOCK + 1) * BLOCK;
+            }
+            r.0 = r.0.min(r.1);
             while r.0 < r.1 && best[r.0] < near {
                 r.0 += 1;
             }
+            while r.1 > r.0 && block_max[(r.1 - 1) / BLOCK] < near {
+                r.1 = (r.1 - 1) / BLOCK * BLOCK;
+            }
+            r.1 = r.1.max(r.0);
             while r.1 > r.0 && best[r.1 - 1] < near {
                 r.1 -= 1;
             }
@@ -310,6 +335,12 @@ pub(crate) fn cast(
                     }
                 }
             }
+            if a < b {
+                for blk in a / BLOCK..=(b - 1) / BLOCK {
+                    let rays = &best[blk * BLOCK..((blk + 1) * BLOCK).min(n)];
+                    block_max[blk] = rays.iter().fold(f32::NEG_INFINITY, |m, &t| if t > m { t } else { m });
+                }
+            }
         }
     }
 }
@@ -323,23 +354,36 @@ pub(crate) fn cast(
 /// it: each solid's square root and divisions would otherwise be a long chain of
 /// dependent operations. The f32 rounding (a few 1e-6 rad and m) is far inside the ray of
 /// widening and the millimetre margins the bounds are used with.
-fn bounds(set: &FanSet, o: (f32, f32), mid: (f32, f32), span: f32, single_half: f32, scratch: &mut FanScratch) {
+#[allow(clippy::too_many_arguments)]
+fn bounds(
+    set: &FanSet,
+    o: (f32, f32),
+    mid: (f32, f32),
+    span: f32,
+    single_half: f32,
+    reach2: f32,
+    window: (f32, f32),
+    scratch: &mut FanScratch,
+) {
     let m = set.solids.len();
     let (ox, oy) = o;
     let (ux, uy) = mid;
-    let FanScratch { d2, lo, hi, single, .. } = scratch;
+    let FanScratch { d2, lo, hi, single, listed, .. } = scratch;
     d2.resize(m, 0.0);
     lo.resize(m, 0.0);
     hi.resize(m, 0.0);
     single.resize(m, false);
-    let (d2, lo, hi, single) = (&mut d2[..m], &mut lo[..m], &mut hi[..m], &mut single[..m]);
+    listed.resize(m, false);
+    let (d2, lo, hi) = (&mut d2[..m], &mut lo[..m], &mut hi[..m]);
+    let (single, listed) = (&mut single[..m], &mut listed[..m]);
     let (lo_x, lo_y, hi_x, hi_y) = (&set.lo_x[..m], &set.lo_y[..m], &set.hi_x[..m], &set.hi_y[..m]);
     let (cx, cy, radius) = (&set.centre_x[..m], &set.centre_y[..m], &set.radius[..m]);
     let half_span = 0.5 * span;
     for i in 0..m {
         let gx = (lo_x[i] - ox).max(ox - hi_x[i]).max(0.0);
         let gy = (lo_y[i] - oy).max(oy - hi_y[i]).max(0.0);
-        d2[i] = gx * gx + gy * gy;
+        let near2 = gx * gx + gy * gy;
+        d2[i] = near2;
         let (vx, vy) = (cx[i] - ox, cy[i] - oy);
         let c2 = vx * vx + vy * vy;
         let r = radius[i];
@@ -349,7 +393,12 @@ fn bounds(set: &FanSet, o: (f32, f32), mid: (f32, f32), span: f32, single_half: 
         let outside = c2 > r * r;
         lo[i] = if outside { centre - half } else { f32::NEG_INFINITY };
         hi[i] = centre + half;
-        single[i] = outside & (half <= single_half);
+        let one = outside & (half <= single_half);
+        single[i] = one;
+        // Listed: in range (the box within the longest ray) and, with a single interval,
+        // with rays within it.
+        let (a, b) = (centre - half, centre + half);
+        listed[i] = (near2 <= reach2) & (!one | ((b >= window.0) & (a <= window.1)));
     }
 }
 
@@ -371,35 +420,37 @@ fn local_origin(s: &FanSolid, o: (f32, f32)) -> (f32, f32) {
 /// parry's `Cuboid::cast_ray` (the local ray, then `Aabb::cast_local_ray` with `solid`) on
 /// every ray of a slice, keeping the nearest hit. The early returns of parry's loop over
 /// the two axes become masks: its `tmin` only grows and its `tmax` only shrinks, so testing
-/// `tmin > tmax` once at the end decides the same.
+/// `tmin > tmax` once at the end decides the same. parry skips an axis the local ray runs
+/// parallel to when the origin lies within the slab (bounds included) and misses when it
+/// does not; here the division by (+)zero does the same with no test: the slab's bounds
+/// become -inf and +inf inside it, both -inf or both +inf outside it, and on one of its
+/// planes NaN (0 * inf, which the comparisons below pass over as `f32::max` and `min` do)
+/// beside the other's infinity, already in order.
 #[inline]
 fn cuboid(s: &FanSolid, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut [f32]) {
     let (ox, oy) = local_origin(s, o);
     let (re, im) = (s.re, s.im);
     let (nx0, fx0) = (-s.hx - ox, s.hx - ox);
     let (ny0, fy0) = (-s.hy - oy, s.hy - oy);
-    // An axis the local ray runs parallel to: skipped when the origin lies within the slab,
-    // a miss when it does not.
-    let outside_x = ox < -s.hx || ox > s.hx;
-    let outside_y = oy < -s.hy || oy > s.hy;
-    let (zx_near, zy_near) = (
-        if outside_x { f32::INFINITY } else { f32::NEG_INFINITY },
-        if outside_y { f32::INFINITY } else { f32::NEG_INFINITY },
-    );
     for ((t, &x), &y) in out.iter_mut().zip(dx).zip(dy) {
-        let lx = re * x + im * y;
-        let ly = -im * x + re * y;
+        // `+ 0.0` turns -0 into +0 (and leaves every other value): a parallel axis then
+        // always divides to +inf, for which the bounds below come out as the comment says.
+        let lx = (re * x + im * y) + 0.0;
+        let ly = (-im * x + re * y) + 0.0;
         let (ix, iy) = (1.0 / lx, 1.0 / ly);
         let (ax, bx) = (nx0 * ix, fx0 * ix);
         let (ay, by) = (ny0 * iy, fy0 * iy);
         let (ax, bx) = if ax > bx { (bx, ax) } else { (ax, bx) };
         let (ay, by) = if ay > by { (by, ay) } else { (ay, by) };
-        let (ax, bx) = if lx == 0.0 { (zx_near, f32::INFINITY) } else { (ax, bx) };
-        let (ay, by) = if ly == 0.0 { (zy_near, f32::INFINITY) } else { (ay, by) };
-        let tmin = 0.0f32.max(ax).max(ay);
-        let tmax = max.min(bx).min(by);
+        // `f32::max` and `min` as plain comparisons with the running value (never NaN) on
+        // the right: a NaN bound (0 * inf, an origin on a face) leaves it, as `f32::max`
+        // does, in two instructions instead of five.
+        let tmin = if ax > 0.0 { ax } else { 0.0 };
+        let tmin = if ay > tmin { ay } else { tmin };
+        let tmax = if bx < max { bx } else { max };
+        let tmax = if by < tmax { by } else { tmax };
         let hit = if tmin > tmax { f32::INFINITY } else { tmin };
-        *t = t.min(hit);
+        *t = if hit < *t { hit } else { *t };
     }
 }
 

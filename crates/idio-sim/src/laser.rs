@@ -40,6 +40,10 @@ pub struct Laser {
     bearings: Vec<f64>,
     /// (cos, sin) of each bearing: a scan rotates these instead of calling sin/cos per ray.
     dirs: Vec<[f64; 2]>,
+    /// The same, field by field (the fan kernel's directions are computed from these in a
+    /// loop the compiler vectorises).
+    cos: Vec<f64>,
+    sin: Vec<f64>,
     ranges: Vec<f64>,
     /// The fan kernel's scratch: each ray's f32 world direction and nearest hit.
     dx: Vec<f32>,
@@ -54,11 +58,13 @@ impl Laser {
         let step = if n > 1 { config.fov / (n - 1) as f64 } else { 0.0 };
         let bearings: Vec<f64> =
             (0..n).map(|i| if n > 1 { -config.fov / 2.0 + i as f64 * step } else { 0.0 }).collect();
-        let dirs = bearings.iter().map(|b| [b.cos(), b.sin()]).collect();
+        let dirs: Vec<[f64; 2]> = bearings.iter().map(|b| [b.cos(), b.sin()]).collect();
         Laser {
             config,
             ranges: vec![config.range; n],
             bearings,
+            cos: dirs.iter().map(|d| d[0]).collect(),
+            sin: dirs.iter().map(|d| d[1]).collect(),
             dirs,
             dx: vec![0.0; n],
             dy: vec![0.0; n],
@@ -105,9 +111,9 @@ impl Laser {
             }
             RayCaster::Fan => {
                 // The same f64 directions as the tree walk's rays, rounded to f32 as they are.
-                for ((d, x), y) in self.dirs.iter().zip(&mut self.dx).zip(&mut self.dy) {
-                    *x = (c * d[0] - s * d[1]) as f32;
-                    *y = (s * d[0] + c * d[1]) as f32;
+                for (((x, y), &dc), &ds) in self.dx.iter_mut().zip(&mut self.dy).zip(&self.cos).zip(&self.sin) {
+                    *x = (c * dc - s * ds) as f32;
+                    *y = (s * dc + c * ds) as f32;
                 }
                 let n = self.bearings.len();
                 let step = if n > 1 { (self.bearings[n - 1] - self.bearings[0]) / (n - 1) as f64 } else { 1.0 };
