@@ -410,6 +410,88 @@ impl FanSolid {
     }
 }
 
+/// Rays from a few origins within `radius` of `centre` (the sonars), each cast as the fan
+/// kernel casts one ray: `out[i]` becomes the nearest parry time of impact of ray `i`
+/// (origin, f32 direction) within `max`, or `f32::INFINITY`. The solids whose box lies
+/// within `max` of some origin are gathered once, nearest first (in `candidates`, scratch,
+/// as squared box distance's bits << 32 | index); each ray then tests exactly those whose
+/// box, widened by a millimetre, its slab test meets, until the next box is farther than
+/// its nearest hit so far.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn cast_rays(
+    set: &FanSet,
+    centre: [f64; 2],
+    radius: f64,
+    rays: &[([f64; 2], [f32; 2])],
+    max: f32,
+    out: &mut [f32],
+    candidates: &mut Vec<u64>,
+    polygon_cast: impl Fn(&FanSolid, &Ray) -> Option<f32>,
+) {
+    const WIDEN: f32 = 1e-3;
+    let reach = f64::from(max) + radius + 1e-3;
+    let reach2 = (reach * reach) as f32;
+    let (cx, cy) = (centre[0] as f32, centre[1] as f32);
+    // Gathered without a branch (which solids are near follows no pattern a branch
+    // predictor could learn): every solid's key is written, the count moves past the near.
+    let m = set.solids.len();
+    candidates.resize(m, 0);
+    let mut near = 0;
+    for k in 0..m.min(set.lo_x.len()).min(set.lo_y.len()).min(set.hi_x.len()).min(set.hi_y.len()) {
+        let gx = (set.lo_x[k] - cx).max(cx - set.hi_x[k]).max(0.0);
+        let gy = (set.lo_y[k] - cy).max(cy - set.hi_y[k]).max(0.0);
+        let d2 = gx * gx + gy * gy;
+        candidates[near] = (u64::from(d2.to_bits()) << 32) | k as u64;
+        near += usize::from(d2 <= reach2);
+    }
+    candidates.truncate(near);
+    candidates.sort_unstable();
+    // No time of impact from an origin within `radius` of the centre is below the box's
+    // distance from the centre less `radius` (and a margin for f32 rounding).
+    let radius = radius as f32 + 1e-3;
+    for (t, &(origin, [dx, dy])) in out.iter_mut().zip(rays) {
+        *t = f32::INFINITY;
+        let o32 = (origin[0] as Real, origin[1] as Real);
+        let (ix, iy) = (1.0 / dx, 1.0 / dy);
+        // The slab test of a widened box (conservative: a hit of the exact test lies inside
+        // the widened box); an axis the ray runs parallel to keeps the whole line when the
+        // origin lies within the slab, none otherwise.
+        let slab = |o: f32, d: f32, inv: f32, lo: f32, hi: f32| {
+            if d != 0.0 {
+                let (a, b) = ((lo - WIDEN - o) * inv, (hi + WIDEN - o) * inv);
+                if a < b { (a, b) } else { (b, a) }
+            } else if o >= lo - WIDEN && o <= hi + WIDEN {
+                (f32::NEG_INFINITY, f32::INFINITY)
+            } else {
+                (f32::INFINITY, f32::NEG_INFINITY)
+            }
+        };
+        for &key in candidates.iter() {
+            if f32::from_bits((key >> 32) as u32).sqrt() - radius > *t {
+                break;
+            }
+            let k = (key & u64::from(u32::MAX)) as usize;
+            let (ax, bx) = slab(o32.0, dx, ix, set.lo_x[k], set.hi_x[k]);
+            let (ay, by) = slab(o32.1, dy, iy, set.lo_y[k], set.hi_y[k]);
+            if ax.max(ay).max(0.0) > bx.min(by).min(max) * (1.0 + 1e-6) + WIDEN {
+                continue;
+            }
+            let s = &set.solids[k];
+            let one = std::slice::from_mut(t);
+            match s.kind {
+                Kind::Cuboid => cuboid(s, o32, &[dx], &[dy], max, one),
+                Kind::Ball => ball(s, o32, &[dx], &[dy], max, one),
+                Kind::Polygon => {
+                    let ray = Ray::new(Vector::new(o32.0, o32.1), Vector::new(dx, dy));
+                    if let Some(hit) = polygon_cast(s, &ray) {
+                        one[0] = one[0].min(hit);
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// The origin in the solid's frame: parry's `Pose::inverse_transform_point`.
 #[inline]
 fn local_origin(s: &FanSolid, o: (f32, f32)) -> (f32, f32) {

@@ -424,7 +424,7 @@ impl Simulation {
         let q = self.world.query();
         let pose = self.pose;
         self.laser.scan(&self.world, &q, &pose, &mut self.noise, self.params.laser_noise, self.caster);
-        self.sonars.scan(&self.world, &q, &pose, &mut self.noise, self.params.sonar_noise);
+        self.sonars.scan(&self.world, &q, &pose, &mut self.noise, self.params.sonar_noise, self.caster);
         let world = &self.world;
         self.camera.observe(world, &q, &pose, |k| !world.door_closed(k), &mut self.summary.markers, self.caster);
         self.summary.laser = LaserSummary::from_scan(self.laser.ranges(), self.laser.bearings())?;

@@ -4,6 +4,7 @@
 use rand_chacha::ChaCha8Rng;
 use rapier2d::prelude::QueryPipeline;
 
+use crate::fan::RayCaster;
 use crate::geom::RobotPose;
 use crate::noise;
 use crate::world::World;
@@ -30,14 +31,19 @@ pub const SONAR_RANGE: f64 = 5.0;
 #[derive(Debug, Clone)]
 pub struct RearSonars {
     mounts: [[f64; 3]; REAR_SONARS],
+    /// The farthest mount from the centre of rotation (the rays' origins lie within it).
+    reach: f64,
     pub range: f64,
     ranges: [f64; REAR_SONARS],
+    /// The fan kernel's scratch.
+    candidates: Vec<u64>,
 }
 
 impl Default for RearSonars {
     fn default() -> Self {
         let mounts = REAR_SONAR_MOUNTS_DEG.map(|[x, y, h]| [x, y, h.to_radians()]);
-        RearSonars { mounts, range: SONAR_RANGE, ranges: [SONAR_RANGE; REAR_SONARS] }
+        let reach = mounts.iter().map(|m| m[0].hypot(m[1])).fold(0.0, f64::max);
+        RearSonars { mounts, reach, range: SONAR_RANGE, ranges: [SONAR_RANGE; REAR_SONARS], candidates: Vec::new() }
     }
 }
 
@@ -57,12 +63,39 @@ impl RearSonars {
     }
 
     /// Casts the eight rays from `pose`, with Gaussian range noise of deviation `sigma` on
-    /// hits (none, and nothing drawn, at 0).
-    pub fn scan(&mut self, world: &World, q: &QueryPipeline<'_>, pose: &RobotPose, rng: &mut ChaCha8Rng, sigma: f64) {
-        for (r, m) in self.ranges.iter_mut().zip(&self.mounts) {
-            let p = pose.compose(*m);
+    /// hits (none, and nothing drawn, at 0). Both casters give the same readings and draw
+    /// the same noise, sonar by sonar.
+    pub fn scan(
+        &mut self,
+        world: &World,
+        q: &QueryPipeline<'_>,
+        pose: &RobotPose,
+        rng: &mut ChaCha8Rng,
+        sigma: f64,
+        caster: RayCaster,
+    ) {
+        let rays = self.mounts.map(|m| {
+            let p = pose.compose(m);
             let (s, c) = p.theta.sin_cos();
-            *r = noise::reading(world.cast_ray(q, [p.x, p.y], [c, s], self.range), self.range, sigma, rng);
+            ([p.x, p.y], [c, s])
+        });
+        match caster {
+            RayCaster::Parry => {
+                for (r, (o, d)) in self.ranges.iter_mut().zip(rays) {
+                    *r = noise::reading(world.cast_ray(q, o, d, self.range), self.range, sigma, rng);
+                }
+            }
+            RayCaster::Fan => {
+                // The f32 directions the tree walk's rays are cast along.
+                let rays32 = rays.map(|(o, d)| (o, [d[0] as f32, d[1] as f32]));
+                let mut best = [f32::INFINITY; REAR_SONARS];
+                let reach = self.reach + 1e-6;
+                world.cast_rays_f32([pose.x, pose.y], reach, &rays32, self.range, &mut best, &mut self.candidates);
+                let max32 = self.range as f32;
+                for (r, t) in self.ranges.iter_mut().zip(best) {
+                    *r = noise::reading((t < max32).then_some(f64::from(t)), self.range, sigma, rng);
+                }
+            }
         }
     }
 }

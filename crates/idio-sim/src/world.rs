@@ -245,6 +245,25 @@ impl World {
         });
     }
 
+    /// Rays from a few origins within `radius` of `centre` (the sonars) with the fan
+    /// kernel's exact tests ([`fan::cast_rays`]): `out[i]` becomes ray `i`'s nearest time of
+    /// impact, so it reads what [`World::cast_ray`] reads, `Some(out[i])` when that is below
+    /// `max as f32`.
+    pub(crate) fn cast_rays_f32(
+        &self,
+        centre: [f64; 2],
+        radius: f64,
+        rays: &[([f64; 2], [f32; 2])],
+        max: f64,
+        out: &mut [f32],
+        candidates: &mut Vec<u64>,
+    ) {
+        fan::cast_rays(&self.fan_solids, centre, radius, rays, max as Real, out, candidates, |s, ray| {
+            let (co, _) = self.colliders.get_unknown_gen(s.collider as u32)?;
+            co.shape().cast_ray(co.position(), ray, max as Real, true)
+        });
+    }
+
     /// The fan kernel on rays from `origin` along `dirs` (into `out`, one reading per ray,
     /// what [`World::cast_ray`] reads for each), where ray `i` points within a few 1e-7 rad of
     /// the world angle `angle0 + i * step` (`step` > 0; the kernel finds each solid's rays
