@@ -264,6 +264,25 @@ impl World {
         });
     }
 
+    /// The few-rays kernel on rays from `origins` (within `radius` of `centre`) along
+    /// `dirs` (into `out`, one reading per ray, what [`World::cast_ray`] reads for each).
+    /// The sonars call the kernel directly; this is the entry point of the oracle's tests.
+    pub fn cast_rays(
+        &self,
+        centre: [f64; 2],
+        radius: f64,
+        rays: &[([f64; 2], [f64; 2])],
+        max: f64,
+        out: &mut Vec<Option<f64>>,
+    ) {
+        let rays32: Vec<([f64; 2], [f32; 2])> = rays.iter().map(|&(o, d)| (o, [d[0] as f32, d[1] as f32])).collect();
+        let mut best = vec![f32::INFINITY; rays.len()];
+        self.cast_rays_f32(centre, radius, &rays32, max, &mut best, &mut Vec::new());
+        let max32 = max as Real;
+        out.clear();
+        out.extend(best.iter().map(|&t| (t < max32).then_some(f64::from(t))));
+    }
+
     /// The fan kernel on rays from `origin` along `dirs` (into `out`, one reading per ray,
     /// what [`World::cast_ray`] reads for each), where ray `i` points within a few 1e-7 rad of
     /// the world angle `angle0 + i * step` (`step` > 0; the kernel finds each solid's rays

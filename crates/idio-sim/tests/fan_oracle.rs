@@ -160,6 +160,45 @@ fn random_fans_read_the_oracles_bits_in_every_maze() {
 }
 
 #[test]
+fn rays_from_nearby_origins_read_the_oracles_bits_in_every_maze() {
+    // The sonars' kernel: a few rays from origins about a centre, cast at once.
+    const SONAR: f64 = 5.0;
+    let mut rng = stream_rng(17, Stream::StartPose);
+    let mut total = Tally::default();
+    for (name, m) in every_maze() {
+        let world = m.world();
+        let q = world.query();
+        let mut t = Tally::default();
+        for _ in 0..2000 {
+            let c = point_in(&m, &mut rng);
+            let radius = 0.3 * uniform01(&mut rng);
+            let rays: Vec<([f64; 2], [f64; 2])> = (0..8)
+                .map(|_| {
+                    let (r, a, h) =
+                        (radius * uniform01(&mut rng), TAU * uniform01(&mut rng), TAU * uniform01(&mut rng));
+                    ([c[0] + r * a.cos(), c[1] + r * a.sin()], [h.cos(), h.sin()])
+                })
+                .collect();
+            let mut ours = Vec::new();
+            world.cast_rays(c, radius, &rays, SONAR, &mut ours);
+            for (&(o, d), r) in rays.iter().zip(ours) {
+                let theirs = world.cast_ray(&q, o, d, SONAR);
+                t.rays += 1;
+                t.hits += usize::from(theirs.is_some());
+                assert_eq!(r.map(f64::to_bits), theirs.map(f64::to_bits), "{name}: from {o:?} along {d:?}");
+                t.identical += 1;
+            }
+        }
+        assert!(t.hits > t.rays / 4, "{name}: {t:?}");
+        total.rays += t.rays;
+        total.identical += t.identical;
+        total.hits += t.hits;
+    }
+    println!("all: {total:?}");
+    assert!(total.rays > 120_000);
+}
+
+#[test]
 fn rays_along_walls_and_from_the_lines_of_walls() {
     let mut t = Tally::default();
     for name in ["m1.toml", "m2.toml", "bench-open20.toml"] {
@@ -244,8 +283,9 @@ fn a_door_closing_between_scans_is_seen_at_once() {
 
 #[test]
 fn the_sensors_read_the_same_bits_with_either_caster() {
-    for name in ["m1.toml", "m2.toml", "bench-open240.toml"] {
-        let m = common::load(name);
+    let mazes = ["m1.toml", "m2.toml", "bench-open240.toml"].map(|n| (n.to_string(), common::load(n)));
+    for (name, m) in mazes.into_iter().chain(generated().into_iter().map(|m| (m.name.clone(), m))) {
+        let name = name.as_str();
         let mut fan = Simulation::new(Arc::clone(&m), SimParams::default(), 3).unwrap();
         let mut parry = Simulation::new(Arc::clone(&m), SimParams::default(), 3).unwrap();
         parry.set_ray_caster(RayCaster::Parry);
