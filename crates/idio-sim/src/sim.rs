@@ -15,7 +15,7 @@ use crate::fan::RayCaster;
 use crate::geom::{RobotPose, normalize_angle, projection_parameter, segment_distance};
 use crate::laser::{Laser, LaserConfig};
 use crate::maze::Maze;
-use crate::motion::{arc_step, clear_for, substeps};
+use crate::motion::{ArcStepper, clear_for, substeps};
 use crate::robot;
 use crate::sonar::RearSonars;
 use crate::world::World;
@@ -496,8 +496,9 @@ impl Simulation {
         let mut clear = moving && clear_for(&self.world, &self.pose, v, self.params.interval);
         let mut steps_done = self.substeps;
         if moving {
+            let mut stepper = ArcStepper::default();
             for s in 0..self.substeps {
-                let next = arc_step(&self.pose, v, w, self.dt);
+                let next = stepper.step(&self.pose, v, w, self.dt);
                 if !clear && (!self.world.footprint_clear(&next) || self.world.sweep_hits(&self.pose, &next)) {
                     out.blocked = true;
                     break;
