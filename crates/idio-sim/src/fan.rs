@@ -217,6 +217,9 @@ pub(crate) fn cast(
     let (u0x, u0y) = fan.angle0.sin_cos();
     let (u0x, u0y) = (u0y, u0x);
     let span = (n - 1) as f64 * fan.step;
+    // Ray positions from bearings by a product (the ranges are widened by a ray: a last-bit
+    // difference from a division changes nothing).
+    let per_ray = 1.0 / fan.step;
     let (mx, my) = (fan.angle0 + 0.5 * span).sin_cos();
     // An interval within this of the middle ray has no copy a turn away within the fan
     // (widened by two rays).
@@ -245,21 +248,21 @@ pub(crate) fn cast(
     for &key in order.iter() {
         let k = (key & u64::from(u32::MAX)) as usize;
         let s = &set.solids[k];
-        let (gx, gy) = s.gap(ox, oy);
         let mut ranges = [(0usize, 0usize); 3];
         let mut count = 0;
         if single[k] {
             // Widened by a ray each side; truncation instead of floor and ceil (a library
             // call without SSE4.1) widens by up to one more.
             let (a, b) = (f64::from(lo[k]), f64::from(hi[k]));
-            let first = ((a / fan.step).max(0.0) as usize).saturating_sub(1);
-            let last = ((b / fan.step).max(0.0) as usize + 2).min(n - 1);
+            let first = ((a * per_ray).max(0.0) as usize).saturating_sub(1);
+            let last = ((b * per_ray).max(0.0) as usize + 2).min(n - 1);
             if first <= last {
                 ranges[0] = (first, last + 1);
                 count = 1;
             }
         } else {
             // The solid's bearings relative to ray 0, as an interval [a, b] (radians).
+            let (gx, gy) = s.gap(ox, oy);
             let interval = if s.compact {
                 (lo[k] > f32::NEG_INFINITY).then_some((f64::from(lo[k]), f64::from(hi[k])))
             } else if gx < INSIDE_MARGIN && gy < INSIDE_MARGIN {
@@ -303,8 +306,9 @@ pub(crate) fn cast(
         // be below its box's distance (less a margin for f32 rounding and for the f32
         // directions' lengths), so those rays keep their minimum. Whole blocks of rays
         // first, then ray by ray.
-        let near = ((gx * gx + gy * gy).sqrt() - 1e-3) * (1.0 - 1e-6);
-        let near = if near > 0.0 { near as f32 } else { 0.0 };
+        // (The f32 box distance is within a few 1e-6 m of the f64 one: inside the margin.)
+        let near = (d2[k].sqrt() - 1e-3) * (1.0 - 1e-6);
+        let near = if near > 0.0 { near } else { 0.0 };
         for r in &mut ranges[..count] {
             while r.0 < r.1 && block_max[r.0 / BLOCK] < near {
                 r.0 = (r.0 / BLOCK + 1) * BLOCK;
