@@ -7,7 +7,8 @@
 //! the best of REPEATS (default 5) short timings, the two casters alternating; ONLY
 //! (`sense-m1`, `sense-open20`, `sense-open240`, `open20`, `paper`) runs that one part, N
 //! calls a timing, with the fan kernel for a profiler (an instruction counter wants a small
-//! N); `sense` prints the sensor updates alone, with both casters.
+//! N); `sense` prints the sensor updates alone, with both casters; `laser` (or `laser-m1`,
+//! `laser-open20`, `laser-open240`) the laser alone without noise, and placing alone.
 
 use std::hint::black_box;
 use std::path::PathBuf;
