@@ -53,7 +53,9 @@ pub fn uniform01<R: Rng + ?Sized>(rng: &mut R) -> f64 {
 /// The top 53 bits of `bits` as a uniform value in [0, 1).
 #[inline]
 fn unit(bits: u64) -> f64 {
-    (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    // Through i64: 53 bits are exact either way, and a signed conversion is one instruction
+    // on x86-64 where an unsigned one is several.
+    ((bits >> 11) as i64) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
 const LAYERS: usize = 128;

@@ -13,7 +13,14 @@ pub fn perturb(t: f64, max: f64, sigma: f64, rng: &mut ChaCha8Rng) -> f64 {
 
 #[inline(always)]
 fn perturb_with(z: Ziggurat, t: f64, max: f64, sigma: f64, rng: &mut ChaCha8Rng) -> f64 {
-    if sigma > 0.0 { (t + sigma * z.sample(rng)).clamp(0.0, max) } else { t }
+    if sigma > 0.0 {
+        // `f64::clamp(0.0, max)` without its check that 0 <= max (the ranges are positive).
+        let r = t + sigma * z.sample(rng);
+        let r = if r < 0.0 { 0.0 } else { r };
+        if r > max { max } else { r }
+    } else {
+        t
+    }
 }
 
 /// One range reading: the hit distance `hit` with noise (see [`perturb`]), or `max` when the
