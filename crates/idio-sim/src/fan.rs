@@ -327,18 +327,7 @@ pub(crate) fn cast(
         }
         for &(a, b) in &ranges[..count] {
             let (dx, dy, out) = (&fan.dx[a..b], &fan.dy[a..b], &mut best[a..b]);
-            match s.kind {
-                Kind::Cuboid => cuboid(s, o32, dx, dy, max, out),
-                Kind::Ball => ball(s, o32, dx, dy, max, out),
-                Kind::Polygon => {
-                    for ((t, &x), &y) in out.iter_mut().zip(dx).zip(dy) {
-                        let ray = Ray::new(Vector::new(o32.0, o32.1), Vector::new(x, y));
-                        if let Some(hit) = polygon_cast(s, &ray) {
-                            *t = t.min(hit);
-                        }
-                    }
-                }
-            }
+            exact(s, o32, dx, dy, max, out, &polygon_cast);
             if a < b {
                 for blk in a / BLOCK..=(b - 1) / BLOCK {
                     let rays = &best[blk * BLOCK..((blk + 1) * BLOCK).min(n)];
@@ -480,16 +469,31 @@ pub(crate) fn cast_rays(
             if ax.max(ay).max(0.0) > bx.min(by).min(max) * (1.0 + 1e-6) + WIDEN {
                 continue;
             }
-            let s = &set.solids[k];
-            let one = std::slice::from_mut(t);
-            match s.kind {
-                Kind::Cuboid => cuboid(s, o32, &[dx], &[dy], max, one),
-                Kind::Ball => ball(s, o32, &[dx], &[dy], max, one),
-                Kind::Polygon => {
-                    let ray = Ray::new(Vector::new(o32.0, o32.1), Vector::new(dx, dy));
-                    if let Some(hit) = polygon_cast(s, &ray) {
-                        one[0] = one[0].min(hit);
-                    }
+            exact(&set.solids[k], o32, &[dx], &[dy], max, std::slice::from_mut(t), &polygon_cast);
+        }
+    }
+}
+
+/// The exact test of one solid on every ray of a slice, keeping the nearest hit: parry's
+/// own arithmetic for boxes and discs, parry itself (`polygon_cast`) for polygons.
+#[inline]
+fn exact(
+    s: &FanSolid,
+    o: (f32, f32),
+    dx: &[f32],
+    dy: &[f32],
+    max: f32,
+    out: &mut [f32],
+    polygon_cast: &impl Fn(&FanSolid, &Ray) -> Option<f32>,
+) {
+    match s.kind {
+        Kind::Cuboid => cuboid(s, o, dx, dy, max, out),
+        Kind::Ball => ball(s, o, dx, dy, max, out),
+        Kind::Polygon => {
+            for ((t, &x), &y) in out.iter_mut().zip(dx).zip(dy) {
+                let ray = Ray::new(Vector::new(o.0, o.1), Vector::new(x, y));
+                if let Some(hit) = polygon_cast(s, &ray) {
+                    *t = t.min(hit);
                 }
             }
         }
@@ -571,22 +575,16 @@ fn ball(s: &FanSolid, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut
     }
 }
 
-/// atan2 within 1e-5 rad (a minimax polynomial on [0, 1] and the octant's symmetries),
-/// without branches: only the ray ranges use it, and they are widened by a whole ray.
+/// [`atan2_approx_f32`] on f64 arguments (the walls' corners): rounded to f32 on the way in,
+/// which moves a bearing by a few 1e-7 rad.
 #[inline]
 fn atan2_approx(y: f64, x: f64) -> f64 {
-    use std::f64::consts::{FRAC_PI_2, PI};
-    let (ax, ay) = (x.abs(), y.abs());
-    let (lo, hi) = if ax < ay { (ax, ay) } else { (ay, ax) };
-    let a = if hi > 0.0 { lo / hi } else { 0.0 };
-    let s = a * a;
-    let r = ((((0.0208351 * s - 0.085133) * s + 0.180141) * s - 0.3302995) * s + 0.999866) * a;
-    let r = if ay > ax { FRAC_PI_2 - r } else { r };
-    let r = if x < 0.0 { PI - r } else { r };
-    if y < 0.0 { -r } else { r }
+    f64::from(atan2_approx_f32(y as f32, x as f32))
 }
 
-/// [`atan2_approx`] in f32 (within 2e-5 rad), for the vectorised bounds pass.
+/// atan2 within 3e-5 rad (a minimax polynomial on [0, 1] and the octant's symmetries),
+/// without branches (the bounds pass is vectorised): only the ray ranges use it, and they
+/// are widened by a whole ray.
 #[inline]
 fn atan2_approx_f32(y: f32, x: f32) -> f32 {
     use std::f32::consts::{FRAC_PI_2, PI};
@@ -606,17 +604,16 @@ mod tests {
 
     #[test]
     fn the_arctangent_is_within_its_bound_all_round() {
-        let (mut worst, mut worst32) = (0.0f64, 0.0f64);
+        let mut worst = 0.0f64;
         for k in 0..100_000 {
             let a = -std::f64::consts::PI + (k as f64 + 0.5) * std::f64::consts::TAU / 100_000.0;
-            for r in [1e-3, 1.0, 7.5] {
+            for r in [1e-3, 1.0, 7.5, 20.0] {
                 let (y, x) = (r * a.sin(), r * a.cos());
                 worst = worst.max((atan2_approx(y, x) - y.atan2(x)).abs());
-                worst32 = worst32.max((f64::from(atan2_approx_f32(y as f32, x as f32)) - y.atan2(x)).abs());
+                worst = worst.max((f64::from(atan2_approx_f32(y as f32, x as f32)) - y.atan2(x)).abs());
             }
         }
-        assert!(worst < 2e-5, "{worst}");
-        assert!(worst32 < 3e-5, "{worst32}");
+        assert!(worst < 3e-5, "{worst}");
         assert_eq!(atan2_approx(0.0, 0.0), 0.0);
     }
 }

@@ -239,10 +239,15 @@ impl World {
     /// for none), so ray `i` reads what [`World::cast_ray`] reads: `Some(best[i])` when
     /// `best[i] < max as f32`.
     pub(crate) fn cast_fan_f32(&self, rays: &FanRays<'_>, max: f64, best: &mut [f32], scratch: &mut FanScratch) {
-        fan::cast(&self.fan_solids, rays, max as Real, best, scratch, |s, ray| {
+        fan::cast(&self.fan_solids, rays, max as Real, best, scratch, self.polygon_cast(max));
+    }
+
+    /// parry's ray cast on a polygon solid of the kernel's, within `max`.
+    fn polygon_cast(&self, max: f64) -> impl Fn(&FanSolid, &Ray) -> Option<f32> + '_ {
+        move |s, ray| {
             let (co, _) = self.colliders.get_unknown_gen(s.collider as u32)?;
             co.shape().cast_ray(co.position(), ray, max as Real, true)
-        });
+        }
     }
 
     /// Rays from a few origins within `radius` of `centre` (the sonars) with the fan
@@ -258,10 +263,8 @@ impl World {
         out: &mut [f32],
         candidates: &mut Vec<u64>,
     ) {
-        fan::cast_rays(&self.fan_solids, centre, radius, rays, max as Real, out, candidates, |s, ray| {
-            let (co, _) = self.colliders.get_unknown_gen(s.collider as u32)?;
-            co.shape().cast_ray(co.position(), ray, max as Real, true)
-        });
+        let cast = self.polygon_cast(max);
+        fan::cast_rays(&self.fan_solids, centre, radius, rays, max as Real, out, candidates, cast);
     }
 
     /// The few-rays kernel on rays from `origins` (within `radius` of `centre`) along
