@@ -394,12 +394,14 @@ def significance_tests(frame: pd.DataFrame, reference: str = "ID") -> pd.DataFra
     and Welch's statistic, p-value, level and n/a reason."""
     frame = _ensure_fitness(frame)
     records = []
+    # The reference's rows and whether the paper's figures apply, once per world.
+    table = frame[(frame["system"] == reference) & ~_baseline_mask(frame)]
+    refs = {str(w): table[table["world"] == w] for w in pd.unique(frame["world"])}
+    paper_worlds = {w: _paper_world(frame, w) for w in refs}
     for world, system, rows in _groups(frame):
         if system == reference:
             continue
-        ref = frame[
-            (frame["world"] == world) & (frame["system"] == reference) & ~_baseline_mask(frame)
-        ]
+        ref = refs[world]
         for metric in METRICS:
             record: dict[str, object] = {"world": world, "system": system, "metric": metric}
             for name, equal_var in (("student", True), ("welch", False)):
@@ -415,7 +417,7 @@ def significance_tests(frame: pd.DataFrame, reference: str = "ID") -> pd.DataFra
                 record[f"{name}_p"] = t.pvalue
                 record[f"{name}_level"] = t.level
                 record[f"{name}_reason"] = t.reason
-            paper = TABLE6.get((world, system)) if _paper_world(frame, world) else None
+            paper = TABLE6.get((world, system)) if paper_worlds[world] else None
             record["paper_level"] = paper.get(metric) if paper is not None else math.nan
             records.append(record)
     columns = (
