@@ -82,6 +82,8 @@ impl Camera {
         let cam = pose.compose([self.config.mount_x, 0.0, 0.0]);
         let o = [cam.x, cam.y];
         let half_fov = self.config.fov / 2.0;
+        let (hy, hx) = cam.theta.sin_cos();
+        let (sin_half, cos_half) = half_fov.sin_cos();
         let w = self.column_width();
         for (k, m) in world.markers().iter().enumerate() {
             if !shown(k) {
@@ -98,6 +100,13 @@ impl Camera {
             let (lx, ly) = (mc * -dx + ms * -dy, -ms * -dx + mc * -dy);
             if lx.abs() <= m.half_size && ly.abs() <= m.half_size {
                 out.push(MarkerObservation { bearing: 0.0, width: self.config.fov, range: 0.0 });
+                continue;
+            }
+            // Out of view whatever the columns: the square's circle lies wholly beyond an edge
+            // of the field of view (its distance from the edge's line, on the outer side, is
+            // more than its radius). Most markers end here, without the arctangents below.
+            let (along, across) = (hx * dx + hy * dy, (hx * dy - hy * dx).abs());
+            if across * cos_half - along * sin_half > reach * (1.0 + 1e-9) + 1e-9 {
                 continue;
             }
             // Angular extent of the square seen from the camera, relative to the heading.

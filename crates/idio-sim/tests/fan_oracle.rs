@@ -15,13 +15,17 @@ mod common;
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
+use idio_core::MarkerObservation;
 use idio_core::rng::{Stream, stream_rng, uniform01};
+use idio_sim::camera::CameraConfig;
 use idio_sim::fan::RayCaster;
 use idio_sim::generate::{GeneratorSpec, Layout, Obstacles, generate};
+use idio_sim::geom::vec2;
 use idio_sim::maze::SolidShape;
 use idio_sim::world::World;
 use idio_sim::{Maze, RobotPose, SimParams, Simulation};
 use rand_chacha::ChaCha8Rng;
+use rapier2d::parry::query::Ray;
 
 /// parry computes in f32: its own resolution at 8 m.
 const TOLERANCE: f64 = 2e-5;
@@ -313,6 +317,84 @@ fn the_sensors_read_the_same_bits_with_either_caster() {
             assert!(seen > 10, "{name}: markers seen at only {seen} poses");
         }
     }
+}
+
+/// The camera's blobs by brute force: every column cast on its own (the marker's shape,
+/// then parry's tree walk within the marker's distance), runs of seeing columns grouped.
+fn camera_by_brute_force(world: &World, pose: &RobotPose, config: &CameraConfig) -> Vec<MarkerObservation> {
+    let q = world.query();
+    let cam = pose.compose([config.mount_x, 0.0, 0.0]);
+    let w = config.fov / config.columns as f64;
+    let bearing = |j: usize| config.fov / 2.0 - (j as f64 + 0.5) * w;
+    let mut out = Vec::new();
+    for (k, m) in world.markers().iter().enumerate() {
+        if world.door_closed(k) {
+            continue;
+        }
+        let (dx, dy) = (m.centre[0] - cam.x, m.centre[1] - cam.y);
+        let (ms, mc) = m.heading.sin_cos();
+        let (lx, ly) = (mc * -dx + ms * -dy, -ms * -dx + mc * -dy);
+        if lx.abs() <= m.half_size && ly.abs() <= m.half_size {
+            out.push(MarkerObservation { bearing: 0.0, width: config.fov, range: 0.0 });
+            continue;
+        }
+        let collider = world.marker_collider(k).unwrap();
+        let mut run: Option<(usize, usize, f64)> = None;
+        let mut blobs = Vec::new();
+        for j in 0..config.columns {
+            let b = cam.theta + bearing(j);
+            let dir = [b.cos(), b.sin()];
+            let ray = Ray::new(vec2(cam.x, cam.y), vec2(dir[0], dir[1]));
+            let seen = collider
+                .shape()
+                .cast_ray(collider.position(), &ray, config.range as f32, true)
+                .filter(|&t| world.cast_ray(&q, [cam.x, cam.y], dir, f64::from(t)).is_none());
+            match (seen, run.as_mut()) {
+                (Some(t), Some(r)) => {
+                    r.1 = j;
+                    r.2 = r.2.min(f64::from(t));
+                }
+                (Some(t), None) => run = Some((j, j, f64::from(t))),
+                (None, _) => blobs.extend(run.take()),
+            }
+        }
+        blobs.extend(run);
+        out.extend(blobs.into_iter().map(|(a, b, range)| MarkerObservation {
+            bearing: 0.5 * (bearing(a) + bearing(b)),
+            width: (b - a + 1) as f64 * w,
+            range,
+        }));
+    }
+    out
+}
+
+#[test]
+fn the_camera_sees_what_every_column_cast_alone_sees() {
+    let mazes = ["m1.toml", "m2.toml"].map(|n| (n.to_string(), common::load(n)));
+    let mut seen = 0;
+    for (name, m) in mazes.into_iter().chain(generated().into_iter().map(|m| (m.name.clone(), m))) {
+        if m.doors.is_empty() {
+            continue;
+        }
+        let mut sim = Simulation::new(Arc::clone(&m), SimParams::default(), 5).unwrap();
+        let config = *sim.camera().config();
+        let mut rng = stream_rng(21, Stream::StartPose);
+        let mut placed = 0;
+        while placed < 1500 {
+            let p = point_in(&m, &mut rng);
+            let pose = RobotPose::new(p[0], p[1], TAU * uniform01(&mut rng));
+            if sim.place(pose).is_err() {
+                continue;
+            }
+            placed += 1;
+            let ours = sim.sense().unwrap().markers.clone();
+            let theirs = camera_by_brute_force(m.world(), &pose, &config);
+            assert_eq!(format!("{ours:?}"), format!("{theirs:?}"), "{name} at {pose:?}");
+            seen += usize::from(!ours.is_empty());
+        }
+    }
+    println!("markers seen at {seen} poses");
+    assert!(seen > 500, "{seen}");
 }
 
 #[test]
