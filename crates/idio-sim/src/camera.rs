@@ -48,6 +48,8 @@ pub struct Camera {
     dx: Vec<f32>,
     dy: Vec<f32>,
     best: Vec<f32>,
+    /// Each of those columns' time of impact on the marker.
+    marker: Vec<f32>,
     scratch: FanScratch,
 }
 
@@ -56,7 +58,15 @@ impl Camera {
         let n = config.columns.max(1);
         let w = config.fov / n as f64;
         let columns = (0..n).map(|j| config.fov / 2.0 - (j as f64 + 0.5) * w).collect();
-        Camera { config, columns, dx: Vec::new(), dy: Vec::new(), best: Vec::new(), scratch: FanScratch::default() }
+        Camera {
+            config,
+            columns,
+            dx: Vec::new(),
+            dy: Vec::new(),
+            best: Vec::new(),
+            marker: Vec::new(),
+            scratch: FanScratch::default(),
+        }
     }
 
     pub fn config(&self) -> &CameraConfig {
@@ -147,9 +157,11 @@ impl Camera {
                     self.dy.push(d[1] as f32);
                 }
                 self.best.resize(self.dx.len(), f32::INFINITY);
+                self.marker.resize(self.dx.len(), f32::INFINITY);
                 let angle0 = cam.theta + self.columns[last];
                 let rays = FanRays { origin: o, angle0, step: w, dx: &self.dx, dy: &self.dy };
                 world.cast_fan_f32(&rays, self.config.range, &mut self.best, &mut self.scratch);
+                world.cast_marker_f32(k, o, &self.dx, &self.dy, self.config.range, &mut self.marker);
             }
             let mut run: Option<(usize, usize, f64)> = None; // (first col, last col, range)
             for j in first..=last {
@@ -157,8 +169,13 @@ impl Camera {
                     RayCaster::Fan => [f64::from(self.dx[last - j]), f64::from(self.dy[last - j])],
                     RayCaster::Parry => dir(j),
                 };
-                let ray = Ray::new(vec2(o[0], o[1]), vec2(dir[0], dir[1]));
-                let hit = collider.shape().cast_ray(collider.position(), &ray, self.config.range as f32, true);
+                let hit = match caster {
+                    RayCaster::Fan => Some(self.marker[last - j]).filter(|t| t.is_finite()),
+                    RayCaster::Parry => {
+                        let ray = Ray::new(vec2(o[0], o[1]), vec2(dir[0], dir[1]));
+                        collider.shape().cast_ray(collider.position(), &ray, self.config.range as f32, true)
+                    }
+                };
                 // Seen when no solid is nearer than the marker (the tree walk's reading
                 // within the marker's distance is none, that is, the nearest solid's f32
                 // time is not below it).

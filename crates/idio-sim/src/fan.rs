@@ -474,6 +474,19 @@ pub(crate) fn cast_rays(
     }
 }
 
+/// [`exact`] from an f64 origin (rounded to f32 as the rays are cast).
+pub(crate) fn cast_solid(
+    s: &FanSolid,
+    origin: [f64; 2],
+    dx: &[f32],
+    dy: &[f32],
+    max: f32,
+    out: &mut [f32],
+    polygon_cast: &impl Fn(&FanSolid, &Ray) -> Option<f32>,
+) {
+    exact(s, (origin[0] as Real, origin[1] as Real), dx, dy, max, out, polygon_cast);
+}
+
 /// The exact test of one solid on every ray of a slice, keeping the nearest hit: parry's
 /// own arithmetic for boxes and discs, parry itself (`polygon_cast`) for polygons.
 #[inline]

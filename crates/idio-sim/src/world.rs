@@ -62,6 +62,8 @@ pub struct World {
     closing_fan: Vec<FanSolid>,
     closed: Vec<bool>,
     markers: Vec<MarkerGeom>,
+    /// The fan kernel's copy of each marker (for the camera's columns).
+    marker_fan: Vec<FanSolid>,
     footprint: Cuboid,
     /// The footprint grown by [`robot::SKIN`] on every side.
     footprint_skin: Cuboid,
@@ -133,6 +135,13 @@ impl World {
             .iter()
             .map(|&(idx, aabb)| FanSolid::new(idx, colliders.get_unknown_gen(idx as u32)?.0, &aabb))
             .collect::<Option<Vec<_>>>()?;
+        let marker_fan = markers
+            .iter()
+            .map(|m| {
+                let c = colliders.get(m.handle)?;
+                FanSolid::new(m.handle.into_raw_parts().0 as usize, c, &c.compute_aabb())
+            })
+            .collect::<Option<Vec<_>>>()?;
         Some(World {
             colliders,
             bodies: RigidBodySet::new(),
@@ -143,6 +152,7 @@ impl World {
             closing,
             closing_fan,
             markers,
+            marker_fan,
             footprint: robot::footprint_shape(),
             footprint_skin: robot::footprint_with_skin(),
         })
@@ -240,6 +250,24 @@ impl World {
     /// `best[i] < max as f32`.
     pub(crate) fn cast_fan_f32(&self, rays: &FanRays<'_>, max: f64, best: &mut [f32], scratch: &mut FanScratch) {
         fan::cast(&self.fan_solids, rays, max as Real, best, scratch, self.polygon_cast(max));
+    }
+
+    /// Marker `k`'s square on rays from `origin` along the f32 directions `dx`, `dy` with the
+    /// kernel's exact test: `out[i]` becomes ray `i`'s time of impact within `max` (parry's
+    /// `Shape::cast_ray` on the marker's collider, bit for bit), or `f32::INFINITY`.
+    pub(crate) fn cast_marker_f32(
+        &self,
+        k: usize,
+        origin: [f64; 2],
+        dx: &[f32],
+        dy: &[f32],
+        max: f64,
+        out: &mut [f32],
+    ) {
+        out.fill(f32::INFINITY);
+        if let Some(s) = self.marker_fan.get(k) {
+            fan::cast_solid(s, origin, dx, dy, max as Real, out, &self.polygon_cast(max));
+        }
     }
 
     /// parry's ray cast on a polygon solid of the kernel's, within `max`.
