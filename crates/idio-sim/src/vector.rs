@@ -4,16 +4,18 @@
 //!
 //! [`Env`] is one robot; [`VectorEnv`] steps many in one call on a rayon pool, with
 //! Gymnasium's next-step autoreset. Both write their observations into buffers the caller
-//! owns (the Python binding's numpy arrays), one row per robot, so a step allocates nothing.
+//! owns (the Python binding's numpy arrays), one row per robot, so a step allocates no
+//! buffers (on a pool, rayon boxes the small job that hands a worker its share).
 //! Every robot is a pure function of its seed and its actions, so a vector of robots gives
 //! the same bits on any thread count as the same robots stepped one by one.
 
-use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::{Duration, Instant};
 
 use idio_core::antibody::{ANTIBODIES, MAX_SPEED, Turn, VARIABLE_TURN_CAP_DEG};
 use idio_core::antigen::{self, AntigenSet, L};
 use idio_core::{Critic, MotorCommand, RlParams, SensorSummary, Variants};
-use rayon::prelude::*;
 
 use crate::error::SimError;
 use crate::maze::Maze;
@@ -481,19 +483,6 @@ pub struct VectorOut<'a> {
     pub info: &'a mut [f64],
 }
 
-/// One robot's part of a vector step: the robot, its reset flag and its output rows.
-type Row<'a> = (
-    &'a mut Env,
-    &'a mut bool,
-    &'a mut [f32],
-    &'a mut [i8],
-    &'a mut i64,
-    &'a mut f64,
-    &'a mut bool,
-    &'a mut bool,
-    &'a mut [f64],
-);
-
 /// Many robots in one maze, stepped together.
 #[derive(Debug)]
 pub struct VectorEnv {
@@ -501,6 +490,7 @@ pub struct VectorEnv {
     /// The robot's episode ended at the last step: the next step resets it.
     needs_reset: Vec<bool>,
     threads: usize,
+    /// The `threads - 1` workers that share a step with the calling thread.
     pool: Option<Arc<rayon::ThreadPool>>,
 }
 
@@ -513,7 +503,9 @@ impl VectorEnv {
         }
         let envs = seeds.iter().map(|&s| Env::new(Arc::clone(&maze), config, s)).collect::<Result<Vec<_>, _>>()?;
         let threads = crate::batch::thread_count(threads);
-        let pool = if threads > 1 { crate::batch::pool(threads) } else { None };
+        // The calling thread steps robots too (it would only wait otherwise), so the pool
+        // holds the other threads.
+        let pool = if threads > 1 { crate::batch::pool(threads - 1) } else { None };
         Ok(VectorEnv { needs_reset: vec![false; envs.len()], envs, threads, pool })
     }
 
@@ -590,57 +582,170 @@ impl VectorEnv {
     }
 
     /// `f` on every robot (with its reset flag and index), then its observation and info
-    /// written to its rows; on the pool when there is one.
+    /// written to its rows. With a pool, the calling thread and the pool's workers take
+    /// chunks of robots from one queue until none is left: the caller starts at once instead
+    /// of waiting for sleeping workers to wake, and whoever is free takes the next chunk, so
+    /// robots that autoreset (cheap) or finish late do not leave a thread idle. The caller
+    /// takes from the front and the workers from the back, so from step to step a robot is
+    /// mostly stepped by the same thread and its state stays in that core's cache. Which
+    /// thread steps a robot changes none of its bits. On an error no further chunk is handed
+    /// out, and the error of the lowest-numbered robot that failed is returned.
     fn run<F>(&mut self, out: VectorOut<'_>, f: F) -> Result<(), SimError>
     where
         F: Fn(&mut Env, &mut bool, usize) -> Result<StepResult, SimError> + Sync,
     {
+        let n = self.envs.len();
         let width = self.config().layout().width();
-        let one = |i: usize,
-                   (env, reset, floats, antigens, stall, reward, terminated, truncated, info): Row<'_>|
-         -> Result<(), SimError> {
-            let r = f(env, reset, i)?;
-            env.observe(ObsMut { floats, antigens, stall });
-            env.info(info);
-            (*reward, *terminated, *truncated) = (r.reward, r.terminated, r.truncated);
-            Ok(())
-        };
         let fields = INFO_FIELDS.len();
+        let chunk = chunk_len(n, self.threads);
         let VectorOut { floats, antigens, stall, reward, terminated, truncated, info } = out;
+        let chunks = self
+            .envs
+            .chunks_mut(chunk)
+            .zip(self.needs_reset.chunks_mut(chunk))
+            .zip(floats.chunks_mut(chunk * width))
+            .zip(antigens.chunks_mut(chunk * L))
+            .zip(stall.chunks_mut(chunk))
+            .zip(reward.chunks_mut(chunk))
+            .zip(terminated.chunks_mut(chunk))
+            .zip(truncated.chunks_mut(chunk))
+            .zip(info.chunks_mut(chunk * fields))
+            .enumerate();
+        let queue = Mutex::new(chunks);
+        let failed: Mutex<Option<(usize, SimError)>> = Mutex::new(None);
+        let stop = AtomicBool::new(false);
+        let drain = |from_back: bool| {
+            while !stop.load(Ordering::Relaxed) {
+                let mut queue = queue.lock().unwrap_or_else(PoisonError::into_inner);
+                let next = if from_back { queue.next_back() } else { queue.next() };
+                drop(queue);
+                let Some((
+                    k,
+                    ((((((((envs, resets), floats), antigens), stall), reward), terminated), truncated), info),
+                )) = next
+                else {
+                    return;
+                };
+                let rows = envs
+                    .iter_mut()
+                    .zip(resets.iter_mut())
+                    .zip(floats.chunks_mut(width))
+                    .zip(antigens.chunks_mut(L))
+                    .zip(stall.iter_mut())
+                    .zip(reward.iter_mut())
+                    .zip(terminated.iter_mut())
+                    .zip(truncated.iter_mut())
+                    .zip(info.chunks_mut(fields));
+                for (j, ((((((((env, reset), floats), antigens), stall), reward), terminated), truncated), info)) in
+                    rows.enumerate()
+                {
+                    let i = k * chunk + j;
+                    match f(env, reset, i) {
+                        Ok(r) => {
+                            env.observe(ObsMut { floats, antigens, stall });
+                            env.info(info);
+                            (*reward, *terminated, *truncated) = (r.reward, r.terminated, r.truncated);
+                        }
+                        Err(e) => {
+                            stop.store(true, Ordering::Relaxed);
+                            let mut failed = failed.lock().unwrap_or_else(PoisonError::into_inner);
+                            if failed.as_ref().is_none_or(|(at, _)| i < *at) {
+                                *failed = Some((i, e));
+                            }
+                            return;
+                        }
+                    }
+                }
+            }
+        };
         match &self.pool {
-            Some(pool) => pool.install(|| {
-                (
-                    self.envs.par_iter_mut(),
-                    self.needs_reset.par_iter_mut(),
-                    floats.par_chunks_mut(width),
-                    antigens.par_chunks_mut(L),
-                    stall.par_iter_mut(),
-                    reward.par_iter_mut(),
-                    terminated.par_iter_mut(),
-                    truncated.par_iter_mut(),
-                    info.par_chunks_mut(fields),
-                )
-                    .into_par_iter()
-                    .enumerate()
-                    .try_for_each(|(i, row)| one(i, row))
+            // On a worker of this pool (a step inside the caller's own parallel work), rayon's
+            // scope must be left to run the spawned jobs itself: the caller neither watches
+            // nor keeps workers awake.
+            Some(pool) if pool.current_thread_index().is_some() => pool.in_place_scope(|s| {
+                for _ in 1..self.threads {
+                    s.spawn(|_| drain(true));
+                }
+                drain(false);
             }),
-            None => self
-                .envs
-                .iter_mut()
-                .zip(self.needs_reset.iter_mut())
-                .zip(floats.chunks_mut(width))
-                .zip(antigens.chunks_mut(L))
-                .zip(stall.iter_mut())
-                .zip(reward.iter_mut())
-                .zip(terminated.iter_mut())
-                .zip(truncated.iter_mut())
-                .zip(info.chunks_mut(fields))
-                .enumerate()
-                .try_for_each(|(i, ((((((((e, r), fl), a), s), rw), te), tr), inf))| {
-                    one(i, (e, r, fl, a, s, rw, te, tr, inf))
-                }),
+            Some(pool) => {
+                let begun = STEPS_BEGUN.fetch_add(1, Ordering::AcqRel) + 1;
+                let helping = AtomicUsize::new(self.threads - 1);
+                pool.in_place_scope(|s| {
+                    for _ in 1..self.threads {
+                        s.spawn(|_| {
+                            let _done = Helped(&helping);
+                            drain(true);
+                        });
+                    }
+                    drain(false);
+                    // The workers are finishing their last chunks, a robot's step at most:
+                    // waiting for them on the scope's lock would add a wake-up of this thread
+                    // about as long, so it watches them finish instead (for a while: a worker
+                    // busy elsewhere is waited for on the lock).
+                    let deadline = Instant::now() + KEEP_AWAKE;
+                    spin_while(|| helping.load(Ordering::Acquire) > 0, Some(deadline));
+                });
+                // A sleeping worker takes tens of microseconds to wake (on a virtual machine
+                // especially), a tenth of a step of 64 robots on two threads: the workers
+                // spin until the next step begins, for a while, so that a caller stepping in
+                // a loop finds them awake.
+                for _ in 1..self.threads {
+                    pool.spawn(move || {
+                        let deadline = Instant::now() + KEEP_AWAKE;
+                        spin_while(|| STEPS_BEGUN.load(Ordering::Acquire) == begun, Some(deadline));
+                    });
+                }
+            }
+            None => drain(false),
+        }
+        match failed.into_inner().unwrap_or_else(PoisonError::into_inner) {
+            Some((_, e)) => Err(e),
+            None => Ok(()),
         }
     }
+}
+
+/// Vector steps (and resets) begun on a pool, by any vector: a worker kept awake after one
+/// spins until the next begins.
+static STEPS_BEGUN: AtomicU64 = AtomicU64::new(0);
+
+/// How long a pool's workers stay awake after a step, waiting for the next: longer than a
+/// loop's Python or agent work between steps usually is, and short enough that a caller
+/// that has stopped stepping loses little.
+const KEEP_AWAKE: Duration = Duration::from_micros(100);
+
+/// A worker's share of a step is over (even by a panic, which the scope passes on).
+struct Helped<'a>(&'a AtomicUsize);
+
+impl Drop for Helped<'_> {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::Release);
+    }
+}
+
+/// Spins (yielding the core now and then, so other threads of the machine can run) while
+/// `busy` holds, until `deadline` if there is one.
+fn spin_while(busy: impl Fn() -> bool, deadline: Option<Instant>) {
+    let mut spins = 0u32;
+    while busy() {
+        spins = spins.wrapping_add(1);
+        if spins % 64 == 0 {
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                return;
+            }
+            std::thread::yield_now();
+        } else {
+            std::hint::spin_loop();
+        }
+    }
+}
+
+/// Robots per chunk of a step's queue: one while the robots are few, so the threads end
+/// within one robot's step of each other; more when there are many, so taking a chunk costs
+/// nothing beside stepping it.
+fn chunk_len(robots: usize, threads: usize) -> usize {
+    (robots / (64 * threads.max(1))).max(1)
 }
 
 #[cfg(test)]

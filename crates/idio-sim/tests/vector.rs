@@ -141,3 +141,55 @@ fn a_bad_action_names_itself() {
     let e = env.step(Action::Command(cmd)).unwrap_err().to_string();
     assert!(e.contains("linear") && e.contains('3'), "{e}");
 }
+
+/// Every output of `steps` steps of `n` robots on `threads` threads, step by step.
+fn vector_outputs(config: EnvConfig, n: usize, steps: usize, threads: usize) -> Vec<(Vec<u32>, Vec<i8>, Vec<u64>)> {
+    let seeds: Vec<u64> = (0..n as u64).map(|i| 7 * i + 1).collect();
+    let mut v = VectorEnv::new(common::load("m1.toml"), config, &seeds, threads).unwrap();
+    let width = config.layout().width();
+    let mut floats = vec![0.0f32; n * width];
+    let mut antigens = vec![0i8; n * L];
+    let mut stall = vec![0i64; n];
+    let mut reward = vec![0.0; n];
+    let (mut terminated, mut truncated) = (vec![false; n], vec![false; n]);
+    let mut info = vec![0.0; n * INFO_FIELDS.len()];
+    let mut trace = Vec::new();
+    for t in 0..steps {
+        let a: Vec<i64> = (0..n).map(|i| ((5 * t + 3 * i) % 16) as i64).collect();
+        let next: Vec<u64> = (0..n as u64).map(|i| 1000 * t as u64 + i).collect();
+        let out = VectorOut {
+            floats: &mut floats,
+            antigens: &mut antigens,
+            stall: &mut stall,
+            reward: &mut reward,
+            terminated: &mut terminated,
+            truncated: &mut truncated,
+            info: &mut info,
+        };
+        v.step(Actions::Antibodies(&a), &next, out).unwrap();
+        let mut numbers: Vec<u64> = reward.iter().chain(&info).map(|x| x.to_bits()).collect();
+        numbers.extend(stall.iter().map(|&s| s as u64));
+        numbers.extend(terminated.iter().chain(&truncated).map(|&b| u64::from(b)));
+        trace.push((floats.iter().map(|x| x.to_bits()).collect(), antigens.clone(), numbers));
+    }
+    trace
+}
+
+#[test]
+fn many_robots_in_chunks_give_the_same_bits_on_any_thread_count() {
+    // 200 robots: the steps' queue hands them out one at a time on 2 and 3 threads and three
+    // at a time on one (a short last chunk), with autoresets every 8 steps.
+    let config = EnvConfig { sim: SimParams { t_max: 4.0, ..SimParams::default() }, ..EnvConfig::default() };
+    let (n, steps) = (200, 20);
+    let one = vector_outputs(config, n, steps, 1);
+    for threads in [2, 3] {
+        let many = vector_outputs(config, n, steps, threads);
+        for (t, (a, b)) in one.iter().zip(&many).enumerate() {
+            assert!(a == b, "threads {threads}: step {t} differs from one thread's");
+        }
+    }
+    // 4 s episodes of 8 steps: every robot was truncated at step 7 and reset at step 8.
+    let truncated = |t: usize| one[t].2[one[t].2.len() - n..].to_vec();
+    assert_eq!(truncated(7), vec![1; n]);
+    assert_eq!(truncated(8), vec![0; n]);
+}
