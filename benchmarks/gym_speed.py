@@ -110,6 +110,7 @@ def vector(n: int, steps: int, threads: int, repeats: int) -> dict[str, object]:
     actions = [np.full(n, k % 16, dtype=np.int64) for k in range(steps)]
     for t in sorted({1, threads}):
         envs = igym.MazeVectorEnv(n, maze="m1", threads=t, copy=False)
+        native = envs._native
 
         def run(envs: igym.MazeVectorEnv = envs) -> float:
             envs.reset(seed=0)
@@ -118,10 +119,23 @@ def vector(n: int, steps: int, threads: int, repeats: int) -> dict[str, object]:
                 envs.step(a)
             return time.perf_counter() - start
 
+        def native_only(envs: igym.MazeVectorEnv = envs, native: object = native) -> float:
+            envs.reset(seed=0)
+            seeds = np.zeros(n, dtype=np.uint64)
+            start = time.perf_counter()
+            for a in actions:
+                native.step(a, seeds)  # type: ignore[attr-defined]
+            return time.perf_counter() - start
+
         before = load()
-        wall = best(repeats, run)
+        # Interleaved, so a change of the machine's load shows in both.
+        walls = [(run(), native_only()) for _ in range(repeats)]
+        wall, native_wall = min(w for w, _ in walls), min(w for _, w in walls)
         out[f"threads_{t}"] = {
             "env_steps_per_s": round(n * steps / wall),
+            "us_per_step": round(1e6 * wall / steps, 1),
+            "native_step_us": round(1e6 * native_wall / steps, 1),
+            "wrapper_us": round(1e6 * (wall - native_wall) / steps, 1),
             "load_before": before,
             "load_after": load(),
         }
@@ -139,12 +153,13 @@ def main() -> None:
     p.add_argument("--envs", type=int, default=64)
     p.add_argument("--vector-steps", type=int, default=300)
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--only", choices=("single", "vector"), help="measure one part (default: both)")
     args = p.parse_args()
-    report = {
-        "cpus": os.cpu_count(),
-        "single": single(args.steps, args.repeats),
-        "vector": vector(args.envs, args.vector_steps, args.threads, args.repeats),
-    }
+    report: dict[str, object] = {"cpus": os.cpu_count()}
+    if args.only != "vector":
+        report["single"] = single(args.steps, args.repeats)
+    if args.only != "single":
+        report["vector"] = vector(args.envs, args.vector_steps, args.threads, args.repeats)
     print(json.dumps(report, indent=2))
 
 

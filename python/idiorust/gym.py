@@ -535,11 +535,18 @@ class MazeVectorEnv(VectorEnv[dict[str, Any], np.ndarray, np.ndarray]):
             name: info[:, j] for j, (name, _) in enumerate(self._native.info_fields)
         }
         self._mask = np.ones(num_envs, dtype=bool)
+        # copy=False returns these views each step, in a fresh dict (a caller may edit it).
+        self._info_template: dict[str, Any] = {}
+        for name, view in self._info_views.items():
+            self._info_template[name] = view
+            self._info_template[f"_{name}"] = self._mask
+        self._shape = (num_envs,)
         self._rngs: list[np.random.Generator | None] = [None] * num_envs
         self._next_seeds = np.zeros(num_envs, dtype=np.uint64)
         self.run_seeds = np.zeros(num_envs, dtype=np.uint64)
         self._started = False
-        self._pending = np.zeros(0, dtype=np.int64)
+        # The robots the next step resets (their episodes ended at the last one), or None.
+        self._pending: np.ndarray | None = None
         self._renderer = _Renderer(self.maze, render_width) if render_mode is not None else None
 
     @property
@@ -547,12 +554,12 @@ class MazeVectorEnv(VectorEnv[dict[str, Any], np.ndarray, np.ndarray]):
         return self._native.threads
 
     def _outputs(self) -> tuple[dict[str, Any], dict[str, Any]]:
-        obs: dict[str, Any] = (
-            {k: v.copy() for k, v in self._views.items()} if self.copy else dict(self._views)
-        )
+        if not self.copy:
+            return dict(self._views), dict(self._info_template)
+        obs: dict[str, Any] = {k: v.copy() for k, v in self._views.items()}
         infos: dict[str, Any] = {}
         for name, view in self._info_views.items():
-            infos[name] = view.copy() if self.copy else view
+            infos[name] = view.copy()
             infos[f"_{name}"] = self._mask
         return obs, infos
 
@@ -589,58 +596,64 @@ class MazeVectorEnv(VectorEnv[dict[str, Any], np.ndarray, np.ndarray]):
                 self._rngs[i] = rng
             self.run_seeds[i] = _run_seed(rng)
         self._native.reset(self.run_seeds.tolist())
-        self._pending = np.zeros(0, dtype=np.int64)
+        self._pending = None
         self._started = True
         return self._outputs()
+
+    def _antibodies(self, actions: Any) -> np.ndarray:
+        a = np.asarray(actions)
+        if a.shape != self._shape or a.dtype.kind not in "iu":
+            n = self.num_envs
+            raise ConfigError(
+                f"step: expected {n} antibody indices (an integer array of shape ({n},)), "
+                f"got {a.dtype} of shape {a.shape}"
+            )
+        # One reduction: an index in 0-15 has no bit above the fourth (a negative one has
+        # the sign's).
+        if np.bitwise_or.reduce(a) >> 4:
+            i = int(np.flatnonzero((a < 0) | (a >= _ANTIBODIES))[0])
+            raise ConfigError(f"step: actions[{i}] = {a[i]}: an antibody index must be 0-15")
+        return a.astype(np.int64, copy=False)
+
+    def _commands(self, actions: Any) -> np.ndarray:
+        n = self.num_envs
+        a = np.ascontiguousarray(actions, dtype=np.float32)
+        if a.shape != (n, 2):
+            raise ConfigError(f"step: expected {n} (linear, angular) rows, got shape {a.shape}")
+        low, high = self.single_action_space.low, self.single_action_space.high  # type: ignore[attr-defined]
+        bad = np.flatnonzero(
+            ~(np.isfinite(a).all(axis=1) & (a >= low).all(axis=1) & (a <= high).all(axis=1))
+        )
+        if bad.size:
+            i = int(bad[0])
+            raise ConfigError(
+                f"step: actions[{i}] = {a[i].tolist()} lies outside the action space "
+                f"[{low.tolist()}, {high.tolist()}]"
+            )
+        return a
 
     def step(
         self, actions: np.ndarray
     ) -> tuple[dict[str, Any], np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         if not self._started:
             raise SimulationError("step: call reset() before the first step")
-        n = self.num_envs
-        if self._action == "antibody":
-            a = np.asarray(actions)
-            if a.shape != (n,) or a.dtype.kind not in "iu":
-                raise ConfigError(
-                    f"step: expected {n} antibody indices (an integer array of shape ({n},)), "
-                    f"got {a.dtype} of shape {a.shape}"
-                )
-            bad = np.flatnonzero((a < 0) | (a >= _ANTIBODIES))
-            if bad.size:
-                i = int(bad[0])
-                raise ConfigError(f"step: actions[{i}] = {a[i]}: an antibody index must be 0-15")
-            a = a.astype(np.int64, copy=False)
-        else:
-            a = np.ascontiguousarray(actions, dtype=np.float32)
-            if a.shape != (n, 2):
-                raise ConfigError(f"step: expected {n} (linear, angular) rows, got shape {a.shape}")
-            low, high = self.single_action_space.low, self.single_action_space.high  # type: ignore[attr-defined]
-            bad = np.flatnonzero(
-                ~(np.isfinite(a).all(axis=1) & (a >= low).all(axis=1) & (a <= high).all(axis=1))
-            )
-            if bad.size:
-                i = int(bad[0])
-                raise ConfigError(
-                    f"step: actions[{i}] = {a[i].tolist()} lies outside the action space "
-                    f"[{low.tolist()}, {high.tolist()}]"
-                )
+        a = self._antibodies(actions) if self._action == "antibody" else self._commands(actions)
+        ended = self._native.step(a, self._next_seeds)
         pending = self._pending
-        self._native.step(a, self._next_seeds)
-        if pending.size:
+        if pending is not None:
             self.run_seeds[pending] = self._next_seeds[pending]
-        ended = np.flatnonzero(self._terminated | self._truncated)
-        for i in ended.tolist():
-            rng = self._rngs[i]
-            assert rng is not None
-            # The next step resets this robot: its next run's seed, from its own generator.
-            self._next_seeds[i] = _run_seed(rng)
-        self._pending = ended
+            self._pending = None
+        if ended:
+            self._pending = np.flatnonzero(self._terminated | self._truncated)
+            for i in self._pending.tolist():
+                rng = self._rngs[i]
+                assert rng is not None
+                # The next step resets this robot: its next run's seed, from its own generator.
+                self._next_seeds[i] = _run_seed(rng)
         obs, infos = self._outputs()
-        reward = self._reward.copy() if self.copy else self._reward
-        terminated = self._terminated.copy() if self.copy else self._terminated
-        truncated = self._truncated.copy() if self.copy else self._truncated
-        return obs, reward, terminated, truncated, infos
+        if not self.copy:
+            return obs, self._reward, self._terminated, self._truncated, infos
+        return obs, self._reward.copy(), self._terminated.copy(), self._truncated.copy(), infos
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """One RGB frame per robot (``rgb_array``)."""

@@ -29,7 +29,7 @@ const SIM_PARAMS: [&str; 9] = [
 /// Robots in one maze stepped together by an agent's actions (one is a single environment).
 /// `step` and `reset` write the observations into this object's arrays (`floats`: rows of
 /// laser | sonars | blobs | pose, see `layout`; `antigens`; `stall`) with the rewards, the
-/// flags and the info rows, and allocate nothing.
+/// flags and the info rows, and allocate no arrays.
 #[pyclass(module = "idiorust._core")]
 #[derive(Debug)]
 pub struct VectorEnv {
@@ -181,13 +181,15 @@ impl VectorEnv {
     /// One control interval of every robot: `actions` an int64 array of antibodies (or a
     /// float32 array of (linear, angular) rows with `action="command"`), `next_seeds` a
     /// uint64 array of the seeds a robot whose episode ended at the last step is reset with
-    /// (its action is then ignored). The GIL is released while the robots step.
+    /// (its action is then ignored). The GIL is released while the robots step. Returns how
+    /// many robots' episodes ended at this step (terminated or truncated), so a caller with
+    /// none to prepare an autoreset for need not look at the flags.
     fn step(
         &mut self,
         py: Python<'_>,
         actions: &Bound<'_, PyAny>,
         next_seeds: PyReadonlyArray1<'_, u64>,
-    ) -> PyResult<()> {
+    ) -> PyResult<usize> {
         guard(|| {
             let n = self.inner.len();
             let next = next_seeds.as_slice().map_err(|e| Error::config(format!("next_seeds: {e}")))?;
@@ -235,7 +237,7 @@ impl VectorEnv {
                 info: i.as_slice_mut()?,
             };
             py.detach(|| inner.step(actions, next, out)).map_err(Error::from)?;
-            Ok(())
+            Ok(te.as_slice()?.iter().zip(tr.as_slice()?).filter(|(a, b)| **a || **b).count())
         })
     }
 
