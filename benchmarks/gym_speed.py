@@ -7,7 +7,9 @@ Measures, on this machine, on M1 with the defaults (noise on, every sensor each 
   then the observation's copies, then the info dict, the rest being the Python method;
 - (b) the vector environment: ``--envs`` robots (default 64), ``copy=False``, on 1 thread and on
   ``--threads`` (default 2): env-steps per second (target: at least 100,000 on 2 threads) and
-  the ratio (target: at least 1.8x).
+  the ratio (target: at least 1.8x); beside them the undisturbed figures (each step's fastest
+  repeat, the same work each time, summed: what the machine gives without other load), the
+  native step alone and the wrapper's share of a step, both undisturbed.
 
 Every figure is the best of ``--repeats``; the load average (1 min) is printed beside each,
 since the machine may be shared. Steps cycle through the 16 antibodies; episodes are reset
@@ -111,38 +113,58 @@ def vector(n: int, steps: int, threads: int, repeats: int) -> dict[str, object]:
     for t in sorted({1, threads}):
         envs = igym.MazeVectorEnv(n, maze="m1", threads=t, copy=False)
         native = envs._native
+        # Step k of every repeat is the same work (the same seeds and actions): its fastest
+        # time over the repeats is the step undisturbed by other work on the machine.
+        fastest = {"step": np.full(steps, np.inf), "native": np.full(steps, np.inf)}
 
-        def run(envs: igym.MazeVectorEnv = envs) -> float:
+        def run(envs: igym.MazeVectorEnv = envs, times: np.ndarray = fastest["step"]) -> float:
             envs.reset(seed=0)
-            start = time.perf_counter()
-            for a in actions:
+            clock = time.perf_counter
+            start = last = clock()
+            for k, a in enumerate(actions):
                 envs.step(a)
-            return time.perf_counter() - start
+                now = clock()
+                times[k] = min(times[k], now - last)
+                last = now
+            return last - start
 
-        def native_only(envs: igym.MazeVectorEnv = envs, native: object = native) -> float:
+        def native_only(
+            envs: igym.MazeVectorEnv = envs,
+            native: object = native,
+            times: np.ndarray = fastest["native"],
+        ) -> float:
             envs.reset(seed=0)
             seeds = np.zeros(n, dtype=np.uint64)
-            start = time.perf_counter()
-            for a in actions:
+            clock = time.perf_counter
+            start = last = clock()
+            for k, a in enumerate(actions):
                 native.step(a, seeds)  # type: ignore[attr-defined]
-            return time.perf_counter() - start
+                now = clock()
+                times[k] = min(times[k], now - last)
+                last = now
+            return last - start
 
         before = load()
         # Interleaved, so a change of the machine's load shows in both.
-        walls = [(run(), native_only()) for _ in range(repeats)]
-        wall, native_wall = min(w for w, _ in walls), min(w for _, w in walls)
+        wall = min(w for w, _ in ((run(), native_only()) for _ in range(repeats)))
+        undisturbed = float(fastest["step"].sum())
         out[f"threads_{t}"] = {
             "env_steps_per_s": round(n * steps / wall),
             "us_per_step": round(1e6 * wall / steps, 1),
-            "native_step_us": round(1e6 * native_wall / steps, 1),
-            "wrapper_us": round(1e6 * (wall - native_wall) / steps, 1),
+            "undisturbed_env_steps_per_s": round(n * steps / undisturbed),
+            "native_step_us": round(1e6 * float(fastest["native"].sum()) / steps, 1),
+            "wrapper_us": round(1e6 * (undisturbed - float(fastest["native"].sum())) / steps, 1),
             "load_before": before,
             "load_after": load(),
         }
     if threads > 1:
-        one = out["threads_1"]["env_steps_per_s"]  # type: ignore[index]
-        many = out[f"threads_{threads}"]["env_steps_per_s"]  # type: ignore[index]
-        out["speedup"] = round(many / one, 2)
+        for key, name in (
+            ("env_steps_per_s", "speedup"),
+            ("undisturbed_env_steps_per_s", "speedup_undisturbed"),
+        ):
+            one = out["threads_1"][key]  # type: ignore[index]
+            many = out[f"threads_{threads}"][key]  # type: ignore[index]
+            out[name] = round(many / one, 2)
     return out
 
 
