@@ -228,7 +228,7 @@ def _single_traces(n: int, seed: int, steps: int, actions: np.ndarray, **kw: Any
     return traces
 
 
-@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("threads", [1, 2, 3])
 @pytest.mark.parametrize("copy", [True, False])
 def test_the_vector_runs_the_episodes_of_single_environments(threads: int, copy: bool) -> None:
     n, steps, seed = 4, 30, 10

@@ -659,9 +659,10 @@ impl VectorEnv {
             }
         };
         match &self.pool {
-            // On a worker of this pool (a step inside the caller's own parallel work), rayon's
-            // scope must be left to run the spawned jobs itself: the caller neither watches
-            // nor keeps workers awake.
+            // On a worker of this pool (a step inside the caller's own parallel work), the
+            // helpers' shares may wait in the caller's own queue, which rayon's scope runs
+            // when the caller's share is done: watching for them would only delay that, and
+            // the workers are awake already.
             Some(pool) if pool.current_thread_index().is_some() => pool.in_place_scope(|s| {
                 for _ in 1..self.threads {
                     s.spawn(|_| drain(true));
@@ -752,6 +753,42 @@ fn chunk_len(robots: usize, threads: usize) -> usize {
 mod tests {
     use super::*;
     use idio_core::MarkerObservation;
+
+    #[test]
+    fn a_step_from_inside_its_own_pool_finishes_with_the_same_bits() {
+        // A vector of 2 threads uses the pool of 1 worker: stepped from that worker, the
+        // helper's share waits in the caller's own queue until the caller runs it itself.
+        let maze = Arc::new(crate::builtin::load("m1").expect("m1 loads"));
+        let config = EnvConfig::default();
+        let n = 6;
+        let seeds: Vec<u64> = (0..n as u64).collect();
+        let width = config.layout().width();
+        let step = |v: &mut VectorEnv| {
+            let mut floats = vec![0.0f32; n * width];
+            let (mut antigens, mut stall, mut reward) = (vec![0i8; n * L], vec![0i64; n], vec![0.0; n]);
+            let (mut terminated, mut truncated) = (vec![false; n], vec![false; n]);
+            let mut info = vec![0.0; n * INFO_FIELDS.len()];
+            let out = VectorOut {
+                floats: &mut floats,
+                antigens: &mut antigens,
+                stall: &mut stall,
+                reward: &mut reward,
+                terminated: &mut terminated,
+                truncated: &mut truncated,
+                info: &mut info,
+            };
+            v.step(Actions::Antibodies(&[3; 6]), &seeds, out).expect("a step");
+            floats
+        };
+        let mut alone = VectorEnv::new(Arc::clone(&maze), config, &seeds, 1).expect("a vector");
+        let mut shared = VectorEnv::new(maze, config, &seeds, 2).expect("a vector");
+        let pool = crate::batch::pool(1).expect("a pool");
+        let inside = pool.install(|| {
+            assert!(pool.current_thread_index().is_some());
+            step(&mut shared)
+        });
+        assert_eq!(inside, step(&mut alone));
+    }
 
     #[test]
     fn the_command_box_spans_table_2() {
