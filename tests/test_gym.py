@@ -337,6 +337,22 @@ def test_bad_input_is_refused_with_its_name(monkeypatch: pytest.MonkeyPatch) -> 
     envs.reset(seed=1)
     with pytest.raises(ConfigError, match=r"actions\[1\] = 99"):
         envs.step(np.array([0, 99, 0]))
+    # int64 indices are checked natively, other integer types here: the same error.
+    with pytest.raises(ConfigError, match=r"actions\[2\] = -1: an antibody index must be 0-15"):
+        envs.step(np.array([0, 0, -1], dtype=np.int64))
+    with pytest.raises(ConfigError, match=r"actions\[0\] = 16: an antibody index must be 0-15"):
+        envs.step(np.array([16, 0, 0], dtype=np.int32))
+    with pytest.raises(ConfigError, match="shape"):
+        envs.step(np.zeros(3, dtype=np.float64))
+    _, _, _, _, infos = envs.step(np.array([1, 2, 3], dtype=np.uint8))
+    assert infos["iterations"].tolist() == [1, 1, 1]
+    # A robot the next step resets ignores its action, but a bad one is still refused.
+    short = igym.MazeVectorEnv(2, t_max=0.5)
+    short.reset(seed=0)
+    _, _, _, truncated, _ = short.step(np.zeros(2, dtype=np.int64))
+    assert truncated.all()
+    with pytest.raises(ConfigError, match=r"actions\[0\] = 99"):
+        short.step(np.array([99, 0]))
     with pytest.raises(ConfigError, match="shape"):
         envs.step(np.zeros(2, dtype=np.int64))
     with pytest.raises(ConfigError, match="3 seeds"):

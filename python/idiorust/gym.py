@@ -608,12 +608,15 @@ class MazeVectorEnv(VectorEnv[dict[str, Any], np.ndarray, np.ndarray]):
                 f"step: expected {n} antibody indices (an integer array of shape ({n},)), "
                 f"got {a.dtype} of shape {a.shape}"
             )
-        # One reduction: an index in 0-15 has no bit above the fourth (a negative one has
-        # the sign's).
-        if np.bitwise_or.reduce(a) >> 4:
-            i = int(np.flatnonzero((a < 0) | (a >= _ANTIBODIES))[0])
+        if a.dtype == np.int64:
+            # The native step checks each index's range itself, with the error below: after a
+            # step has churned the caches, every numpy call here costs microseconds.
+            return a
+        bad = np.flatnonzero((a < 0) | (a >= _ANTIBODIES))
+        if bad.size:
+            i = int(bad[0])
             raise ConfigError(f"step: actions[{i}] = {a[i]}: an antibody index must be 0-15")
-        return a.astype(np.int64, copy=False)
+        return a.astype(np.int64)
 
     def _commands(self, actions: Any) -> np.ndarray:
         n = self.num_envs

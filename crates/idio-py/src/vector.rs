@@ -220,6 +220,19 @@ impl VectorEnv {
             if rows != n || matches!(actions, Actions::Commands(c) if c.len() != 2 * n) {
                 return Err(Error::config(format!("actions: expected one action per environment ({n})")).into());
             }
+            // Every antibody is checked, a reset robot's too (its action is ignored, but an
+            // index out of range is the caller's mistake all the same), with the error
+            // `MazeVectorEnv.step` would give: here it costs nothing beside the step.
+            if let Actions::Antibodies(a) = actions
+                && let Some(i) = a.iter().position(|k| !(0..idio_core::N as i64).contains(k))
+            {
+                return Err(Error::config(format!(
+                    "step: actions[{i}] = {}: an antibody index must be 0-{}",
+                    a[i],
+                    idio_core::N - 1
+                ))
+                .into());
+            }
             let Self { inner, floats, antigens, stall, reward, terminated, truncated, info, .. } = self;
             let (floats, antigens, stall) = (floats.bind(py), antigens.bind(py), stall.bind(py));
             let (reward, terminated, truncated, info) =
