@@ -29,7 +29,7 @@ const SIM_PARAMS: [&str; 9] = [
 /// Robots in one maze stepped together by an agent's actions (one is a single environment).
 /// `step` and `reset` write the observations into this object's arrays (`floats`: rows of
 /// laser | sonars | blobs | pose, see `layout`; `antigens`; `stall`) with the rewards, the
-/// flags and the info rows, and allocate nothing.
+/// flags and the info rows, and allocate no arrays.
 #[pyclass(module = "idiorust._core")]
 #[derive(Debug)]
 pub struct VectorEnv {
@@ -181,13 +181,15 @@ impl VectorEnv {
     /// One control interval of every robot: `actions` an int64 array of antibodies (or a
     /// float32 array of (linear, angular) rows with `action="command"`), `next_seeds` a
     /// uint64 array of the seeds a robot whose episode ended at the last step is reset with
-    /// (its action is then ignored). The GIL is released while the robots step.
+    /// (its action is then ignored). The GIL is released while the robots step. Returns how
+    /// many robots' episodes ended at this step (terminated or truncated), so a caller with
+    /// none to prepare an autoreset for need not look at the flags.
     fn step(
         &mut self,
         py: Python<'_>,
         actions: &Bound<'_, PyAny>,
         next_seeds: PyReadonlyArray1<'_, u64>,
-    ) -> PyResult<()> {
+    ) -> PyResult<usize> {
         guard(|| {
             let n = self.inner.len();
             let next = next_seeds.as_slice().map_err(|e| Error::config(format!("next_seeds: {e}")))?;
@@ -218,6 +220,19 @@ impl VectorEnv {
             if rows != n || matches!(actions, Actions::Commands(c) if c.len() != 2 * n) {
                 return Err(Error::config(format!("actions: expected one action per environment ({n})")).into());
             }
+            // Every antibody is checked, a reset robot's too (its action is ignored, but an
+            // index out of range is the caller's mistake all the same), with the error
+            // `MazeVectorEnv.step` would give: here it costs nothing beside the step.
+            if let Actions::Antibodies(a) = actions
+                && let Some(i) = a.iter().position(|k| !(0..idio_core::N as i64).contains(k))
+            {
+                return Err(Error::config(format!(
+                    "step: actions[{i}] = {}: an antibody index must be 0-{}",
+                    a[i],
+                    idio_core::N - 1
+                ))
+                .into());
+            }
             let Self { inner, floats, antigens, stall, reward, terminated, truncated, info, .. } = self;
             let (floats, antigens, stall) = (floats.bind(py), antigens.bind(py), stall.bind(py));
             let (reward, terminated, truncated, info) =
@@ -235,7 +250,7 @@ impl VectorEnv {
                 info: i.as_slice_mut()?,
             };
             py.detach(|| inner.step(actions, next, out)).map_err(Error::from)?;
-            Ok(())
+            Ok(te.as_slice()?.iter().zip(tr.as_slice()?).filter(|(a, b)| **a || **b).count())
         })
     }
 
