@@ -118,9 +118,10 @@ def test_a_stream_yields_every_run_once_as_the_batch_does() -> None:
 
 
 def test_ctrl_c_interrupts_a_waiting_stream() -> None:
-    # Open-world runs last their whole t_max: long enough to be interrupted mid-wait.
+    # Open-world runs last their whole t_max: long enough to be interrupted mid-wait (a few
+    # seconds each here, so even a machine several times faster is still in the first run).
     maze = _core.Maze.load("bench-open20")
-    specs = [_core.RunSpec(maze, "R8", "D1", seed, t_max=20000.0) for seed in range(4)]
+    specs = [_core.RunSpec(maze, "R8", "D1", seed, t_max=400000.0) for seed in range(4)]
     stream = _core.run_stream(specs, threads=1)
     timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
     started = time.monotonic()
