@@ -8,44 +8,8 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use idio_sim::vector::{INFO_FIELDS, VectorOut};
+use idio_sim::vector::VectorBuffers;
 use idio_sim::{Actions, EnvConfig, VectorEnv};
-
-struct Buffers {
-    floats: Vec<f32>,
-    antigens: Vec<i8>,
-    stall: Vec<i64>,
-    reward: Vec<f64>,
-    terminated: Vec<bool>,
-    truncated: Vec<bool>,
-    info: Vec<f64>,
-}
-
-impl Buffers {
-    fn new(n: usize, width: usize) -> Buffers {
-        Buffers {
-            floats: vec![0.0; n * width],
-            antigens: vec![0; n * idio_core::L],
-            stall: vec![0; n],
-            reward: vec![0.0; n],
-            terminated: vec![false; n],
-            truncated: vec![false; n],
-            info: vec![0.0; n * INFO_FIELDS.len()],
-        }
-    }
-
-    fn out(&mut self) -> VectorOut<'_> {
-        VectorOut {
-            floats: &mut self.floats,
-            antigens: &mut self.antigens,
-            stall: &mut self.stall,
-            reward: &mut self.reward,
-            terminated: &mut self.terminated,
-            truncated: &mut self.truncated,
-            info: &mut self.info,
-        }
-    }
-}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let arg = |k: usize, default: usize| std::env::args().nth(k).map_or(Ok(default), |s| s.parse());
@@ -62,7 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut times: Vec<Vec<f64>> = counts.iter().map(|_| Vec::with_capacity(steps)).collect();
         for (&t, times) in counts.iter().zip(&mut times) {
             let mut v = VectorEnv::new(Arc::clone(&maze), config, &seeds, t)?;
-            let mut b = Buffers::new(n, config.layout().width());
+            let mut b = VectorBuffers::new(n, &config);
             for k in 0..steps {
                 let actions = vec![(k % 16) as i64; n];
                 let start = Instant::now();

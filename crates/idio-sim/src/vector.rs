@@ -483,6 +483,46 @@ pub struct VectorOut<'a> {
     pub info: &'a mut [f64],
 }
 
+/// Output buffers a vector step can write into, owned (for Rust callers; the Python binding
+/// lends its numpy arrays instead): `n` robots' rows for `config`'s layout.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VectorBuffers {
+    pub floats: Vec<f32>,
+    pub antigens: Vec<i8>,
+    pub stall: Vec<i64>,
+    pub reward: Vec<f64>,
+    pub terminated: Vec<bool>,
+    pub truncated: Vec<bool>,
+    pub info: Vec<f64>,
+}
+
+impl VectorBuffers {
+    pub fn new(n: usize, config: &EnvConfig) -> VectorBuffers {
+        VectorBuffers {
+            floats: vec![0.0; n * config.layout().width()],
+            antigens: vec![0; n * L],
+            stall: vec![0; n],
+            reward: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            info: vec![0.0; n * INFO_FIELDS.len()],
+        }
+    }
+
+    /// The buffers as a step's output.
+    pub fn out(&mut self) -> VectorOut<'_> {
+        VectorOut {
+            floats: &mut self.floats,
+            antigens: &mut self.antigens,
+            stall: &mut self.stall,
+            reward: &mut self.reward,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            info: &mut self.info,
+        }
+    }
+}
+
 /// Many robots in one maze, stepped together.
 #[derive(Debug)]
 pub struct VectorEnv {
@@ -762,23 +802,10 @@ mod tests {
         let config = EnvConfig::default();
         let n = 6;
         let seeds: Vec<u64> = (0..n as u64).collect();
-        let width = config.layout().width();
         let step = |v: &mut VectorEnv| {
-            let mut floats = vec![0.0f32; n * width];
-            let (mut antigens, mut stall, mut reward) = (vec![0i8; n * L], vec![0i64; n], vec![0.0; n]);
-            let (mut terminated, mut truncated) = (vec![false; n], vec![false; n]);
-            let mut info = vec![0.0; n * INFO_FIELDS.len()];
-            let out = VectorOut {
-                floats: &mut floats,
-                antigens: &mut antigens,
-                stall: &mut stall,
-                reward: &mut reward,
-                terminated: &mut terminated,
-                truncated: &mut truncated,
-                info: &mut info,
-            };
-            v.step(Actions::Antibodies(&[3; 6]), &seeds, out).expect("a step");
-            floats
+            let mut buffers = VectorBuffers::new(n, &config);
+            v.step(Actions::Antibodies(&[3; 6]), &seeds, buffers.out()).expect("a step");
+            buffers.floats
         };
         let mut alone = VectorEnv::new(Arc::clone(&maze), config, &seeds, 1).expect("a vector");
         let mut shared = VectorEnv::new(maze, config, &seeds, 2).expect("a vector");

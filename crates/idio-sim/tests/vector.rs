@@ -9,7 +9,7 @@ mod common;
 use std::sync::Arc;
 
 use idio_core::{L, Paratope, System};
-use idio_sim::vector::{INFO_FIELDS, ObsMut, VectorOut};
+use idio_sim::vector::{INFO_FIELDS, ObsMut, VectorBuffers};
 use idio_sim::{Action, Actions, Env, EnvConfig, Reward, RunSpec, SimParams, VectorEnv, run};
 
 fn observation(env: &Env) -> (Vec<f32>, Vec<i8>, i64) {
@@ -96,32 +96,18 @@ fn a_vector_steps_the_robots_of_single_environments_on_any_thread_count() {
         let first: Vec<u64> = seeds.iter().map(|s| s[0]).collect();
         let mut v = VectorEnv::new(common::load("m1.toml"), config, &first, threads).unwrap();
         let width = config.layout().width();
-        let mut floats = vec![0.0f32; n * width];
-        let mut antigens = vec![0i8; n * L];
-        let mut stall = vec![0i64; n];
-        let mut reward = vec![0.0; n];
-        let (mut terminated, mut truncated) = (vec![false; n], vec![false; n]);
-        let mut info = vec![0.0; n * INFO_FIELDS.len()];
+        let mut b = VectorBuffers::new(n, &config);
         let mut used = vec![1usize; n];
         let mut next_seeds: Vec<u64> = (0..n).map(|i| seeds[i][1]).collect();
         for t in 0..steps {
             let a: Vec<i64> = (0..n).map(|i| actions[i][t] as i64).collect();
-            let out = VectorOut {
-                floats: &mut floats,
-                antigens: &mut antigens,
-                stall: &mut stall,
-                reward: &mut reward,
-                terminated: &mut terminated,
-                truncated: &mut truncated,
-                info: &mut info,
-            };
-            v.step(Actions::Antibodies(&a), &next_seeds, out).unwrap();
+            v.step(Actions::Antibodies(&a), &next_seeds, b.out()).unwrap();
             for i in 0..n {
                 let e = &expected[i][t];
-                assert_eq!(&floats[i * width..(i + 1) * width], &e.0[..], "threads {threads} robot {i} step {t}");
-                assert_eq!(&antigens[i * L..(i + 1) * L], &e.1[..]);
-                assert_eq!((stall[i], reward[i].to_bits(), terminated[i], truncated[i]), (e.2, e.3, e.4, e.5));
-                if terminated[i] || truncated[i] {
+                assert_eq!(&b.floats[i * width..(i + 1) * width], &e.0[..], "threads {threads} robot {i} step {t}");
+                assert_eq!(&b.antigens[i * L..(i + 1) * L], &e.1[..]);
+                assert_eq!((b.stall[i], b.reward[i].to_bits(), b.terminated[i], b.truncated[i]), (e.2, e.3, e.4, e.5));
+                if b.terminated[i] || b.truncated[i] {
                     used[i] += 1;
                     next_seeds[i] = seeds[i][used[i] - 1];
                 }
@@ -146,31 +132,16 @@ fn a_bad_action_names_itself() {
 fn vector_outputs(config: EnvConfig, n: usize, steps: usize, threads: usize) -> Vec<(Vec<u32>, Vec<i8>, Vec<u64>)> {
     let seeds: Vec<u64> = (0..n as u64).map(|i| 7 * i + 1).collect();
     let mut v = VectorEnv::new(common::load("m1.toml"), config, &seeds, threads).unwrap();
-    let width = config.layout().width();
-    let mut floats = vec![0.0f32; n * width];
-    let mut antigens = vec![0i8; n * L];
-    let mut stall = vec![0i64; n];
-    let mut reward = vec![0.0; n];
-    let (mut terminated, mut truncated) = (vec![false; n], vec![false; n]);
-    let mut info = vec![0.0; n * INFO_FIELDS.len()];
+    let mut b = VectorBuffers::new(n, &config);
     let mut trace = Vec::new();
     for t in 0..steps {
         let a: Vec<i64> = (0..n).map(|i| ((5 * t + 3 * i) % 16) as i64).collect();
         let next: Vec<u64> = (0..n as u64).map(|i| 1000 * t as u64 + i).collect();
-        let out = VectorOut {
-            floats: &mut floats,
-            antigens: &mut antigens,
-            stall: &mut stall,
-            reward: &mut reward,
-            terminated: &mut terminated,
-            truncated: &mut truncated,
-            info: &mut info,
-        };
-        v.step(Actions::Antibodies(&a), &next, out).unwrap();
-        let mut numbers: Vec<u64> = reward.iter().chain(&info).map(|x| x.to_bits()).collect();
-        numbers.extend(stall.iter().map(|&s| s as u64));
-        numbers.extend(terminated.iter().chain(&truncated).map(|&b| u64::from(b)));
-        trace.push((floats.iter().map(|x| x.to_bits()).collect(), antigens.clone(), numbers));
+        v.step(Actions::Antibodies(&a), &next, b.out()).unwrap();
+        let mut numbers: Vec<u64> = b.reward.iter().chain(&b.info).map(|x| x.to_bits()).collect();
+        numbers.extend(b.stall.iter().map(|&s| s as u64));
+        numbers.extend(b.terminated.iter().chain(&b.truncated).map(|&x| u64::from(x)));
+        trace.push((b.floats.iter().map(|x| x.to_bits()).collect(), b.antigens.clone(), numbers));
     }
     trace
 }
