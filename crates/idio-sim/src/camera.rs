@@ -61,10 +61,11 @@ impl Camera {
         Camera {
             config,
             columns,
-            dx: Vec::new(),
-            dy: Vec::new(),
-            best: Vec::new(),
-            marker: Vec::new(),
+            // Room for every column: a marker spanning more than any before allocates nothing.
+            dx: Vec::with_capacity(n),
+            dy: Vec::with_capacity(n),
+            best: Vec::with_capacity(n),
+            marker: Vec::with_capacity(n),
             scratch: FanScratch::default(),
         }
     }

@@ -243,6 +243,8 @@ pub(crate) fn cast(
     // minimum is the same in any order: the order changes no bit. Keyed by the squared
     // distance (a non-negative f32's bits order as the number does).
     order.clear();
+    // Room for every solid at once, so a scan listing more than any before allocates nothing.
+    order.reserve(in_range.len());
     order.extend(in_range[..listed].iter().map(|&k| (u64::from(d2[k as usize].to_bits()) << 32) | u64::from(k)));
     order.sort_unstable();
     for &key in order.iter() {
