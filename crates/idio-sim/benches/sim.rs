@@ -20,31 +20,12 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use idio_core::rng::{Stream, stream_rng, uniform01};
 use idio_core::{Paratope, System};
-use idio_sim::{Maze, RayCaster, RobotPose, RunSpec, SimParams, Simulation, run_batch, run_with, scenario};
+use idio_sim::{Maze, RayCaster, RunSpec, SimParams, Simulation, run_batch, run_with, scenario};
 
 fn maze(name: &str) -> Arc<Maze> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../mazes").join(name);
     Arc::new(Maze::load(&path).unwrap_or_else(|e| panic!("{e}")))
-}
-
-/// Seeded poses where the robot fits, anywhere in the bounds.
-fn free_poses(m: &Maze, n: usize) -> Vec<RobotPose> {
-    let mut rng = stream_rng(2024, Stream::StartPose);
-    let b = m.bounds;
-    let mut out = Vec::with_capacity(n);
-    while out.len() < n {
-        let p = RobotPose::new(
-            b.min[0] + uniform01(&mut rng) * (b.max[0] - b.min[0]),
-            b.min[1] + uniform01(&mut rng) * (b.max[1] - b.min[1]),
-            std::f64::consts::TAU * uniform01(&mut rng),
-        );
-        if m.world().footprint_clear(&p) {
-            out.push(p);
-        }
-    }
-    out
 }
 
 fn sensor_update(c: &mut Criterion) {
@@ -57,7 +38,7 @@ fn sensor_group(c: &mut Criterion, name: &str, params: SimParams, caster: RayCas
     let mut g = c.benchmark_group(name);
     for (label, file) in [("m1", "m1.toml"), ("open20", "bench-open20.toml"), ("open240", "bench-open240.toml")] {
         let m = maze(file);
-        let poses = free_poses(&m, 256);
+        let poses = scenario::free_poses(&m, 256);
         let mut sim = Simulation::new(Arc::clone(&m), params, 1).unwrap_or_else(|e| panic!("{e}"));
         sim.set_ray_caster(caster);
         let mut k = 0;

@@ -15,31 +15,12 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
-use idio_core::rng::{Stream, stream_rng, uniform01};
 use idio_core::{Paratope, System};
 use idio_sim::{Maze, RayCaster, RobotPose, RunSpec, SimParams, Simulation, run_with, scenario};
 
 fn maze(name: &str) -> Arc<Maze> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../mazes").join(name);
     Arc::new(Maze::load(&path).unwrap_or_else(|e| panic!("{e}")))
-}
-
-/// Seeded poses where the robot fits (those of the criterion bench).
-fn free_poses(m: &Maze, n: usize) -> Vec<RobotPose> {
-    let mut rng = stream_rng(2024, Stream::StartPose);
-    let b = m.bounds;
-    let mut out = Vec::with_capacity(n);
-    while out.len() < n {
-        let p = RobotPose::new(
-            b.min[0] + uniform01(&mut rng) * (b.max[0] - b.min[0]),
-            b.min[1] + uniform01(&mut rng) * (b.max[1] - b.min[1]),
-            std::f64::consts::TAU * uniform01(&mut rng),
-        );
-        if m.world().footprint_clear(&p) {
-            out.push(p);
-        }
-    }
-    out
 }
 
 /// Seconds per call of `f`, the best of `repeats` timings of `n` calls.
@@ -56,7 +37,7 @@ fn best_of(repeats: usize, n: usize, mut f: impl FnMut()) -> f64 {
 }
 
 fn sense_time(m: &Arc<Maze>, caster: RayCaster, repeats: usize, n: usize) -> f64 {
-    let poses = free_poses(m, 256);
+    let poses = scenario::free_poses(m, 256);
     let mut sim = Simulation::new(Arc::clone(m), SimParams::default(), 1).unwrap_or_else(|e| panic!("{e}"));
     sim.set_ray_caster(caster);
     let mut k = 0;
@@ -96,7 +77,7 @@ fn main() {
                 if part != "laser" && part != format!("laser-{name}") {
                     continue;
                 }
-                let poses = free_poses(m, 256);
+                let poses = scenario::free_poses(m, 256);
                 let params = SimParams { laser_noise: 0.0, ..SimParams::default() };
                 let mut sim = Simulation::new(Arc::clone(m), params, 1).unwrap_or_else(|e| panic!("{e}"));
                 let mut k = 0;
@@ -137,7 +118,7 @@ fn main() {
         for m in [&m1, &open20, &open240] {
             let mut sim = Simulation::new(Arc::clone(m), SimParams::default(), 1).unwrap_or_else(|e| panic!("{e}"));
             sim.set_ray_caster(caster);
-            row.push((sim, free_poses(m, 256)));
+            row.push((sim, scenario::free_poses(m, 256)));
         }
         sims.push(row);
         let mut step = scenario::open20(Arc::clone(&open20)).unwrap_or_else(|e| panic!("{e}"));

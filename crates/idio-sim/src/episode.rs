@@ -347,14 +347,38 @@ pub struct RunOutput {
     pub log: Option<RunLog>,
 }
 
+/// The stall antigens' runs over a run's iterations: the iterations stalled, sigma (the
+/// number of maximal stalled runs) and the longest run. The run summary and the gym
+/// environment's info both count with it.
+#[derive(Debug, Default, Clone, Copy)]
+pub(crate) struct StallRuns {
+    pub stalled: u32,
+    pub sigma: u32,
+    current: u32,
+    pub longest: u32,
+}
+
+impl StallRuns {
+    #[inline]
+    pub fn push(&mut self, stalled: bool) {
+        if stalled {
+            self.stalled += 1;
+            if self.current == 0 {
+                self.sigma += 1;
+            }
+            self.current += 1;
+            self.longest = self.longest.max(self.current);
+        } else {
+            self.current = 0;
+        }
+    }
+}
+
 /// Running counts behind a [`RunSummary`].
 #[derive(Debug, Clone, Copy, Default)]
 struct Tally {
     iterations: u32,
-    stalled: u32,
-    sigma: u32,
-    current_stall: u32,
-    longest_stall: u32,
+    stalls: StallRuns,
     differs: u32,
     differs_stall: u32,
     differs_recent: u32,
@@ -368,16 +392,7 @@ impl Tally {
     fn iteration(&mut self, rec: &IterationRecord, marker_seen: bool) {
         self.iterations += 1;
         let stalled = rec.presenting.stalled();
-        if stalled {
-            self.stalled += 1;
-            if self.current_stall == 0 {
-                self.sigma += 1;
-            }
-            self.current_stall += 1;
-            self.longest_stall = self.longest_stall.max(self.current_stall);
-        } else {
-            self.current_stall = 0;
-        }
+        self.stalls.push(stalled);
         if rec.differs {
             self.differs += 1;
             if stalled {
@@ -409,19 +424,20 @@ impl Tally {
         let sum = |cells: &[(u32, u32)]| cells.iter().fold((0, 0), |acc, c| (acc.0 + c.0, acc.1 + c.1));
         let [alt, alpha] = self.rl;
         let (alt_all, alpha_all) = (sum(&alt), sum(&alpha));
-        let free = self.iterations - self.stalled;
+        let stalled = self.stalls.stalled;
+        let free = self.iterations - stalled;
         RunSummary {
             completed,
             t,
-            sigma: self.sigma,
-            stalled_iterations: self.stalled,
-            longest_stall: self.longest_stall,
+            sigma: self.stalls.sigma,
+            stalled_iterations: stalled,
+            longest_stall: self.stalls.longest,
             iterations: self.iterations,
             mu_rate: rate(self.differs, self.iterations),
-            mu_rate_stall: rate(self.differs_stall, self.stalled),
+            mu_rate_stall: rate(self.differs_stall, stalled),
             mu_rate_stall_recent: rate(self.differs_recent, self.recent),
             mu_rate_free: rate(self.differs - self.differs_stall, free),
-            stall_share: rate(self.stalled, self.iterations),
+            stall_share: rate(stalled, self.iterations),
             rl_success_alpha: rate(alpha_all.0, alpha_all.1),
             rl_success_alt: rate(alt_all.0, alt_all.1),
             rl_success_alt_stall: rate(alt[1].0, alt[1].1),

@@ -17,6 +17,7 @@ use idio_core::antibody::{ANTIBODIES, MAX_SPEED, Turn, VARIABLE_TURN_CAP_DEG};
 use idio_core::antigen::{self, AntigenSet, L};
 use idio_core::{Critic, MotorCommand, RlParams, SensorSummary, Variants};
 
+use crate::episode::StallRuns;
 use crate::error::SimError;
 use crate::maze::Maze;
 use crate::sim::{SimParams, Simulation};
@@ -191,10 +192,7 @@ pub struct StepResult {
 #[derive(Debug, Clone, Copy, Default)]
 struct Tally {
     iterations: u32,
-    stalled: u32,
-    sigma: u32,
-    current_stall: u32,
-    longest_stall: u32,
+    stalls: StallRuns,
     marker_seen: u32,
     judged: u32,
     successes: u32,
@@ -298,16 +296,7 @@ impl Env {
     fn count(&mut self, no_marker: bool) {
         let t = &mut self.tally;
         t.iterations += 1;
-        if self.presenting.stalled() {
-            t.stalled += 1;
-            if t.current_stall == 0 {
-                t.sigma += 1;
-            }
-            t.current_stall += 1;
-            t.longest_stall = t.longest_stall.max(t.current_stall);
-        } else {
-            t.current_stall = 0;
-        }
+        t.stalls.push(self.presenting.stalled());
         t.marker_seen += !no_marker as u32;
     }
 
@@ -355,10 +344,10 @@ impl Env {
             f64::from(u8::from(self.sim.completed())),
             self.sim.time(),
             f64::from(t.iterations),
-            f64::from(t.sigma),
-            f64::from(t.stalled),
-            f64::from(t.longest_stall),
-            rate(t.stalled, t.iterations),
+            f64::from(t.stalls.sigma),
+            f64::from(t.stalls.stalled),
+            f64::from(t.stalls.longest),
+            rate(t.stalls.stalled, t.iterations),
             self.sim.path_length(),
             f64::from(self.sim.doors_passed()),
             f64::from(self.sim.doors_total()),
