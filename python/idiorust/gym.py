@@ -43,8 +43,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 
 from idiorust import _core
 from idiorust.errors import ConfigError, SimulationError
-from idiorust.plots import wall_outlines
-from idiorust.replay import _INDEX, LASER_MOUNT, _palette, canvas_transform, footprint_corners
+from idiorust.replay import MazeCanvas, footprint_corners
 
 if TYPE_CHECKING:
     from PIL import Image as PILImage
@@ -195,35 +194,13 @@ class _Renderer:
     (the readings as sensed), the doors (closed ones filled), the markers and the robot."""
 
     def __init__(self, maze: _core.Maze, width: int) -> None:
-        from PIL import Image, ImageDraw
 
         if isinstance(width, bool) or not isinstance(width, int) or not 64 <= width <= 4096:
             raise ConfigError(
                 f"argument `render_width`: expected an integer in [64, 4096], got {width!r}"
             )
-        self.geometry = dict(maze.geometry())
-        self.scale, self.xmin, self.ymax, self.height = canvas_transform(self.geometry, width)
-        self.width = width
-        base = Image.new("P", (width, self.height), _INDEX["floor"])
-        base.putpalette(_palette())
-        draw = ImageDraw.Draw(base)
-        for outline in wall_outlines(self.geometry):
-            draw.polygon(self._pts(outline), fill=_INDEX["wall"])
-        for obstacle in self.geometry.get("obstacles", []):
-            if obstacle.get("kind") == "disc":
-                cx, cy = self._pt(*obstacle["centre"])
-                rad = float(obstacle["radius"]) * self.scale
-                draw.ellipse([cx - rad, cy - rad, cx + rad, cy + rad], fill=_INDEX["obstacle"])
-            else:
-                pts = obstacle.get("corners", obstacle.get("points"))
-                draw.polygon(self._pts(np.asarray(pts, float)), fill=_INDEX["obstacle"])
-        self.base = base
-
-    def _pt(self, x: float, y: float) -> tuple[float, float]:
-        return ((float(x) - self.xmin) * self.scale, (self.ymax - float(y)) * self.scale)
-
-    def _pts(self, poly: np.ndarray) -> list[tuple[float, float]]:
-        return [self._pt(px, py) for px, py in poly]
+        self.canvas = MazeCanvas(dict(maze.geometry()), width)
+        self.width, self.height = width, self.canvas.height
 
     def frame(
         self,
@@ -234,33 +211,15 @@ class _Renderer:
         from PIL import ImageDraw
 
         x, y, th = pose
-        im: PILImage.Image = self.base.copy()
+        c = self.canvas
+        im: PILImage.Image = c.base.copy()
         draw = ImageDraw.Draw(im)
-        ox, oy = x + LASER_MOUNT * math.cos(th), y + LASER_MOUNT * math.sin(th)
         n = len(laser)
         bearings = np.linspace(-math.pi / 2, math.pi / 2, n) if n > 1 else np.zeros(1)
-        a = th + bearings
-        r = laser.astype(float)
-        ends = zip(
-            ((ox + r * np.cos(a) - self.xmin) * self.scale).tolist(),
-            ((self.ymax - oy - r * np.sin(a)) * self.scale).tolist(),
-            strict=True,
-        )
-        draw.polygon([self._pt(ox, oy), *ends], fill=_INDEX["fan"])
-        for k, door in enumerate(self.geometry.get("doors", [])):
-            if k < doors_closed:
-                draw.polygon(self._pts(np.asarray(door["closing_corners"])), fill=_INDEX["closed"])
-                continue
-            x0, y0, x1, y1 = (float(v) for v in door["opening"][:4])
-            draw.line([self._pt(x0, y0), self._pt(x1, y1)], fill=_INDEX["opening"], width=1)
-            mx, my, size = (float(v) for v in door["marker"][:3])
-            cx, cy = self._pt(mx, my)
-            half = size / 2 * self.scale
-            draw.rectangle([cx - half, cy - half, cx + half, cy + half], fill=_INDEX["marker"])
+        c.draw_fan(draw, x, y, th, laser, bearings)
+        c.draw_doors(draw, doors_closed)
         corners = footprint_corners(np.array([x]), np.array([y]), np.array([th]))[0]
-        draw.polygon(self._pts(corners), fill=_INDEX["robot"])
-        tick = [self._pt(x + d * math.cos(th), y + d * math.sin(th)) for d in (0.1, 0.3)]
-        draw.line(tick, fill=_INDEX["text"], width=2)
+        c.draw_robot(draw, corners, x, y, th)
         return np.asarray(im.convert("RGB"))
 
 

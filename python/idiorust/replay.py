@@ -22,7 +22,7 @@ import base64
 import json
 import math
 import os
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -553,27 +553,38 @@ def _palette() -> list[int]:
     return flat + [0] * (768 - len(flat))
 
 
-class _Painter:
-    """Draws the frames of one replay with Pillow: the maze once, the rest per frame."""
+class MazeCanvas:
+    """A maze drawn once with Pillow (floor, walls, obstacles) on a palette image of `width`
+    pixels for the maze (plus ``panel_width`` to its right, filled with the panel's colour;
+    at least ``min_height`` high, made even with ``even``, as a video wants), and the parts
+    that move drawn on copies of it: the laser fan, the doors and markers, the robot. The
+    replay's frames and the gym environment's ``rgb_array`` frames are drawn with it."""
 
-    def __init__(self, replay: Replay, width: int) -> None:
-        from PIL import Image, ImageDraw, ImageFont
+    def __init__(
+        self,
+        geometry: Mapping[str, Any],
+        width: int,
+        *,
+        panel_width: int = 0,
+        min_height: int = 0,
+        even: bool = False,
+    ) -> None:
+        from PIL import Image, ImageDraw
 
-        self.r = replay
-        self.scale, self.xmin, self.ymax, self.h = canvas_transform(replay.geometry, width)
-        self.w = width
-        self.height = max(self.h, 420)
-        self.height += self.height % 2
-        self.font = ImageFont.load_default(size=13)
-        self.small = ImageFont.load_default(size=10)
-        base = Image.new("P", (self.w + PANEL_WIDTH, self.height), _INDEX["floor"])
+        self.geometry = geometry
+        self.scale, self.xmin, self.ymax, self.map_height = canvas_transform(geometry, width)
+        self.width = width
+        self.height = max(self.map_height, min_height)
+        if even:
+            self.height += self.height % 2
+        base = Image.new("P", (width + panel_width, self.height), _INDEX["floor"])
         base.putpalette(_palette())
         draw = ImageDraw.Draw(base)
-        draw.rectangle([self.w, 0, self.w + PANEL_WIDTH, self.height], fill=_INDEX["panel"])
-        g = replay.geometry
-        for outline in wall_outlines(g):
+        if panel_width:
+            draw.rectangle([width, 0, width + panel_width, self.height], fill=_INDEX["panel"])
+        for outline in wall_outlines(geometry):
             draw.polygon(self._pts(outline), fill=_INDEX["wall"])
-        for obstacle in g.get("obstacles", []):
+        for obstacle in geometry.get("obstacles", []):
             if obstacle.get("kind") == "disc":
                 cx, cy = self._pt(*obstacle["centre"])
                 rad = float(obstacle["radius"]) * self.scale
@@ -582,10 +593,75 @@ class _Painter:
                 pts = obstacle.get("corners", obstacle.get("points"))
                 draw.polygon(self._pts(np.asarray(pts, float)), fill=_INDEX["obstacle"])
         self.base = base
+
+    def _pt(self, x: float, y: float) -> tuple[float, float]:
+        return ((float(x) - self.xmin) * self.scale, (self.ymax - float(y)) * self.scale)
+
+    def _pts(self, poly: np.ndarray) -> list[tuple[float, float]]:
+        return [self._pt(px, py) for px, py in poly]
+
+    def draw_fan(
+        self, draw: Any, x: float, y: float, th: float, ranges: np.ndarray, bearings: np.ndarray
+    ) -> None:
+        """The laser fan from its mount: ``ranges`` read at ``bearings`` (robot frame)."""
+        ox, oy = x + LASER_MOUNT * math.cos(th), y + LASER_MOUNT * math.sin(th)
+        a = th + bearings
+        r = ranges.astype(float)
+        ends = zip(
+            ((ox + r * np.cos(a) - self.xmin) * self.scale).tolist(),
+            ((self.ymax - oy - r * np.sin(a)) * self.scale).tolist(),
+            strict=True,
+        )
+        draw.polygon([self._pt(ox, oy), *ends], fill=_INDEX["fan"])
+
+    def draw_doors(self, draw: Any, closed: int, seen: Sequence[bool] | None = None) -> None:
+        """The first ``closed`` doors' closing walls; the others' openings and markers, those
+        ``seen`` marks outlined."""
+        for k, door in enumerate(self.geometry.get("doors", [])):
+            if k < closed:
+                draw.polygon(self._pts(np.asarray(door["closing_corners"])), fill=_INDEX["closed"])
+                continue
+            x0, y0, x1, y1 = (float(v) for v in door["opening"][:4])
+            draw.line([self._pt(x0, y0), self._pt(x1, y1)], fill=_INDEX["opening"], width=1)
+            mx, my, size = (float(v) for v in door["marker"][:3])
+            cx, cy = self._pt(mx, my)
+            half = size / 2 * self.scale
+            lit = seen is not None and bool(seen[k])
+            draw.rectangle(
+                [cx - half, cy - half, cx + half, cy + half],
+                fill=_INDEX["seen" if lit else "marker"],
+                outline=_INDEX["text"] if lit else None,
+                width=2 if lit else 0,
+            )
+
+    def draw_robot(self, draw: Any, corners: np.ndarray, x: float, y: float, th: float) -> None:
+        """The footprint and the heading tick (it starts ahead of the centre of rotation,
+        which stays robot-coloured)."""
+        draw.polygon(self._pts(corners), fill=_INDEX["robot"])
+        tick = [self._pt(x + d * math.cos(th), y + d * math.sin(th)) for d in (0.1, 0.3)]
+        draw.line(tick, fill=_INDEX["text"], width=2)
+
+
+class _Painter:
+    """Draws the frames of one replay: the maze once (a :class:`MazeCanvas` with the panel),
+    the rest per frame."""
+
+    def __init__(self, replay: Replay, width: int) -> None:
+        from PIL import ImageFont
+
+        self.r = replay
+        self.canvas = MazeCanvas(
+            replay.geometry, width, panel_width=PANEL_WIDTH, min_height=420, even=True
+        )
+        self.w = width
+        self.height = self.canvas.height
+        self.font = ImageFont.load_default(size=13)
+        self.small = ImageFont.load_default(size=10)
         x, y, theta = replay.pose()
-        self.px = (x - self.xmin) * self.scale
-        self.py = (self.ymax - y) * self.scale
-        self.points = list(zip(self.px.tolist(), self.py.tolist(), strict=True))
+        c = self.canvas
+        self.points = list(
+            zip(((x - c.xmin) * c.scale).tolist(), ((c.ymax - y) * c.scale).tolist(), strict=True)
+        )
         self.corners = footprint_corners(x, y, theta)
         self.bearings = np.linspace(-math.pi / 2, math.pi / 2, LASER_SAMPLES)
         self.x, self.y, self.theta = x, y, theta
@@ -597,56 +673,19 @@ class _Painter:
             else 1.0
         )
 
-    def _pt(self, x: float, y: float) -> tuple[float, float]:
-        return ((float(x) - self.xmin) * self.scale, (self.ymax - float(y)) * self.scale)
-
-    def _pts(self, poly: np.ndarray) -> list[tuple[float, float]]:
-        return [self._pt(px, py) for px, py in poly]
-
     def frame(self, i: int) -> PILImage.Image:
         from PIL import ImageDraw
 
-        r = self.r
-        im = self.base.copy()
+        r, c = self.r, self.canvas
+        im = c.base.copy()
         draw = ImageDraw.Draw(im)
         # The laser fan, under everything else that moves.
-        th = float(self.theta[i])
-        ox = float(self.x[i]) + LASER_MOUNT * math.cos(th)
-        oy = float(self.y[i]) + LASER_MOUNT * math.sin(th)
-        ranges = r.laser[i].astype(float)
-        a = th + self.bearings
-        ends = zip(
-            ((ox + ranges * np.cos(a) - self.xmin) * self.scale).tolist(),
-            ((self.ymax - oy - ranges * np.sin(a)) * self.scale).tolist(),
-            strict=True,
-        )
-        fan = [self._pt(ox, oy), *ends]
-        draw.polygon(fan, fill=_INDEX["fan"])
+        x, y, th = float(self.x[i]), float(self.y[i]), float(self.theta[i])
+        c.draw_fan(draw, x, y, th, r.laser[i], self.bearings)
         if i > 0:
             draw.line(self.points[: i + 1], fill=_INDEX["trail"], width=2)
-        closed = int(r.doors_closed[i])
-        for k, door in enumerate(r.geometry.get("doors", [])):
-            if k < closed:
-                draw.polygon(self._pts(np.asarray(door["closing_corners"])), fill=_INDEX["closed"])
-                continue
-            x0, y0, x1, y1 = (float(v) for v in door["opening"][:4])
-            draw.line([self._pt(x0, y0), self._pt(x1, y1)], fill=_INDEX["opening"], width=1)
-            mx, my, size = (float(v) for v in door["marker"][:3])
-            cx, cy = self._pt(mx, my)
-            half = size / 2 * self.scale
-            seen = bool(r.seen[i, k])
-            draw.rectangle(
-                [cx - half, cy - half, cx + half, cy + half],
-                fill=_INDEX["seen" if seen else "marker"],
-                outline=_INDEX["text"] if seen else None,
-                width=2 if seen else 0,
-            )
-        draw.polygon(self._pts(self.corners[i]), fill=_INDEX["robot"])
-        # The heading tick starts ahead of the centre of rotation, which stays robot-coloured.
-        tick = [
-            self._pt(self.x[i] + d * math.cos(th), self.y[i] + d * math.sin(th)) for d in (0.1, 0.3)
-        ]
-        draw.line(tick, fill=_INDEX["text"], width=2)
+        c.draw_doors(draw, int(r.doors_closed[i]), r.seen[i])
+        c.draw_robot(draw, self.corners[i], x, y, th)
         self._panel(draw, i)
         return im
 
