@@ -22,6 +22,8 @@ use rapier2d::parry::bounding_volume::Aabb;
 use rapier2d::parry::query::Ray;
 use rapier2d::prelude::Collider;
 
+use crate::cells::CellGrid;
+
 /// How a fan of rays (the laser's, the camera's columns) is cast. Both give the same bits
 /// (`tests/fan_oracle.rs`); the tree walk stays as the oracle and for comparisons.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -104,42 +106,124 @@ impl FanSolid {
     }
 }
 
-/// The solids the kernel casts against, with f32 copies of their boxes and circles laid
-/// out field by field for the bounds pass (a loop the compiler vectorises).
+/// Boxes and circles in f32, field by field, for the bounds pass (a loop the compiler
+/// vectorises): the solids' and the cells' of [`crate::cells::CellGrid`]. The fields are
+/// padded to a multiple of [`LANES`] with boxes at infinity, which no fan lists, so the
+/// vectorised loop needs no scalar remainder (each of which cost as much as eight boxes).
 #[derive(Debug, Clone, Default)]
-pub(crate) struct FanSet {
-    solids: Vec<FanSolid>,
-    lo_x: Vec<f32>,
-    lo_y: Vec<f32>,
-    hi_x: Vec<f32>,
-    hi_y: Vec<f32>,
+pub(crate) struct Boxes {
+    count: usize,
+    pub(crate) lo_x: Vec<f32>,
+    pub(crate) lo_y: Vec<f32>,
+    pub(crate) hi_x: Vec<f32>,
+    pub(crate) hi_y: Vec<f32>,
     centre_x: Vec<f32>,
     centre_y: Vec<f32>,
-    /// The circle's radius plus the inside margin.
+    /// The circle's radius plus the inside margin (infinite: no circle, see [`bound`]).
     radius: Vec<f32>,
 }
 
+/// The bounds pass's unit of work: its vectorised loop handles this many boxes at a time.
+const LANES: usize = 16;
+
+/// `v` in f32, rounded down (so an f32 box holds the f64 one).
+pub(crate) fn round_down(v: f64) -> f32 {
+    let f = v as f32;
+    if f64::from(f) > v { f.next_down() } else { f }
+}
+
+/// `v` in f32, rounded up.
+pub(crate) fn round_up(v: f64) -> f32 {
+    let f = v as f32;
+    if f64::from(f) < v { f.next_up() } else { f }
+}
+
+impl Boxes {
+    /// The number of boxes (the fields hold padding beyond it).
+    pub(crate) fn len(&self) -> usize {
+        self.count
+    }
+
+    /// A box rounded outward, its circle's centre and radius (`None`: no circle).
+    pub(crate) fn push(&mut self, lo: [f64; 2], hi: [f64; 2], centre: [f64; 2], radius: Option<f64>) {
+        if self.count == self.lo_x.len() {
+            // A box at infinity: no distance is within a fan's reach.
+            let (inf, ninf) = (f32::INFINITY, f32::NEG_INFINITY);
+            for (field, pad) in
+                [(&mut self.lo_x, inf), (&mut self.lo_y, inf), (&mut self.hi_x, ninf), (&mut self.hi_y, ninf)]
+            {
+                field.resize(field.len() + LANES, pad);
+            }
+            for (field, pad) in [(&mut self.centre_x, 0.0), (&mut self.centre_y, 0.0), (&mut self.radius, inf)] {
+                field.resize(field.len() + LANES, pad);
+            }
+        }
+        let k = self.count;
+        self.lo_x[k] = round_down(lo[0]);
+        self.lo_y[k] = round_down(lo[1]);
+        self.hi_x[k] = round_up(hi[0]);
+        self.hi_y[k] = round_up(hi[1]);
+        // The centre's own rounding (a few 1e-7 m) is far inside the margin.
+        self.centre_x[k] = centre[0] as f32;
+        self.centre_y[k] = centre[1] as f32;
+        self.radius[k] = radius.map_or(f32::INFINITY, |r| round_up(r + INSIDE_MARGIN));
+        self.count += 1;
+    }
+}
+
+/// The solids the kernel casts against, their boxes and circles, and (for a set of many
+/// solids) a grid of cells over them.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct FanSet {
+    solids: Vec<FanSolid>,
+    boxes: Boxes,
+    cells: Option<CellGrid>,
+    /// A finer grid for single rays (the sonars) to walk.
+    fine: Option<CellGrid>,
+    /// Whether the set keeps a grid: `None`, by its size ([`GRID_MIN_SOLIDS`]).
+    grid: Option<bool>,
+}
+
+/// A set of at least this many solids keeps a grid of cells: a scan then visits the solids
+/// of the cells its rays may still meet, and the sonars walk the cells along their rays. A
+/// smaller set is passed over whole, which costs less than the cells would (M1 and
+/// `bench-open20` hold under 40 solids; `bench-open240`, 244).
+const GRID_MIN_SOLIDS: usize = 64;
+
+/// Cells per solid of the grid a fan visits: larger cells than a single ray's, as
+/// visiting a cell costs a fan more (its bearings) than it saves in hidden solids.
+const FAN_CELLS_PER_SOLID: f64 = 0.25;
+/// Cells per solid of the grid a single ray walks.
+const RAY_CELLS_PER_SOLID: f64 = 1.0;
+
 impl FanSet {
+    /// Adds a solid (a door's closing wall): the grid, if any, is rebuilt.
     pub(crate) fn push(&mut self, s: FanSolid) {
-        // Rounded outward, so the f32 box and circle hold the f64 ones.
-        let down = |v: f64| {
-            let f = v as f32;
-            if f64::from(f) > v { f.next_down() } else { f }
-        };
-        let up = |v: f64| {
-            let f = v as f32;
-            if f64::from(f) < v { f.next_up() } else { f }
-        };
-        self.lo_x.push(down(s.lo[0]));
-        self.lo_y.push(down(s.lo[1]));
-        self.hi_x.push(up(s.hi[0]));
-        self.hi_y.push(up(s.hi[1]));
-        self.centre_x.push(s.centre[0] as f32);
-        self.centre_y.push(s.centre[1] as f32);
-        // The centre's own rounding (a few 1e-7 m) is far inside the margin. A solid that is
-        // not compact finds its range from its corners: an infinite circle marks it.
-        self.radius.push(if s.compact { up(s.radius + INSIDE_MARGIN) } else { f32::INFINITY });
+        self.add(s);
+        self.index();
+    }
+
+    fn add(&mut self, s: FanSolid) {
+        // A solid that is not compact finds its range from its corners: no circle marks it.
+        self.boxes.push(s.lo, s.hi, s.centre, s.compact.then_some(s.radius));
         self.solids.push(s);
+    }
+
+    fn index(&mut self) {
+        let on = self.grid.unwrap_or(self.solids.len() >= GRID_MIN_SOLIDS);
+        self.cells = if on { CellGrid::build(&self.boxes, FAN_CELLS_PER_SOLID) } else { None };
+        self.fine = if on { CellGrid::build(&self.boxes, RAY_CELLS_PER_SOLID) } else { None };
+    }
+
+    /// Keeps a grid whatever the set's size (`Some(true)`), none (`Some(false)`), or as
+    /// its size says (`None`, the default). Every choice reads the same bits.
+    pub(crate) fn set_grid(&mut self, grid: Option<bool>) {
+        self.grid = grid;
+        self.index();
+    }
+
+    pub(crate) fn has_grid(&self) -> bool {
+        self.cells.is_some()
     }
 }
 
@@ -147,8 +231,9 @@ impl FromIterator<FanSolid> for FanSet {
     fn from_iter<I: IntoIterator<Item = FanSolid>>(iter: I) -> Self {
         let mut set = FanSet::default();
         for s in iter {
-            set.push(s);
+            set.add(s);
         }
+        set.index();
         set
     }
 }
@@ -166,26 +251,48 @@ pub(crate) struct FanRays<'a> {
 
 /// The origin closer than this to a solid's bounding box casts every ray against it (the
 /// outline's bearings say nothing from inside).
-const INSIDE_MARGIN: f64 = 1e-3;
+pub(crate) const INSIDE_MARGIN: f64 = 1e-3;
 /// Solids within a circle this wide find their ray range from the circle (see
 /// [`FanSolid::compact`]); longer ones (walls) from their corners, whose range is tighter.
 const COMPACT_RADIUS: f64 = 1.0;
 
-/// The kernel's scratch, kept by its sensor so a scan allocates nothing once it has grown:
-/// each solid's bound seen from the origin (see [`cast`]).
+/// Every box's bound seen from a fan's origin (see [`bounds`]), field by field.
 #[derive(Debug, Clone, Default)]
-pub(crate) struct FanScratch {
-    d2: Vec<f32>,
+struct Bounds {
+    near: Vec<f32>,
     lo: Vec<f32>,
     hi: Vec<f32>,
     single: Vec<bool>,
     listed: Vec<bool>,
+}
+
+impl Bounds {
+    fn get(&self, k: usize) -> Bound {
+        Bound { near: self.near[k], lo: self.lo[k], hi: self.hi[k], single: self.single[k], listed: self.listed[k] }
+    }
+}
+
+/// The kernel's scratch, kept by its sensor so a scan allocates nothing once it has grown
+/// (see [`cast`]).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct FanScratch {
+    /// The solids' bounds (a set without a grid) or the cells' (with one).
+    bounds: Bounds,
     in_range: Vec<u32>,
-    /// The listed solids as (squared box distance's bits << 32 | index).
-    order: Vec<u64>,
+    /// The listed solids or cells, nearest band first.
+    order: Vec<u32>,
+    counts: [u32; ORDER_BANDS],
     /// The largest nearest hit so far of each block of rays.
     block_max: Vec<f32>,
+    /// The scan in which each solid was last visited (its cells share it).
+    seen: Vec<u32>,
+    scan: u32,
+    /// The solids of one cell, with their bounds.
+    cell: Vec<(Bound, u32)>,
 }
+
+/// The distance bands of the listing's order, over the longest ray.
+const ORDER_BANDS: usize = 16;
 
 /// Rays are passed over a block at a time where every ray of the block is already nearer
 /// than a solid can be.
@@ -195,6 +302,11 @@ const BLOCK: usize = 8;
 /// `best[i]` becomes the nearest parry time of impact of ray `i`, or `f32::INFINITY`. A
 /// reading is a hit when `best[i] < max`, as in [`crate::world::World::cast_ray`].
 /// `polygon_cast` casts one ray on one polygon solid with parry.
+///
+/// The solids (or, with a grid, the cells) are visited nearest first, each over the rays
+/// its bearings span, less the rays already nearer than it can be. A cell none of whose rays
+/// can still meet anything in it is passed over with its solids: with a few hundred boxes
+/// most are hidden behind the nearest.
 pub(crate) fn cast(
     set: &FanSet,
     fan: &FanRays<'_>,
@@ -210,78 +322,173 @@ pub(crate) fn cast(
         return;
     }
     let [ox, oy] = fan.origin;
-    let o32 = (ox as Real, oy as Real);
     // A hit at parry's time `max` can lie a few f32 ulps beyond `max` metres (the f32
     // directions are not exactly unit): the cull keeps a millimetre more.
     let reach = f64::from(max) + 1e-3;
-    let (u0x, u0y) = fan.angle0.sin_cos();
-    let (u0x, u0y) = (u0y, u0x);
     let span = (n - 1) as f64 * fan.step;
-    // Ray positions from bearings by a product (the ranges are widened by a ray: a last-bit
-    // difference from a division changes nothing).
-    let per_ray = 1.0 / fan.step;
     let (mx, my) = (fan.angle0 + 0.5 * span).sin_cos();
-    // An interval within this of the middle ray has no copy a turn away within the fan
-    // (widened by two rays).
-    let single_half = (std::f64::consts::PI - 0.5 * span - 2.0 * fan.step) as f32;
-    let reach2 = (reach * reach) as f32;
-    let window = ((-fan.step) as f32, (span + fan.step) as f32);
-    bounds(set, o32, (my as f32, mx as f32), span as f32, single_half, reach2, window, scratch);
-    // The solids that may meet a ray (see `bounds`), listed without a branch: which solids
-    // qualify follows no pattern a branch predictor could learn.
-    let FanScratch { d2, lo, hi, single, listed: flags, in_range, order, block_max } = scratch;
+    let view = View {
+        o: (ox as Real, oy as Real),
+        mid: (my as f32, mx as f32),
+        half_span: (0.5 * span) as f32,
+        // An interval within this of the middle ray has no copy a turn away within the fan
+        // (widened by two rays).
+        single_half: (std::f64::consts::PI - 0.5 * span - 2.0 * fan.step) as f32,
+        reach2: (reach * reach) as f32,
+        window: ((-fan.step) as f32, (span + fan.step) as f32),
+    };
+    let FanScratch { bounds: b, in_range, order, counts, block_max, seen, scan, cell } = scratch;
     block_max.clear();
     block_max.resize(n.div_ceil(BLOCK), f32::INFINITY);
-    in_range.resize(flags.len(), 0);
+    let (u0x, u0y) = fan.angle0.sin_cos();
+    let mut pass = Pass {
+        fan,
+        n,
+        o: (ox, oy),
+        o32: view.o,
+        u0: (u0y, u0x),
+        span,
+        // Ray positions from bearings by a product (the ranges are widened by a ray: a
+        // last-bit difference from a division changes nothing).
+        per_ray: (1.0 / fan.step) as f32,
+        max,
+        best,
+        block_max,
+        polygon_cast,
+    };
+    let band = ORDER_BANDS as f32 / reach as f32;
+    let Some(grid) = &set.cells else {
+        bounds(&set.boxes, &view, b);
+        let listed = band_order(b, band, in_range, counts, order);
+        for &k in &order[..listed] {
+            pass.solid(&set.solids[k as usize], &b.get(k as usize));
+        }
+        return;
+    };
+    bounds(grid.boxes(), &view, b);
+    let listed = band_order(b, band, in_range, counts, order);
+    seen.resize(set.solids.len(), 0);
+    *scan = scan.wrapping_add(1);
+    if *scan == 0 {
+        seen.fill(0);
+        *scan = 1;
+    }
+    for &c in &order[..listed] {
+        if !pass.open(&b.get(c as usize)) {
+            continue;
+        }
+        // The cell's solids not yet visited, nearest first.
+        cell.clear();
+        for &k in grid.solids_in(c as usize) {
+            if seen[k as usize] != *scan {
+                seen[k as usize] = *scan;
+                let bound = set.boxes.bound(k as usize, &view);
+                if bound.listed {
+                    cell.push((bound, k));
+                }
+            }
+        }
+        cell.sort_unstable_by_key(|(b, _)| b.near.to_bits());
+        for (bound, k) in cell.iter() {
+            pass.solid(&set.solids[*k as usize], bound);
+        }
+    }
+}
+
+/// The listed boxes of `b`, in `order[..listed]` by distance band (nearest first; the
+/// minimum is the same in any order, so a counting sort does instead of a sort).
+fn band_order(
+    b: &Bounds,
+    band: f32,
+    in_range: &mut Vec<u32>,
+    counts: &mut [u32; ORDER_BANDS],
+    order: &mut Vec<u32>,
+) -> usize {
+    // Listed without a branch: which boxes qualify follows no pattern a branch predictor
+    // could learn.
+    in_range.resize(b.listed.len(), 0);
     let mut listed = 0;
-    for (k, &flag) in flags.iter().enumerate() {
+    for (k, &flag) in b.listed.iter().enumerate() {
         in_range[listed] = k as u32;
         listed += usize::from(flag);
     }
-    // Nearest box first: a ray whose nearest hit so far is nearer than a solid's box cannot
-    // meet that solid first, so the solids behind the near ones keep few rays or none. The
-    // minimum is the same in any order: the order changes no bit. Keyed by the squared
-    // distance (a non-negative f32's bits order as the number does).
-    order.clear();
-    // Room for every solid at once, so a scan listing more than any before allocates nothing.
-    order.reserve(in_range.len());
-    order.extend(in_range[..listed].iter().map(|&k| (u64::from(d2[k as usize].to_bits()) << 32) | u64::from(k)));
-    order.sort_unstable();
-    for &key in order.iter() {
-        let k = (key & u64::from(u32::MAX)) as usize;
-        let s = &set.solids[k];
+    let band_of = |k: u32| ((b.near[k as usize] * band) as usize).min(ORDER_BANDS - 1);
+    counts.fill(0);
+    for &k in &in_range[..listed] {
+        counts[band_of(k)] += 1;
+    }
+    let mut sum = 0;
+    for c in counts.iter_mut() {
+        (*c, sum) = (sum, sum + *c);
+    }
+    order.resize(in_range.len(), 0);
+    for &k in &in_range[..listed] {
+        let band = band_of(k);
+        order[counts[band] as usize] = k;
+        counts[band] += 1;
+    }
+    listed
+}
+
+/// One scan's state: the rays, their nearest hits so far and each block's largest.
+struct Pass<'a, 'f, P> {
+    fan: &'a FanRays<'f>,
+    n: usize,
+    o: (f64, f64),
+    o32: (f32, f32),
+    /// Ray 0's direction.
+    u0: (f64, f64),
+    span: f64,
+    per_ray: f32,
+    max: f32,
+    best: &'a mut [f32],
+    block_max: &'a mut [f32],
+    polygon_cast: P,
+}
+
+impl<P: Fn(&FanSolid, &Ray) -> Option<f32>> Pass<'_, '_, P> {
+    /// The rays whose bearings a box's bound spans (and, for a solid that is not compact,
+    /// its outline), as up to three ranges, less the rays already nearer than the box can
+    /// be: (the ranges, how many).
+    fn ranges(&self, b: &Bound, s: Option<&FanSolid>) -> ([(usize, usize); 3], usize) {
+        let n = self.n;
+        let step = self.fan.step;
         let mut ranges = [(0usize, 0usize); 3];
         let mut count = 0;
-        if single[k] {
+        if b.single {
             // Widened by a ray each side; truncation instead of floor and ceil (a library
             // call without SSE4.1) widens by up to one more.
-            let (a, b) = (f64::from(lo[k]), f64::from(hi[k]));
-            let first = ((a * per_ray).max(0.0) as usize).saturating_sub(1);
-            let last = ((b * per_ray).max(0.0) as usize + 2).min(n - 1);
+            let first = ((b.lo * self.per_ray) as i32 - 1).max(0) as usize;
+            let last = (((b.hi * self.per_ray) as i32 + 2).max(0) as usize).min(n - 1);
             if first <= last {
                 ranges[0] = (first, last + 1);
                 count = 1;
             }
         } else {
-            // The solid's bearings relative to ray 0, as an interval [a, b] (radians).
-            let (gx, gy) = s.gap(ox, oy);
-            let interval = if s.compact {
-                (lo[k] > f32::NEG_INFINITY).then_some((f64::from(lo[k]), f64::from(hi[k])))
-            } else if gx < INSIDE_MARGIN && gy < INSIDE_MARGIN {
-                None
-            } else {
-                // Bearings relative to the box's centre (the box, outside the origin, spans
-                // less than pi), then relative to ray 0.
-                let (cx, cy) = (0.5 * (s.lo[0] + s.hi[0]) - ox, 0.5 * (s.lo[1] + s.hi[1]) - oy);
-                let (mut amin, mut amax) = (f64::INFINITY, f64::NEG_INFINITY);
-                for p in &s.outline {
-                    let (vx, vy) = (p[0] - ox, p[1] - oy);
-                    let a = atan2_approx(cx * vy - cy * vx, cx * vx + cy * vy);
-                    amin = amin.min(a);
-                    amax = amax.max(a);
+            let (ox, oy) = self.o;
+            // The bearings relative to ray 0, as an interval [a, b] (radians).
+            let interval = match s {
+                Some(s) if !s.compact => {
+                    let (gx, gy) = s.gap(ox, oy);
+                    if gx < INSIDE_MARGIN && gy < INSIDE_MARGIN {
+                        None
+                    } else {
+                        // Bearings relative to the box's centre (the box, outside the
+                        // origin, spans less than pi), then relative to ray 0.
+                        let (cx, cy) = (0.5 * (s.lo[0] + s.hi[0]) - ox, 0.5 * (s.lo[1] + s.hi[1]) - oy);
+                        let (mut amin, mut amax) = (f64::INFINITY, f64::NEG_INFINITY);
+                        for p in &s.outline {
+                            let (vx, vy) = (p[0] - ox, p[1] - oy);
+                            let a = atan2_approx(cx * vy - cy * vx, cx * vx + cy * vy);
+                            amin = amin.min(a);
+                            amax = amax.max(a);
+                        }
+                        let (u0x, u0y) = self.u0;
+                        let centre = atan2_approx(u0x * cy - u0y * cx, u0x * cx + u0y * cy);
+                        Some((centre + amin, centre + amax))
+                    }
                 }
-                let centre = atan2_approx(u0x * cy - u0y * cx, u0x * cx + u0y * cy);
-                Some((centre + amin, centre + amax))
+                _ => (b.lo > f32::NEG_INFINITY).then_some((f64::from(b.lo), f64::from(b.hi))),
             };
             match interval {
                 None => {
@@ -291,11 +498,11 @@ pub(crate) fn cast(
                 Some((lo, hi)) => {
                     for shift in [-std::f64::consts::TAU, 0.0, std::f64::consts::TAU] {
                         let (a, b) = (lo + shift, hi + shift);
-                        if b < -fan.step || a > span + fan.step {
+                        if b < -step || a > self.span + step {
                             continue;
                         }
-                        let first = ((a / fan.step).max(0.0) as usize).saturating_sub(1);
-                        let last = ((b / fan.step).max(0.0) as usize + 2).min(n - 1);
+                        let first = ((a / step).max(0.0) as usize).saturating_sub(1);
+                        let last = ((b / step).max(0.0) as usize + 2).min(n - 1);
                         if first <= last {
                             ranges[count] = (first, last + 1);
                             count += 1;
@@ -304,96 +511,174 @@ pub(crate) fn cast(
                 }
             }
         }
-        // Rays already nearer than the solid can be: no time of impact of the solid's can
-        // be below its box's distance (less a margin for f32 rounding and for the f32
-        // directions' lengths), so those rays keep their minimum. Whole blocks of rays
+        // Rays already nearer than the box can be keep their minimum: whole blocks of rays
         // first, then ray by ray.
-        // (The f32 box distance is within a few 1e-6 m of the f64 one: inside the margin.)
-        let near = (d2[k].sqrt() - 1e-3) * (1.0 - 1e-6);
-        let near = if near > 0.0 { near } else { 0.0 };
-        for r in &mut ranges[..count] {
-            while r.0 < r.1 && block_max[r.0 / BLOCK] < near {
-                r.0 = (r.0 / BLOCK + 1) * BLOCK;
-            }
-            r.0 = r.0.min(r.1);
-            while r.0 < r.1 && best[r.0] < near {
-                r.0 += 1;
-            }
-            while r.1 > r.0 && block_max[(r.1 - 1) / BLOCK] < near {
-                r.1 = (r.1 - 1) / BLOCK * BLOCK;
-            }
-            r.1 = r.1.max(r.0);
-            while r.1 > r.0 && best[r.1 - 1] < near {
-                r.1 -= 1;
+        let mut kept = 0;
+        for r in 0..count {
+            let (a, z) = trim(ranges[r], b.near, self.block_max);
+            if a < z {
+                ranges[kept] = (a, z);
+                kept += 1;
             }
         }
-        for &(a, b) in &ranges[..count] {
-            let (dx, dy, out) = (&fan.dx[a..b], &fan.dy[a..b], &mut best[a..b]);
-            exact(s, o32, dx, dy, max, out, &polygon_cast);
-            if a < b {
-                for blk in a / BLOCK..=(b - 1) / BLOCK {
-                    let rays = &best[blk * BLOCK..((blk + 1) * BLOCK).min(n)];
-                    block_max[blk] = rays.iter().fold(f32::NEG_INFINITY, |m, &t| if t > m { t } else { m });
-                }
+        (ranges, kept)
+    }
+
+    /// Whether some ray a cell's bound spans may still meet something in the cell: a block
+    /// of them with a nearest hit so far not nearer than the cell (conservative: the block's
+    /// other rays count too).
+    fn open(&self, b: &Bound) -> bool {
+        if !b.single {
+            return true;
+        }
+        let first = ((b.lo * self.per_ray) as i32 - 1).max(0) as usize;
+        let last = (((b.hi * self.per_ray) as i32 + 2).max(0) as usize).min(self.n - 1);
+        first <= last && self.block_max[first / BLOCK..=last / BLOCK].iter().any(|&m| m >= b.near)
+    }
+
+    /// Casts the rays a solid's bound leaves exactly on the solid.
+    fn solid(&mut self, s: &FanSolid, b: &Bound) {
+        let (ranges, kept) = self.ranges(b, Some(s));
+        for &(a, z) in &ranges[..kept] {
+            let (dx, dy, out) = (&self.fan.dx[a..z], &self.fan.dy[a..z], &mut self.best[a..z]);
+            exact(s, self.o32, dx, dy, self.max, out, &self.polygon_cast);
+            for blk in a / BLOCK..=(z - 1) / BLOCK {
+                self.block_max[blk] = block_max_of(&self.best[blk * BLOCK..((blk + 1) * BLOCK).min(self.n)]);
             }
         }
     }
 }
 
-/// Every solid's bound seen from `o`, into `scratch`: its box's squared distance, and the
-/// bearings its circle spans relative to ray 0 of a fan of `span` radians (direction `u0`,
-/// its middle ray `mid`), `lo` = -inf when `o` lies within the circle or the solid is not
-/// compact. The circle's bearing is taken from the middle ray, so an interval that fits
-/// within pi - span / 2 of it on either side has no copy a turn away that could meet the
-/// fan (`single`). In f32, field by field and without branches, so the compiler vectorises
-/// it: each solid's square root and divisions would otherwise be a long chain of
-/// dependent operations. The f32 rounding (a few 1e-6 rad and m) is far inside the ray of
-/// widening and the millimetre margins the bounds are used with.
-#[allow(clippy::too_many_arguments)]
-fn bounds(
-    set: &FanSet,
+/// The largest of a block's nearest hits (a full block as eight lanes at once).
+#[inline]
+fn block_max_of(rays: &[f32]) -> f32 {
+    let max = |m: f32, t: f32| if t > m { t } else { m };
+    match <&[f32; BLOCK]>::try_from(rays) {
+        Ok(r) => {
+            let h: [f32; 4] = std::array::from_fn(|i| max(r[i], r[i + 4]));
+            max(max(h[0], h[2]), max(h[1], h[3]))
+        }
+        Err(_) => rays.iter().fold(f32::NEG_INFINITY, |m, &t| max(m, t)),
+    }
+}
+
+/// The part of the rays `a..b` whose nearest hit so far is not nearer than `near`, to
+/// within a block of rays at either end.
+#[inline]
+fn trim((mut a, mut b): (usize, usize), near: f32, block_max: &[f32]) -> (usize, usize) {
+    while a < b && block_max[a / BLOCK] < near {
+        a = (a / BLOCK + 1) * BLOCK;
+    }
+    a = a.min(b);
+    while b > a && block_max[(b - 1) / BLOCK] < near {
+        b = (b - 1) / BLOCK * BLOCK;
+    }
+    (a, b.max(a))
+}
+
+/// Where a fan is seen from, for the bounds (see [`bound`]).
+#[derive(Debug, Clone, Copy)]
+struct View {
     o: (f32, f32),
+    /// The fan's middle ray.
     mid: (f32, f32),
-    span: f32,
+    half_span: f32,
     single_half: f32,
     reach2: f32,
+    /// The bearings, relative to ray 0, within a ray of the fan.
     window: (f32, f32),
-    scratch: &mut FanScratch,
-) {
-    let m = set.solids.len();
-    let (ox, oy) = o;
-    let (ux, uy) = mid;
-    let FanScratch { d2, lo, hi, single, listed, .. } = scratch;
-    d2.resize(m, 0.0);
+}
+
+/// A box's bound seen from a fan's origin (see [`bound`]).
+#[derive(Debug, Clone, Copy)]
+struct Bound {
+    /// No time of impact within the box can be below this: its distance, less a margin for
+    /// f32 rounding and for the f32 directions' lengths.
+    near: f32,
+    lo: f32,
+    hi: f32,
+    single: bool,
+    listed: bool,
+}
+
+/// A box's bound seen from `v.o`: the floor under its times of impact, and the bearings
+/// its circle spans relative to ray 0 of the fan, `lo` = -inf when the origin lies within
+/// the circle or there is none. The circle's bearing is taken from the middle ray, so an
+/// interval that fits within pi - span / 2 of it on either side has no copy a turn away
+/// that could meet the fan (`single`). Listed: in range (the box within the longest ray)
+/// and, with a single interval, with rays within it. In f32 and without branches, so the
+/// pass over every box vectorises: each box's square roots and divisions would otherwise be
+/// a long chain of dependent operations. The f32 rounding (a few 1e-6 rad and m) is far
+/// inside the ray of widening and the millimetre margins the bounds are used with.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn bound(lo_x: f32, lo_y: f32, hi_x: f32, hi_y: f32, cx: f32, cy: f32, r: f32, v: View) -> Bound {
+    let (ox, oy) = v.o;
+    let (ux, uy) = v.mid;
+    // `f32::max` as plain comparisons (no NaN here), which vectorise to one instruction.
+    let max = |a: f32, b: f32| if a > b { a } else { b };
+    let gx = max(max(lo_x - ox, ox - hi_x), 0.0);
+    let gy = max(max(lo_y - oy, oy - hi_y), 0.0);
+    let near2 = gx * gx + gy * gy;
+    // The f32 box distance is within a few 1e-6 m of the f64 one: inside the margin.
+    let d = (near2.sqrt() - 1e-3) * (1.0 - 1e-6);
+    let (vx, vy) = (cx - ox, cy - oy);
+    let c2 = vx * vx + vy * vy;
+    // tan(asin(r / d)) bounds the circle's half-width from above.
+    let half = r / max(c2 - r * r, f32::MIN_POSITIVE).sqrt();
+    let centre = atan2_approx_f32(ux * vy - uy * vx, ux * vx + uy * vy) + v.half_span;
+    let outside = c2 > r * r;
+    let one = outside & (half <= v.single_half);
+    let (a, b) = (centre - half, centre + half);
+    Bound {
+        near: if d > 0.0 { d } else { 0.0 },
+        lo: if outside { a } else { f32::NEG_INFINITY },
+        hi: b,
+        single: one,
+        listed: (near2 <= v.reach2) & (!one | ((b >= v.window.0) & (a <= v.window.1))),
+    }
+}
+
+impl Boxes {
+    /// Box `k`'s bound seen from `v.o`.
+    fn bound(&self, k: usize, v: &View) -> Bound {
+        bound(
+            self.lo_x[k],
+            self.lo_y[k],
+            self.hi_x[k],
+            self.hi_y[k],
+            self.centre_x[k],
+            self.centre_y[k],
+            self.radius[k],
+            *v,
+        )
+    }
+}
+
+/// Every box's bound seen from `v.o`, into `out`: field by field, so the compiler
+/// vectorises it.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn bounds(boxes: &Boxes, v: &View, out: &mut Bounds) {
+    // The padding too: a multiple of the loop's width.
+    let m = boxes.lo_x.len();
+    let Bounds { near, lo, hi, single, listed } = out;
+    near.resize(m, 0.0);
     lo.resize(m, 0.0);
     hi.resize(m, 0.0);
     single.resize(m, false);
     listed.resize(m, false);
-    let (d2, lo, hi) = (&mut d2[..m], &mut lo[..m], &mut hi[..m]);
+    let (near, lo, hi) = (&mut near[..m], &mut lo[..m], &mut hi[..m]);
     let (single, listed) = (&mut single[..m], &mut listed[..m]);
-    let (lo_x, lo_y, hi_x, hi_y) = (&set.lo_x[..m], &set.lo_y[..m], &set.hi_x[..m], &set.hi_y[..m]);
-    let (cx, cy, radius) = (&set.centre_x[..m], &set.centre_y[..m], &set.radius[..m]);
-    let half_span = 0.5 * span;
+    let (lo_x, lo_y, hi_x, hi_y) = (&boxes.lo_x[..m], &boxes.lo_y[..m], &boxes.hi_x[..m], &boxes.hi_y[..m]);
+    let (cx, cy, radius) = (&boxes.centre_x[..m], &boxes.centre_y[..m], &boxes.radius[..m]);
+    let v = *v;
     for i in 0..m {
-        let gx = (lo_x[i] - ox).max(ox - hi_x[i]).max(0.0);
-        let gy = (lo_y[i] - oy).max(oy - hi_y[i]).max(0.0);
-        let near2 = gx * gx + gy * gy;
-        d2[i] = near2;
-        let (vx, vy) = (cx[i] - ox, cy[i] - oy);
-        let c2 = vx * vx + vy * vy;
-        let r = radius[i];
-        // tan(asin(r / d)) bounds the circle's half-width from above.
-        let half = r / (c2 - r * r).max(f32::MIN_POSITIVE).sqrt();
-        let centre = atan2_approx_f32(ux * vy - uy * vx, ux * vx + uy * vy) + half_span;
-        let outside = c2 > r * r;
-        lo[i] = if outside { centre - half } else { f32::NEG_INFINITY };
-        hi[i] = centre + half;
-        let one = outside & (half <= single_half);
-        single[i] = one;
-        // Listed: in range (the box within the longest ray) and, with a single interval,
-        // with rays within it.
-        let (a, b) = (centre - half, centre + half);
-        listed[i] = (near2 <= reach2) & (!one | ((b >= window.0) & (a <= window.1)));
+        let b = bound(lo_x[i], lo_y[i], hi_x[i], hi_y[i], cx[i], cy[i], radius[i], v);
+        near[i] = b.near;
+        lo[i] = b.lo;
+        hi[i] = b.hi;
+        single[i] = b.single;
+        listed[i] = b.listed;
     }
 }
 
@@ -407,11 +692,14 @@ impl FanSolid {
 
 /// Rays from a few origins within `radius` of `centre` (the sonars), each cast as the fan
 /// kernel casts one ray: `out[i]` becomes the nearest parry time of impact of ray `i`
-/// (origin, f32 direction) within `max`, or `f32::INFINITY`. The solids whose box lies
-/// within `max` of some origin are gathered once, nearest first (in `candidates`, scratch,
-/// as squared box distance's bits << 32 | index); each ray then tests exactly those whose
-/// box, widened by a millimetre, its slab test meets, until the next box is farther than
-/// its nearest hit so far.
+/// (origin, f32 direction) within `max`, or `f32::INFINITY`.
+///
+/// With a grid, each ray walks the cells it crosses, nearest first, testing their solids,
+/// until its nearest hit lies within the cell it is in. Without one, the solids whose box
+/// lies within `max` of some origin are gathered once, nearest first (in `candidates`,
+/// scratch, as squared box distance's bits << 32 | index); each ray then tests those whose
+/// box, widened by a millimetre, its slab test meets, until the next box is farther than its
+/// nearest hit so far.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn cast_rays(
     set: &FanSet,
@@ -423,18 +711,40 @@ pub(crate) fn cast_rays(
     candidates: &mut Vec<u64>,
     polygon_cast: impl Fn(&FanSolid, &Ray) -> Option<f32>,
 ) {
-    const WIDEN: f32 = 1e-3;
+    if let Some(grid) = &set.fine {
+        for (t, &(origin, [dx, dy])) in out.iter_mut().zip(rays) {
+            *t = f32::INFINITY;
+            let o32 = (origin[0] as Real, origin[1] as Real);
+            let o = [f64::from(o32.0), f64::from(o32.1)];
+            // A hit at parry's time `max` can lie a few f32 ulps beyond it.
+            let end = f64::from(max) * (1.0 + 1e-6) + 1e-3;
+            let inv = (1.0 / dx, 1.0 / dy);
+            grid.walk(o, [f64::from(dx), f64::from(dy)], end, |cell, t_out| {
+                for &k in grid.solids_in(cell) {
+                    if set.boxes.slab_meets(k as usize, o32, (dx, dy), inv, max) {
+                        exact(&set.solids[k as usize], o32, &[dx], &[dy], max, std::slice::from_mut(t), &polygon_cast);
+                    }
+                }
+                // Done when the nearest hit lies within the cells walked (less f64's
+                // rounding of the cell's bounds).
+                f64::from(*t) > t_out - 1e-9
+            });
+        }
+        return;
+    }
+    let boxes = &set.boxes;
     let reach = f64::from(max) + radius + 1e-3;
     let reach2 = (reach * reach) as f32;
     let (cx, cy) = (centre[0] as f32, centre[1] as f32);
     // Gathered without a branch (which solids are near follows no pattern a branch
     // predictor could learn): every solid's key is written, the count moves past the near.
-    let m = set.solids.len();
+    let m = boxes.len();
     candidates.resize(m, 0);
     let mut near = 0;
-    for k in 0..m.min(set.lo_x.len()).min(set.lo_y.len()).min(set.hi_x.len()).min(set.hi_y.len()) {
-        let gx = (set.lo_x[k] - cx).max(cx - set.hi_x[k]).max(0.0);
-        let gy = (set.lo_y[k] - cy).max(cy - set.hi_y[k]).max(0.0);
+    let (lo_x, lo_y, hi_x, hi_y) = (&boxes.lo_x[..m], &boxes.lo_y[..m], &boxes.hi_x[..m], &boxes.hi_y[..m]);
+    for k in 0..m {
+        let gx = (lo_x[k] - cx).max(cx - hi_x[k]).max(0.0);
+        let gy = (lo_y[k] - cy).max(cy - hi_y[k]).max(0.0);
         let d2 = gx * gx + gy * gy;
         candidates[near] = (u64::from(d2.to_bits()) << 32) | k as u64;
         near += usize::from(d2 <= reach2);
@@ -447,10 +757,27 @@ pub(crate) fn cast_rays(
     for (t, &(origin, [dx, dy])) in out.iter_mut().zip(rays) {
         *t = f32::INFINITY;
         let o32 = (origin[0] as Real, origin[1] as Real);
-        let (ix, iy) = (1.0 / dx, 1.0 / dy);
-        // The slab test of a widened box (conservative: a hit of the exact test lies inside
-        // the widened box); an axis the ray runs parallel to keeps the whole line when the
-        // origin lies within the slab, none otherwise.
+        let inv = (1.0 / dx, 1.0 / dy);
+        for &key in candidates.iter() {
+            if f32::from_bits((key >> 32) as u32).sqrt() - radius > *t {
+                break;
+            }
+            let k = (key & u64::from(u32::MAX)) as usize;
+            if boxes.slab_meets(k, o32, (dx, dy), inv, max) {
+                exact(&set.solids[k], o32, &[dx], &[dy], max, std::slice::from_mut(t), &polygon_cast);
+            }
+        }
+    }
+}
+
+impl Boxes {
+    /// Whether the ray from `o` along `d` (`inv` = 1 / `d`) meets box `k`, widened by a
+    /// millimetre, within `max`: the slab test, conservative (a hit of the exact test lies
+    /// inside the widened box). An axis the ray runs parallel to keeps the whole line when
+    /// the origin lies within the slab, none otherwise.
+    #[inline]
+    fn slab_meets(&self, k: usize, o: (f32, f32), d: (f32, f32), inv: (f32, f32), max: f32) -> bool {
+        const WIDEN: f32 = 1e-3;
         let slab = |o: f32, d: f32, inv: f32, lo: f32, hi: f32| {
             if d != 0.0 {
                 let (a, b) = ((lo - WIDEN - o) * inv, (hi + WIDEN - o) * inv);
@@ -461,18 +788,9 @@ pub(crate) fn cast_rays(
                 (f32::INFINITY, f32::NEG_INFINITY)
             }
         };
-        for &key in candidates.iter() {
-            if f32::from_bits((key >> 32) as u32).sqrt() - radius > *t {
-                break;
-            }
-            let k = (key & u64::from(u32::MAX)) as usize;
-            let (ax, bx) = slab(o32.0, dx, ix, set.lo_x[k], set.hi_x[k]);
-            let (ay, by) = slab(o32.1, dy, iy, set.lo_y[k], set.hi_y[k]);
-            if ax.max(ay).max(0.0) > bx.min(by).min(max) * (1.0 + 1e-6) + WIDEN {
-                continue;
-            }
-            exact(&set.solids[k], o32, &[dx], &[dy], max, std::slice::from_mut(t), &polygon_cast);
-        }
+        let (ax, bx) = slab(o.0, d.0, inv.0, self.lo_x[k], self.hi_x[k]);
+        let (ay, by) = slab(o.1, d.1, inv.1, self.lo_y[k], self.hi_y[k]);
+        ax.max(ay).max(0.0) <= bx.min(by).min(max) * (1.0 + 1e-6) + WIDEN
     }
 }
 
@@ -531,7 +849,7 @@ fn local_origin(s: &FanSolid, o: (f32, f32)) -> (f32, f32) {
 /// become -inf and +inf inside it, both -inf or both +inf outside it, and on one of its
 /// planes NaN (0 * inf, which the comparisons below pass over as `f32::max` and `min` do)
 /// beside the other's infinity, already in order.
-#[inline]
+#[multiversion::multiversion(targets("x86_64+avx2"))]
 fn cuboid(s: &FanSolid, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut [f32]) {
     let (ox, oy) = local_origin(s, o);
     let (re, im) = (s.re, s.im);
@@ -561,7 +879,7 @@ fn cuboid(s: &FanSolid, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &m
 
 /// parry's `Ball::cast_ray` (`ray_toi_with_ball` with `solid`, filtered by `max`) on every
 /// ray of a slice, keeping the nearest hit.
-#[inline]
+#[multiversion::multiversion(targets("x86_64+avx2"))]
 fn ball(s: &FanSolid, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut [f32]) {
     let (ox, oy) = local_origin(s, o);
     let (re, im) = (s.re, s.im);

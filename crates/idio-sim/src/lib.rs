@@ -8,6 +8,7 @@
 pub mod batch;
 pub mod builtin;
 pub mod camera;
+mod cells;
 pub mod episode;
 pub mod error;
 pub mod fan;

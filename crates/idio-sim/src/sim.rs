@@ -188,6 +188,8 @@ pub struct Simulation {
     iterations: u64,
     /// How the laser's rays and the camera's columns are cast (the same readings either way).
     caster: RayCaster,
+    /// Whether the fan kernel casts through a grid of cells (see [`World::set_cell_grid`]).
+    cell_grid: Option<bool>,
 }
 
 impl Simulation {
@@ -222,6 +224,7 @@ impl Simulation {
             dt,
             iterations: 0,
             caster: RayCaster::default(),
+            cell_grid: None,
             params,
         };
         sim.reset(seed, None)?;
@@ -233,6 +236,9 @@ impl Simulation {
     /// `seed`'s own stream.
     pub fn reset(&mut self, seed: u64, pose: Option<RobotPose>) -> Result<(), SimError> {
         self.world = self.maze.world().clone();
+        if self.cell_grid.is_some() {
+            self.world.set_cell_grid(self.cell_grid);
+        }
         self.noise = stream_rng(seed, Stream::SensorNoise);
         self.pose = match pose {
             Some(p) => {
@@ -343,6 +349,14 @@ impl Simulation {
 
     pub fn ray_caster(&self) -> RayCaster {
         self.caster
+    }
+
+    /// Whether the fan kernel casts through a grid of cells over the solids: always, never,
+    /// or for a maze of many solids (`None`, the default), from now on and after every
+    /// reset. The readings are the same bits every way.
+    pub fn set_cell_grid(&mut self, grid: Option<bool>) {
+        self.cell_grid = grid;
+        self.world.set_cell_grid(grid);
     }
 
     pub fn maze(&self) -> &Arc<Maze> {

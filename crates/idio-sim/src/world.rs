@@ -193,6 +193,18 @@ impl World {
         self.leaves.len()
     }
 
+    /// Whether the fan kernel keeps a grid of cells over the solids: always (`Some(true)`),
+    /// never (`Some(false)`), or for a world of many solids (`None`, the default). Every
+    /// choice reads the same bits; the tests cast with both.
+    pub fn set_cell_grid(&mut self, grid: Option<bool>) {
+        self.fan_solids.set_grid(grid);
+    }
+
+    /// Whether the fan kernel casts through a grid of cells (see [`World::set_cell_grid`]).
+    pub fn has_cell_grid(&self) -> bool {
+        self.fan_solids.has_grid()
+    }
+
     /// Puts a door's closing wall into the world (idempotent).
     pub fn close_door(&mut self, door: usize) {
         if door >= self.closed.len() || self.closed[door] {

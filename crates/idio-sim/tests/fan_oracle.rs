@@ -124,6 +124,20 @@ fn every_maze() -> Vec<(String, Arc<Maze>)> {
     out
 }
 
+/// Every maze's world twice, cast through a grid of cells and without one (names marked).
+fn every_world() -> Vec<(String, Arc<Maze>, World)> {
+    let mut out = Vec::new();
+    for (name, m) in every_maze() {
+        for grid in [false, true] {
+            let mut world = m.world().clone();
+            world.set_cell_grid(Some(grid));
+            assert_eq!(world.has_cell_grid(), grid);
+            out.push((format!("{name}{}", if grid { " (grid)" } else { "" }), Arc::clone(&m), world));
+        }
+    }
+    out
+}
+
 fn point_in(m: &Maze, rng: &mut ChaCha8Rng) -> [f64; 2] {
     let b = m.bounds;
     [b.min[0] + uniform01(rng) * (b.max[0] - b.min[0]), b.min[1] + uniform01(rng) * (b.max[1] - b.min[1])]
@@ -133,8 +147,8 @@ fn point_in(m: &Maze, rng: &mut ChaCha8Rng) -> [f64; 2] {
 fn random_fans_read_the_oracles_bits_in_every_maze() {
     let mut rng = stream_rng(13, Stream::StartPose);
     let mut total = Tally::default();
-    for (name, m) in every_maze() {
-        let world = m.world();
+    for (name, m, world) in every_world() {
+        let world = &world;
         let mut t = Tally::default();
         for k in 0..600 {
             // Origins anywhere in the bounds, inside solids too (where every ray reads 0).
@@ -169,8 +183,8 @@ fn rays_from_nearby_origins_read_the_oracles_bits_in_every_maze() {
     const SONAR: f64 = 5.0;
     let mut rng = stream_rng(17, Stream::StartPose);
     let mut total = Tally::default();
-    for (name, m) in every_maze() {
-        let world = m.world();
+    for (name, m, world) in every_world() {
+        let world = &world;
         let q = world.query();
         let mut t = Tally::default();
         for _ in 0..2000 {
@@ -205,9 +219,11 @@ fn rays_from_nearby_origins_read_the_oracles_bits_in_every_maze() {
 #[test]
 fn rays_along_walls_and_from_the_lines_of_walls() {
     let mut t = Tally::default();
-    for name in ["m1.toml", "m2.toml", "bench-open20.toml"] {
+    for (name, grid) in ["m1.toml", "m2.toml", "bench-open20.toml"].into_iter().flat_map(|n| [(n, false), (n, true)]) {
         let m = common::load(name);
-        let world = m.world();
+        let mut world = m.world().clone();
+        world.set_cell_grid(Some(grid));
+        let world = &world;
         for solid in &m.solids {
             let SolidShape::Rect { .. } = solid.shape else { continue };
             let corners = solid.shape.rect_corners().unwrap();
@@ -252,8 +268,15 @@ fn single(world: &World, o: [f64; 2], d: [f64; 2]) -> Option<f64> {
 
 #[test]
 fn a_door_closing_between_scans_is_seen_at_once() {
+    for grid in [false, true] {
+        door_closing_between_scans(grid);
+    }
+}
+
+fn door_closing_between_scans(grid: bool) {
     let m = common::load("m1.toml");
     let mut world = m.world().clone();
+    world.set_cell_grid(Some(grid));
     let door = &m.doors[0];
     let mid = [(door.opening[0][0] + door.opening[1][0]) / 2.0, (door.opening[0][1] + door.opening[1][1]) / 2.0];
     let mut rng = stream_rng(21, Stream::StartPose);
@@ -273,6 +296,7 @@ fn a_door_closing_between_scans_is_seen_at_once() {
     };
     let open = scan(&world);
     world.close_door(0);
+    assert_eq!(world.has_cell_grid(), grid, "the grid is rebuilt with the closing wall");
     let closed = scan(&world);
     let mut t = Tally::default();
     for (o, readings) in origins.iter().zip(&closed) {
@@ -291,9 +315,13 @@ fn the_sensors_read_the_same_bits_with_either_caster() {
     for (name, m) in mazes.into_iter().chain(generated().into_iter().map(|m| (m.name.clone(), m))) {
         let name = name.as_str();
         let mut fan = Simulation::new(Arc::clone(&m), SimParams::default(), 3).unwrap();
+        // The other way from the default: the grid in the small mazes, none in the large.
+        let mut gridded = Simulation::new(Arc::clone(&m), SimParams::default(), 3).unwrap();
+        gridded.set_cell_grid(Some(!fan.world().has_cell_grid()));
         let mut parry = Simulation::new(Arc::clone(&m), SimParams::default(), 3).unwrap();
         parry.set_ray_caster(RayCaster::Parry);
         assert_eq!(fan.ray_caster(), RayCaster::Fan, "the kernel is the default");
+        assert_eq!(fan.world().has_cell_grid(), m.solids.len() >= 64, "{name}: the grid by the maze's size");
         let mut rng = stream_rng(9, Stream::StartPose);
         let (mut placed, mut seen) = (0, 0);
         while placed < 400 {
@@ -303,11 +331,14 @@ fn the_sensors_read_the_same_bits_with_either_caster() {
                 continue;
             }
             parry.place(pose).unwrap();
+            gridded.place(pose).unwrap();
             placed += 1;
             // Noise on: the same readings draw the same noise, in the same order.
             let a = fan.sense().unwrap().clone();
             let b = parry.sense().unwrap().clone();
+            let c = gridded.sense().unwrap().clone();
             assert_eq!(format!("{a:?}"), format!("{b:?}"), "{name} at {pose:?}");
+            assert_eq!(format!("{c:?}"), format!("{b:?}"), "{name} at {pose:?}, the other way about the grid");
             assert_eq!(fan.laser().ranges(), parry.laser().ranges(), "{name} at {pose:?}");
             assert_eq!(fan.sonars().ranges(), parry.sonars().ranges(), "{name} at {pose:?}");
             seen += usize::from(!a.markers.is_empty());
@@ -372,11 +403,14 @@ fn camera_by_brute_force(world: &World, pose: &RobotPose, config: &CameraConfig)
 fn the_camera_sees_what_every_column_cast_alone_sees() {
     let mazes = ["m1.toml", "m2.toml"].map(|n| (n.to_string(), common::load(n)));
     let mut seen = 0;
-    for (name, m) in mazes.into_iter().chain(generated().into_iter().map(|m| (m.name.clone(), m))) {
+    let mazes = mazes.into_iter().chain(generated().into_iter().map(|m| (m.name.clone(), m)));
+    for (k, (name, m)) in mazes.enumerate() {
         if m.doors.is_empty() {
             continue;
         }
         let mut sim = Simulation::new(Arc::clone(&m), SimParams::default(), 5).unwrap();
+        // Every other maze through a grid of cells (the camera's columns are a fan).
+        sim.set_cell_grid(Some(k % 2 == 1));
         let config = *sim.camera().config();
         let mut rng = stream_rng(21, Stream::StartPose);
         let mut placed = 0;
