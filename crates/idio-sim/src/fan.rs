@@ -35,19 +35,12 @@ pub enum RayCaster {
     Parry,
 }
 
-/// A solid as the kernel sees it: its collider's f32 pose and size, and an outline whose
-/// convex hull holds it (for the ray range).
+/// A solid as the kernel sees it: what its exact test reads (kept apart in a set, 32 bytes a
+/// solid, so the solids a scan tests share few cache lines) and an outline whose convex hull
+/// holds it (for the ray range).
 #[derive(Debug, Clone)]
 pub(crate) struct FanSolid {
-    kind: Kind,
-    /// The collider's translation and rotation (cos, sin), exactly as parry holds them.
-    tx: f32,
-    ty: f32,
-    re: f32,
-    im: f32,
-    /// Cuboid: half extents; disc: (radius, unused).
-    hx: f32,
-    hy: f32,
+    exact: Exact,
     /// The collider's AABB (f64 copies of parry's f32 bounds).
     lo: [f64; 2],
     hi: [f64; 2],
@@ -59,9 +52,24 @@ pub(crate) struct FanSolid {
     /// instead of one per vertex.
     centre: [f64; 2],
     radius: f64,
+}
+
+/// What a solid's exact test reads.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Exact {
+    kind: Kind,
+    /// See [`FanSolid::radius`].
     compact: bool,
     /// The collider's index in the world's set (for the polygon fallback).
-    pub(crate) collider: usize,
+    pub(crate) collider: u32,
+    /// The collider's translation and rotation (cos, sin), exactly as parry holds them.
+    tx: f32,
+    ty: f32,
+    re: f32,
+    im: f32,
+    /// Cuboid: half extents; disc: (radius, unused).
+    hx: f32,
+    hy: f32,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -102,7 +110,9 @@ impl FanSolid {
         let centre = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
         let radius = outline.iter().map(|p| (p[0] - centre[0]).hypot(p[1] - centre[1])).fold(0.0, f64::max);
         let compact = radius <= COMPACT_RADIUS;
-        Some(FanSolid { kind, tx, ty, re, im, hx, hy, lo, hi, outline, centre, radius, compact, collider })
+        let collider = u32::try_from(collider).ok()?;
+        let exact = Exact { kind, compact, collider, tx, ty, re, im, hx, hy };
+        Some(FanSolid { exact, lo, hi, outline, centre, radius })
     }
 }
 
@@ -176,6 +186,8 @@ impl Boxes {
 #[derive(Debug, Clone, Default)]
 pub(crate) struct FanSet {
     solids: Vec<FanSolid>,
+    /// Each solid's exact test, in the same order.
+    exact: Vec<Exact>,
     boxes: Boxes,
     cells: Option<CellGrid>,
     /// A finer grid for single rays (the sonars) to walk.
@@ -205,7 +217,8 @@ impl FanSet {
 
     fn add(&mut self, s: FanSolid) {
         // A solid that is not compact finds its range from its corners: no circle marks it.
-        self.boxes.push(s.lo, s.hi, s.centre, s.compact.then_some(s.radius));
+        self.boxes.push(s.lo, s.hi, s.centre, s.exact.compact.then_some(s.radius));
+        self.exact.push(s.exact);
         self.solids.push(s);
     }
 
@@ -267,6 +280,7 @@ struct Bounds {
 }
 
 impl Bounds {
+    #[inline]
     fn get(&self, k: usize) -> Bound {
         Bound { near: self.near[k], lo: self.lo[k], hi: self.hi[k], single: self.single[k], listed: self.listed[k] }
     }
@@ -313,7 +327,7 @@ pub(crate) fn cast(
     max: f32,
     best: &mut [f32],
     scratch: &mut FanScratch,
-    polygon_cast: impl Fn(&FanSolid, &Ray) -> Option<f32>,
+    polygon_cast: impl Fn(&Exact, &Ray) -> Option<f32>,
 ) {
     let n = best.len().min(fan.dx.len()).min(fan.dy.len());
     let best = &mut best[..n];
@@ -361,7 +375,7 @@ pub(crate) fn cast(
         bounds(&set.boxes, &view, b);
         let listed = band_order(b, band, in_range, counts, order);
         for &k in &order[..listed] {
-            pass.solid(&set.solids[k as usize], &b.get(k as usize));
+            pass.solid(set, k as usize, &b.get(k as usize));
         }
         return;
     };
@@ -390,7 +404,7 @@ pub(crate) fn cast(
         }
         cell.sort_unstable_by_key(|(b, _)| b.near.to_bits());
         for (bound, k) in cell.iter() {
-            pass.solid(&set.solids[*k as usize], bound);
+            pass.solid(set, *k as usize, bound);
         }
     }
 }
@@ -446,11 +460,11 @@ struct Pass<'a, 'f, P> {
     polygon_cast: P,
 }
 
-impl<P: Fn(&FanSolid, &Ray) -> Option<f32>> Pass<'_, '_, P> {
-    /// The rays whose bearings a box's bound spans (and, for a solid that is not compact,
-    /// its outline), as up to three ranges, less the rays already nearer than the box can
-    /// be: (the ranges, how many).
-    fn ranges(&self, b: &Bound, s: Option<&FanSolid>) -> ([(usize, usize); 3], usize) {
+impl<P: Fn(&Exact, &Ray) -> Option<f32>> Pass<'_, '_, P> {
+    /// The rays whose bearings a box's bound spans (or, for a solid that is not compact,
+    /// its outline `wide`), as up to three ranges, less the rays already nearer than the box
+    /// can be: (the ranges, how many).
+    fn ranges(&self, b: &Bound, wide: Option<&FanSolid>) -> ([(usize, usize); 3], usize) {
         let n = self.n;
         let step = self.fan.step;
         let mut ranges = [(0usize, 0usize); 3];
@@ -467,8 +481,8 @@ impl<P: Fn(&FanSolid, &Ray) -> Option<f32>> Pass<'_, '_, P> {
         } else {
             let (ox, oy) = self.o;
             // The bearings relative to ray 0, as an interval [a, b] (radians).
-            let interval = match s {
-                Some(s) if !s.compact => {
+            let interval = match wide {
+                Some(s) => {
                     let (gx, gy) = s.gap(ox, oy);
                     if gx < INSIDE_MARGIN && gy < INSIDE_MARGIN {
                         None
@@ -488,7 +502,7 @@ impl<P: Fn(&FanSolid, &Ray) -> Option<f32>> Pass<'_, '_, P> {
                         Some((centre + amin, centre + amax))
                     }
                 }
-                _ => (b.lo > f32::NEG_INFINITY).then_some((f64::from(b.lo), f64::from(b.hi))),
+                None => (b.lo > f32::NEG_INFINITY).then_some((f64::from(b.lo), f64::from(b.hi))),
             };
             match interval {
                 None => {
@@ -536,9 +550,11 @@ impl<P: Fn(&FanSolid, &Ray) -> Option<f32>> Pass<'_, '_, P> {
         first <= last && self.block_max[first / BLOCK..=last / BLOCK].iter().any(|&m| m >= b.near)
     }
 
-    /// Casts the rays a solid's bound leaves exactly on the solid.
-    fn solid(&mut self, s: &FanSolid, b: &Bound) {
-        let (ranges, kept) = self.ranges(b, Some(s));
+    /// Casts the rays solid `k`'s bound leaves exactly on the solid (its outline read only
+    /// for a solid that is not compact).
+    fn solid(&mut self, set: &FanSet, k: usize, b: &Bound) {
+        let s = &set.exact[k];
+        let (ranges, kept) = self.ranges(b, (!s.compact).then(|| &set.solids[k]));
         for &(a, z) in &ranges[..kept] {
             let (dx, dy, out) = (&self.fan.dx[a..z], &self.fan.dy[a..z], &mut self.best[a..z]);
             exact(s, self.o32, dx, dy, self.max, out, &self.polygon_cast);
@@ -709,7 +725,7 @@ pub(crate) fn cast_rays(
     max: f32,
     out: &mut [f32],
     candidates: &mut Vec<u64>,
-    polygon_cast: impl Fn(&FanSolid, &Ray) -> Option<f32>,
+    polygon_cast: impl Fn(&Exact, &Ray) -> Option<f32>,
 ) {
     if let Some(grid) = &set.fine {
         for (t, &(origin, [dx, dy])) in out.iter_mut().zip(rays) {
@@ -718,12 +734,9 @@ pub(crate) fn cast_rays(
             let o = [f64::from(o32.0), f64::from(o32.1)];
             // A hit at parry's time `max` can lie a few f32 ulps beyond it.
             let end = f64::from(max) * (1.0 + 1e-6) + 1e-3;
-            let inv = (1.0 / dx, 1.0 / dy);
             grid.walk(o, [f64::from(dx), f64::from(dy)], end, |cell, t_out| {
                 for &k in grid.solids_in(cell) {
-                    if set.boxes.slab_meets(k as usize, o32, (dx, dy), inv, max) {
-                        exact(&set.solids[k as usize], o32, &[dx], &[dy], max, std::slice::from_mut(t), &polygon_cast);
-                    }
+                    exact(&set.exact[k as usize], o32, &[dx], &[dy], max, std::slice::from_mut(t), &polygon_cast);
                 }
                 // Done when the nearest hit lies within the cells walked (less f64's
                 // rounding of the cell's bounds).
@@ -764,7 +777,7 @@ pub(crate) fn cast_rays(
             }
             let k = (key & u64::from(u32::MAX)) as usize;
             if boxes.slab_meets(k, o32, (dx, dy), inv, max) {
-                exact(&set.solids[k], o32, &[dx], &[dy], max, std::slice::from_mut(t), &polygon_cast);
+                exact(&set.exact[k], o32, &[dx], &[dy], max, std::slice::from_mut(t), &polygon_cast);
             }
         }
     }
@@ -802,22 +815,22 @@ pub(crate) fn cast_solid(
     dy: &[f32],
     max: f32,
     out: &mut [f32],
-    polygon_cast: &impl Fn(&FanSolid, &Ray) -> Option<f32>,
+    polygon_cast: &impl Fn(&Exact, &Ray) -> Option<f32>,
 ) {
-    exact(s, (origin[0] as Real, origin[1] as Real), dx, dy, max, out, polygon_cast);
+    exact(&s.exact, (origin[0] as Real, origin[1] as Real), dx, dy, max, out, polygon_cast);
 }
 
 /// The exact test of one solid on every ray of a slice, keeping the nearest hit: parry's
 /// own arithmetic for boxes and discs, parry itself (`polygon_cast`) for polygons.
 #[inline]
 fn exact(
-    s: &FanSolid,
+    s: &Exact,
     o: (f32, f32),
     dx: &[f32],
     dy: &[f32],
     max: f32,
     out: &mut [f32],
-    polygon_cast: &impl Fn(&FanSolid, &Ray) -> Option<f32>,
+    polygon_cast: &impl Fn(&Exact, &Ray) -> Option<f32>,
 ) {
     match s.kind {
         Kind::Cuboid => cuboid(s, o, dx, dy, max, out),
@@ -835,7 +848,7 @@ fn exact(
 
 /// The origin in the solid's frame: parry's `Pose::inverse_transform_point`.
 #[inline]
-fn local_origin(s: &FanSolid, o: (f32, f32)) -> (f32, f32) {
+fn local_origin(s: &Exact, o: (f32, f32)) -> (f32, f32) {
     let (vx, vy) = (o.0 - s.tx, o.1 - s.ty);
     (s.re * vx + s.im * vy, -s.im * vx + s.re * vy)
 }
@@ -850,7 +863,7 @@ fn local_origin(s: &FanSolid, o: (f32, f32)) -> (f32, f32) {
 /// planes NaN (0 * inf, which the comparisons below pass over as `f32::max` and `min` do)
 /// beside the other's infinity, already in order.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
-fn cuboid(s: &FanSolid, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut [f32]) {
+fn cuboid(s: &Exact, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut [f32]) {
     let (ox, oy) = local_origin(s, o);
     let (re, im) = (s.re, s.im);
     let (nx0, fx0) = (-s.hx - ox, s.hx - ox);
@@ -880,7 +893,7 @@ fn cuboid(s: &FanSolid, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &m
 /// parry's `Ball::cast_ray` (`ray_toi_with_ball` with `solid`, filtered by `max`) on every
 /// ray of a slice, keeping the nearest hit.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
-fn ball(s: &FanSolid, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut [f32]) {
+fn ball(s: &Exact, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut [f32]) {
     let (ox, oy) = local_origin(s, o);
     let (re, im) = (s.re, s.im);
     let r = s.hx;

@@ -20,7 +20,7 @@ use rapier2d::prelude::{
     Collider, ColliderBuilder, ColliderHandle, ColliderSet, QueryFilter, QueryPipeline, RigidBodySet,
 };
 
-use crate::fan::{self, FanRays, FanScratch, FanSet, FanSolid};
+use crate::fan::{self, Exact, FanRays, FanScratch, FanSet, FanSolid};
 use crate::geom::{RobotPose, SolidShape, normalize_angle, vec2};
 use crate::robot;
 
@@ -283,9 +283,9 @@ impl World {
     }
 
     /// parry's ray cast on a polygon solid of the kernel's, within `max`.
-    fn polygon_cast(&self, max: f64) -> impl Fn(&FanSolid, &Ray) -> Option<f32> + '_ {
+    fn polygon_cast(&self, max: f64) -> impl Fn(&Exact, &Ray) -> Option<f32> + '_ {
         move |s, ray| {
-            let (co, _) = self.colliders.get_unknown_gen(s.collider as u32)?;
+            let (co, _) = self.colliders.get_unknown_gen(s.collider)?;
             co.shape().cast_ray(co.position(), ray, max as Real, true)
         }
     }
