@@ -27,6 +27,7 @@ pub(crate) struct CellGrid {
     boxes: Boxes,
     start: Vec<u32>,
     items: Vec<u32>,
+    most: usize,
 }
 
 impl CellGrid {
@@ -68,6 +69,7 @@ impl CellGrid {
             boxes: Boxes::default(),
             start: Vec::new(),
             items: Vec::new(),
+            most: 0,
         };
         let radius = size * std::f64::consts::FRAC_1_SQRT_2 + INSIDE_MARGIN;
         for j in 0..ny {
@@ -100,6 +102,7 @@ impl CellGrid {
                 }
             }
         }
+        grid.most = count.windows(2).map(|w| (w[1] - w[0]) as usize).max().unwrap_or(0);
         grid.start = count;
         Some(grid)
     }
@@ -120,6 +123,11 @@ impl CellGrid {
 
     pub(crate) fn boxes(&self) -> &Boxes {
         &self.boxes
+    }
+
+    /// The most solids any cell lists.
+    pub(crate) fn most_in_a_cell(&self) -> usize {
+        self.most
     }
 
     /// The solids cell `c` lists.

@@ -382,6 +382,9 @@ pub(crate) fn cast(
     bounds(grid.boxes(), &view, b);
     let listed = band_order(b, band, in_range, counts, order);
     seen.resize(set.solids.len(), 0);
+    // Room for the fullest cell, so a scan meeting more solids in a cell than any before
+    // allocates nothing.
+    cell.reserve(grid.most_in_a_cell());
     *scan = scan.wrapping_add(1);
     if *scan == 0 {
         seen.fill(0);

@@ -23,9 +23,11 @@ fn allocations(maze: &str, system: System, t_max: f64) -> (u64, u32) {
 
 #[test]
 fn summary_only_runs_allocate_nothing_per_step() {
-    for system in [System::Id, System::R8, System::Rl] {
-        let (short, n_short) = allocations("bench-open20.toml", system, 50.0);
-        let (long, n_long) = allocations("bench-open20.toml", system, 1000.0);
+    // bench-open240: the fan kernel casts through its grid of cells.
+    let runs = [System::Id, System::R8, System::Rl].map(|s| ("bench-open20.toml", s));
+    for (maze, system) in runs.into_iter().chain([("bench-open240.toml", System::Id)]) {
+        let (short, n_short) = allocations(maze, system, 50.0);
+        let (long, n_long) = allocations(maze, system, 1000.0);
         assert!(n_long >= 10 * n_short, "{n_short} vs {n_long} iterations");
         assert!(short > 0, "the counter saw no allocation at all");
         assert_eq!(short, long, "{system}: {short} allocations in {n_short} iterations, {long} in {n_long}");
