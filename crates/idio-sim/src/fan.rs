@@ -559,6 +559,11 @@ impl<P: Fn(&Exact, &Ray) -> Option<f32>> Pass<'_, '_, P> {
         let s = &set.exact[k];
         let (ranges, kept) = self.ranges(b, (!s.compact).then(|| &set.solids[k]));
         for &(a, z) in &ranges[..kept] {
+            // Whole blocks: the exact test's vectorised loop then runs without its one-ray
+            // remainder, whose selects the compiler makes branches (which go either way
+            // with no pattern). The block's other rays only add times no smaller than
+            // their nearest.
+            let (a, z) = (a / BLOCK * BLOCK, z.div_ceil(BLOCK).saturating_mul(BLOCK).min(self.n));
             let (dx, dy, out) = (&self.fan.dx[a..z], &self.fan.dy[a..z], &mut self.best[a..z]);
             exact(s, self.o32, dx, dy, self.max, out, &self.polygon_cast);
             for blk in a / BLOCK..=(z - 1) / BLOCK {
@@ -737,14 +742,16 @@ pub(crate) fn cast_rays(
             let o = [f64::from(o32.0), f64::from(o32.1)];
             // A hit at parry's time `max` can lie a few f32 ulps beyond it.
             let end = f64::from(max) * (1.0 + 1e-6) + 1e-3;
+            let mut ray = OneRay::new(dx, dy);
             grid.walk(o, [f64::from(dx), f64::from(dy)], end, |cell, t_out| {
                 for &k in grid.solids_in(cell) {
-                    exact(&set.exact[k as usize], o32, &[dx], &[dy], max, std::slice::from_mut(t), &polygon_cast);
+                    ray.cast(&set.exact[k as usize], o32, max, &polygon_cast);
                 }
                 // Done when the nearest hit lies within the cells walked (less f64's
                 // rounding of the cell's bounds).
-                f64::from(*t) > t_out - 1e-9
+                f64::from(ray.t()) > t_out - 1e-9
             });
+            *t = ray.t();
         }
         return;
     }
@@ -771,18 +778,46 @@ pub(crate) fn cast_rays(
     // distance from the centre less `radius` (and a margin for f32 rounding).
     let radius = radius as f32 + 1e-3;
     for (t, &(origin, [dx, dy])) in out.iter_mut().zip(rays) {
-        *t = f32::INFINITY;
         let o32 = (origin[0] as Real, origin[1] as Real);
         let inv = (1.0 / dx, 1.0 / dy);
+        let mut ray = OneRay::new(dx, dy);
         for &key in candidates.iter() {
-            if f32::from_bits((key >> 32) as u32).sqrt() - radius > *t {
+            if f32::from_bits((key >> 32) as u32).sqrt() - radius > ray.t() {
                 break;
             }
             let k = (key & u64::from(u32::MAX)) as usize;
             if boxes.slab_meets(k, o32, (dx, dy), inv, max) {
-                exact(&set.exact[k], o32, &[dx], &[dy], max, std::slice::from_mut(t), &polygon_cast);
+                ray.cast(&set.exact[k], o32, max, &polygon_cast);
             }
         }
+        *t = ray.t();
+    }
+}
+
+/// One ray as a block of copies, for the exact tests: their vectorised loop then runs
+/// without its one-ray remainder, whose selects the compiler makes branches (which go
+/// either way with no pattern). Every copy reads the same.
+struct OneRay {
+    dx: [f32; BLOCK],
+    dy: [f32; BLOCK],
+    t: [f32; BLOCK],
+}
+
+impl OneRay {
+    fn new(dx: f32, dy: f32) -> OneRay {
+        OneRay { dx: [dx; BLOCK], dy: [dy; BLOCK], t: [f32::INFINITY; BLOCK] }
+    }
+
+    /// The nearest time of impact so far.
+    fn t(&self) -> f32 {
+        self.t[0]
+    }
+
+    fn cast(&mut self, e: &Exact, o: (f32, f32), max: f32, polygon_cast: &impl Fn(&Exact, &Ray) -> Option<f32>) {
+        // A polygon is cast by parry, ray by ray: once.
+        let n = if e.kind == Kind::Polygon { 1 } else { BLOCK };
+        exact(e, o, &self.dx[..n], &self.dy[..n], max, &mut self.t[..n], polygon_cast);
+        self.t = [self.t[0]; BLOCK];
     }
 }
 
