@@ -1,10 +1,12 @@
 //! The fan kernel: every ray of a fan that shares one origin (the laser's 361, the camera's
 //! columns) cast at once, as an angular depth buffer.
 //!
-//! From the fan's origin, the solids within range are gathered by a linear pass over their
-//! bounding boxes. For each one, the contiguous range of rays whose bearings its outline
-//! spans is found from the bearings of its vertices (a cheap arctangent, widened by one ray
-//! on each side, so the range is conservative). Every ray of the range is then tested
+//! From the fan's origin, the solids within range are gathered by a vectorised pass over
+//! their bounding boxes (or, in a world of many solids, over the cells of a grid,
+//! [`crate::cells`]) and visited nearest first. For each one, the contiguous range of rays
+//! whose bearings it spans is found from the bearings of its bounding circle or its corners
+//! (a cheap arctangent, widened by one ray on each side, so the range is conservative), less
+//! the blocks of rays already nearer than it can be. Every ray of the range is then tested
 //! against the solid exactly and the depth buffer keeps the nearest hit.
 //!
 //! The exact test is parry's own: the ray is moved into the solid's frame with the
