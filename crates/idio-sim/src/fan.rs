@@ -3,7 +3,7 @@
 //!
 //! From the fan's origin, the solids within range are gathered by a vectorised pass over
 //! their bounding boxes (or, in a world of many solids, over the cells of a grid,
-//! [`crate::cells`]) and visited nearest first. For each one, the contiguous range of rays
+//! `cells.rs`) and visited nearest first. For each one, the contiguous range of rays
 //! whose bearings it spans is found from the bearings of its bounding circle or its corners
 //! (a cheap arctangent, widened by one ray on each side, so the range is conservative), less
 //! the blocks of rays already nearer than it can be. Every ray of the range is then tested
@@ -268,7 +268,7 @@ pub(crate) struct FanRays<'a> {
 /// outline's bearings say nothing from inside).
 pub(crate) const INSIDE_MARGIN: f64 = 1e-3;
 /// Solids within a circle this wide find their ray range from the circle (see
-/// [`FanSolid::compact`]); longer ones (walls) from their corners, whose range is tighter.
+/// [`Exact::compact`]); longer ones (walls) from their corners, whose range is tighter.
 const COMPACT_RADIUS: f64 = 1.0;
 
 /// Every box's bound seen from a fan's origin (see [`bounds`]), field by field.
