@@ -579,7 +579,7 @@ impl<P: Fn(&Exact, &Ray) -> Option<f32>> Pass<'_, '_, P> {
 #[inline]
 fn block_max_of(rays: &[f32]) -> f32 {
     let max = |m: f32, t: f32| if t > m { t } else { m };
-    match <&[f32; BLOCK]>::try_from(rays) {
+    match <&[f32; 8]>::try_from(rays) {
         Ok(r) => {
             let h: [f32; 4] = std::array::from_fn(|i| max(r[i], r[i + 4]));
             max(max(h[0], h[2]), max(h[1], h[3]))
