@@ -194,8 +194,9 @@ impl World {
     }
 
     /// Whether the fan kernel keeps a grid of cells over the solids: always (`Some(true)`),
-    /// never (`Some(false)`), or for a world of many solids (`None`, the default). Every
-    /// choice reads the same bits; the tests cast with both.
+    /// never (`Some(false)`), or for a world of many solids (`None`, the default; a world
+    /// with no solids has none either way). Every choice reads the same bits; the tests
+    /// cast with both.
     pub fn set_cell_grid(&mut self, grid: Option<bool>) {
         self.fan_solids.set_grid(grid);
     }
