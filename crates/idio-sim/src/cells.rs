@@ -114,11 +114,16 @@ impl CellGrid {
         ([x(i), y(j)], [x(i + 1), y(j + 1)])
     }
 
+    /// The column (`axis` 0) or row (1) holding coordinate `v`, clamped to the grid.
+    /// Truncation is the floor here: the argument is clamped to at least 0 first.
+    fn index(&self, v: f64, axis: usize) -> usize {
+        let (start, n) = if axis == 0 { (self.x0, self.nx) } else { (self.y0, self.ny) };
+        (((v - start) / self.size).max(0.0) as usize).min(n - 1)
+    }
+
     /// The cells a box overlaps: (first column, last column, first row, last row).
     fn span(&self, (lo, hi): ([f64; 2], [f64; 2])) -> (usize, usize, usize, usize) {
-        let col = |x: f64| (((x - self.x0) / self.size).max(0.0) as usize).min(self.nx - 1);
-        let row = |y: f64| (((y - self.y0) / self.size).max(0.0) as usize).min(self.ny - 1);
-        (col(lo[0]), col(hi[0]), row(lo[1]), row(hi[1]))
+        (self.index(lo[0], 0), self.index(hi[0], 0), self.index(lo[1], 1), self.index(hi[1], 1))
     }
 
     pub(crate) fn boxes(&self) -> &Boxes {
@@ -158,10 +163,8 @@ impl CellGrid {
         if t0.partial_cmp(&t1).is_none_or(|o| o.is_gt()) {
             return;
         }
-        // Truncation is the floor here: the argument is clamped to at least 0 first.
-        let cell = |v: f64, a: usize, n: usize| (((v - near[a]) / self.size).max(0.0) as usize).min(n - 1);
-        let mut i = cell(o[0] + t0 * d[0], 0, self.nx);
-        let mut j = cell(o[1] + t0 * d[1], 1, self.ny);
+        let mut i = self.index(o[0] + t0 * d[0], 0);
+        let mut j = self.index(o[1] + t0 * d[1], 1);
         // The time the ray leaves cell index `i` along axis `a`.
         let leave = |i: usize, a: usize| {
             if d[a] > 0.0 {

@@ -37,9 +37,8 @@ pub enum RayCaster {
     Parry,
 }
 
-/// A solid as the kernel sees it: what its exact test reads (kept apart in a set, 32 bytes a
-/// solid, so the solids a scan tests share few cache lines) and an outline whose convex hull
-/// holds it (for the ray range).
+/// A solid as the kernel sees it: what its exact test reads (32 bytes) and an outline whose
+/// convex hull holds it (for the ray range; read only for a solid that is not compact).
 #[derive(Debug, Clone)]
 pub(crate) struct FanSolid {
     exact: Exact,
@@ -188,8 +187,6 @@ impl Boxes {
 #[derive(Debug, Clone, Default)]
 pub(crate) struct FanSet {
     solids: Vec<FanSolid>,
-    /// Each solid's exact test, in the same order.
-    exact: Vec<Exact>,
     boxes: Boxes,
     cells: Option<CellGrid>,
     /// A finer grid for single rays (the sonars) to walk.
@@ -220,7 +217,6 @@ impl FanSet {
     fn add(&mut self, s: FanSolid) {
         // A solid that is not compact finds its range from its corners: no circle marks it.
         self.boxes.push(s.lo, s.hi, s.centre, s.exact.compact.then_some(s.radius));
-        self.exact.push(s.exact);
         self.solids.push(s);
     }
 
@@ -466,6 +462,16 @@ struct Pass<'a, 'f, P> {
 }
 
 impl<P: Fn(&Exact, &Ray) -> Option<f32>> Pass<'_, '_, P> {
+    /// The first and last ray of a single interval's range (empty when first > last),
+    /// widened by a ray each side; truncation instead of floor and ceil (a library call
+    /// without SSE4.1) widens by up to one more.
+    #[inline]
+    fn single_range(&self, b: &Bound) -> (usize, usize) {
+        let first = ((b.lo * self.per_ray) as i32 - 1).max(0) as usize;
+        let last = (((b.hi * self.per_ray) as i32 + 2).max(0) as usize).min(self.n - 1);
+        (first, last)
+    }
+
     /// The rays whose bearings a box's bound spans (or, for a solid that is not compact,
     /// its outline `wide`), as up to three ranges, less the rays already nearer than the box
     /// can be: (the ranges, how many).
@@ -475,10 +481,7 @@ impl<P: Fn(&Exact, &Ray) -> Option<f32>> Pass<'_, '_, P> {
         let mut ranges = [(0usize, 0usize); 3];
         let mut count = 0;
         if b.single {
-            // Widened by a ray each side; truncation instead of floor and ceil (a library
-            // call without SSE4.1) widens by up to one more.
-            let first = ((b.lo * self.per_ray) as i32 - 1).max(0) as usize;
-            let last = (((b.hi * self.per_ray) as i32 + 2).max(0) as usize).min(n - 1);
+            let (first, last) = self.single_range(b);
             if first <= last {
                 ranges[0] = (first, last + 1);
                 count = 1;
@@ -530,8 +533,8 @@ impl<P: Fn(&Exact, &Ray) -> Option<f32>> Pass<'_, '_, P> {
                 }
             }
         }
-        // Rays already nearer than the box can be keep their minimum: whole blocks of rays
-        // first, then ray by ray.
+        // Rays already nearer than the box can be keep their minimum: the blocks of them at
+        // either end are passed over.
         let mut kept = 0;
         for r in 0..count {
             let (a, z) = trim(ranges[r], b.near, self.block_max);
@@ -550,16 +553,16 @@ impl<P: Fn(&Exact, &Ray) -> Option<f32>> Pass<'_, '_, P> {
         if !b.single {
             return true;
         }
-        let first = ((b.lo * self.per_ray) as i32 - 1).max(0) as usize;
-        let last = (((b.hi * self.per_ray) as i32 + 2).max(0) as usize).min(self.n - 1);
+        let (first, last) = self.single_range(b);
         first <= last && self.block_max[first / BLOCK..=last / BLOCK].iter().any(|&m| m >= b.near)
     }
 
     /// Casts the rays solid `k`'s bound leaves exactly on the solid (its outline read only
     /// for a solid that is not compact).
     fn solid(&mut self, set: &FanSet, k: usize, b: &Bound) {
-        let s = &set.exact[k];
-        let (ranges, kept) = self.ranges(b, (!s.compact).then(|| &set.solids[k]));
+        let solid = &set.solids[k];
+        let s = &solid.exact;
+        let (ranges, kept) = self.ranges(b, (!s.compact).then_some(solid));
         for &(a, z) in &ranges[..kept] {
             // Whole blocks: the exact test's vectorised loop then runs without its one-ray
             // remainder, whose selects the compiler makes branches (which go either way
@@ -739,7 +742,6 @@ pub(crate) fn cast_rays(
 ) {
     if let Some(grid) = &set.fine {
         for (t, &(origin, [dx, dy])) in out.iter_mut().zip(rays) {
-            *t = f32::INFINITY;
             let o32 = (origin[0] as Real, origin[1] as Real);
             let o = [f64::from(o32.0), f64::from(o32.1)];
             // A hit at parry's time `max` can lie a few f32 ulps beyond it.
@@ -747,7 +749,7 @@ pub(crate) fn cast_rays(
             let mut ray = OneRay::new(dx, dy);
             grid.walk(o, [f64::from(dx), f64::from(dy)], end, |cell, t_out| {
                 for &k in grid.solids_in(cell) {
-                    ray.cast(&set.exact[k as usize], o32, max, &polygon_cast);
+                    ray.cast(&set.solids[k as usize].exact, o32, max, &polygon_cast);
                 }
                 // Done when the nearest hit lies within the cells walked (less f64's
                 // rounding of the cell's bounds).
@@ -789,7 +791,7 @@ pub(crate) fn cast_rays(
             }
             let k = (key & u64::from(u32::MAX)) as usize;
             if boxes.slab_meets(k, o32, (dx, dy), inv, max) {
-                ray.cast(&set.exact[k], o32, max, &polygon_cast);
+                ray.cast(&set.solids[k].exact, o32, max, &polygon_cast);
             }
         }
         *t = ray.t();
@@ -816,10 +818,13 @@ impl OneRay {
     }
 
     fn cast(&mut self, e: &Exact, o: (f32, f32), max: f32, polygon_cast: &impl Fn(&Exact, &Ray) -> Option<f32>) {
-        // A polygon is cast by parry, ray by ray: once.
-        let n = if e.kind == Kind::Polygon { 1 } else { BLOCK };
-        exact(e, o, &self.dx[..n], &self.dy[..n], max, &mut self.t[..n], polygon_cast);
-        self.t = [self.t[0]; BLOCK];
+        if e.kind == Kind::Polygon {
+            // Cast by parry, ray by ray: once, then copied.
+            exact(e, o, &self.dx[..1], &self.dy[..1], max, &mut self.t[..1], polygon_cast);
+            self.t = [self.t[0]; BLOCK];
+        } else {
+            exact(e, o, &self.dx, &self.dy, max, &mut self.t, polygon_cast);
+        }
     }
 }
 
