@@ -115,6 +115,14 @@ impl Default for Ziggurat {
     }
 }
 
+/// One draw's layer (the low 7 bits) and point in it, uniform in (-1, 1) from the 53 high
+/// bits.
+#[inline(always)]
+fn layer_and_point<R: Rng + ?Sized>(rng: &mut R) -> (usize, f64) {
+    let bits = rng.next_u64();
+    ((bits & 0x7f) as usize, 2.0 * unit(bits) - 1.0)
+}
+
 impl Ziggurat {
     pub fn new() -> Ziggurat {
         Ziggurat { t: tables() }
@@ -123,10 +131,7 @@ impl Ziggurat {
     /// One standard normal deviate.
     #[inline(always)]
     pub fn sample<R: Rng + ?Sized>(self, rng: &mut R) -> f64 {
-        let bits = rng.next_u64();
-        let i = (bits & 0x7f) as usize;
-        // Uniform in (-1, 1) from the 53 high bits.
-        let u = 2.0 * unit(bits) - 1.0;
+        let (i, u) = layer_and_point(rng);
         if u.abs() < self.t.ratio[i] {
             return u * self.t.x[i];
         }
@@ -157,9 +162,7 @@ impl Ziggurat {
             if f1 + unit(rng.next_u64()) * (f0 - f1) < 1.0 {
                 return x;
             }
-            let bits = rng.next_u64();
-            i = (bits & 0x7f) as usize;
-            u = 2.0 * unit(bits) - 1.0;
+            (i, u) = layer_and_point(rng);
             if u.abs() < t.ratio[i] {
                 return u * t.x[i];
             }

@@ -14,13 +14,19 @@ use crate::world::World;
 /// The pose after driving at (v, w) for `dt` seconds from `p` (the exact arc).
 #[inline]
 pub fn arc_step(p: &RobotPose, v: f64, w: f64, dt: f64) -> RobotPose {
+    arc(p, v, w, dt, f64::sin_cos)
+}
+
+/// The exact arc, with the sines and cosines of its start and end headings from `sin_cos`.
+#[inline(always)]
+fn arc(p: &RobotPose, v: f64, w: f64, dt: f64, mut sin_cos: impl FnMut(f64) -> (f64, f64)) -> RobotPose {
     let dtheta = w * dt;
     let (dx, dy) = if dtheta.abs() < 1e-9 {
-        let (s, c) = p.theta.sin_cos();
+        let (s, c) = sin_cos(p.theta);
         (v * dt * c, v * dt * s)
     } else {
-        let (s0, c0) = p.theta.sin_cos();
-        let (s1, c1) = (p.theta + dtheta).sin_cos();
+        let (s0, c0) = sin_cos(p.theta);
+        let (s1, c1) = sin_cos(p.theta + dtheta);
         let r = v / w;
         (r * (s1 - s0), -r * (c1 - c0))
     };
@@ -56,17 +62,7 @@ impl ArcStepper {
     /// [`arc_step`]`(p, v, w, dt)`, bit for bit.
     #[inline]
     pub fn step(&mut self, p: &RobotPose, v: f64, w: f64, dt: f64) -> RobotPose {
-        let dtheta = w * dt;
-        let (dx, dy) = if dtheta.abs() < 1e-9 {
-            let (s, c) = self.sin_cos(p.theta);
-            (v * dt * c, v * dt * s)
-        } else {
-            let (s0, c0) = self.sin_cos(p.theta);
-            let (s1, c1) = self.sin_cos(p.theta + dtheta);
-            let r = v / w;
-            (r * (s1 - s0), -r * (c1 - c0))
-        };
-        RobotPose::new(p.x + dx, p.y + dy, normalize_angle(p.theta + dtheta))
+        arc(p, v, w, dt, |theta| self.sin_cos(theta))
     }
 }
 
