@@ -187,6 +187,8 @@ impl Boxes {
 #[derive(Debug, Clone, Default)]
 pub(crate) struct FanSet {
     solids: Vec<FanSolid>,
+    /// Each solid's exact test, packed apart from the rest, which only walls read.
+    exact: Vec<Exact>,
     boxes: Boxes,
     cells: Option<CellGrid>,
     /// A finer grid for single rays (the sonars) to walk.
@@ -217,6 +219,7 @@ impl FanSet {
     fn add(&mut self, s: FanSolid) {
         // A solid that is not compact finds its range from its corners: no circle marks it.
         self.boxes.push(s.lo, s.hi, s.centre, s.exact.compact.then_some(s.radius));
+        self.exact.push(s.exact);
         self.solids.push(s);
     }
 
@@ -392,7 +395,9 @@ pub(crate) fn cast(
         if !pass.open(&b.get(c as usize)) {
             continue;
         }
-        // The cell's solids not yet visited, nearest first.
+        // The cell's solids not yet visited, bounded first and then cast (in the cell's
+        // order: sorting them by distance saves fewer casts than its unpredictable
+        // comparisons cost).
         cell.clear();
         for &k in grid.solids_in(c as usize) {
             if seen[k as usize] != *scan {
@@ -403,7 +408,6 @@ pub(crate) fn cast(
                 }
             }
         }
-        cell.sort_unstable_by_key(|(b, _)| b.near.to_bits());
         for (bound, k) in cell.iter() {
             pass.solid(set, *k as usize, bound);
         }
@@ -472,63 +476,55 @@ impl<P: Fn(&Exact, &Ray) -> Option<f32>> Pass<'_, '_, P> {
         (first, last)
     }
 
-    /// The rays whose bearings a box's bound spans (or, for a solid that is not compact,
-    /// its outline `wide`), as up to three ranges, less the rays already nearer than the box
-    /// can be: (the ranges, how many).
+    /// The rays whose bearings a box's bound spans when it is not a single interval (or,
+    /// for a solid that is not compact, its outline `wide`), as up to three ranges, less the
+    /// rays already nearer than the box can be: (the ranges, how many).
     fn ranges(&self, b: &Bound, wide: Option<&FanSolid>) -> ([(usize, usize); 3], usize) {
         let n = self.n;
         let step = self.fan.step;
         let mut ranges = [(0usize, 0usize); 3];
         let mut count = 0;
-        if b.single {
-            let (first, last) = self.single_range(b);
-            if first <= last {
-                ranges[0] = (first, last + 1);
+        let (ox, oy) = self.o;
+        // The bearings relative to ray 0, as an interval [a, b] (radians).
+        let interval = match wide {
+            Some(s) => {
+                let (gx, gy) = s.gap(ox, oy);
+                if gx < INSIDE_MARGIN && gy < INSIDE_MARGIN {
+                    None
+                } else {
+                    // Bearings relative to the box's centre (the box, outside the
+                    // origin, spans less than pi), then relative to ray 0.
+                    let (cx, cy) = (0.5 * (s.lo[0] + s.hi[0]) - ox, 0.5 * (s.lo[1] + s.hi[1]) - oy);
+                    let (mut amin, mut amax) = (f64::INFINITY, f64::NEG_INFINITY);
+                    for p in &s.outline {
+                        let (vx, vy) = (p[0] - ox, p[1] - oy);
+                        let a = atan2_approx(cx * vy - cy * vx, cx * vx + cy * vy);
+                        amin = amin.min(a);
+                        amax = amax.max(a);
+                    }
+                    let (u0x, u0y) = self.u0;
+                    let centre = atan2_approx(u0x * cy - u0y * cx, u0x * cx + u0y * cy);
+                    Some((centre + amin, centre + amax))
+                }
+            }
+            None => (b.lo > f32::NEG_INFINITY).then_some((f64::from(b.lo), f64::from(b.hi))),
+        };
+        match interval {
+            None => {
+                ranges[0] = (0, n);
                 count = 1;
             }
-        } else {
-            let (ox, oy) = self.o;
-            // The bearings relative to ray 0, as an interval [a, b] (radians).
-            let interval = match wide {
-                Some(s) => {
-                    let (gx, gy) = s.gap(ox, oy);
-                    if gx < INSIDE_MARGIN && gy < INSIDE_MARGIN {
-                        None
-                    } else {
-                        // Bearings relative to the box's centre (the box, outside the
-                        // origin, spans less than pi), then relative to ray 0.
-                        let (cx, cy) = (0.5 * (s.lo[0] + s.hi[0]) - ox, 0.5 * (s.lo[1] + s.hi[1]) - oy);
-                        let (mut amin, mut amax) = (f64::INFINITY, f64::NEG_INFINITY);
-                        for p in &s.outline {
-                            let (vx, vy) = (p[0] - ox, p[1] - oy);
-                            let a = atan2_approx(cx * vy - cy * vx, cx * vx + cy * vy);
-                            amin = amin.min(a);
-                            amax = amax.max(a);
-                        }
-                        let (u0x, u0y) = self.u0;
-                        let centre = atan2_approx(u0x * cy - u0y * cx, u0x * cx + u0y * cy);
-                        Some((centre + amin, centre + amax))
+            Some((lo, hi)) => {
+                for shift in [-std::f64::consts::TAU, 0.0, std::f64::consts::TAU] {
+                    let (a, b) = (lo + shift, hi + shift);
+                    if b < -step || a > self.span + step {
+                        continue;
                     }
-                }
-                None => (b.lo > f32::NEG_INFINITY).then_some((f64::from(b.lo), f64::from(b.hi))),
-            };
-            match interval {
-                None => {
-                    ranges[0] = (0, n);
-                    count = 1;
-                }
-                Some((lo, hi)) => {
-                    for shift in [-std::f64::consts::TAU, 0.0, std::f64::consts::TAU] {
-                        let (a, b) = (lo + shift, hi + shift);
-                        if b < -step || a > self.span + step {
-                            continue;
-                        }
-                        let first = ((a / step).max(0.0) as usize).saturating_sub(1);
-                        let last = ((b / step).max(0.0) as usize + 2).min(n - 1);
-                        if first <= last {
-                            ranges[count] = (first, last + 1);
-                            count += 1;
-                        }
+                    let first = ((a / step).max(0.0) as usize).saturating_sub(1);
+                    let last = ((b / step).max(0.0) as usize + 2).min(n - 1);
+                    if first <= last {
+                        ranges[count] = (first, last + 1);
+                        count += 1;
                     }
                 }
             }
@@ -560,20 +556,35 @@ impl<P: Fn(&Exact, &Ray) -> Option<f32>> Pass<'_, '_, P> {
     /// Casts the rays solid `k`'s bound leaves exactly on the solid (its outline read only
     /// for a solid that is not compact).
     fn solid(&mut self, set: &FanSet, k: usize, b: &Bound) {
-        let solid = &set.solids[k];
-        let s = &solid.exact;
-        let (ranges, kept) = self.ranges(b, (!s.compact).then_some(solid));
-        for &(a, z) in &ranges[..kept] {
-            // Whole blocks: the exact test's vectorised loop then runs without its one-ray
-            // remainder, whose selects the compiler makes branches (which go either way
-            // with no pattern). The block's other rays only add times no smaller than
-            // their nearest.
-            let (a, z) = (a / BLOCK * BLOCK, z.div_ceil(BLOCK).saturating_mul(BLOCK).min(self.n));
-            let (dx, dy, out) = (&self.fan.dx[a..z], &self.fan.dy[a..z], &mut self.best[a..z]);
-            exact(s, self.o32, dx, dy, self.max, out, &self.polygon_cast);
-            for blk in a / BLOCK..=(z - 1) / BLOCK {
-                self.block_max[blk] = block_max_of(&self.best[blk * BLOCK..((blk + 1) * BLOCK).min(self.n)]);
+        let s = &set.exact[k];
+        if b.single {
+            // The common case (a compact solid seen from outside its circle): one range,
+            // without the general case's arrays.
+            let (first, last) = self.single_range(b);
+            let (a, z) = trim((first, last + 1), b.near, self.block_max);
+            if a < z {
+                self.cast_range(s, a, z);
             }
+            return;
+        }
+        let (ranges, kept) = self.ranges(b, (!s.compact).then_some(&set.solids[k]));
+        for &(a, z) in &ranges[..kept] {
+            self.cast_range(s, a, z);
+        }
+    }
+
+    /// Casts rays `a..z`, widened to whole blocks, exactly on `s`, and updates the blocks'
+    /// largest nearest hits.
+    #[inline]
+    fn cast_range(&mut self, s: &Exact, a: usize, z: usize) {
+        // Whole blocks: the exact test's vectorised loop then runs without its one-ray
+        // remainder, whose selects the compiler makes branches (which go either way with no
+        // pattern). The block's other rays only add times no smaller than their nearest.
+        let (a, z) = (a / BLOCK * BLOCK, z.div_ceil(BLOCK).saturating_mul(BLOCK).min(self.n));
+        let (dx, dy, out) = (&self.fan.dx[a..z], &self.fan.dy[a..z], &mut self.best[a..z]);
+        exact(s, self.o32, dx, dy, self.max, out, &self.polygon_cast);
+        for blk in a / BLOCK..=(z - 1) / BLOCK {
+            self.block_max[blk] = block_max_of(&self.best[blk * BLOCK..((blk + 1) * BLOCK).min(self.n)]);
         }
     }
 }
@@ -749,7 +760,7 @@ pub(crate) fn cast_rays(
             let mut ray = OneRay::new(dx, dy);
             grid.walk(o, [f64::from(dx), f64::from(dy)], end, |cell, t_out| {
                 for &k in grid.solids_in(cell) {
-                    ray.cast(&set.solids[k as usize].exact, o32, max, &polygon_cast);
+                    ray.cast(&set.exact[k as usize], o32, max, &polygon_cast);
                 }
                 // Done when the nearest hit lies within the cells walked (less f64's
                 // rounding of the cell's bounds).
@@ -791,7 +802,7 @@ pub(crate) fn cast_rays(
             }
             let k = (key & u64::from(u32::MAX)) as usize;
             if boxes.slab_meets(k, o32, (dx, dy), inv, max) {
-                ray.cast(&set.solids[k].exact, o32, max, &polygon_cast);
+                ray.cast(&set.exact[k], o32, max, &polygon_cast);
             }
         }
         *t = ray.t();
