@@ -8,7 +8,10 @@
 //! (`sense-m1`, `sense-open20`, `sense-open240`, `open20`, `paper`) runs that one part, N
 //! calls a timing, with the fan kernel for a profiler (an instruction counter wants a small
 //! N); `sense` prints the sensor updates alone, with both casters; `laser` (or `laser-m1`,
-//! `laser-open20`, `laser-open240`) the laser alone without noise, and placing alone.
+//! `laser-open20`, `laser-open240`) the laser alone without noise: at a new pose each scan,
+//! at each pose several times in a row (what a scan costs once the processor's branch
+//! predictors have seen it), both again with the cache swept between scans (what it costs
+//! once its data are out of the L1 cache), and placing alone.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -34,6 +37,42 @@ fn best_of(repeats: usize, n: usize, mut f: impl FnMut()) -> f64 {
             start.elapsed().as_secs_f64() / n as f64
         })
         .fold(f64::INFINITY, f64::min)
+}
+
+/// Scans in a row at each pose of the "warm" laser timing: after the first, the processor
+/// has seen the same scan (its branches, its data) just before.
+const WARM: usize = 8;
+
+/// Bytes the cache sweep writes (one store a line): more than the L1 data cache holds.
+const SWEEP_BYTES: usize = 64 * 1024;
+
+/// Writes one word a cache line over `sweep`.
+fn sweep_cache(sweep: &mut [u64]) {
+    for (i, v) in sweep.iter_mut().enumerate().step_by(8) {
+        *v = v.wrapping_add(i as u64);
+    }
+    black_box(&*sweep);
+}
+
+/// Seconds per laser scan (placing included, and the sweep) at `poses` in turn, each
+/// `in_a_row` times, with the cache swept before each scan when `sweep` is not empty.
+fn laser_time(
+    sim: &mut Simulation,
+    poses: &[RobotPose],
+    repeats: usize,
+    n: usize,
+    in_a_row: usize,
+    sweep: &mut [u64],
+) -> f64 {
+    let mut j = 0;
+    best_of(repeats, n, || {
+        j += 1;
+        if !sweep.is_empty() {
+            sweep_cache(sweep);
+        }
+        let _ = sim.place(poses[(j / in_a_row) % poses.len()]);
+        black_box(sim.scan_laser()[0]);
+    })
 }
 
 fn sense_time(m: &Arc<Maze>, caster: RayCaster, repeats: usize, n: usize) -> f64 {
@@ -80,17 +119,30 @@ fn main() {
                 let poses = scenario::free_poses(m, 256);
                 let params = SimParams { laser_noise: 0.0, ..SimParams::default() };
                 let mut sim = Simulation::new(Arc::clone(m), params, 1).unwrap_or_else(|e| panic!("{e}"));
+                let n = calls(2000);
+                let mut sweep = vec![0u64; SWEEP_BYTES / 8];
+                let cold = laser_time(&mut sim, &poses, repeats, n, 1, &mut []);
+                let warm = laser_time(&mut sim, &poses, repeats, n, 8, &mut []);
+                let cold_swept = laser_time(&mut sim, &poses, repeats, n, 1, &mut sweep);
+                let warm_swept = laser_time(&mut sim, &poses, repeats, n, 8, &mut sweep);
                 let mut k = 0;
-                let t = best_of(repeats, calls(2000), || {
-                    k = (k + 1) % poses.len();
-                    let _ = sim.place(poses[k]);
-                    black_box(sim.scan_laser()[0]);
-                });
-                let t2 = best_of(repeats, calls(2000), || {
+                let t2 = best_of(repeats, n, || {
                     k = (k + 1) % poses.len();
                     let _ = black_box(sim.place(poses[k]));
                 });
-                println!("{name}: laser alone, no noise {:.2} us; place alone {:.2} us", t * 1e6, t2 * 1e6);
+                let us = |t: f64| t * 1e6;
+                println!(
+                    "{name}: laser alone, no noise: at a new pose {:.2} us, at each pose {WARM} times in a row \
+                     {:.2} us (gap {:.2}); with the cache swept before each scan {:.2} and {:.2} us (gap {:.2}); \
+                     place alone {:.2} us",
+                    us(cold),
+                    us(warm),
+                    us(cold - warm),
+                    us(cold_swept),
+                    us(warm_swept),
+                    us(cold_swept - warm_swept),
+                    us(t2)
+                );
             }
             return;
         }

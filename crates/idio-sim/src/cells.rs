@@ -135,9 +135,24 @@ impl CellGrid {
         self.most
     }
 
+    /// The number of cells.
+    pub(crate) fn cell_count(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    /// Every cell's solids, cell by cell.
+    pub(crate) fn items(&self) -> &[u32] {
+        &self.items
+    }
+
+    /// Where cell `c`'s solids lie in [`CellGrid::items`].
+    pub(crate) fn entries_of(&self, c: usize) -> std::ops::Range<usize> {
+        self.start[c] as usize..self.start[c + 1] as usize
+    }
+
     /// The solids cell `c` lists.
     pub(crate) fn solids_in(&self, c: usize) -> &[u32] {
-        &self.items[self.start[c] as usize..self.start[c + 1] as usize]
+        &self.items[self.entries_of(c)]
     }
 
     /// Walks the cells the ray from `o` along `d` crosses up to time `end`, in order:

@@ -193,6 +193,10 @@ pub(crate) struct FanSet {
     cells: Option<CellGrid>,
     /// A finer grid for single rays (the sonars) to walk.
     fine: Option<CellGrid>,
+    /// The exact tests of the fine grid's entries, in its order, and whether each of its
+    /// cells lists only cuboids (tested from these lanes, many at once).
+    fine_lanes: CuboidLanes,
+    fine_cuboids: Vec<bool>,
     /// Whether the set keeps a grid: `None`, by its size ([`GRID_MIN_SOLIDS`]).
     grid: Option<bool>,
 }
@@ -227,6 +231,16 @@ impl FanSet {
         let on = self.grid.unwrap_or(self.solids.len() >= GRID_MIN_SOLIDS);
         self.cells = if on { CellGrid::build(&self.boxes, FAN_CELLS_PER_SOLID) } else { None };
         self.fine = if on { CellGrid::build(&self.boxes, RAY_CELLS_PER_SOLID) } else { None };
+        let (lanes, cuboids) = match &self.fine {
+            Some(grid) => (
+                CuboidLanes::of(grid.items().iter().map(|&k| self.exact[k as usize])),
+                (0..grid.cell_count())
+                    .map(|c| grid.solids_in(c).iter().all(|&k| self.exact[k as usize].kind == Kind::Cuboid))
+                    .collect(),
+            ),
+            None => (CuboidLanes::default(), Vec::new()),
+        };
+        (self.fine_lanes, self.fine_cuboids) = (lanes, cuboids);
     }
 
     /// Keeps a grid whatever the set's size (`Some(true)`), none (`Some(false)`), or as
@@ -759,8 +773,12 @@ pub(crate) fn cast_rays(
             let end = f64::from(max) * (1.0 + 1e-6) + 1e-3;
             let mut ray = OneRay::new(dx, dy);
             grid.walk(o, [f64::from(dx), f64::from(dy)], end, |cell, t_out| {
-                for &k in grid.solids_in(cell) {
-                    ray.cast(&set.exact[k as usize], o32, max, &polygon_cast);
+                if set.fine_cuboids[cell] {
+                    ray.keep(cuboids_on_ray(&set.fine_lanes, grid.entries_of(cell), o32, (dx, dy), max));
+                } else {
+                    for &k in grid.solids_in(cell) {
+                        ray.cast(&set.exact[k as usize], o32, max, &polygon_cast);
+                    }
                 }
                 // Done when the nearest hit lies within the cells walked (less f64's
                 // rounding of the cell's bounds).
@@ -826,6 +844,13 @@ impl OneRay {
     /// The nearest time of impact so far.
     fn t(&self) -> f32 {
         self.t[0]
+    }
+
+    /// Keeps `hit` if it is nearer.
+    fn keep(&mut self, hit: f32) {
+        if hit < self.t[0] {
+            self.t = [hit; BLOCK];
+        }
     }
 
     fn cast(&mut self, e: &Exact, o: (f32, f32), max: f32, polygon_cast: &impl Fn(&Exact, &Ray) -> Option<f32>) {
@@ -905,8 +930,14 @@ fn exact(
 /// The origin in the solid's frame: parry's `Pose::inverse_transform_point`.
 #[inline]
 fn local_origin(s: &Exact, o: (f32, f32)) -> (f32, f32) {
-    let (vx, vy) = (o.0 - s.tx, o.1 - s.ty);
-    (s.re * vx + s.im * vy, -s.im * vx + s.re * vy)
+    to_frame((s.tx, s.ty), (s.re, s.im), o)
+}
+
+/// Point `o` in the frame at translation `t` and rotation `r` (cos, sin).
+#[inline(always)]
+fn to_frame(t: (f32, f32), (re, im): (f32, f32), o: (f32, f32)) -> (f32, f32) {
+    let (vx, vy) = (o.0 - t.0, o.1 - t.1);
+    (re * vx + im * vy, -im * vx + re * vy)
 }
 
 /// parry's `Cuboid::cast_ray` (the local ray, then `Aabb::cast_local_ray` with `solid`) on
@@ -920,11 +951,39 @@ fn local_origin(s: &Exact, o: (f32, f32)) -> (f32, f32) {
 /// beside the other's infinity, already in order.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn cuboid(s: &Exact, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut [f32]) {
-    let (ox, oy) = local_origin(s, o);
-    let (re, im) = (s.re, s.im);
-    let (nx0, fx0) = (-s.hx - ox, s.hx - ox);
-    let (ny0, fy0) = (-s.hy - oy, s.hy - oy);
+    let slab = Slab::new(s, o);
     for ((t, &x), &y) in out.iter_mut().zip(dx).zip(dy) {
+        let hit = slab.toi(x, y, max);
+        *t = if hit < *t { hit } else { *t };
+    }
+}
+
+/// A box's slab test from one origin: the rotation and the slabs' bounds in the box's frame.
+#[derive(Clone, Copy)]
+struct Slab {
+    re: f32,
+    im: f32,
+    near: (f32, f32),
+    far: (f32, f32),
+}
+
+impl Slab {
+    #[inline(always)]
+    fn new(s: &Exact, o: (f32, f32)) -> Slab {
+        Slab::of_box((s.tx, s.ty), (s.re, s.im), (s.hx, s.hy), o)
+    }
+
+    /// The box at translation `t`, rotation `r` (cos, sin), half extents `h`, from `o`.
+    #[inline(always)]
+    fn of_box(t: (f32, f32), r: (f32, f32), (hx, hy): (f32, f32), o: (f32, f32)) -> Slab {
+        let (ox, oy) = to_frame(t, r, o);
+        Slab { re: r.0, im: r.1, near: (-hx - ox, -hy - oy), far: (hx - ox, hy - oy) }
+    }
+
+    /// The time of impact of the ray along `(x, y)` within `max`, or infinity.
+    #[inline(always)]
+    fn toi(self, x: f32, y: f32, max: f32) -> f32 {
+        let Slab { re, im, near: (nx0, ny0), far: (fx0, fy0) } = self;
         // `+ 0.0` turns -0 into +0 (and leaves every other value): a parallel axis then
         // always divides to +inf, for which the bounds below come out as the comment says.
         let lx = (re * x + im * y) + 0.0;
@@ -941,9 +1000,74 @@ fn cuboid(s: &Exact, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut 
         let tmin = if ay > tmin { ay } else { tmin };
         let tmax = if bx < max { bx } else { max };
         let tmax = if by < tmax { by } else { tmax };
-        let hit = if tmin > tmax { f32::INFINITY } else { tmin };
-        *t = if hit < *t { hit } else { *t };
+        if tmin > tmax { f32::INFINITY } else { tmin }
     }
+}
+
+/// The exact tests of many boxes laid out field by field (a cell's entries, in the cell's
+/// order), so one ray is tested against [`BLOCK`] of them at once: [`Slab::toi`] lane by
+/// lane, the same bits as [`cuboid`] solid by solid. Padded with [`BLOCK`] lanes, so the
+/// last block of lanes can be read whole (its lanes beyond the range count for nothing).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct CuboidLanes {
+    tx: Vec<f32>,
+    ty: Vec<f32>,
+    re: Vec<f32>,
+    im: Vec<f32>,
+    hx: Vec<f32>,
+    hy: Vec<f32>,
+}
+
+impl CuboidLanes {
+    /// The lanes of `solids` (cuboids: a ball or a polygon's lane is never read).
+    fn of(solids: impl Iterator<Item = Exact>) -> CuboidLanes {
+        let mut lanes = CuboidLanes::default();
+        let pad = Exact {
+            kind: Kind::Cuboid,
+            compact: true,
+            collider: 0,
+            tx: 0.0,
+            ty: 0.0,
+            re: 1.0,
+            im: 0.0,
+            hx: 0.0,
+            hy: 0.0,
+        };
+        for e in solids.chain(std::iter::repeat_n(pad, BLOCK)) {
+            lanes.tx.push(e.tx);
+            lanes.ty.push(e.ty);
+            lanes.re.push(e.re);
+            lanes.im.push(e.im);
+            lanes.hx.push(e.hx);
+            lanes.hy.push(e.hy);
+        }
+        lanes
+    }
+}
+
+/// The nearest time of impact within `max` of the ray from `o` along `d` on the cuboids
+/// `range` of `lanes` (infinity for none), [`BLOCK`] at a time.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn cuboids_on_ray(lanes: &CuboidLanes, range: std::ops::Range<usize>, o: (f32, f32), d: (f32, f32), max: f32) -> f32 {
+    let mut best = [f32::INFINITY; BLOCK];
+    let mut start = range.start;
+    while start < range.end {
+        let block = |f: &[f32]| -> [f32; BLOCK] {
+            let mut b = [0.0; BLOCK];
+            b.copy_from_slice(&f[start..start + BLOCK]);
+            b
+        };
+        let (tx, ty, re, im) = (block(&lanes.tx), block(&lanes.ty), block(&lanes.re), block(&lanes.im));
+        let (hx, hy) = (block(&lanes.hx), block(&lanes.hy));
+        let count = range.end - start;
+        for l in 0..BLOCK {
+            let hit = Slab::of_box((tx[l], ty[l]), (re[l], im[l]), (hx[l], hy[l]), o).toi(d.0, d.1, max);
+            let hit = if l < count { hit } else { f32::INFINITY };
+            best[l] = if hit < best[l] { hit } else { best[l] };
+        }
+        start += BLOCK;
+    }
+    best.iter().fold(f32::INFINITY, |m, &t| if t < m { t } else { m })
 }
 
 /// parry's `Ball::cast_ray` (`ray_toi_with_ball` with `solid`, filtered by `max`) on every
