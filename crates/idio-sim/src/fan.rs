@@ -569,6 +569,7 @@ impl<P: Fn(&Exact, &Ray) -> Option<f32>> Pass<'_, '_, P> {
 
     /// Casts the rays solid `k`'s bound leaves exactly on the solid (its outline read only
     /// for a solid that is not compact).
+    #[inline]
     fn solid(&mut self, set: &FanSet, k: usize, b: &Bound) {
         let s = &set.exact[k];
         if b.single {
@@ -579,8 +580,16 @@ impl<P: Fn(&Exact, &Ray) -> Option<f32>> Pass<'_, '_, P> {
             if a < z {
                 self.cast_range(s, a, z);
             }
-            return;
+        } else {
+            self.solid_in_ranges(set, k, b);
         }
+    }
+
+    /// [`Pass::solid`] for a bound that is not a single interval (walls, solids close
+    /// around the origin): out of line, so the common case keeps its registers.
+    #[inline(never)]
+    fn solid_in_ranges(&mut self, set: &FanSet, k: usize, b: &Bound) {
+        let s = &set.exact[k];
         let (ranges, kept) = self.ranges(b, (!s.compact).then_some(&set.solids[k]));
         for &(a, z) in &ranges[..kept] {
             self.cast_range(s, a, z);
