@@ -7,7 +7,8 @@
 //! the best of REPEATS (default 5) short timings, the two casters alternating; ONLY
 //! (`sense-m1`, `sense-open20`, `sense-open240`, `open20`, `paper`) runs that one part, N
 //! calls a timing, with the fan kernel for a profiler (an instruction counter wants a small
-//! N); `sense` prints the sensor updates alone, with both casters; `laser` (or `laser-m1`,
+//! N); `sense` prints the sensor updates alone, with both casters; `parts` splits the
+//! fan kernel's update into the laser's cast, the noise and the rest; `laser` (or `laser-m1`,
 //! `laser-open20`, `laser-open240`) the laser alone without noise: at a new pose each scan,
 //! at each pose several times in a row (what a scan costs once the processor's branch
 //! predictors have seen it), both again with the cache swept between scans (what it costs
@@ -76,8 +77,12 @@ fn laser_time(
 }
 
 fn sense_time(m: &Arc<Maze>, caster: RayCaster, repeats: usize, n: usize) -> f64 {
+    sense_time_with(m, SimParams::default(), caster, repeats, n)
+}
+
+fn sense_time_with(m: &Arc<Maze>, params: SimParams, caster: RayCaster, repeats: usize, n: usize) -> f64 {
     let poses = scenario::free_poses(m, 256);
-    let mut sim = Simulation::new(Arc::clone(m), SimParams::default(), 1).unwrap_or_else(|e| panic!("{e}"));
+    let mut sim = Simulation::new(Arc::clone(m), params, 1).unwrap_or_else(|e| panic!("{e}"));
     sim.set_ray_caster(caster);
     let mut k = 0;
     best_of(repeats, n, || {
@@ -151,6 +156,26 @@ fn main() {
                 let (f, p) =
                     (sense_time(m, RayCaster::Fan, repeats, 1_000), sense_time(m, RayCaster::Parry, repeats, 1_000));
                 println!("{name}: fan {:.2} us, parry {:.2} us", f * 1e6, p * 1e6);
+            }
+            return;
+        }
+        Some("parts") => {
+            for (name, m) in [("m1", &m1), ("open20", &open20), ("open240", &open240)] {
+                let noisy = sense_time(m, RayCaster::Fan, repeats, 2_000);
+                let quiet = sense_time_with(m, SimParams::exact(), RayCaster::Fan, repeats, 2_000);
+                let poses = scenario::free_poses(m, 256);
+                let params = SimParams { laser_noise: 0.0, ..SimParams::default() };
+                let mut sim = Simulation::new(Arc::clone(m), params, 1).unwrap_or_else(|e| panic!("{e}"));
+                let laser = laser_time(&mut sim, &poses, repeats, 2_000, 1, &mut []);
+                let us = |t: f64| t * 1e6;
+                println!(
+                    "{name}: update {:.2} us = the laser's cast {:.2} + the noise {:.2} + the rest (sonars, camera, \
+                     summaries) {:.2}",
+                    us(noisy),
+                    us(laser),
+                    us(noisy - quiet),
+                    us(quiet - laser)
+                );
             }
             return;
         }
