@@ -605,9 +605,14 @@ impl<P: Fn(&Exact, &Ray) -> Option<f32>> Pass<'_, '_, P> {
         // pattern). The block's other rays only add times no smaller than their nearest.
         let (a, z) = (a / BLOCK * BLOCK, z.div_ceil(BLOCK).saturating_mul(BLOCK).min(self.n));
         let (dx, dy, out) = (&self.fan.dx[a..z], &self.fan.dy[a..z], &mut self.best[a..z]);
+        let maxima = &mut self.block_max[a / BLOCK..=(z - 1) / BLOCK];
+        if s.kind == Kind::Cuboid {
+            cuboid_blocks(s, self.o32, dx, dy, self.max, out, maxima);
+            return;
+        }
         exact(s, self.o32, dx, dy, self.max, out, &self.polygon_cast);
-        for blk in a / BLOCK..=(z - 1) / BLOCK {
-            self.block_max[blk] = block_max_of(&self.best[blk * BLOCK..((blk + 1) * BLOCK).min(self.n)]);
+        for (m, rays) in maxima.iter_mut().zip(out.chunks(BLOCK)) {
+            *m = block_max_of(rays);
         }
     }
 }
@@ -964,6 +969,35 @@ fn cuboid(s: &Exact, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut 
     for ((t, &x), &y) in out.iter_mut().zip(dx).zip(dy) {
         let hit = slab.toi(x, y, max);
         *t = if hit < *t { hit } else { *t };
+    }
+}
+
+/// [`cuboid`] on whole blocks of rays from the first (the last may be short), with each
+/// block's largest nearest hit into `maxima`, taken while the block is at hand.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn cuboid_blocks(s: &Exact, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut [f32], maxima: &mut [f32]) {
+    let slab = Slab::new(s, o);
+    let mut blocks = out.chunks_exact_mut(BLOCK);
+    let (mut xs, mut ys) = (dx.chunks_exact(BLOCK), dy.chunks_exact(BLOCK));
+    let mut m = maxima.iter_mut();
+    for (((t, x), y), m) in (&mut blocks).zip(&mut xs).zip(&mut ys).zip(&mut m) {
+        let mut next = [0.0f32; BLOCK];
+        for l in 0..BLOCK {
+            let hit = slab.toi(x[l], y[l], max);
+            next[l] = if hit < t[l] { hit } else { t[l] };
+        }
+        t.copy_from_slice(&next);
+        *m = block_max_of(&next);
+    }
+    let rest = blocks.into_remainder();
+    if !rest.is_empty() {
+        for ((t, &x), &y) in rest.iter_mut().zip(xs.remainder()).zip(ys.remainder()) {
+            let hit = slab.toi(x, y, max);
+            *t = if hit < *t { hit } else { *t };
+        }
+        if let Some(m) = m.next() {
+            *m = block_max_of(rest);
+        }
     }
 }
 
