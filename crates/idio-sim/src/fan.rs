@@ -1169,7 +1169,71 @@ fn atan2_approx_f32(y: f32, x: f32) -> f32 {
 
 #[cfg(test)]
 mod tests {
-    use super::{atan2_approx, atan2_approx_f32};
+    use super::{
+        BLOCK, CuboidLanes, Exact, Kind, atan2_approx, atan2_approx_f32, cuboid, cuboid_blocks, cuboids_on_ray,
+    };
+
+    /// A stream of numbers in [0, 1) for the tests' boxes and rays.
+    fn uniform(seed: &mut u64) -> f32 {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*seed >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    /// Boxes of assorted sizes and headings over a 6 m square.
+    fn boxes(count: usize, seed: &mut u64) -> Vec<Exact> {
+        (0..count)
+            .map(|_| {
+                let a = std::f32::consts::TAU * uniform(seed);
+                let (tx, ty) = (6.0 * uniform(seed), 6.0 * uniform(seed));
+                let (hx, hy) = (0.05 + uniform(seed), 0.05 + 0.5 * uniform(seed));
+                Exact { kind: Kind::Cuboid, compact: true, collider: 0, tx, ty, re: a.cos(), im: a.sin(), hx, hy }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_ray_on_many_boxes_at_once_reads_each_boxs_own_bits() {
+        let mut seed = 11;
+        let solids = boxes(40, &mut seed);
+        let lanes = CuboidLanes::of(solids.iter().copied());
+        for _ in 0..2000 {
+            let o = (6.0 * uniform(&mut seed), 6.0 * uniform(&mut seed));
+            let a = std::f32::consts::TAU * uniform(&mut seed);
+            let (dx, dy) = (a.cos(), a.sin());
+            let start = (uniform(&mut seed) * 40.0) as usize;
+            let end = (start + (uniform(&mut seed) * 20.0) as usize).min(40);
+            let got = cuboids_on_ray(&lanes, start..end, o, (dx, dy), 8.0);
+            let mut want = [f32::INFINITY];
+            for s in &solids[start..end] {
+                cuboid(s, o, &[dx], &[dy], 8.0, &mut want);
+            }
+            assert_eq!(got.to_bits(), want[0].to_bits(), "boxes {start}..{end} from {o:?} along {a}");
+        }
+    }
+
+    #[test]
+    fn blocks_take_their_largest_nearest_hit_with_the_same_bits() {
+        let mut seed = 5;
+        let solids = boxes(12, &mut seed);
+        for n in [1, 7, 8, 9, 45, 361] {
+            let dirs: Vec<(f32, f32)> = (0..n).map(|i| (i as f32 * 0.01).sin_cos()).collect();
+            let (dx, dy): (Vec<f32>, Vec<f32>) = dirs.iter().map(|&(s, c)| (c, s)).unzip();
+            let (mut blocked, mut plain) = (vec![f32::INFINITY; n], vec![f32::INFINITY; n]);
+            let mut maxima = vec![f32::NAN; n.div_ceil(BLOCK)];
+            let o = (3.0, 3.0);
+            for s in &solids {
+                cuboid_blocks(s, o, &dx, &dy, 8.0, &mut blocked, &mut maxima);
+                cuboid(s, o, &dx, &dy, 8.0, &mut plain);
+            }
+            assert_eq!(
+                blocked.iter().map(|t| t.to_bits()).collect::<Vec<_>>(),
+                plain.iter().map(|t| t.to_bits()).collect::<Vec<_>>()
+            );
+            for (m, rays) in maxima.iter().zip(plain.chunks(BLOCK)) {
+                assert_eq!(*m, rays.iter().copied().fold(f32::NEG_INFINITY, f32::max), "{n} rays");
+            }
+        }
+    }
 
     #[test]
     fn the_arctangent_is_within_its_bound_all_round() {
