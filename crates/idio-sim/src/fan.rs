@@ -191,12 +191,10 @@ pub(crate) struct FanSet {
     exact: Vec<Exact>,
     boxes: Boxes,
     cells: Option<CellGrid>,
-    /// A finer grid for single rays (the sonars) to walk.
-    fine: Option<CellGrid>,
-    /// The exact tests of the fine grid's entries, in its order, and whether each of its
-    /// cells lists only cuboids (tested from these lanes, many at once).
-    fine_lanes: CuboidLanes,
-    fine_cuboids: Vec<bool>,
+    /// The exact tests of the grid's entries, in its order, and whether each of its cells
+    /// lists only cuboids (tested from these lanes, many at once, on a single ray).
+    cell_lanes: CuboidLanes,
+    cell_cuboids: Vec<bool>,
     /// Whether the set keeps a grid: `None`, by its size ([`GRID_MIN_SOLIDS`]).
     grid: Option<bool>,
 }
@@ -207,11 +205,12 @@ pub(crate) struct FanSet {
 /// `bench-open20` hold under 40 solids; `bench-open240`, 244).
 const GRID_MIN_SOLIDS: usize = 64;
 
-/// Cells per solid of the grid a fan visits: larger cells than a single ray's, as
-/// visiting a cell costs a fan more (its bearings) than it saves in hidden solids.
-const FAN_CELLS_PER_SOLID: f64 = 0.25;
-/// Cells per solid of the grid a single ray walks.
-const RAY_CELLS_PER_SOLID: f64 = 1.0;
+/// Cells per solid of the grid: larger cells than a single ray's alone would want, as
+/// visiting a cell costs a fan more (its bearings) than it saves in hidden solids; a single
+/// ray (a sonar's) walks the same cells and tests a cell's boxes eight at a time, for which
+/// cells as large cost no more than smaller ones (a step of its walk costs about what testing
+/// a block of boxes does).
+const CELLS_PER_SOLID: f64 = 0.25;
 
 impl FanSet {
     /// Adds a solid (a door's closing wall): the grid, if any, is rebuilt.
@@ -229,9 +228,8 @@ impl FanSet {
 
     fn index(&mut self) {
         let on = self.grid.unwrap_or(self.solids.len() >= GRID_MIN_SOLIDS);
-        self.cells = if on { CellGrid::build(&self.boxes, FAN_CELLS_PER_SOLID) } else { None };
-        self.fine = if on { CellGrid::build(&self.boxes, RAY_CELLS_PER_SOLID) } else { None };
-        let (lanes, cuboids) = match &self.fine {
+        self.cells = if on { CellGrid::build(&self.boxes, CELLS_PER_SOLID) } else { None };
+        let (lanes, cuboids) = match &self.cells {
             Some(grid) => (
                 CuboidLanes::of(grid.items().iter().map(|&k| self.exact[k as usize])),
                 (0..grid.cell_count())
@@ -240,7 +238,7 @@ impl FanSet {
             ),
             None => (CuboidLanes::default(), Vec::new()),
         };
-        (self.fine_lanes, self.fine_cuboids) = (lanes, cuboids);
+        (self.cell_lanes, self.cell_cuboids) = (lanes, cuboids);
     }
 
     /// Keeps a grid whatever the set's size (`Some(true)`), none (`Some(false)`), or as
@@ -779,7 +777,7 @@ pub(crate) fn cast_rays(
     candidates: &mut Vec<u64>,
     polygon_cast: impl Fn(&Exact, &Ray) -> Option<f32>,
 ) {
-    if let Some(grid) = &set.fine {
+    if let Some(grid) = &set.cells {
         for (t, &(origin, [dx, dy])) in out.iter_mut().zip(rays) {
             let o32 = (origin[0] as Real, origin[1] as Real);
             let o = [f64::from(o32.0), f64::from(o32.1)];
@@ -787,8 +785,8 @@ pub(crate) fn cast_rays(
             let end = f64::from(max) * (1.0 + 1e-6) + 1e-3;
             let mut ray = OneRay::new(dx, dy);
             grid.walk(o, [f64::from(dx), f64::from(dy)], end, |cell, t_out| {
-                if set.fine_cuboids[cell] {
-                    ray.keep(cuboids_on_ray(&set.fine_lanes, grid.entries_of(cell), o32, (dx, dy), max));
+                if set.cell_cuboids[cell] {
+                    ray.keep(cuboids_on_ray(&set.cell_lanes, grid.entries_of(cell), o32, (dx, dy), max));
                 } else {
                     for &k in grid.solids_in(cell) {
                         ray.cast(&set.exact[k as usize], o32, max, &polygon_cast);
