@@ -603,14 +603,9 @@ impl<P: Fn(&Exact, &Ray) -> Option<f32>> Pass<'_, '_, P> {
         // pattern). The block's other rays only add times no smaller than their nearest.
         let (a, z) = (a / BLOCK * BLOCK, z.div_ceil(BLOCK).saturating_mul(BLOCK).min(self.n));
         let (dx, dy, out) = (&self.fan.dx[a..z], &self.fan.dy[a..z], &mut self.best[a..z]);
-        let maxima = &mut self.block_max[a / BLOCK..=(z - 1) / BLOCK];
-        if s.kind == Kind::Cuboid {
-            cuboid_blocks(s, self.o32, dx, dy, self.max, out, maxima);
-            return;
-        }
         exact(s, self.o32, dx, dy, self.max, out, &self.polygon_cast);
-        for (m, rays) in maxima.iter_mut().zip(out.chunks(BLOCK)) {
-            *m = block_max_of(rays);
+        for blk in a / BLOCK..=(z - 1) / BLOCK {
+            self.block_max[blk] = block_max_of(&self.best[blk * BLOCK..((blk + 1) * BLOCK).min(self.n)]);
         }
     }
 }
@@ -970,35 +965,6 @@ fn cuboid(s: &Exact, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut 
     }
 }
 
-/// [`cuboid`] on whole blocks of rays from the first (the last may be short), with each
-/// block's largest nearest hit into `maxima`, taken while the block is at hand.
-#[multiversion::multiversion(targets("x86_64+avx2"))]
-fn cuboid_blocks(s: &Exact, o: (f32, f32), dx: &[f32], dy: &[f32], max: f32, out: &mut [f32], maxima: &mut [f32]) {
-    let slab = Slab::new(s, o);
-    let mut blocks = out.chunks_exact_mut(BLOCK);
-    let (mut xs, mut ys) = (dx.chunks_exact(BLOCK), dy.chunks_exact(BLOCK));
-    let mut m = maxima.iter_mut();
-    for (((t, x), y), m) in (&mut blocks).zip(&mut xs).zip(&mut ys).zip(&mut m) {
-        let mut next = [0.0f32; BLOCK];
-        for l in 0..BLOCK {
-            let hit = slab.toi(x[l], y[l], max);
-            next[l] = if hit < t[l] { hit } else { t[l] };
-        }
-        t.copy_from_slice(&next);
-        *m = block_max_of(&next);
-    }
-    let rest = blocks.into_remainder();
-    if !rest.is_empty() {
-        for ((t, &x), &y) in rest.iter_mut().zip(xs.remainder()).zip(ys.remainder()) {
-            let hit = slab.toi(x, y, max);
-            *t = if hit < *t { hit } else { *t };
-        }
-        if let Some(m) = m.next() {
-            *m = block_max_of(rest);
-        }
-    }
-}
-
 /// A box's slab test from one origin: the rotation and the slabs' bounds in the box's frame.
 #[derive(Clone, Copy)]
 struct Slab {
@@ -1167,9 +1133,7 @@ fn atan2_approx_f32(y: f32, x: f32) -> f32 {
 
 #[cfg(test)]
 mod tests {
-    use super::{
-        BLOCK, CuboidLanes, Exact, Kind, atan2_approx, atan2_approx_f32, cuboid, cuboid_blocks, cuboids_on_ray,
-    };
+    use super::{CuboidLanes, Exact, Kind, atan2_approx, atan2_approx_f32, cuboid, cuboids_on_ray};
 
     /// A stream of numbers in [0, 1) for the tests' boxes and rays.
     fn uniform(seed: &mut u64) -> f32 {
@@ -1206,30 +1170,6 @@ mod tests {
                 cuboid(s, o, &[dx], &[dy], 8.0, &mut want);
             }
             assert_eq!(got.to_bits(), want[0].to_bits(), "boxes {start}..{end} from {o:?} along {a}");
-        }
-    }
-
-    #[test]
-    fn blocks_take_their_largest_nearest_hit_with_the_same_bits() {
-        let mut seed = 5;
-        let solids = boxes(12, &mut seed);
-        for n in [1, 7, 8, 9, 45, 361] {
-            let dirs: Vec<(f32, f32)> = (0..n).map(|i| (i as f32 * 0.01).sin_cos()).collect();
-            let (dx, dy): (Vec<f32>, Vec<f32>) = dirs.iter().map(|&(s, c)| (c, s)).unzip();
-            let (mut blocked, mut plain) = (vec![f32::INFINITY; n], vec![f32::INFINITY; n]);
-            let mut maxima = vec![f32::NAN; n.div_ceil(BLOCK)];
-            let o = (3.0, 3.0);
-            for s in &solids {
-                cuboid_blocks(s, o, &dx, &dy, 8.0, &mut blocked, &mut maxima);
-                cuboid(s, o, &dx, &dy, 8.0, &mut plain);
-            }
-            assert_eq!(
-                blocked.iter().map(|t| t.to_bits()).collect::<Vec<_>>(),
-                plain.iter().map(|t| t.to_bits()).collect::<Vec<_>>()
-            );
-            for (m, rays) in maxima.iter().zip(plain.chunks(BLOCK)) {
-                assert_eq!(*m, rays.iter().copied().fold(f32::NEG_INFINITY, f32::max), "{n} rays");
-            }
         }
     }
 
