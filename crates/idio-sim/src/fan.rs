@@ -3,7 +3,8 @@
 //!
 //! From the fan's origin, the solids within range are gathered by a vectorised pass over
 //! their bounding boxes (or, in a world of many solids, over the cells of a grid,
-//! `cells.rs`) and visited nearest first. For each one, the contiguous range of rays
+//! `cells.rs`) and visited nearest first (with a grid, the cells nearest first and a cell's
+//! solids in the cell's order). For each one, the contiguous range of rays
 //! whose bearings it spans is found from the bearings of its bounding circle or its corners
 //! (a cheap arctangent, widened by one ray on each side, so the range is conservative), less
 //! the blocks of rays already nearer than it can be. Every ray of the range is then tested
@@ -187,16 +188,20 @@ impl Boxes {
 #[derive(Debug, Clone, Default)]
 pub(crate) struct FanSet {
     solids: Vec<FanSolid>,
-    /// Each solid's exact test, packed apart from the rest, which only walls read.
-    exact: Vec<Exact>,
     boxes: Boxes,
-    cells: Option<CellGrid>,
-    /// The exact tests of the grid's entries, in its order, and whether each of its cells
-    /// lists only cuboids (tested from these lanes, many at once, on a single ray).
-    cell_lanes: CuboidLanes,
-    cell_cuboids: Vec<bool>,
+    grid: Option<Grid>,
     /// Whether the set keeps a grid: `None`, by its size ([`GRID_MIN_SOLIDS`]).
-    grid: Option<bool>,
+    keep_grid: Option<bool>,
+}
+
+/// A set's grid of cells, and its entries' exact tests laid out for a single ray.
+#[derive(Debug, Clone)]
+struct Grid {
+    cells: CellGrid,
+    /// The exact tests of the cells' entries, in the grid's order.
+    lanes: CuboidLanes,
+    /// Whether each cell lists only cuboids (tested from `lanes`, many at once).
+    only_cuboids: Vec<bool>,
 }
 
 /// A set of at least this many solids keeps a grid of cells: a scan then visits the solids
@@ -222,34 +227,30 @@ impl FanSet {
     fn add(&mut self, s: FanSolid) {
         // A solid that is not compact finds its range from its corners: no circle marks it.
         self.boxes.push(s.lo, s.hi, s.centre, s.exact.compact.then_some(s.radius));
-        self.exact.push(s.exact);
         self.solids.push(s);
     }
 
     fn index(&mut self) {
-        let on = self.grid.unwrap_or(self.solids.len() >= GRID_MIN_SOLIDS);
-        self.cells = if on { CellGrid::build(&self.boxes, CELLS_PER_SOLID) } else { None };
-        let (lanes, cuboids) = match &self.cells {
-            Some(grid) => (
-                CuboidLanes::of(grid.items().iter().map(|&k| self.exact[k as usize])),
-                (0..grid.cell_count())
-                    .map(|c| grid.solids_in(c).iter().all(|&k| self.exact[k as usize].kind == Kind::Cuboid))
-                    .collect(),
-            ),
-            None => (CuboidLanes::default(), Vec::new()),
-        };
-        (self.cell_lanes, self.cell_cuboids) = (lanes, cuboids);
+        let on = self.keep_grid.unwrap_or(self.solids.len() >= GRID_MIN_SOLIDS);
+        let exact = |k: &u32| self.solids[*k as usize].exact;
+        self.grid = on.then(|| CellGrid::build(&self.boxes, CELLS_PER_SOLID)).flatten().map(|cells| Grid {
+            lanes: CuboidLanes::of(cells.items().iter().map(exact)),
+            only_cuboids: (0..cells.cell_count())
+                .map(|c| cells.solids_in(c).iter().all(|k| exact(k).kind == Kind::Cuboid))
+                .collect(),
+            cells,
+        });
     }
 
     /// Keeps a grid whatever the set's size (`Some(true)`), none (`Some(false)`), or as
     /// its size says (`None`, the default). Every choice reads the same bits.
     pub(crate) fn set_grid(&mut self, grid: Option<bool>) {
-        self.grid = grid;
+        self.keep_grid = grid;
         self.index();
     }
 
     pub(crate) fn has_grid(&self) -> bool {
-        self.cells.is_some()
+        self.grid.is_some()
     }
 }
 
@@ -384,7 +385,7 @@ pub(crate) fn cast(
         polygon_cast,
     };
     let band = ORDER_BANDS as f32 / reach as f32;
-    let Some(grid) = &set.cells else {
+    let Some(Grid { cells: grid, .. }) = &set.grid else {
         bounds(&set.boxes, &view, b);
         let listed = band_order(b, band, in_range, counts, order);
         for &k in &order[..listed] {
@@ -569,7 +570,7 @@ impl<P: Fn(&Exact, &Ray) -> Option<f32>> Pass<'_, '_, P> {
     /// for a solid that is not compact).
     #[inline]
     fn solid(&mut self, set: &FanSet, k: usize, b: &Bound) {
-        let s = &set.exact[k];
+        let s = &set.solids[k].exact;
         if b.single {
             // The common case (a compact solid seen from outside its circle): one range,
             // without the general case's arrays.
@@ -587,7 +588,7 @@ impl<P: Fn(&Exact, &Ray) -> Option<f32>> Pass<'_, '_, P> {
     /// around the origin): out of line, so the common case keeps its registers.
     #[inline(never)]
     fn solid_in_ranges(&mut self, set: &FanSet, k: usize, b: &Bound) {
-        let s = &set.exact[k];
+        let s = &set.solids[k].exact;
         let (ranges, kept) = self.ranges(b, (!s.compact).then_some(&set.solids[k]));
         for &(a, z) in &ranges[..kept] {
             self.cast_range(s, a, z);
@@ -755,8 +756,8 @@ impl FanSolid {
 /// kernel casts one ray: `out[i]` becomes the nearest parry time of impact of ray `i`
 /// (origin, f32 direction) within `max`, or `f32::INFINITY`.
 ///
-/// With a grid, each ray walks the cells it crosses, nearest first, testing their solids,
-/// until its nearest hit lies within the cell it is in. Without one, the solids whose box
+/// With a grid, each ray walks the cells it crosses, nearest first, testing their solids (a
+/// cell of boxes eight at a time), until its nearest hit lies within the cell it is in. Without one, the solids whose box
 /// lies within `max` of some origin are gathered once, nearest first (in `candidates`,
 /// scratch, as squared box distance's bits << 32 | index); each ray then tests those whose
 /// box, widened by a millimetre, its slab test meets, until the next box is farther than its
@@ -772,7 +773,7 @@ pub(crate) fn cast_rays(
     candidates: &mut Vec<u64>,
     polygon_cast: impl Fn(&Exact, &Ray) -> Option<f32>,
 ) {
-    if let Some(grid) = &set.cells {
+    if let Some(Grid { cells: grid, lanes, only_cuboids }) = &set.grid {
         for (t, &(origin, [dx, dy])) in out.iter_mut().zip(rays) {
             let o32 = (origin[0] as Real, origin[1] as Real);
             let o = [f64::from(o32.0), f64::from(o32.1)];
@@ -780,11 +781,11 @@ pub(crate) fn cast_rays(
             let end = f64::from(max) * (1.0 + 1e-6) + 1e-3;
             let mut ray = OneRay::new(dx, dy);
             grid.walk(o, [f64::from(dx), f64::from(dy)], end, |cell, t_out| {
-                if set.cell_cuboids[cell] {
-                    ray.keep(cuboids_on_ray(&set.cell_lanes, grid.entries_of(cell), o32, (dx, dy), max));
+                if only_cuboids[cell] {
+                    ray.keep(cuboids_on_ray(lanes, grid.entries_of(cell), o32, (dx, dy), max));
                 } else {
                     for &k in grid.solids_in(cell) {
-                        ray.cast(&set.exact[k as usize], o32, max, &polygon_cast);
+                        ray.cast(&set.solids[k as usize].exact, o32, max, &polygon_cast);
                     }
                 }
                 // Done when the nearest hit lies within the cells walked (less f64's
@@ -827,7 +828,7 @@ pub(crate) fn cast_rays(
             }
             let k = (key & u64::from(u32::MAX)) as usize;
             if boxes.slab_meets(k, o32, (dx, dy), inv, max) {
-                ray.cast(&set.exact[k], o32, max, &polygon_cast);
+                ray.cast(&set.solids[k].exact, o32, max, &polygon_cast);
             }
         }
         *t = ray.t();
