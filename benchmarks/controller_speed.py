@@ -23,9 +23,9 @@ from pathlib import Path
 from typing import Any
 
 from idiorust import _core
-from idiorust.backend import NativeBackend
+from idiorust.engines.backend import NativeBackend
 from idiorust.experiments import Params, Plan, World, paper_protocol, run_plan
-from idiorust.store import ResultStore
+from idiorust.runs.store import ResultStore
 
 # The docs' examples, as the tests import them.
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))

@@ -79,7 +79,7 @@ def logging_cost(n: int, threads: int, repeats: int) -> dict[str, Any]:
 
 
 def stream_requests(n: int) -> list[Any]:
-    from idiorust.plan import RunRequest
+    from idiorust.plan.plans import RunRequest
 
     systems = _core.systems()
     return [
@@ -96,8 +96,8 @@ def stream_requests(n: int) -> list[Any]:
 
 
 def child_stream(directory: Path, runs: int, threads: int, chunk: int) -> dict[str, Any]:
-    from idiorust.backend import NativeBackend
-    from idiorust.logstore import LogDataset, stream_logged_runs
+    from idiorust.engines.backend import NativeBackend
+    from idiorust.runs.logstore import LogDataset, stream_logged_runs
 
     backend = NativeBackend()
     requests = stream_requests(runs)
@@ -124,7 +124,7 @@ def child_stream(directory: Path, runs: int, threads: int, chunk: int) -> dict[s
 
 
 def child_read(directory: Path) -> dict[str, Any]:
-    from idiorust.logstore import LogDataset
+    from idiorust.runs.logstore import LogDataset
 
     dataset = LogDataset(directory)
     rss_imported = peak_rss_kib()

@@ -19,8 +19,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from idiorust import _core, replay
-from idiorust.cli import write_log
+from idiorust import _core
+from idiorust.cli.main import write_log
+from idiorust.viz import replay
 
 T_MAX = 1200.0
 TARGET_S = 30.0

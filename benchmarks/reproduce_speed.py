@@ -23,9 +23,9 @@ import time
 from pathlib import Path
 
 import idiorust
-from idiorust.backend import NativeBackend
+from idiorust.engines.backend import NativeBackend
 from idiorust.experiments import paper_protocol, run_plan
-from idiorust.store import ResultStore
+from idiorust.runs.store import ResultStore
 
 
 def timed_cli(out: Path, threads: int, plots: bool) -> float:

@@ -40,10 +40,10 @@ K1_VALUES = "0.5:0.7:0.025"
 
 def child(args: argparse.Namespace) -> dict[str, Any]:
     """One measurement in this process (``--child``): prints a JSON line."""
-    from idiorust.backend import NativeBackend
     from idiorust.engines import DaskEngine, LocalEngine
+    from idiorust.engines.backend import NativeBackend
     from idiorust.experiments import Params
-    from idiorust.store import ResultStore
+    from idiorust.runs.store import ResultStore
     from idiorust.sweep import SweepSpec, run_sweep
 
     spec = SweepSpec(

@@ -18,7 +18,7 @@ import argparse
 import numpy as np
 
 import idiorust
-from idiorust.plan import Plan, World
+from idiorust.plan.plans import Plan, World
 
 #: Bits 5 and 6 of the log's ``presenting`` mask: the stall antigens.
 STALL_BITS = 0b0110_0000

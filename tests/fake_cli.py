@@ -11,7 +11,7 @@ from __future__ import annotations
 import sys
 
 from fakes import FakeBackend
-from idiorust.cli import main
+from idiorust.cli.main import main
 
 if __name__ == "__main__":
     delay, exec_log, *argv = sys.argv[1:]

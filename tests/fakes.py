@@ -20,7 +20,7 @@ from typing import Any, Final
 import numpy as np
 
 import idiorust
-from idiorust.backend import MazeInfo, RunLog
+from idiorust.engines.backend import MazeInfo, RunLog
 from idiorust.experiments import SYSTEMS, PlanError, RunRequest
 from idiorust.summary import Summary
 

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from idiorust.backend import Backend
-from idiorust.cli import main
+from idiorust.cli.main import main
+from idiorust.engines.backend import Backend
 
 #: The script that runs the command line on the fake backend in a subprocess.
 FAKE_CLI = Path(__file__).with_name("fake_cli.py")

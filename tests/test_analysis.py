@@ -1,4 +1,4 @@
-"""idiorust.analysis: each analysis on crafted logs whose answer is known by hand, on real
+"""idiorust.stats.analysis: each analysis on crafted logs whose answer is known by hand, on real
 full logs for its invariants, and its errors on bad input."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import idiorust
-from idiorust import analysis
 from idiorust.errors import ConfigError
+from idiorust.stats import analysis
 
 
 def crafted(

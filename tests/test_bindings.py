@@ -643,7 +643,7 @@ def test_network_step_takes_the_network_variants() -> None:
 def test_controller_accepts_every_controller_parameter_by_name() -> None:
     from dataclasses import fields
 
-    from idiorust.plan import Params
+    from idiorust.plan.plans import Params
 
     simulator = {"substep", "t_max", "laser_noise", "sonar_noise", "pose_jitter_xy"}
     simulator |= {"pose_jitter_theta", "exact"}

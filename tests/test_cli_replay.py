@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from idiorust.cli import main
+from idiorust.cli.main import main
 
 
 def test_run_replay_and_replay_from_the_log(

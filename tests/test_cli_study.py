@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from idiorust.cli import main
+from idiorust.cli.main import main
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:

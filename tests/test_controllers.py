@@ -21,9 +21,9 @@ import idiorust
 import probe_controllers
 from helpers import run_cli
 from idiorust import _core, controllers
-from idiorust.backend import NativeBackend
+from idiorust.engines.backend import NativeBackend
 from idiorust.experiments import Params, Plan, World, load_plan, paper_protocol, run_plan
-from idiorust.store import ResultStore
+from idiorust.runs.store import ResultStore
 from idiorust.sweep import SweepSpec, sweep
 from idiorust.systems import TABLE4
 from optional import require
@@ -252,7 +252,7 @@ def test_a_failing_controller_loses_nothing_stored(tmp_path: Path) -> None:
 
 
 def test_python_r1_runs_in_the_paper_protocol_and_its_report(tmp_path: Path) -> None:
-    from idiorust.report import write_outputs
+    from idiorust.report.reproduction import write_outputs
 
     protocol = paper_protocol(runs=2, params=Params(t_max=40.0))
     m1, m2 = protocol.worlds
@@ -292,7 +292,7 @@ def test_a_plan_file_a_sweep_and_the_study_take_a_controller(tmp_path: Path) -> 
     assert spec.system == R1
     result = sweep(spec, tmp_path / "sweep", engine="local", threads=2, progress=False)
     assert len(result.runs) == 4 and set(result.runs["system"]) == {R1}
-    from idiorust import study
+    from idiorust.study import sections as study
 
     mech = study.mechanisms_study(
         NativeBackend(),

@@ -8,7 +8,7 @@ from __future__ import annotations
 import statistics
 
 import idiorust
-from idiorust.backend import NativeBackend
+from idiorust.engines.backend import NativeBackend
 from idiorust.experiments import paper_protocol
 
 

@@ -57,3 +57,26 @@ def test_examples_run_as_written(
     for i, (code, run) in enumerate(blocks(path)):
         if run:
             exec(compile(code, f"{path.name} block {i + 1}", "exec"), namespace)
+
+
+def test_the_readme_links_every_page_of_the_docs() -> None:
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    linked = set(re.findall(r"\]\(docs/([\w-]+\.md)\)", readme))
+    on_disk = {p.name for p in (ROOT / "docs").glob("*.md")}
+    assert linked == on_disk
+
+
+def test_the_moved_paths_table_names_real_modules() -> None:
+    import importlib
+
+    text = (ROOT / "docs" / "layout.md").read_text(encoding="utf-8")
+    rows = re.findall(r"^\| `(idiorust\.[\w.]+)` \| `(idiorust\.[\w.]+)` \|$", text, re.M)
+    assert len(rows) >= 20
+    for old, new in rows:
+        module = importlib.import_module(new)  # where it is now imports
+        if new.startswith(old + "."):  # the old path is the subpackage, which re-exports it
+            face = importlib.import_module(old)
+            assert all(getattr(face, name) is getattr(module, name) for name in module.__all__)
+        else:  # nothing is left at the old path
+            with pytest.raises(ModuleNotFoundError):
+                importlib.import_module(old)

@@ -15,8 +15,6 @@ import pytest
 
 from fakes import DyingBackend, FakeBackend
 from helpers import count_runs, fake_cli_command, subprocess_env
-from idiorust.backend import NativeBackend
-from idiorust.dask_worker import _RunStream
 from idiorust.engines import (
     DASK_MISSING,
     STREAM_SECONDS,
@@ -24,6 +22,8 @@ from idiorust.engines import (
     LocalEngine,
     get_engine,
 )
+from idiorust.engines.backend import NativeBackend
+from idiorust.engines.dask_worker import _RunStream
 from idiorust.errors import ConfigError
 from idiorust.experiments import (
     Params,
@@ -33,7 +33,7 @@ from idiorust.experiments import (
     execute_requests,
     run_plan,
 )
-from idiorust.store import ResultStore
+from idiorust.runs.store import ResultStore
 from idiorust.summary import Summary
 from optional import require
 
@@ -81,7 +81,7 @@ def test_get_engine() -> None:
 
 
 def test_dask_missing_is_a_clear_config_error(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr("idiorust.dask_engine.dask_available", lambda: False)
+    monkeypatch.setattr("idiorust.engines.dask_client.dask_available", lambda: False)
     with pytest.raises(ConfigError, match=r"install idiorust\[dask\]"):
         DaskEngine()
     with pytest.raises(ConfigError) as info:
@@ -340,7 +340,7 @@ def test_sigkill_of_a_dask_sweep_loses_and_repeats_nothing(tmp_path: Path) -> No
     total = 4 * 6
     assert 5 <= len(before) < total
 
-    from idiorust.cli import main
+    from idiorust.cli.main import main
 
     assert main(args, backend=FakeBackend(exec_log=log2)) == 0
     with ResultStore(db) as store:
@@ -373,7 +373,7 @@ def test_dask_logged_runs_match_the_local_engine(client: Any) -> None:
 
 
 def test_mechanisms_study_on_dask_is_the_local_study(client: Any, tmp_path: Path) -> None:
-    from idiorust import study
+    from idiorust.study import sections as study
 
     backend = NativeBackend()
     options: dict[str, Any] = {"runs": 2, "params": SHORT, "make_plots": False}

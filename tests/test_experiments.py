@@ -27,7 +27,7 @@ from idiorust.experiments import (
     run_plan,
     split_runs,
 )
-from idiorust.store import ResultStore
+from idiorust.runs.store import ResultStore
 from idiorust.summary import Summary
 
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from idiorust import _core
-from idiorust._files import (
+from idiorust._utils.files import (
     MAX_PLAN_BYTES,
     OutputPathError,
     output_path,

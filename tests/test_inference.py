@@ -11,8 +11,9 @@ import pytest
 from scipy import stats as sps
 from statsmodels.stats.multitest import multipletests
 
-from idiorust import inference, stats
 from idiorust.errors import ConfigError
+from idiorust.stats import inference
+from idiorust.stats import tables as stats
 from synthetic import runs, spread
 
 RNG_A = np.random.default_rng(11).lognormal(3.0, 0.8, 15)

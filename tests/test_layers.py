@@ -1,64 +1,94 @@
 """The package's import layers: every module imports only from layers below its own.
 
-``LAYERS`` lists the modules of ``idiorust`` from the bottom up. A module may import a module
-of a lower layer, never one of its own layer or above, so the import graph has no cycle and
-each concept has one home below everything that uses it. Every import counts: at module
-level, inside functions (lazy imports) and under ``if TYPE_CHECKING:`` (a type-only import
-of a higher layer is still a dependency on it, and the first step of a cycle). Lazy imports
-of third-party packages (matplotlib, dask) are not the package's and are not checked.
+``LAYERS`` lists the package's units from the bottom up: a unit is a top-level module or a
+subpackage, and a subpackage lists its own modules' layers, bottom first, with its
+``__init__`` (the face that re-exports its public names) above them all. A module may import
+a unit of a lower layer (its face or any of its modules) and the modules of a lower layer of
+its own subpackage, never its own subpackage's face, nor anything of its own layer or above;
+so the import graph has no cycle and each concept has one home below everything that uses
+it. Every import counts: at module level, inside functions (lazy imports) and under ``if
+TYPE_CHECKING:`` (a type-only import of a higher layer is still a dependency on it, and the
+first step of a cycle). Lazy imports of third-party packages (matplotlib, dask) are not the
+package's and are not checked.
+
+The README's layering paragraph is rendered from ``LAYERS`` (:func:`layers_markdown`), and a
+test compares the two, so neither can drift from the other.
 """
 
 from __future__ import annotations
 
 import ast
+import math
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import pytest
 
-PACKAGE_DIR = Path(__file__).resolve().parents[1] / "python" / "idiorust"
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE_DIR = ROOT / "python" / "idiorust"
 
-#: The layers, bottom first (short module names; ``__init__`` is the package itself).
-LAYERS: tuple[tuple[str, ...], ...] = (
-    # the native module, the errors, the paper's numbers, stdlib-only helpers
-    ("_core", "errors", "paper", "_closing", "_markdown", "progress"),
-    # the package's face, file helpers, the names derived from the native module, the summary,
-    # controllers written in Python (the protocol, loading by import path)
-    ("__init__", "_files", "systems", "summary", "controllers"),
-    # the statistics; plan data (Params, RunRequest, World, Plan, seeds, loaders)
-    ("stats", "inference", "analysis", "optimum", "plan"),
-    # the sweep specification
-    ("sweep_spec",),
-    # the native backend, the results store, the Parquet log datasets
-    ("backend", "store", "logstore"),
-    # engines: the protocol and the local engine, then the Dask worker and client sides
-    ("engine",),
-    ("dask_worker",),
-    ("dask_engine",),
-    ("engines",),
-    # the runners
-    ("runner",),
-    ("sweep_runner",),
-    # drawing, then the reports (the findings live in report)
-    ("plots",),
-    # replays of logged runs (animations, the interactive page)
-    ("replay",),
-    # the Gymnasium environments (single and vector; drawing through replay)
-    ("gym",),
-    ("report", "sweep_report"),
-    # the robustness of the findings (blocks of the protocol, pooled)
-    ("robustness",),
-    # the studies (robustness, mechanisms, maze families: runs, tables, pictures, report)
-    ("study",),
-    # the stall mu optimum study (sweeps of the stall mu rate, the optimum's interval)
-    ("study_mu",),
-    # the sensitivity table (variants and ablations against the paper's findings)
-    ("study_sensitivity",),
-    # one-call facades for users
-    ("sweep", "experiments"),
-    # the command line
-    ("cli",),
-    ("__main__",),
+#: A unit: its name, what it holds, and (a subpackage) its modules' layers, bottom first.
+Unit = tuple[str, str, tuple[tuple[str, ...], ...]]
+
+#: The layers of units, bottom first (``__init__`` is the package itself).
+LAYERS: tuple[tuple[Unit, ...], ...] = (
+    (
+        ("_core", "the native module", ()),
+        ("errors", "the exceptions, one base class", ()),
+        ("paper", "the paper's published numbers", ()),
+    ),
+    (("_utils", "files, progress, Markdown", (("closing", "markdown", "progress", "files"),)),),
+    (
+        ("__init__", "the package's face", ()),
+        ("systems", "system names from the native module", ()),
+        ("summary", "the run summary's one schema", ()),
+        ("controllers", "controllers written in Python", ()),
+    ),
+    (
+        (
+            "stats",
+            "metrics and tables, inference, analyses, optima",
+            (("tables", "inference", "analysis", "optimum"),),
+        ),
+        ("plan", "parameters, runs, worlds, plans, seeds; sweeps", (("plans",), ("sweep",))),
+    ),
+    (
+        (
+            "engines",
+            "the native backend, the local and Dask engines",
+            (("backend",), ("local",), ("dask_worker",), ("dask_client",)),
+        ),
+    ),
+    (
+        (
+            "runs",
+            "the results store, log datasets, the runners",
+            (("store", "logstore"), ("runner",), ("sweep_runner",)),
+        ),
+    ),
+    (("viz", "figures and replays", (("plots",), ("replay",))),),
+    (
+        ("gym", "the Gymnasium environments", ()),
+        (
+            "report",
+            "the reproduction report and its findings; sweeps",
+            (("reproduction", "sweep"),),
+        ),
+    ),
+    (
+        (
+            "study",
+            "robustness, mechanisms, mazes, mu, sensitivity",
+            (("robustness",), ("sections",), ("mu",), ("sensitivity",)),
+        ),
+    ),
+    (
+        ("sweep", "sweeps in one import", ()),
+        ("experiments", "experiments in one import", ()),
+    ),
+    (("cli", "the command line", (("main",),)),),
+    (("__main__", "`python -m idiorust`", ()),),
 )
 
 
@@ -102,13 +132,23 @@ def internal_imports(path: Path, package_dir: Path, package: str) -> list[tuple[
     return out
 
 
-def layer_problems(package_dir: Path, package: str, layers: Sequence[Sequence[str]]) -> list[str]:
-    """Every upward or same-layer import, undeclared module and import cycle."""
-    level: dict[str, int] = {}
-    for i, names in enumerate(layers):
-        for name in names:
+def levels(package: str, layers: Sequence[Sequence[Unit]]) -> dict[str, tuple[str, int, float]]:
+    """Each declared module's (unit, unit layer, layer within the unit): a subpackage's face
+    stands above its own modules."""
+    level: dict[str, tuple[str, int, float]] = {}
+    for i, units in enumerate(layers):
+        for name, _, sublayers in units:
             full = package if name == "__init__" else f"{package}.{name}"
-            level[full] = i
+            level[full] = (full, i, math.inf if sublayers else 0)
+            for j, modules in enumerate(sublayers):
+                for module in modules:
+                    level[f"{full}.{module}"] = (full, i, j)
+    return level
+
+
+def layer_problems(package_dir: Path, package: str, layers: Sequence[Sequence[Unit]]) -> list[str]:
+    """Every upward or same-layer import, undeclared module and import cycle."""
+    level = levels(package, layers)
     problems: list[str] = []
     graph: dict[str, set[str]] = {}
     for path in sorted(package_dir.rglob("*.py")):
@@ -117,14 +157,23 @@ def layer_problems(package_dir: Path, package: str, layers: Sequence[Sequence[st
             problems.append(f"{here}: not in any layer")
             continue
         graph[here] = set()
+        unit, at, sub = level[here]
         for target, line in internal_imports(path, package_dir, package):
             if target == here:
                 continue
             graph[here].add(target)
             if target not in level:
                 problems.append(f"{here}:{line}: imports {target}, which is in no layer")
-            elif level[target] >= level[here]:
-                where = "its own layer" if level[target] == level[here] else "a higher layer"
+                continue
+            t_unit, t_at, t_sub = level[target]
+            if t_unit == unit and t_unit != here and t_sub == math.inf:
+                problems.append(f"{here}:{line}: imports {target}, its own subpackage's face")
+            elif (t_unit == unit and t_sub >= sub) or (t_unit != unit and t_at >= at):
+                where = (
+                    "its own layer"
+                    if (t_at, t_sub) == (at, sub) or (t_unit != unit and t_at == at)
+                    else "a higher layer"
+                )
                 problems.append(f"{here}:{line}: imports {target} from {where}")
     problems += [f"import cycle: {' -> '.join(c)}" for c in cycles(graph)]
     return problems
@@ -153,24 +202,59 @@ def cycles(graph: Mapping[str, set[str]]) -> list[list[str]]:
     return found
 
 
+def layers_markdown(layers: Sequence[Sequence[Unit]]) -> str:
+    """The README's layering list: one line a layer, bottom first."""
+    lines = []
+    for i, units in enumerate(layers):
+        parts = []
+        for name, what, sublayers in units:
+            label = "`idiorust`" if name == "__init__" else f"`{name}`"
+            if sublayers:
+                inner = " < ".join(", ".join(f"`{m}`" for m in modules) for modules in sublayers)
+                parts.append(f"{label}/ ({what}: {inner})")
+            else:
+                parts.append(f"{label} ({what})")
+        lines.append(f"{i + 1}. " + "; ".join(parts))
+    return "\n".join(lines)
+
+
 def test_the_package_is_layered() -> None:
     problems = layer_problems(PACKAGE_DIR, "idiorust", LAYERS)
     assert problems == []
 
 
 def test_every_layer_names_a_module() -> None:
-    names = {n for layer in LAYERS for n in layer}
-    on_disk = {p.stem for p in PACKAGE_DIR.glob("*.py")} | {"_core"}
-    assert names == on_disk
-    assert len(names) == sum(len(layer) for layer in LAYERS)  # none listed twice
+    declared = [*levels("idiorust", LAYERS)]
+    on_disk = {module_name(p, PACKAGE_DIR, "idiorust") for p in PACKAGE_DIR.rglob("*.py")}
+    assert set(declared) == on_disk | {"idiorust._core"}
+    assert (
+        len(declared)
+        == len(set(declared))
+        == sum(1 + sum(len(m) for m in sub) for units in LAYERS for _, _, sub in units)
+    )  # none listed twice
+
+
+def test_the_readme_lists_the_layers() -> None:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    found = re.search(r"<!-- layers -->\n(.*?)\n<!-- /layers -->", text, re.S)
+    assert found is not None, "README.md has no <!-- layers --> block"
+    assert found.group(1) == layers_markdown(LAYERS), (
+        "README.md's layering list differs from tests/test_layers.py's LAYERS; it should read:\n"
+        + layers_markdown(LAYERS)
+    )
 
 
 def _package(tmp_path: Path, files: Mapping[str, str]) -> Path:
     root = tmp_path / "pkg"
     root.mkdir()
     for name, text in files.items():
+        (root / name).parent.mkdir(parents=True, exist_ok=True)
         (root / name).write_text(text, encoding="utf-8")
     return root
+
+
+def _flat(*layers: tuple[str, ...]) -> tuple[tuple[Unit, ...], ...]:
+    return tuple(tuple((name, "", ()) for name in names) for names in layers)
 
 
 def test_the_check_finds_cycles_and_upward_imports(tmp_path: Path) -> None:
@@ -182,7 +266,7 @@ def test_the_check_finds_cycles_and_upward_imports(tmp_path: Path) -> None:
             "high.py": "from pkg.low import f\n",
         },
     )
-    problems = layer_problems(root, "pkg", (("__init__",), ("low",), ("high",)))
+    problems = layer_problems(root, "pkg", _flat(("__init__",), ("low",), ("high",)))
     assert "pkg.low:2: imports pkg.high from a higher layer" in problems
     assert "import cycle: pkg.high -> pkg.low -> pkg.high" in problems
     assert len(problems) == 2
@@ -205,7 +289,7 @@ def test_the_check_sees_every_kind_of_import(tmp_path: Path, text: str, problem:
         tmp_path,
         {"__init__.py": "", "a.py": text, "b.py": "", "c.py": "", "d.py": ""},
     )
-    problems = layer_problems(root, "pkg", (("__init__",), ("a", "b"), ("c",)))
+    problems = layer_problems(root, "pkg", _flat(("__init__",), ("a", "b"), ("c",)))
     assert problem in problems
     assert "pkg.d: not in any layer" in problems
 
@@ -219,4 +303,32 @@ def test_third_party_and_downward_imports_pass(tmp_path: Path) -> None:
             "b.py": "def f():\n    import matplotlib\n    from pkg import a\n    return a\n",
         },
     )
-    assert layer_problems(root, "pkg", (("__init__",), ("a",), ("b",))) == []
+    assert layer_problems(root, "pkg", _flat(("__init__",), ("a",), ("b",))) == []
+
+
+def test_a_subpackage_imports_down_within_and_never_its_own_face(tmp_path: Path) -> None:
+    root = _package(
+        tmp_path,
+        {
+            "__init__.py": "",
+            "base.py": "",
+            "sub/__init__.py": "from pkg.sub.top import g\nfrom pkg.sub.low import f\n",
+            "sub/low.py": "from pkg import base\nfrom pkg.sub.top import g\n",
+            "sub/top.py": "from pkg.sub import low\nfrom pkg.sub import f\n",
+            "user.py": "from pkg.sub import f\nfrom pkg.sub.low import f as g\n",
+        },
+    )
+    layers: tuple[tuple[Unit, ...], ...] = (
+        (("__init__", "", ()), ("base", "", ())),
+        (("sub", "", (("low",), ("top",))),),
+        (("user", "", ()),),
+    )
+    problems = layer_problems(root, "pkg", layers)
+    assert "pkg.sub.low:2: imports pkg.sub.top from a higher layer" in problems
+    assert "pkg.sub.top:2: imports pkg.sub, its own subpackage's face" in problems
+    assert "import cycle: pkg.sub.low -> pkg.sub.top -> pkg.sub.low" in problems
+    assert "import cycle: pkg.sub -> pkg.sub.low -> pkg.sub.top -> pkg.sub" in problems
+    assert len(problems) == 4  # the face importing its modules, and user importing both, pass
+    moved = ((("__init__", "", ()), ("base", "", ()), ("user", "", ())), layers[1])
+    assert "pkg.base" not in " ".join(layer_problems(root, "pkg", moved))
+    assert "pkg.user:1: imports pkg.sub from a higher layer" in layer_problems(root, "pkg", moved)

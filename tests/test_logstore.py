@@ -17,10 +17,10 @@ import pyarrow.parquet as pq
 import pytest
 
 from fakes import FakeBackend
-from idiorust.backend import NativeBackend
+from idiorust.engines.backend import NativeBackend
 from idiorust.errors import ConfigError, StoreError
-from idiorust.logstore import LOG_IDENTITY, LogDataset, request_identity, stream_logged_runs
-from idiorust.plan import Params, RunRequest
+from idiorust.plan.plans import Params, RunRequest
+from idiorust.runs.logstore import LOG_IDENTITY, LogDataset, request_identity, stream_logged_runs
 from idiorust.summary import Summary
 
 SHORT = Params(t_max=20.0)
@@ -321,5 +321,5 @@ def test_the_arrow_schema_is_documented_on_disk(tmp_path: Path) -> None:
     assert schema.field("key").type == pa.dictionary(pa.int32(), pa.string())
     assert schema.field("seed").type == pa.int64()
     assert schema.field("concentrations").type == pa.list_(pa.float64(), 16)
-    assert schema.metadata[b"idiorust.logstore"] == b'{"format": 1}'
+    assert schema.metadata[b"idiorust.runs.logstore"] == b'{"format": 1}'
     assert pq.ParquetFile(part).metadata.num_row_groups == 1

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from matplotlib.patches import Polygon
 
-from idiorust import _core, plots
+from idiorust import _core
+from idiorust.viz import plots
 
 
 def geometry(name: str) -> dict[str, Any]:

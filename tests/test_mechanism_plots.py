@@ -1,4 +1,4 @@
-"""The mechanism figures of idiorust.plots (rank histogram, cycle timeline, forest,
+"""The mechanism figures of idiorust.viz.plots (rank histogram, cycle timeline, forest,
 concentration against use): their content on crafted input whose answer is known by hand,
 rendered to PNG (Agg), on real runs, and their errors."""
 
@@ -12,8 +12,9 @@ import pandas as pd
 import pytest
 
 import idiorust
-from idiorust import analysis, plots
 from idiorust.errors import ConfigError
+from idiorust.stats import analysis
+from idiorust.viz import plots
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

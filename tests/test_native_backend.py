@@ -5,9 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from idiorust import _core as core
-from idiorust.backend import NativeBackend
+from idiorust.engines.backend import NativeBackend
 from idiorust.experiments import SYSTEMS, Params, RunRequest, paper_protocol
-from idiorust.store import ResultStore
+from idiorust.runs.store import ResultStore
 from idiorust.summary import SUMMARY_FIELDS
 
 SHORT = Params(t_max=20.0)

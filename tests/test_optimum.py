@@ -1,4 +1,4 @@
-"""idiorust.optimum on crafted frames whose answer is known by hand."""
+"""idiorust.stats.optimum on crafted frames whose answer is known by hand."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from idiorust.errors import ConfigError
-from idiorust.optimum import CELL_COLUMNS, OPTIMUM_COLUMNS, cell_means, optimum
+from idiorust.stats.optimum import CELL_COLUMNS, OPTIMUM_COLUMNS, cell_means, optimum
 
 
 def _frame(curve: dict[float, list[float]], system: str = "R8") -> pd.DataFrame:

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from fakes import FakeBackend, fake_geometry
-from idiorust import plots, stats
 from idiorust.experiments import RunRequest
+from idiorust.stats import tables as stats
+from idiorust.viz import plots
 from synthetic import paper_like
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -15,10 +15,11 @@ import pytest
 from PIL import Image
 
 import idiorust
-from idiorust import _core, replay
-from idiorust.cli import write_log
+from idiorust import _core
+from idiorust.cli.main import write_log
 from idiorust.errors import ConfigError, StoreError
-from idiorust.logstore import LogDataset
+from idiorust.runs.logstore import LogDataset
+from idiorust.viz import replay
 
 M1 = "m1"
 

@@ -21,7 +21,7 @@ import pytest
 from PIL import Image
 
 import idiorust
-from idiorust import replay
+from idiorust.viz import replay
 
 BROWSERS = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 ROBOT_RGB = replay._COLOURS["robot"]

@@ -10,7 +10,7 @@ import pandas as pd
 from fakes import FakeBackend
 from idiorust import paper
 from idiorust.experiments import PlanResult, paper_protocol, plan_from_dict, run_plan
-from idiorust.report import (
+from idiorust.report.reproduction import (
     FINDINGS,
     Analysis,
     FindingResult,
@@ -21,7 +21,7 @@ from idiorust.report import (
     render_report,
     write_outputs,
 )
-from idiorust.store import ResultStore
+from idiorust.runs.store import ResultStore
 from synthetic import paper_like, runs, spread
 
 

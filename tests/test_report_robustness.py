@@ -12,10 +12,10 @@ from scipy import stats as sps  # type: ignore[import-untyped]
 from statsmodels.stats.power import TTestIndPower  # type: ignore[import-untyped]
 
 from fakes import FakeBackend
-from idiorust import inference, paper
+from idiorust import paper
 from idiorust.errors import ConfigError
 from idiorust.experiments import paper_protocol, run_plan
-from idiorust.report import (
+from idiorust.report.reproduction import (
     ROBUSTNESS_LABELS,
     ROBUSTNESS_REQUIRED,
     Analysis,
@@ -23,8 +23,9 @@ from idiorust.report import (
     render_report,
     write_outputs,
 )
-from idiorust.robustness import LABELS, ROBUSTNESS_COLUMNS
-from idiorust.store import ResultStore
+from idiorust.runs.store import ResultStore
+from idiorust.stats import inference
+from idiorust.study.robustness import LABELS, ROBUSTNESS_COLUMNS
 from synthetic import paper_like
 
 ALPHA = 1.0 - paper.SIGNIFICANCE_LEVEL / 100.0

@@ -12,7 +12,7 @@ import pytest
 import idiorust
 from helpers import run_cli
 from idiorust import _core
-from idiorust.backend import NativeBackend
+from idiorust.engines.backend import NativeBackend
 from idiorust.experiments import (
     EXTENSION_SYSTEMS,
     PROBABILISTIC_SYSTEMS,
@@ -24,7 +24,7 @@ from idiorust.experiments import (
     paper_protocol,
     run_plan,
 )
-from idiorust.store import ResultStore
+from idiorust.runs.store import ResultStore
 from idiorust.sweep import SweepSpec, sweep
 
 RM_PARAMS = ("memory_decay", "memory_weight", "match_weight", "similarity_weight")

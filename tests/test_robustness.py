@@ -7,17 +7,17 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from idiorust.backend import NativeBackend
+from idiorust.engines.backend import NativeBackend
 from idiorust.errors import ConfigError
-from idiorust.plan import paper_protocol
-from idiorust.robustness import (
+from idiorust.plan.plans import paper_protocol
+from idiorust.runs.store import ResultStore
+from idiorust.study.robustness import (
     ROBUSTNESS_COLUMNS,
     block_plans,
     protocol_frame,
     robustness,
     run_robustness,
 )
-from idiorust.store import ResultStore
 from synthetic import paper_like
 
 

@@ -9,7 +9,8 @@ import pandas as pd
 import pytest
 from scipy import stats as sps
 
-from idiorust import paper, stats
+from idiorust import paper
+from idiorust.stats import tables as stats
 from synthetic import paper_like, runs
 
 

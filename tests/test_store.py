@@ -13,9 +13,9 @@ import pytest
 
 from fakes import FakeBackend
 from helpers import count_runs, fake_cli_command, subprocess_env
-from idiorust.cli import main
+from idiorust.cli.main import main
 from idiorust.experiments import RunRequest, paper_protocol
-from idiorust.store import ResultStore
+from idiorust.runs.store import ResultStore
 
 REQUEST = RunRequest(world="M1", maze="m1", system="ID", paratope="D1", replicate=0, seed=5)
 

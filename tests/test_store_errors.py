@@ -15,10 +15,10 @@ from pathlib import Path
 import pytest
 
 from idiorust import _core
-from idiorust import store as store_module
 from idiorust.errors import IdiorustError, StoreError
 from idiorust.experiments import Params, RunRequest
-from idiorust.store import ResultStore
+from idiorust.runs import store as store_module
+from idiorust.runs.store import ResultStore
 
 
 def env() -> dict[str, str]:
@@ -168,7 +168,7 @@ def test_missing_store_read_only(tmp_path: Path) -> None:
 
 HOLD = """
 import sys, time
-from idiorust.store import ResultStore
+from idiorust.runs.store import ResultStore
 with ResultStore(sys.argv[1]) as store:
     print("holding", flush=True)
     sys.stdin.read()

@@ -9,11 +9,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from idiorust import study
-from idiorust.backend import NativeBackend
+from idiorust.engines.backend import NativeBackend
 from idiorust.errors import ConfigError
-from idiorust.plan import Params
-from idiorust.robustness import ALPHA
+from idiorust.plan.plans import Params
+from idiorust.study import sections as study
+from idiorust.study.robustness import ALPHA
 
 #: Short runs: the sections' plumbing, not their findings, is under test.
 SHORT = Params(t_max=40.0)

@@ -9,12 +9,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from idiorust.backend import NativeBackend
+from idiorust.engines.backend import NativeBackend
 from idiorust.errors import ConfigError, MazeError
 from idiorust.paper import TARGET_MU
-from idiorust.plan import Params
-from idiorust.store import ResultStore
-from idiorust.study_mu import (
+from idiorust.plan.plans import Params
+from idiorust.runs.store import ResultStore
+from idiorust.study.mu import (
     mu_optimum_study,
     mu_section_path,
     stall_regime_share,

@@ -9,12 +9,12 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from idiorust.backend import NativeBackend
-from idiorust.cli import main
+from idiorust.cli.main import main
+from idiorust.engines.backend import NativeBackend
 from idiorust.errors import ConfigError
-from idiorust.plan import Params
-from idiorust.store import ResultStore
-from idiorust.study_mu import RM_FORMS, rm_optimum_study
+from idiorust.plan.plans import Params
+from idiorust.runs.store import ResultStore
+from idiorust.study.mu import RM_FORMS, rm_optimum_study
 
 SHORT = Params(t_max=40.0)
 TINY: dict[str, object] = {

@@ -11,14 +11,15 @@ import pandas as pd
 import pytest
 from tests.synthetic import paper_like
 
-from idiorust import _core, study_sensitivity
-from idiorust.backend import NativeBackend
-from idiorust.cli import main
+from idiorust import _core
+from idiorust.cli.main import main
+from idiorust.engines.backend import NativeBackend
 from idiorust.errors import ConfigError
-from idiorust.plan import Params
-from idiorust.stats import add_fitness
-from idiorust.study import MazeFamily
-from idiorust.study_sensitivity import (
+from idiorust.plan.plans import Params
+from idiorust.stats.tables import add_fitness
+from idiorust.study import sensitivity as study_sensitivity
+from idiorust.study.sections import MazeFamily
+from idiorust.study.sensitivity import (
     BASELINE_SETTING,
     Setting,
     comparison_table,

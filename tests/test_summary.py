@@ -17,7 +17,7 @@ import pytest
 
 import idiorust
 from idiorust import _core
-from idiorust.backend import NativeBackend
+from idiorust.engines.backend import NativeBackend
 from idiorust.experiments import Params, RunRequest
 from idiorust.summary import SUMMARY_FIELDS, normalise_summary
 

@@ -12,7 +12,6 @@ import pytest
 from fakes import FakeBackend
 from helpers import run_cli
 from idiorust.experiments import Params, crn_seed
-from idiorust.plots import heatmap_figure
 from idiorust.sweep import (
     SweepError,
     SweepSpec,
@@ -21,6 +20,7 @@ from idiorust.sweep import (
     parse_values,
     sweep,
 )
+from idiorust.viz.plots import heatmap_figure
 from optional import require
 
 # -- value lists ----------------------------------------------------------------------------
@@ -272,7 +272,7 @@ def test_cli_sweep_rejects_bad_specs(
 def test_cli_dask_without_dask(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr("idiorust.dask_engine.dask_available", lambda: False)
+    monkeypatch.setattr("idiorust.engines.dask_client.dask_available", lambda: False)
     fake = FakeBackend()
     args = ["sweep", "--system", "ID", "--b", "1,2", "--runs", "1"]
     code, _, stderr = run_cli([*args, "--out", str(tmp_path), "--engine", "dask"], capsys, fake)
@@ -309,7 +309,7 @@ def _crafted(
     """A 3 x 3 (b, k1) grid with one cell (b 80, k1 0.6) inside the earlier study's region,
     six runs a cell with F exactly ``f_inside`` / ``f_outside`` on average (spread
     ``noise``), and mu rates per cell."""
-    from idiorust.sweep_report import _in_region
+    from idiorust.report.sweep import _in_region
 
     spec = SweepSpec("ID", {"b": "20,80,320", "k1": "0.5,0.6,0.7"}, runs=6)
     runs, cells = [], []

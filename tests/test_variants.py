@@ -16,8 +16,8 @@ import pytest
 from helpers import run_cli
 from idiorust import _core
 from idiorust.errors import ConfigError
-from idiorust.plan import VARIANT_CHOICES, Params, plan_from_dict
-from idiorust.sweep_spec import cell_label, parse_param, spec_from_options
+from idiorust.plan.plans import VARIANT_CHOICES, Params, plan_from_dict
+from idiorust.plan.sweep import cell_label, parse_param, spec_from_options
 
 M1 = _core.Maze.load("m1")
 SHORT: dict[str, Any] = {"t_max": 100.0}

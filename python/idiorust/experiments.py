@@ -1,15 +1,16 @@
-"""Experiments in one import: the plan data (:mod:`idiorust.plan`), the runner
-(:mod:`idiorust.runner`), the progress bar and the system names, re-exported for users.
+"""Experiments in one import: the plan data (:mod:`idiorust.plan.plans`), the runner
+(:mod:`idiorust.runs.runner`), the progress bar and the system names, re-exported for users.
 
 The paper's protocol (Section 4) is :func:`paper_protocol`; any other experiment is a
 :class:`Plan` built the same way (by hand, or with :func:`plan_from_dict` from a TOML / JSON
-document). :func:`run_plan` executes a plan into a :class:`~idiorust.store.ResultStore`.
+document). :func:`run_plan` executes a plan into a :class:`~idiorust.runs.store.ResultStore`.
 Nothing inside the package imports this module: it sits above everything it re-exports.
 """
 
 from __future__ import annotations
 
-from idiorust.plan import (
+from idiorust._utils.progress import Progress
+from idiorust.plan.plans import (
     MAX_REPLICATES,
     PAPER_RUNS,
     Params,
@@ -23,8 +24,7 @@ from idiorust.plan import (
     plan_from_dict,
     split_runs,
 )
-from idiorust.progress import Progress
-from idiorust.runner import PlanResult, execute_requests, run_plan
+from idiorust.runs.runner import PlanResult, execute_requests, run_plan
 from idiorust.systems import (
     BASELINE_SYSTEMS,
     EXTENSION_SYSTEMS,

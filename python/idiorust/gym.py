@@ -43,7 +43,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 
 from idiorust import _core
 from idiorust.errors import ConfigError, SimulationError
-from idiorust.replay import MazeCanvas, footprint_corners
+from idiorust.viz.replay import MazeCanvas, footprint_corners
 
 if TYPE_CHECKING:
     from PIL import Image as PILImage

@@ -19,8 +19,8 @@ into a results store and writes:
 Value lists are ``a,b,c`` or an inclusive ``start:stop:step`` (:func:`parse_values`; decimal
 arithmetic, so ``0.5:0.7:0.025`` gives exactly nine values ending at 0.7).
 
-The spec, its value lists and the command line's helpers are :mod:`idiorust.sweep_spec`, the
-runner :mod:`idiorust.sweep_runner`, the outputs :mod:`idiorust.sweep_report`; this module
+The spec, its value lists and the command line's helpers are :mod:`idiorust.plan.sweep`, the
+runner :mod:`idiorust.runs.sweep_runner`, the outputs :mod:`idiorust.report.sweep`; this module
 runs and writes in one call (:func:`sweep`) and re-exports the rest.
 
 Seeds: replicate ``k`` of paratope ``p`` uses ``crn_seed(world, p, k)`` in **every** cell
@@ -34,23 +34,12 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
-from idiorust._files import output_dir
-from idiorust.backend import Backend, NativeBackend
-from idiorust.engine import Engine
+from idiorust._utils.files import output_dir
+from idiorust._utils.progress import Progress
 from idiorust.engines import get_engine
-from idiorust.progress import Progress
-from idiorust.store import ResultStore
-from idiorust.sweep_report import (
-    SweepResult,
-    add_sweep_fitness,
-    cell_table,
-    region_findings,
-    render_sweep_report,
-    summary_lines,
-    write_sweep_outputs,
-)
-from idiorust.sweep_runner import run_sweep
-from idiorust.sweep_spec import (
+from idiorust.engines.backend import Backend, NativeBackend
+from idiorust.engines.local import Engine
+from idiorust.plan.sweep import (
     CLI_AXES,
     MAX_CELLS,
     MAX_VALUES,
@@ -62,6 +51,17 @@ from idiorust.sweep_spec import (
     parse_values,
     spec_from_options,
 )
+from idiorust.report.sweep import (
+    SweepResult,
+    add_sweep_fitness,
+    cell_table,
+    region_findings,
+    render_sweep_report,
+    summary_lines,
+    write_sweep_outputs,
+)
+from idiorust.runs.store import ResultStore
+from idiorust.runs.sweep_runner import run_sweep
 
 __all__ = [
     "CLI_AXES",

@@ -32,7 +32,7 @@ one-line errors.
 
 :func:`main` takes the backend as a parameter (default: the native simulator), so programs and
 tests can run the command line on another implementation of
-:class:`~idiorust.backend.Backend`; the command line itself has no hidden options.
+:class:`~idiorust.engines.backend.Backend`; the command line itself has no hidden options.
 """
 
 from __future__ import annotations
@@ -48,14 +48,15 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, Final, NoReturn
 
-from idiorust import _core, replay, study, study_mu, study_sensitivity
-from idiorust._files import output_dir, safe_name
-from idiorust.backend import Backend, NativeBackend
+from idiorust import _core
+from idiorust._utils.files import output_dir, safe_name
+from idiorust._utils.progress import Progress
 from idiorust.controllers import is_controller_name, resolve
-from idiorust.engine import ENGINES, Engine
 from idiorust.engines import get_engine
+from idiorust.engines.backend import Backend, NativeBackend
+from idiorust.engines.local import ENGINES, Engine
 from idiorust.errors import ConfigError, IdiorustError, MazeError
-from idiorust.plan import (
+from idiorust.plan.plans import (
     VARIANT_CHOICES,
     Params,
     Plan,
@@ -64,11 +65,12 @@ from idiorust.plan import (
     load_plan,
     paper_protocol,
 )
-from idiorust.plots import plot_maze
-from idiorust.progress import Progress
-from idiorust.report import LoggedRun, plot_requests, read_robustness, write_outputs
-from idiorust.runner import PlanResult, run_plan
-from idiorust.store import ResultStore
+from idiorust.report.reproduction import LoggedRun, plot_requests, read_robustness, write_outputs
+from idiorust.runs.runner import PlanResult, run_plan
+from idiorust.runs.store import ResultStore
+from idiorust.study import mu as study_mu
+from idiorust.study import sections as study
+from idiorust.study import sensitivity as study_sensitivity
 from idiorust.sweep import (
     CLI_AXES,
     SweepError,
@@ -78,6 +80,8 @@ from idiorust.sweep import (
     sweep,
 )
 from idiorust.systems import PARATOPES, SYSTEMS
+from idiorust.viz import replay
+from idiorust.viz.plots import plot_maze
 
 if TYPE_CHECKING:
     import numpy as np
@@ -1285,7 +1289,7 @@ def _stdout_to_devnull() -> None:
 
 def main(argv: Sequence[str] | None = None, backend: Backend | None = None) -> int:
     """Entry point of the ``idiorust`` console script; returns the exit code. ``backend``
-    runs the commands (default: a :class:`~idiorust.backend.NativeBackend`)."""
+    runs the commands (default: a :class:`~idiorust.engines.backend.NativeBackend`)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     err = sys.stderr

@@ -1,14 +1,19 @@
 """The execution engines by name: :func:`get_engine` (``"local"`` or ``"dask"``), and the
-engine classes and constants re-exported from :mod:`idiorust.engine`,
-:mod:`idiorust.dask_engine` and :mod:`idiorust.dask_worker`."""
+engine classes and constants re-exported from :mod:`idiorust.engines.local`,
+:mod:`idiorust.engines.dask_client` and :mod:`idiorust.engines.dask_worker`."""
 
 from __future__ import annotations
 
 from typing import Any
 
-from idiorust.dask_engine import GUIDED_SHARE, LOCAL_CLUSTER_CONFIG, POLL_SECONDS, DaskEngine
-from idiorust.dask_worker import STREAM_SECONDS, BatchOutcome, run_batch_task
-from idiorust.engine import DASK_MISSING, ENGINES, Engine, LocalEngine, dask_available
+from idiorust.engines.dask_client import (
+    GUIDED_SHARE,
+    LOCAL_CLUSTER_CONFIG,
+    POLL_SECONDS,
+    DaskEngine,
+)
+from idiorust.engines.dask_worker import STREAM_SECONDS, BatchOutcome, run_batch_task
+from idiorust.engines.local import DASK_MISSING, ENGINES, Engine, LocalEngine, dask_available
 from idiorust.errors import ConfigError
 
 __all__ = [

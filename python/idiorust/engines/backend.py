@@ -18,7 +18,7 @@ from idiorust import _core
 from idiorust.summary import Summary, normalise_summary
 
 if TYPE_CHECKING:
-    from idiorust.plan import RunRequest
+    from idiorust.plan.plans import RunRequest
 
 __all__ = [
     "Backend",

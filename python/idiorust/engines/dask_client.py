@@ -3,9 +3,9 @@
 Dask distributed: without an address it starts a ``LocalCluster`` of worker processes; with
 one (``tcp://host:8786``) it uses any running scheduler, so the same command runs on a laptop,
 an SSH cluster, SLURM (dask-jobqueue) or Kubernetes. The requests travel as batches of plain,
-picklable :class:`~idiorust.plan.RunRequest` data with the backend object itself (pickled: the
+picklable :class:`~idiorust.plan.plans.RunRequest` data with the backend object itself (pickled: the
 native backend re-creates its native handles on the worker); each worker runs its batch
-through :func:`idiorust.dask_worker.run_batch_task`. Every finished run streams back at once
+through :func:`idiorust.engines.dask_worker.run_batch_task`. Every finished run streams back at once
 as a Dask event and is committed while the batch goes on, so an interrupted sweep resumes from
 the store; the batch's result repeats its runs, so a lost event loses nothing. A worker that
 dies costs only the runs the client had not yet recorded: the scheduler reschedules its batch
@@ -30,14 +30,19 @@ import uuid
 from collections.abc import Iterator, Sequence
 from typing import TYPE_CHECKING, Any, Final
 
-from idiorust._closing import Closing
-from idiorust.dask_worker import BatchOutcome, logged_batch_task, progress_name, run_batch_task
-from idiorust.engine import DASK_MISSING, dask_available, distributed
+from idiorust._utils.closing import Closing
+from idiorust.engines.dask_worker import (
+    BatchOutcome,
+    logged_batch_task,
+    progress_name,
+    run_batch_task,
+)
+from idiorust.engines.local import DASK_MISSING, dask_available, distributed
 from idiorust.errors import ConfigError, IdiorustError
 
 if TYPE_CHECKING:
-    from idiorust.backend import Backend, RunLog
-    from idiorust.plan import RunRequest
+    from idiorust.engines.backend import Backend, RunLog
+    from idiorust.plan.plans import RunRequest
     from idiorust.summary import Summary
 
 __all__ = ["GUIDED_SHARE", "LOCAL_CLUSTER_CONFIG", "POLL_SECONDS", "DaskEngine"]

@@ -13,11 +13,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Final
 
-from idiorust.engine import distributed
+from idiorust.engines.local import distributed
 
 if TYPE_CHECKING:
-    from idiorust.backend import Backend, RunLog
-    from idiorust.plan import RunRequest
+    from idiorust.engines.backend import Backend, RunLog
+    from idiorust.plan.plans import RunRequest
     from idiorust.summary import Summary
 
 __all__ = [
@@ -132,7 +132,7 @@ def run_batch_task(
     so).
 
     ``backend`` is the client's backend object itself, pickled with the task (a
-    :class:`~idiorust.backend.NativeBackend` re-creates its native handles on the worker).
+    :class:`~idiorust.engines.backend.NativeBackend` re-creates its native handles on the worker).
     """
     dist = distributed()
     keys = tuple(backend.key(r) for r in requests)

@@ -1,11 +1,12 @@
 """Execution engines: where the runs of a plan or a sweep are carried out.
 
-The runner (:func:`idiorust.runner.execute_requests`, used by ``run_plan`` and the sweeps)
+The runner (:func:`idiorust.runs.runner.execute_requests`, used by ``run_plan`` and the sweeps)
 hands an :class:`Engine` the requests that are not yet in the results store and commits each
 ``(request, summary)`` the engine yields, as soon as it is yielded. This module holds the
 protocol and :class:`LocalEngine`, the backend's own batch path on this machine's cores; the
-Dask engine is :mod:`idiorust.dask_engine` (client side) and :mod:`idiorust.dask_worker`
-(what its workers run); :func:`idiorust.engines.get_engine` picks one by name.
+Dask engine is :mod:`idiorust.engines.dask_client` (client side) and
+:mod:`idiorust.engines.dask_worker` (what its workers run); :func:`idiorust.engines.get_engine`
+picks one by name.
 """
 
 from __future__ import annotations
@@ -14,12 +15,12 @@ import importlib
 from collections.abc import Iterator, Sequence
 from typing import TYPE_CHECKING, Any, Final, Protocol
 
-from idiorust._closing import Closing
+from idiorust._utils.closing import Closing
 from idiorust.errors import ConfigError
 
 if TYPE_CHECKING:
-    from idiorust.backend import Backend, RunLog
-    from idiorust.plan import RunRequest
+    from idiorust.engines.backend import Backend, RunLog
+    from idiorust.plan.plans import RunRequest
     from idiorust.summary import Summary
 
 __all__ = ["DASK_MISSING", "ENGINES", "Engine", "LocalEngine", "dask_available", "distributed"]

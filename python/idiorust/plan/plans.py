@@ -18,7 +18,7 @@ Parameters
 :class:`Params` holds the names and types of a run's parameters; every range rule lives once,
 in Rust, and is applied through ``_core.check_params`` when a :class:`Params` is made and,
 with each system, when a :class:`Plan` is validated, so a bad value fails before any work is
-sent. The runner is :mod:`idiorust.runner`.
+sent. The runner is :mod:`idiorust.runs.runner`.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any, Final
 
 from idiorust import _core
-from idiorust._files import MAX_PLAN_BYTES, read_text_capped
+from idiorust._utils.files import MAX_PLAN_BYTES, read_text_capped
 from idiorust.controllers import is_controller_name, resolve
 from idiorust.errors import ConfigError
 from idiorust.paper import WORLD_MAZES

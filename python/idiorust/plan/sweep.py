@@ -4,8 +4,8 @@ values (:class:`SweepSpec`), and the value lists of the command line (:func:`par
 Value lists are ``a,b,c`` or an inclusive ``start:stop:step`` (decimal arithmetic, so
 ``0.5:0.7:0.025`` gives exactly nine values ending at 0.7). Every cell is checked against the
 native parameter rules, with the sweep's system, when the spec is made: a bad value fails
-before any run is sent. The runner is :mod:`idiorust.sweep_runner`, the outputs
-:mod:`idiorust.sweep_report`, and :func:`idiorust.sweep.sweep` does both.
+before any run is sent. The runner is :mod:`idiorust.runs.sweep_runner`, the outputs
+:mod:`idiorust.report.sweep`, and :func:`idiorust.sweep.sweep` does both.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from typing import Any, Final
 
 from idiorust.controllers import is_controller_name, resolve
 from idiorust.errors import ConfigError
-from idiorust.plan import VARIANT_CHOICES, Params, PlanError, RunRequest, crn_seed, split_runs
+from idiorust.plan.plans import VARIANT_CHOICES, Params, PlanError, RunRequest, crn_seed, split_runs
 from idiorust.systems import PARATOPES, SYSTEMS
 
 __all__ = [
@@ -45,8 +45,9 @@ MAX_VALUES: Final = 10_000
 MAX_CELLS: Final = 100_000
 #: Parameters that only the idiotypic network reads.
 NETWORK_PARAMS: Final = ("b", "k1", "k2")
-#: The parameters a sweep can vary: every field of :class:`~idiorust.plan.Params` but
-#: ``exact``, the categorical model variants (:data:`~idiorust.plan.VARIANT_CHOICES`) included.
+#: The parameters a sweep can vary: every field of :class:`~idiorust.plan.plans.Params` but
+#: ``exact``, the categorical model variants (:data:`~idiorust.plan.plans.VARIANT_CHOICES`)
+#: included.
 _SWEEPABLE: Final = tuple(f.name for f in fields(Params) if f.name != "exact")
 
 #: A value of a swept axis: a number, or a categorical variant's value name.

@@ -37,9 +37,8 @@ from typing import TYPE_CHECKING, Final
 
 import pandas as pd
 
-from idiorust import inference, plots, stats
-from idiorust._files import output_path, safe_name
-from idiorust._markdown import md_table
+from idiorust._utils.files import output_path, safe_name
+from idiorust._utils.markdown import md_table
 from idiorust.errors import ConfigError
 from idiorust.paper import (
     ABOUT_TOLERANCE,
@@ -58,14 +57,17 @@ from idiorust.paper import (
     paper_phi,
     significant_pairs,
 )
-from idiorust.plan import PAPER_RUNS
+from idiorust.plan.plans import PAPER_RUNS
+from idiorust.stats import inference
+from idiorust.stats import tables as stats
 from idiorust.systems import PROBABILISTIC_SYSTEMS
+from idiorust.viz import plots
 
 if TYPE_CHECKING:
     import numpy as np
 
-    from idiorust.plan import RunRequest
-    from idiorust.runner import PlanResult
+    from idiorust.plan.plans import RunRequest
+    from idiorust.runs.runner import PlanResult
 
 __all__ = [
     "FINDINGS",
@@ -102,7 +104,7 @@ POWER_EFFECTS: Final = (0.5, 0.8, 1.2)
 #: The effect and the power the report sizes a design for.
 DESIGN_EFFECT: Final = 0.8
 DESIGN_POWER: Final = 0.8
-#: The columns of a robustness table (``idiorust.robustness.robustness``) the report reads.
+#: The columns of a robustness table (``idiorust.study.robustness.robustness``) the report reads.
 ROBUSTNESS_REQUIRED: Final = (
     "finding",
     "world",
@@ -903,7 +905,7 @@ def _check_robustness(table: pd.DataFrame, source: str | None) -> _Robustness:
 
 
 def read_robustness(path: str | Path) -> pd.DataFrame:
-    """A robustness table's CSV (as ``idiorust.robustness.robustness`` writes it) read back,
+    """A robustness table's CSV (as ``idiorust.study.robustness.robustness`` writes it) read back,
     for :func:`render_report`'s ``robustness``; a file that cannot be read is a ConfigError
     naming it (the columns are checked by the report)."""
     try:
@@ -960,7 +962,7 @@ def _design_sizes(a: Analysis) -> dict[int, list[str]]:
 
 def _one_draw_md(a: Analysis, has_robustness: bool) -> list[str]:
     """The section on what one draw of n runs per system can and cannot show: every number
-    from :mod:`idiorust.inference` and the report's own runs and tests."""
+    from :mod:`idiorust.stats.inference` and the report's own runs and tests."""
     sizes = _design_sizes(a)
     if not sizes:
         return []
@@ -1038,7 +1040,7 @@ def render_report(
 ) -> str:
     """The report as Markdown. ``plots`` maps a caption to files (links relative to
     ``base``); ``meta`` adds lines to the header; ``notes`` adds warnings. ``robustness``
-    (the table of ``idiorust.robustness.robustness``, or its CSV read back by
+    (the table of ``idiorust.study.robustness.robustness``, or its CSV read back by
     :func:`read_robustness`) puts each finding's robustness label beside its verdict;
     ``robustness_source`` names where it came from (a path). A table without the columns of
     :data:`ROBUSTNESS_REQUIRED` is a ConfigError naming the column and the source."""
@@ -1278,7 +1280,7 @@ def write_outputs(
     plots draw ``geometries`` (maze name -> native ``Maze.geometry()``) with the
     trajectories of ``logged`` (the runs of :func:`plot_requests`, run by the caller), the
     concentration plots come from ``logged`` too. Every file lands under ``out_dir``: world
-    names become file names through :func:`~idiorust._files.safe_name`. ``robustness`` and
+    names become file names through :func:`~idiorust._utils.files.safe_name`. ``robustness`` and
     ``robustness_source`` go to :func:`render_report` (checked before anything is written);
     only ``report.md`` depends on them."""
     if robustness is not None:

@@ -3,7 +3,7 @@
 b axis, on (b, k1) grids).
 
 F uses one phi for the whole sweep (mean T / mean sigma over all its runs, the definition of
-:func:`idiorust.stats.fitness`), so F is comparable across cells.
+:func:`idiorust.stats.tables.fitness`), so F is comparable across cells.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from typing import Any, cast
 import numpy as np
 import pandas as pd
 
-from idiorust._markdown import md_table
+from idiorust._utils.markdown import md_table
 from idiorust.paper import (
     ABOUT_TOLERANCE,
     EARLIER_OPTIMAL_B,
@@ -25,10 +25,10 @@ from idiorust.paper import (
     ID_DIFFERENCE_RATE,
     SIGNIFICANCE_LEVEL,
 )
-from idiorust.plan import split_runs
-from idiorust.plots import _new_figure, plot_heatmap, save_figure
-from idiorust.stats import fitness, one_tailed_test
-from idiorust.sweep_spec import NETWORK_PARAMS, AxisValue, SweepSpec, _fmt, axis_value, cell_label
+from idiorust.plan.plans import split_runs
+from idiorust.plan.sweep import NETWORK_PARAMS, AxisValue, SweepSpec, _fmt, axis_value, cell_label
+from idiorust.stats.tables import fitness, one_tailed_test
+from idiorust.viz.plots import _new_figure, plot_heatmap, save_figure
 
 __all__ = [
     "SweepResult",
@@ -56,7 +56,7 @@ class SweepResult:
 
 
 def add_sweep_fitness(frame: pd.DataFrame) -> tuple[pd.DataFrame, float]:
-    """F per run with one phi over the whole sweep (:func:`idiorust.stats.fitness` over all
+    """F per run with one phi over the whole sweep (:func:`idiorust.stats.tables.fitness` over all
     its runs: phi = mean T / mean sigma; mean sigma 0: F = T / 2 and phi NaN)."""
     out = frame.copy()
     phi, f, _ = fitness(out["T"].to_numpy(dtype=float), out["sigma"].to_numpy(dtype=float))

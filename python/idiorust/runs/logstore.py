@@ -19,7 +19,7 @@ Schema of a part
 ----------------
 One row per control iteration. One Parquet row group per run (a run's rows are contiguous
 and nothing else is in its row group). The Arrow schema's metadata holds
-``idiorust.logstore = {"format": 1}``; a Parquet file without it is not a part.
+``idiorust.runs.logstore = {"format": 1}``; a Parquet file without it is not a part.
 
 * The identity, :data:`LOG_IDENTITY`, repeated on every row of the run and dictionary-encoded
   in the file: ``key``, ``world``, ``maze``, ``system``, ``paratope`` (Arrow
@@ -49,7 +49,7 @@ import pyarrow.compute as pc  # type: ignore[import-untyped]
 import pyarrow.parquet as pq  # type: ignore[import-untyped]
 
 from idiorust.errors import ConfigError, InternalError, StoreError
-from idiorust.plan import RunRequest
+from idiorust.plan.plans import RunRequest
 from idiorust.summary import Summary
 
 __all__ = [
@@ -66,7 +66,7 @@ _TEXT: Final = ("key", "world", "maze", "system", "paratope")
 _INTEGER: Final = ("replicate", "seed")
 #: The version of the part layout, in every part's schema metadata.
 FORMAT_VERSION: Final = 1
-_META_KEY: Final = b"idiorust.logstore"
+_META_KEY: Final = b"idiorust.runs.logstore"
 _PART: Final = re.compile(r"part-(\d{6,})-[0-9a-f]{12}\.parquet")
 _TEMP: Final = re.compile(r"\.part-\d{6,}-[0-9a-f]{12}\.parquet\.tmp")
 _INT64_MAX: Final = 2**63 - 1
@@ -544,7 +544,7 @@ class _OpenPart:
             self.pf.close()
             raise StoreError(
                 f"log dataset part {str(file)!r}: a Parquet file that is not a log dataset part "
-                "(no idiorust.logstore metadata)"
+                "(no idiorust.runs.logstore metadata)"
             )
         if version != FORMAT_VERSION:
             self.pf.close()

@@ -3,7 +3,7 @@
 :func:`execute_requests` builds the keys of the requests, skips those already in the store
 (resume), executes the rest through an engine and commits every finished run to the store in
 its own transaction as soon as it is reported. :func:`run_plan` does that for a
-:class:`~idiorust.plan.Plan`, world by world, resolving each world's ``best_of`` system from
+:class:`~idiorust.plan.plans.Plan`, world by world, resolving each world's ``best_of`` system from
 the data of the earlier world.
 """
 
@@ -15,12 +15,12 @@ from typing import Any
 
 import pandas as pd
 
-from idiorust.backend import Backend
-from idiorust.engine import Engine, LocalEngine
-from idiorust.plan import Plan, RunRequest
-from idiorust.progress import Progress
-from idiorust.stats import best_probabilistic_system
-from idiorust.store import ResultStore
+from idiorust._utils.progress import Progress
+from idiorust.engines.backend import Backend
+from idiorust.engines.local import Engine, LocalEngine
+from idiorust.plan.plans import Plan, RunRequest
+from idiorust.runs.store import ResultStore
+from idiorust.stats.tables import best_probabilistic_system
 from idiorust.summary import SUMMARY_FIELDS, Summary
 
 __all__ = ["PlanResult", "execute_requests", "run_plan"]

@@ -39,7 +39,7 @@ from types import TracebackType
 from typing import IO, TYPE_CHECKING, Any, Concatenate, Final, ParamSpec, TypeVar
 
 from idiorust import _core
-from idiorust._closing import Closing
+from idiorust._utils.closing import Closing
 from idiorust.errors import StoreError
 from idiorust.summary import SUMMARY_FIELDS, Summary, normalise_summary
 
@@ -51,7 +51,7 @@ except ImportError:  # not on Unix: no lock
 if TYPE_CHECKING:
     import pandas as pd
 
-    from idiorust.plan import RunRequest
+    from idiorust.plan.plans import RunRequest
 
 __all__ = ["SCHEMA_VERSION", "ResultStore", "StoreError"]
 

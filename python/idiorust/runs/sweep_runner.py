@@ -1,4 +1,4 @@
-"""The sweep runner: every run of a :class:`~idiorust.sweep_spec.SweepSpec` through the runner
+"""The sweep runner: every run of a :class:`~idiorust.plan.sweep.SweepSpec` through the runner
 into a results store (resuming), as a tidy frame of one row per run."""
 
 from __future__ import annotations
@@ -9,14 +9,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from idiorust.backend import Backend
-from idiorust.engine import Engine
-from idiorust.plan import RunRequest
-from idiorust.progress import Progress
-from idiorust.runner import execute_requests
-from idiorust.store import ResultStore
+from idiorust._utils.progress import Progress
+from idiorust.engines.backend import Backend
+from idiorust.engines.local import Engine
+from idiorust.plan.plans import RunRequest
+from idiorust.plan.sweep import SweepSpec
+from idiorust.runs.runner import execute_requests
+from idiorust.runs.store import ResultStore
 from idiorust.summary import SUMMARY_FIELDS, Summary
-from idiorust.sweep_spec import SweepSpec
 
 __all__ = ["run_sweep"]
 

@@ -1,6 +1,6 @@
 """Statistics for stochastic controllers, beside the paper's Student t-tests.
 
-The paper compares systems with one-tailed Student t-tests over 12 runs (``idiorust.stats``
+The paper compares systems with one-tailed Student t-tests over 12 runs (``idiorust.stats.tables``
 keeps them for Tables 5 and 6). The course time T of a stochastic controller is skewed and
 heavy-tailed and is censored at ``t_max`` when a run does not complete, so this module adds
 tests and intervals that do not lean on normality or equal variances, a correction for a
@@ -223,7 +223,7 @@ def welch_test(
 
 
 def _student(x: np.ndarray, y: np.ndarray, alternative: Alternative) -> TestResult:
-    """Student's t-test as ``idiorust.stats.one_tailed_test`` computes it (the paper's)."""
+    """Student's t-test as ``idiorust.stats.tables.one_tailed_test`` computes it (the paper's)."""
     if np.all(x == x[0]) and np.all(y == y[0]):
         return TestResult(math.nan, math.nan)
     with warnings.catch_warnings():
@@ -613,7 +613,7 @@ def compare_systems(
     """Every system of every world against ``reference`` of the same world, on each metric.
 
     ``frame`` has one row per run with ``world``, ``system``, the ``metrics`` (``T``,
-    ``sigma``, ``F`` by default, as :func:`idiorust.stats.add_fitness` adds F), optionally
+    ``sigma``, ``F`` by default, as :func:`idiorust.stats.tables.add_fitness` adds F), optionally
     ``completed`` (booleans) and ``baseline`` (baseline runs are left out, as in the tables).
     The tests are one-tailed with the alternative that the system is worse than the
     reference: its metric greater, its completion rate lower.
@@ -623,7 +623,7 @@ def compare_systems(
 
     * ``n``, ``n_reference``: the runs on each side; ``mean``, ``mean_reference``: their
       means (the completion rates on the ``completed`` row);
-    * ``student_p`` (the paper's test, as :func:`idiorust.stats.one_tailed_test`),
+    * ``student_p`` (the paper's test, as :func:`idiorust.stats.tables.one_tailed_test`),
       ``welch_p`` (:func:`welch_test`), ``mann_whitney_p`` (:func:`mann_whitney`);
     * ``a12`` with its bootstrap interval ``a12_low``, ``a12_high`` (> 0.5: the system's
       values tend to be larger);

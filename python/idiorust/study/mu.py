@@ -3,8 +3,8 @@
 R7, R8 and R9 draw an alternative to alpha at the stall mu rate when stalled (antigen 5 or 6
 now or at the previous iteration) and at the free mu rate otherwise (Table 4, percent). The
 paper's discussion asks for "the optimal value" of the stall mu rate. :func:`mu_optimum_study`
-sweeps ``mu_stall`` for each system (:class:`~idiorust.sweep_spec.SweepSpec`, run by
-:func:`~idiorust.sweep_runner.run_sweep` into ``OUT/results.sqlite``, so a rerun resumes),
+sweeps ``mu_stall`` for each system (:class:`~idiorust.plan.sweep.SweepSpec`, run by
+:func:`~idiorust.runs.sweep_runner.run_sweep` into ``OUT/results.sqlite``, so a rerun resumes),
 with the free mu rate either
 
 * ``"fixed"``: the system's own Table 4 rate (the native default), or
@@ -13,7 +13,7 @@ with the free mu rate either
   runs at its default rates (:func:`stall_regime_share`, :func:`tied_mu_free`),
 
 computes F with one phi over all the study's swept runs of the world (so F is comparable
-across cells and systems), and locates the optimum with :func:`idiorust.optimum.optimum`
+across cells and systems), and locates the optimum with :func:`idiorust.stats.optimum.optimum`
 (bootstrap interval of the argmin, the cells not distinguishable from it). It writes
 ``OUT/study/mu/``: ``cells.csv``, ``optimum.csv``, ``runs.csv``, ``meta.json``,
 ``report.md`` and ``mu-optimum.png``. Definitions: ``docs/optimum.md``.
@@ -29,22 +29,23 @@ from typing import Any, Final
 import numpy as np
 import pandas as pd
 
-from idiorust import plots, stats
-from idiorust._files import output_dir, output_path
-from idiorust._markdown import md_table
-from idiorust.backend import Backend
-from idiorust.engine import Engine
+from idiorust._utils.files import output_dir, output_path
+from idiorust._utils.markdown import md_table
+from idiorust._utils.progress import Progress
+from idiorust.engines.backend import Backend
+from idiorust.engines.local import Engine
 from idiorust.errors import ConfigError
-from idiorust.optimum import N_RESAMPLES, cell_means, optimum
 from idiorust.paper import STALL_MU_THEORETICAL, TARGET_MU
-from idiorust.plan import Params, RunRequest, crn_seed, split_runs
-from idiorust.progress import Progress
-from idiorust.runner import execute_requests
-from idiorust.store import ResultStore
-from idiorust.study import SectionWriter, StudyResult, section_meta, section_path
+from idiorust.plan.plans import Params, RunRequest, crn_seed, split_runs
+from idiorust.plan.sweep import SweepSpec, parse_values
+from idiorust.runs.runner import execute_requests
+from idiorust.runs.store import ResultStore
+from idiorust.runs.sweep_runner import run_sweep
+from idiorust.stats import tables as stats
+from idiorust.stats.optimum import N_RESAMPLES, cell_means, optimum
+from idiorust.study.sections import SectionWriter, StudyResult, section_meta, section_path
 from idiorust.summary import SUMMARY_FIELDS, Summary
-from idiorust.sweep_runner import run_sweep
-from idiorust.sweep_spec import SweepSpec, parse_values
+from idiorust.viz import plots
 
 __all__ = [
     "DEFAULT_MU_STALL",

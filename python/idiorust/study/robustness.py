@@ -1,15 +1,15 @@
 """Robustness of the paper's findings: the protocol in disjoint seed blocks, pooled.
 
-One draw of 12 runs per system decides each finding of :mod:`idiorust.report` once. This
-module runs the paper's protocol ``B`` times on disjoint seeds (:func:`block_plans`), decides
+One draw of 12 runs per system decides each finding of :mod:`idiorust.report.reproduction` once.
+This module runs the paper's protocol ``B`` times on disjoint seeds (:func:`block_plans`), decides
 every finding on every block and on the pooled runs, and labels each finding
 (:func:`robustness`). The definitions (the share, "most", the main comparison of each
 finding, "the opposite" and the labels) are in ``docs/robustness.md``.
 
-* Block ``b`` is :func:`~idiorust.plan.paper_protocol` with ``size`` runs per system and
+* Block ``b`` is :func:`~idiorust.plan.plans.paper_protocol` with ``size`` runs per system and
   ``seed_salt = b``: block 0 has the protocol's own seeds (its runs are the stored
   ``reproduce`` runs when ``size`` is the protocol's), the other blocks have seeds from other
-  (salt, world, paratope) cells of :func:`~idiorust.plan.crn_seed`. Each block resolves M2's
+  (salt, world, paratope) cells of :func:`~idiorust.plan.plans.crn_seed`. Each block resolves M2's
   ``best_of`` system from its own M1 runs, as the protocol does.
 * The pooled frame is the blocks' frames concatenated (``F``, good and bad are recomputed over
   the pooled runs of each world).
@@ -26,9 +26,9 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps  # type: ignore[import-untyped]
 
-from idiorust import inference
-from idiorust.backend import Backend
-from idiorust.engine import Engine
+from idiorust._utils.progress import Progress
+from idiorust.engines.backend import Backend
+from idiorust.engines.local import Engine
 from idiorust.errors import ConfigError
 from idiorust.paper import (
     ABOUT_TOLERANCE,
@@ -38,12 +38,12 @@ from idiorust.paper import (
     WORLD_MAZES,
     significant_pairs,
 )
-from idiorust.plan import PAPER_RUNS, Params, Plan, paper_protocol
-from idiorust.progress import Progress
-from idiorust.report import Analysis, Verdict, classify_findings
-from idiorust.runner import run_plan
-from idiorust.stats import best_probabilistic_system
-from idiorust.store import ResultStore
+from idiorust.plan.plans import PAPER_RUNS, Params, Plan, paper_protocol
+from idiorust.report.reproduction import Analysis, Verdict, classify_findings
+from idiorust.runs.runner import run_plan
+from idiorust.runs.store import ResultStore
+from idiorust.stats import inference
+from idiorust.stats.tables import best_probabilistic_system
 from idiorust.systems import EXTENSION_SYSTEMS, PROBABILISTIC_SYSTEMS
 
 __all__ = [
@@ -410,7 +410,7 @@ def run_robustness(
     progress: bool | Progress = False,
     on_block: Callable[[int, pd.DataFrame], None] | None = None,
 ) -> tuple[pd.DataFrame, list[pd.DataFrame]]:
-    """Run :func:`block_plans` through :func:`~idiorust.runner.run_plan` into ``store``
+    """Run :func:`block_plans` through :func:`~idiorust.runs.runner.run_plan` into ``store``
     (stored runs are reused, so an interrupted study resumes) and return
     ``(robustness(protocol frames), frames)``: ``frames`` hold every run of each block (with
     ``systems="all"``, more than the protocol's), the findings are decided on

@@ -7,18 +7,18 @@ protocol's runs of ``idiorust reproduce --out OUT`` are block 0 of the robustnes
 writes its tables (CSV), pictures (PNG) and ``report.md`` into ``OUT/study/<section>/``:
 
 * :func:`robustness_study`: the paper's protocol in disjoint seed blocks
-  (:mod:`idiorust.robustness`), the findings table with labels, and the claims' effect sizes
+  (:mod:`idiorust.study.robustness`), the findings table with labels, and the claims' effect sizes
   per block and pooled (the forest plots);
 * :func:`mechanisms_study`: full logs of every system in one world, streamed to a Parquet log
-  dataset (:mod:`idiorust.logstore`), and the mechanism analyses of :mod:`idiorust.analysis`
-  per run, per system, per paratope and per room (the paper's future-work table of the
-  alternatives' S1 ranks, limit cycles, lock-ins, concentration memory);
+  dataset (:mod:`idiorust.runs.logstore`), and the mechanism analyses of
+  :mod:`idiorust.stats.analysis` per run, per system, per paratope and per room (the paper's
+  future-work table of the alternatives' S1 ranks, limit cycles, lock-ins, concentration memory);
 * :func:`mazes_study`: a family of generated mazes (and any mazes given), the protocol's M1
   design on each, the claims per maze and pooled over the mazes, findings 6-8 per maze.
 
 The claims (:data:`CLAIMS`) are the pairwise comparisons behind the paper's findings, tested
 the same way everywhere (``docs/study.md`` defines them): one-tailed Mann-Whitney at
-:data:`~idiorust.robustness.ALPHA` in each unit (a block, a maze), Vargha-Delaney A12 with a
+:data:`~idiorust.study.robustness.ALPHA` in each unit (a block, a maze), Vargha-Delaney A12 with a
 bootstrap interval, and a label over the units. Nothing here is tuned toward any system or the
 paper: the sizes, levels and seeds are the arguments, and the report states them.
 """
@@ -36,16 +36,20 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps  # type: ignore[import-untyped]
 
-from idiorust import _core, analysis, inference, plots, stats
-from idiorust._files import output_dir, output_path, safe_name
-from idiorust._markdown import md_table
-from idiorust.backend import Backend
-from idiorust.engine import Engine, LocalEngine
+from idiorust import _core
+from idiorust._utils.files import output_dir, output_path, safe_name
+from idiorust._utils.markdown import md_table
+from idiorust.engines.backend import Backend
+from idiorust.engines.local import Engine, LocalEngine
 from idiorust.errors import ConfigError
-from idiorust.logstore import LogDataset, stream_logged_runs
-from idiorust.plan import PAPER_RUNS, Params, Plan, World
-from idiorust.report import classify_findings
-from idiorust.robustness import (
+from idiorust.plan.plans import PAPER_RUNS, Params, Plan, World
+from idiorust.report.reproduction import classify_findings
+from idiorust.runs.logstore import LogDataset, stream_logged_runs
+from idiorust.runs.runner import execute_requests, run_plan
+from idiorust.runs.store import ResultStore
+from idiorust.stats import analysis, inference
+from idiorust.stats import tables as stats
+from idiorust.study.robustness import (
     ALPHA,
     DEFAULT_BLOCKS,
     MOST,
@@ -54,9 +58,8 @@ from idiorust.robustness import (
     protocol_frame,
     robustness,
 )
-from idiorust.runner import execute_requests, run_plan
-from idiorust.store import ResultStore
 from idiorust.systems import BASELINE_SYSTEMS, EXTENSION_SYSTEMS, PROBABILISTIC_SYSTEMS
+from idiorust.viz import plots
 
 __all__ = [
     "BESIDE_SYSTEMS",
@@ -347,7 +350,7 @@ def _stratified_pool(
     per_unit: pd.DataFrame, runs: pd.DataFrame, unit: str, n_resamples: int, seed: int
 ) -> pd.DataFrame:
     """Claims pooled over units that must not be mixed (mazes): the mean of the per-unit A12
-    with :func:`~idiorust.inference.stratified_a12`'s (1 - 2 ALPHA) interval; ``holds`` when
+    with :func:`~idiorust.stats.inference.stratified_a12`'s (1 - 2 ALPHA) interval; ``holds`` when
     the interval lies below 0.5 (each bound a one-tailed test at ALPHA), ``opposite`` when it
     lies above."""
     records = []
@@ -533,7 +536,7 @@ def robustness_study(
     and world (``systems="all"``: every system in both worlds, the protocol's runs among
     them; ``"paper"``: the protocol only), into ``OUT/results.sqlite``; writes to
     ``OUT/study/robustness``: ``robustness.csv`` (the findings table of
-    :func:`~idiorust.robustness.robustness`), ``blocks.csv`` (each finding's verdict per
+    :func:`~idiorust.study.robustness.robustness`), ``blocks.csv`` (each finding's verdict per
     block), ``effects.csv`` (the claims per block and pooled), ``claims.csv`` (their labels),
     ``runs.csv``, ``meta.json``, the forest plots and ``report.md``."""
     directory = section_dir(out, "robustness")
@@ -741,10 +744,10 @@ def mechanisms_study(
 ) -> StudyResult:
     """``runs`` full-logged runs of every system of ``systems`` and ``baselines`` in one world
     (M1 by default, any maze), logs streamed to ``OUT/study/mechanisms/logs`` (a
-    :class:`~idiorust.logstore.LogDataset`; runs already there are not run again) and
+    :class:`~idiorust.runs.logstore.LogDataset`; runs already there are not run again) and
     summaries to the store; then the mechanism analyses run over the logs one run at a time.
     Writes ``runs.csv`` (one row per run: its summary and
-    :func:`~idiorust.analysis.run_mechanisms`),
+    :func:`~idiorust.stats.analysis.run_mechanisms`),
     ``systems.csv`` and ``paratopes.csv`` (their means per system, and per system and
     paratope), ``alternative_ranks.csv`` (the paper's future-work table per system),
     ``rooms.csv`` (time and stalls per course segment), ``concentration_use.csv`` (I_D),
@@ -1098,7 +1101,7 @@ def mazes_study(
     files), each maze its own world (named after the maze). Writes ``mazes.csv`` (each
     maze: layout, doors, obstacles, free area, completion, mean T), ``effects.csv`` (the
     claims per maze, and pooled over the mazes by
-    :func:`~idiorust.inference.stratified_a12`), ``claims.csv`` (labels over the mazes),
+    :func:`~idiorust.stats.inference.stratified_a12`), ``claims.csv`` (labels over the mazes),
     ``findings.csv`` (findings 6-8, decided on every world, per maze), ``runs.csv``,
     ``meta.json``, a forest plot and ``report.md``."""
     directory = section_dir(out, "mazes")

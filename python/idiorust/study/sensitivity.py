@@ -2,18 +2,18 @@
 of the reconstruction's open choices?
 
 Every model variant's alternative (``_core.variants()``: the one list of them), the network's
-ablations (``_core.ablations()``) and a few numeric settings (:data:`NUMERIC_SETTINGS`) are
-each a :class:`Setting`: the run parameters with those overrides. Each setting runs the same
-design (:func:`sensitivity_plan`): every table system ``runs`` times in M1 and in M2 and, over
-a family of generated mazes (:class:`~idiorust.study.MazeFamily`), at least ``runs`` times in
+ablations (``_core.ablations()``) and a few numeric settings (:data:`NUMERIC_SETTINGS`) are each
+a :class:`Setting`: the run parameters with those overrides. Each setting runs the same design
+(:func:`sensitivity_plan`): every table system ``runs`` times in M1 and in M2 and, over a family
+of generated mazes (:class:`~idiorust.study.sections.MazeFamily`), at least ``runs`` times in
 all, with the same seeds in every setting (common random numbers, so a difference between two
-settings is the setting's, not the draw's). Per setting and world group (M1, M2, the family)
-it reports I_D against R8 and against the best probabilistic system of that group and setting:
-the Vargha-Delaney A12 of F and the difference of mean F, each with a 95% bootstrap interval,
-and the two-sided Mann-Whitney p with Holm's correction over the whole table; and whether
-the paper's findings 1, 5 and 8 keep the verdict they have under the documented model
-(``flipped``). Definitions: ``docs/study.md``, "Sensitivity". Nothing here chooses a default:
-the table reports each setting as it comes out.
+settings is the setting's, not the draw's). Per setting and world group (M1, M2, the family) it
+reports I_D against R8 and against the best probabilistic system of that group and setting: the
+Vargha-Delaney A12 of F and the difference of mean F, each with a 95% bootstrap interval, and
+the two-sided Mann-Whitney p with Holm's correction over the whole table; and whether the
+paper's findings 1, 5 and 8 keep the verdict they have under the documented model (``flipped``).
+Definitions: ``docs/study.md``, "Sensitivity". Nothing here chooses a default: the table reports
+each setting as it comes out.
 """
 
 from __future__ import annotations
@@ -28,18 +28,20 @@ import numpy as np
 import pandas as pd
 from scipy import stats as sps  # type: ignore[import-untyped]
 
-from idiorust import _core, inference, plots, stats
-from idiorust._files import output_dir, output_path
-from idiorust._markdown import md_table
-from idiorust.backend import Backend
-from idiorust.engine import Engine
+from idiorust import _core
+from idiorust._utils.files import output_dir, output_path
+from idiorust._utils.markdown import md_table
+from idiorust.engines.backend import Backend
+from idiorust.engines.local import Engine
 from idiorust.errors import ConfigError
-from idiorust.plan import Params, Plan, World
-from idiorust.report import classify_findings
-from idiorust.robustness import ALPHA
-from idiorust.runner import run_plan
-from idiorust.store import ResultStore
-from idiorust.study import (
+from idiorust.plan.plans import Params, Plan, World
+from idiorust.report.reproduction import classify_findings
+from idiorust.runs.runner import run_plan
+from idiorust.runs.store import ResultStore
+from idiorust.stats import inference
+from idiorust.stats import tables as stats
+from idiorust.study.robustness import ALPHA
+from idiorust.study.sections import (
     DEFAULT_FAMILY,
     STUDY_RESAMPLES,
     TABLE_SYSTEMS,
@@ -50,6 +52,7 @@ from idiorust.study import (
     section_meta,
 )
 from idiorust.systems import PROBABILISTIC_SYSTEMS
+from idiorust.viz import plots
 
 __all__ = [
     "BASELINE_SETTING",
@@ -302,7 +305,7 @@ def comparison_table(
     """The rows of :data:`COMPARISON_COLUMNS` for every setting (its runs: one frame with F
     added per world), world group and comparison of :data:`COMPARISONS`; ``p_holm`` is Holm's
     correction over every row of the table, ``outcome`` reads it at
-    :data:`~idiorust.robustness.ALPHA`."""
+    :data:`~idiorust.study.robustness.ALPHA`."""
     records: list[dict[str, object]] = []
     # One bootstrap seed per (group, comparison), the same in every setting: identical runs
     # (a variant that never changes a choice) give identical intervals.

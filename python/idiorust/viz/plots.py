@@ -30,7 +30,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from idiorust.analysis import (
+from idiorust.errors import ConfigError
+from idiorust.stats.analysis import (
     CONDITIONS,
     N_ANTIBODIES,
     PAPER_B,
@@ -43,8 +44,7 @@ from idiorust.analysis import (
     time_step,
     usage_trace,
 )
-from idiorust.errors import ConfigError
-from idiorust.stats import mechanism_table, system_order
+from idiorust.stats.tables import mechanism_table, system_order
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -276,7 +276,7 @@ _METRIC_LABELS = {"T": "T (s)", "sigma": "sigma (stalls)", "F": "F"}
 
 def boxplots_figure(frame: pd.DataFrame, world: str) -> Figure:
     """Box plots of T, sigma and F per system of ``world`` (``frame`` needs an ``F`` column,
-    see :func:`idiorust.stats.add_fitness`); baselines are drawn grey."""
+    see :func:`idiorust.stats.tables.add_fitness`); baselines are drawn grey."""
     rows = frame[frame["world"] == world]
     systems = system_order(list(dict.fromkeys(rows["system"])))
     base: set[str] = (

@@ -31,8 +31,8 @@ import numpy as np
 
 from idiorust import _core
 from idiorust.errors import ConfigError, StoreError
-from idiorust.logstore import LogDataset
-from idiorust.plots import wall_outlines
+from idiorust.runs.logstore import LogDataset
+from idiorust.viz.plots import wall_outlines
 
 if TYPE_CHECKING:
     from PIL import Image as PILImage
@@ -96,7 +96,7 @@ def load_log(
 
     ``source`` is a log file written by ``idiorust run --log`` (``.npz``; ``.csv`` or
     ``.parquet`` with the ``(n, 16)`` columns as ``name_0`` ... ``name_15``, stacked back) or
-    a log dataset's directory (``idiorust.logstore.LogDataset``), with ``key`` naming the
+    a log dataset's directory (``idiorust.runs.logstore.LogDataset``), with ``key`` naming the
     run (optional when it holds one run). The identity is the dataset's ``LOG_IDENTITY``
     fields, or ``{}`` for a file."""
     path = Path(source)
