@@ -80,3 +80,34 @@ def test_the_moved_paths_table_names_real_modules() -> None:
         else:  # nothing is left at the old path
             with pytest.raises(ModuleNotFoundError):
                 importlib.import_module(old)
+
+
+def resolve(dotted: str) -> object:
+    """The object a dotted name of the package names: the longest importable module prefix,
+    then attributes."""
+    import importlib
+
+    parts = dotted.split(".")
+    for cut in range(len(parts), 0, -1):
+        try:
+            obj: object = importlib.import_module(".".join(parts[:cut]))
+        except ModuleNotFoundError:
+            continue
+        for attr in parts[cut:]:
+            obj = getattr(obj, attr)
+        return obj
+    raise ModuleNotFoundError(dotted)
+
+
+@pytest.mark.parametrize("path", DOCS, ids=lambda p: p.name)
+def test_every_dotted_name_the_docs_give_exists(path: Path) -> None:
+    text = path.read_text(encoding="utf-8")
+    text = text.split("## Paths that moved")[0]  # layout.md's old paths are gone on purpose
+    names = set(re.findall(r"`(idiorust(?:\.\w+)+)(?:\(\))?`", text))
+    missing = []
+    for name in sorted(names):
+        try:
+            resolve(name)
+        except (ModuleNotFoundError, AttributeError):
+            missing.append(name)
+    assert missing == []

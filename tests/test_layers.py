@@ -49,7 +49,7 @@ LAYERS: tuple[tuple[Unit, ...], ...] = (
         (
             "stats",
             "metrics and tables, inference, analyses, optima",
-            (("tables", "inference", "analysis", "optimum"),),
+            (("common",), ("labels", "tables", "inference", "analysis", "optimum")),
         ),
         ("plan", "parameters, runs, worlds, plans, seeds; sweeps", (("plans",), ("sweep",))),
     ),
@@ -332,3 +332,57 @@ def test_a_subpackage_imports_down_within_and_never_its_own_face(tmp_path: Path)
     moved = ((("__init__", "", ()), ("base", "", ()), ("user", "", ())), layers[1])
     assert "pkg.base" not in " ".join(layer_problems(root, "pkg", moved))
     assert "pkg.user:1: imports pkg.sub from a higher layer" in layer_problems(root, "pkg", moved)
+
+
+def private_imports(package_dir: Path, package: str) -> list[str]:
+    """Every private name (``_x``) a module imports from another module of the package: a
+    name another module needs is public, in one home."""
+    modules = {
+        module_name(p, package_dir, package)
+        for p in [*package_dir.rglob("*.py"), *package_dir.rglob("*.pyi")]
+    }
+    problems = []
+    for path in sorted(package_dir.rglob("*.py")):
+        here = module_name(path, package_dir, package)
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        bound: dict[str, str] = {}  # local name -> the package's module it is bound to
+        for node in ast.walk(tree):
+            if not isinstance(node, ast.ImportFrom) or node.level or not node.module:
+                continue
+            if not node.module.startswith(package):
+                continue
+            for alias in node.names:
+                full = f"{node.module}.{alias.name}"
+                if full in modules:
+                    bound[alias.asname or alias.name] = full
+                elif _private(alias.name):
+                    problems.append(f"{here}:{node.lineno}: imports {full}")
+        for node in ast.walk(tree):
+            if (
+                isinstance(node, ast.Attribute)
+                and isinstance(node.value, ast.Name)
+                and node.value.id in bound
+                and _private(node.attr)
+            ):
+                problems.append(f"{here}:{node.lineno}: uses {bound[node.value.id]}.{node.attr}")
+    return problems
+
+
+def _private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
+def test_no_module_imports_another_modules_private_name() -> None:
+    assert private_imports(PACKAGE_DIR, "idiorust") == []
+
+
+def test_the_private_name_check_finds_one(tmp_path: Path) -> None:
+    root = _package(
+        tmp_path,
+        {
+            "__init__.py": "",
+            "a.py": "_x = 1\n",
+            "b.py": "from pkg.a import _x\nfrom pkg import a\nprint(a._x, a.__name__)\n",
+        },
+    )
+    assert private_imports(root, "pkg") == ["pkg.b:1: imports pkg.a._x", "pkg.b:3: uses pkg.a._x"]

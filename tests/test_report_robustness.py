@@ -16,7 +16,6 @@ from idiorust import paper
 from idiorust.errors import ConfigError
 from idiorust.experiments import paper_protocol, run_plan
 from idiorust.report.reproduction import (
-    ROBUSTNESS_LABELS,
     ROBUSTNESS_REQUIRED,
     Analysis,
     read_robustness,
@@ -25,7 +24,8 @@ from idiorust.report.reproduction import (
 )
 from idiorust.runs.store import ResultStore
 from idiorust.stats import inference
-from idiorust.study.robustness import LABELS, ROBUSTNESS_COLUMNS
+from idiorust.stats.labels import LABELS
+from idiorust.study.robustness import ROBUSTNESS_COLUMNS
 from synthetic import paper_like
 
 ALPHA = 1.0 - paper.SIGNIFICANCE_LEVEL / 100.0
@@ -73,8 +73,7 @@ def finding_row(text: str, number: int, world: str) -> list[str]:
     return [cell.strip() for cell in rows[0].strip("|").split("|")]
 
 
-def test_the_labels_are_the_robustness_modules() -> None:
-    assert tuple(ROBUSTNESS_LABELS) == LABELS
+def test_the_report_reads_the_robustness_modules_columns() -> None:
     assert set(ROBUSTNESS_REQUIRED) <= set(ROBUSTNESS_COLUMNS)
 
 
@@ -95,7 +94,7 @@ def test_labels_stand_beside_the_right_finding_and_world() -> None:
     assert finding_row(text, 8, "M1")[3] == "-"
     note = next(line for line in text.splitlines() if line.startswith("Robustness: from"))
     assert "out/rob.csv" in note and "20 disjoint seed blocks (block 0" in note
-    for label, meaning in ROBUSTNESS_LABELS.items():
+    for label, meaning in LABELS.items():
         assert f"*{label}*: {meaning}" in note
     assert "No robustness study is cited" not in text
     assert "the robustness study cited above" in text

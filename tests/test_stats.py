@@ -11,6 +11,7 @@ from scipy import stats as sps
 
 from idiorust import paper
 from idiorust.stats import tables as stats
+from idiorust.stats.common import METRICS
 from synthetic import paper_like, runs
 
 
@@ -136,7 +137,7 @@ def test_table6_against_scipy_and_paper() -> None:
     ident = frame[(frame["world"] == "M1") & (frame["system"] == "ID")]
     r7 = frame[(frame["world"] == "M1") & (frame["system"] == "R7")]
     row = t6[(t6["world"] == "M1") & (t6["system"] == "R7")].iloc[0]
-    for metric in stats.METRICS:
+    for metric in METRICS:
         p = sps.ttest_ind(r7[metric], ident[metric], alternative="greater").pvalue
         pw = sps.ttest_ind(r7[metric], ident[metric], alternative="greater", equal_var=False)
         assert row[metric] == round((1 - p) * 100, 1)

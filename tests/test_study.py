@@ -12,8 +12,8 @@ import pytest
 from idiorust.engines.backend import NativeBackend
 from idiorust.errors import ConfigError
 from idiorust.plan.plans import Params
+from idiorust.stats.common import ALPHA
 from idiorust.study import sections as study
-from idiorust.study.robustness import ALPHA
 
 #: Short runs: the sections' plumbing, not their findings, is under test.
 SHORT = Params(t_max=40.0)
@@ -89,7 +89,44 @@ def test_fragile_when_it_holds_in_one_unit_only() -> None:
         study.claim_effects(runs.assign(unit="pooled"), unit="unit", n_resamples=200),
     ).set_index("claim")
     assert labels.loc["id_vs_r8", "holds_units"] == 1
+    assert labels.loc["id_vs_r8", "pooled_verdict"] == "neither"
     assert labels.loc["id_vs_r8", "label"] == "fragile"
+
+
+def _labelled(verdicts: list[str], pooled: str) -> str:
+    """The label of one claim with these per-unit verdicts and this pooled verdict."""
+    per_unit = pd.DataFrame(
+        {
+            "claim": "id_vs_r8",
+            "world": "W",
+            "system": "ID",
+            "other": "R8",
+            "unit": range(len(verdicts)),
+            "verdict": verdicts,
+        }
+    )
+    pooled_row = pd.DataFrame(
+        [{"claim": "id_vs_r8", "world": "W", "verdict": pooled, "a12": 0.4}]
+    ).assign(a12_low=0.3, a12_high=0.5)
+    return str(study.claim_labels(per_unit, pooled_row)["label"].iloc[0])
+
+
+@pytest.mark.parametrize(
+    ("verdicts", "pooled", "expected"),
+    [
+        # the disputed case: holds pooled, in at most half the units (the robustness rule)
+        (["holds", "holds", "neither", "neither"], "holds", "inconclusive"),
+        (["holds", "neither", "neither", "neither"], "holds", "inconclusive"),
+        (["holds", "holds", "holds", "neither"], "holds", "robust"),
+        (["holds", "neither", "neither", "neither"], "neither", "fragile"),
+        (["holds", "holds", "holds", "holds"], "opposite", "refuted"),
+        (["neither", "opposite", "neither", "neither"], "neither", "inconclusive"),
+    ],
+)
+def test_units_are_labelled_by_the_one_rule(
+    verdicts: list[str], pooled: str, expected: str
+) -> None:
+    assert _labelled(verdicts, pooled) == expected
 
 
 def test_section_dir_refuses_unknown_sections(tmp_path: Path) -> None:

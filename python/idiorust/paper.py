@@ -24,7 +24,6 @@ __all__ = [
     "ID_STALL_DIFFERENCE_RATE",
     "ID_STALL_DIFFERENCE_RATE_APPROX",
     "SIGNIFICANCE_LEVEL",
-    "STALL_MU_THEORETICAL",
     "TABLE5",
     "TABLE6",
     "TARGET_MU",
@@ -123,8 +122,6 @@ ID_DIFFERENCE_RATE: Final = TARGET_MU
 #: conditions"; the discussion gives the measured mean as 31%.
 ID_STALL_DIFFERENCE_RATE_APPROX: Final = 30.0
 ID_STALL_DIFFERENCE_RATE: Final = 31.0
-#: Table 4: theoretical mu rate (%) of R7, R8 and R9 when the robot is (or was) stalled.
-STALL_MU_THEORETICAL: Final = MappingProxyType({"R7": 33.0, "R8": 50.0, "R9": 75.0})
 
 #: Significance threshold of the paper ("significant at the 99% level only").
 SIGNIFICANCE_LEVEL: Final = 99.0

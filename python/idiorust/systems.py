@@ -17,6 +17,8 @@ __all__ = [
     "EXTENSION_SYSTEMS",
     "PARATOPES",
     "PROBABILISTIC_SYSTEMS",
+    "STALL_MU_THEORETICAL",
+    "STALL_SYSTEMS",
     "SYSTEMS",
     "TABLE4",
 ]
@@ -38,3 +40,13 @@ PARATOPES: Final[tuple[str, ...]] = tuple(_core.PARATOPES)
 #: condition value), each with ``alpha`` (percent), ``alternative`` ("uniform",
 #: "rl_weighted" or "ranked") and ``ranked`` (the 2nd, 3rd and 4th best's percent, or None).
 TABLE4: Final[MappingProxyType[str, Any]] = MappingProxyType(_core.table4())
+#: The systems whose Table 4 row switches regime on a stall (R7-R9): the ones with a stall mu
+#: rate, and the trio of finding 8.
+STALL_SYSTEMS: Final[tuple[str, ...]] = tuple(
+    name for name, row in TABLE4.items() if row["condition"] == "stall"
+)
+#: Table 4's theoretical mu rate (%) of each of them when the robot is (or was) stalled: the
+#: share of the stalled regime's choices that are not alpha.
+STALL_MU_THEORETICAL: Final[MappingProxyType[str, float]] = MappingProxyType(
+    {name: 100.0 - TABLE4[name]["regimes"]["stalled"]["alpha"] for name in STALL_SYSTEMS}
+)

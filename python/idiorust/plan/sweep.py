@@ -32,6 +32,7 @@ __all__ = [
     "AxisValue",
     "SweepError",
     "SweepSpec",
+    "axis_text",
     "axis_value",
     "cell_label",
     "parse_param",
@@ -148,13 +149,14 @@ def parse_param(text: str) -> tuple[str, tuple[AxisValue, ...]]:
     return name, parse_values(values, name)
 
 
-def _fmt(value: AxisValue) -> str:
+def axis_text(value: AxisValue) -> str:
+    """An axis value as the store and the tables name it: text as is, a number in ``%.12g``."""
     return value if isinstance(value, str) else f"{value:.12g}"
 
 
 def cell_label(cell: Mapping[str, AxisValue]) -> str:
     """``"b=80,k1=0.65"``: the cell's name in the store and the tables."""
-    return ",".join(f"{k}={_fmt(v)}" for k, v in cell.items())
+    return ",".join(f"{k}={axis_text(v)}" for k, v in cell.items())
 
 
 def _axes_tuple(axes: object) -> tuple[tuple[str, tuple[AxisValue, ...]], ...]:

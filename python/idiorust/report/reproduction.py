@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING, Final
 import pandas as pd
 
 from idiorust._utils.files import output_path, safe_name
-from idiorust._utils.markdown import md_table
+from idiorust._utils.markdown import fixed, md_table, published, published_level
 from idiorust.errors import ConfigError
 from idiorust.paper import (
     ABOUT_TOLERANCE,
@@ -46,7 +46,6 @@ from idiorust.paper import (
     ID_STALL_DIFFERENCE_RATE,
     ID_STALL_DIFFERENCE_RATE_APPROX,
     SIGNIFICANCE_LEVEL,
-    STALL_MU_THEORETICAL,
     TABLE5,
     TABLE6,
     TARGET_MU,
@@ -60,7 +59,9 @@ from idiorust.paper import (
 from idiorust.plan.plans import PAPER_RUNS
 from idiorust.stats import inference
 from idiorust.stats import tables as stats
-from idiorust.systems import PROBABILISTIC_SYSTEMS
+from idiorust.stats.common import ALPHA, METRICS
+from idiorust.stats.labels import LABELS
+from idiorust.systems import PROBABILISTIC_SYSTEMS, STALL_MU_THEORETICAL, STALL_SYSTEMS
 from idiorust.viz import plots
 
 if TYPE_CHECKING:
@@ -75,7 +76,6 @@ __all__ = [
     "MU_TOLERANCE",
     "PAPER_MAZES",
     "POWER_EFFECTS",
-    "ROBUSTNESS_LABELS",
     "ROBUSTNESS_REQUIRED",
     "Analysis",
     "Finding",
@@ -97,8 +97,6 @@ MU_TOLERANCE: Final = ABOUT_TOLERANCE
 TEN_SYSTEMS: Final = ("ID", *PROBABILISTIC_SYSTEMS)
 #: The paper's worlds and their mazes: a world of ours is the paper's when both match.
 PAPER_MAZES: Final[Mapping[str, str]] = WORLD_MAZES
-#: The paper's one-tailed level as a probability (its 99% threshold).
-ALPHA: Final = 1.0 - SIGNIFICANCE_LEVEL / 100.0
 #: The true effects (Cohen's d) whose power the report states for one draw.
 POWER_EFFECTS: Final = (0.5, 0.8, 1.2)
 #: The effect and the power the report sizes a design for.
@@ -114,23 +112,6 @@ ROBUSTNESS_REQUIRED: Final = (
     "pooled_verdict",
     "label",
 )
-#: The robustness labels and what each means (``docs/robustness.md``), in the order tried.
-ROBUSTNESS_LABELS: Final[Mapping[str, str]] = {
-    "robust": "holds on the pooled runs and in more than half of the blocks",
-    "refuted": (
-        f"the opposite holds on the pooled runs at the one-tailed {ALPHA:.0%} level "
-        f"(Mann-Whitney for a comparison; for a rate, the mean's {1 - 2 * ALPHA:.0%} bootstrap "
-        "interval lies outside the claimed value's tolerance)"
-    ),
-    "fragile": (
-        "does not hold on the pooled runs, but holds at the protocol's seeds (block 0) or in "
-        "at least one block"
-    ),
-    "inconclusive": (
-        "everything else: it never holds and is not reversed, or it holds pooled but in at "
-        "most half of the blocks"
-    ),
-}
 #: How to get a robustness table, for a report without one.
 ROBUSTNESS_HOWTO: Final = (
     "No robustness study is cited: `idiorust study robustness --out DIR` runs the protocol "
@@ -257,24 +238,6 @@ def _num(value: object) -> float:
         return math.nan
 
 
-def _f(value: object, digits: int = 1) -> str:
-    """Ours: fixed decimals, ``n/a`` for NaN."""
-    x = _num(value)
-    return "n/a" if math.isnan(x) else f"{x:.{digits}f}"
-
-
-def _g(value: object) -> str:
-    """The paper's: as printed, ``-`` when the paper has no value."""
-    x = _num(value)
-    return "-" if math.isnan(x) else f"{x:g}"
-
-
-def _p(value: object) -> str:
-    """A paper's level: one decimal, ``-`` when the paper has no value."""
-    x = _num(value)
-    return "-" if math.isnan(x) else f"{x:.1f}"
-
-
 Evaluate = Callable[[Analysis, str], tuple[Verdict, str, str]]
 
 
@@ -319,12 +282,12 @@ def _f1(a: Analysis, world: str) -> tuple[Verdict, str, str]:
         best = min(others, key=lambda s: a.mean(world, s, metric))
         other = a.mean(world, best, metric)
         ok = ok and mine < other
-        parts.append(f"{metric}: I_D {_f(mine)} vs best other {best} {_f(other)}")
+        parts.append(f"{metric}: I_D {fixed(mine)} vs best other {best} {fixed(other)}")
         if all(prow.values()):
             pbest = min(others, key=lambda s: getattr(prow[s], metric))
             paper_parts.append(
-                f"{metric}: I_D {_g(getattr(prow['ID'], metric))} vs {pbest} "
-                f"{_g(getattr(prow[pbest], metric))}"
+                f"{metric}: I_D {published(getattr(prow['ID'], metric))} vs {pbest} "
+                f"{published(getattr(prow[pbest], metric))}"
             )
     verdict = Verdict.HOLDS if ok else Verdict.DOES_NOT_HOLD
     return verdict, "; ".join(parts), "; ".join(paper_parts)
@@ -345,10 +308,10 @@ def _f2(a: Analysis, world: str) -> tuple[Verdict, str, str]:
         if math.isnan(level):
             na.append(f"{system} {metric}")
         elif level < SIGNIFICANCE_LEVEL:
-            failed.append(f"{system} {metric} {_f(level)}")
+            failed.append(f"{system} {metric} {fixed(level)}")
     welch_ok = sum(a.level(world, s, m, "welch") >= SIGNIFICANCE_LEVEL for s, m in sig)
     exc_text = ", ".join(
-        f"{s} {m} {_f(a.level(world, s, m))}"
+        f"{s} {m} {fixed(a.level(world, s, m))}"
         + (" (significant here)" if a.level(world, s, m) >= SIGNIFICANCE_LEVEL else "")
         for s, m in exceptions
     )
@@ -363,7 +326,7 @@ def _f2(a: Analysis, world: str) -> tuple[Verdict, str, str]:
         ours += f"; n/a: {', '.join(na)}"
     ours += f"; the paper's exceptions: {exc_text}"
     paper = "exceptions: " + ", ".join(
-        f"{s} {m} {_p(TABLE6[(world, s)].get(m))}" for s, m in exceptions
+        f"{s} {m} {published_level(TABLE6[(world, s)].get(m))}" for s, m in exceptions
     )
     if failed:
         return Verdict.DOES_NOT_HOLD, ours, paper
@@ -386,11 +349,11 @@ def _f3(a: Analysis, world: str) -> tuple[Verdict, str, str]:
     ok = good >= best_good and bad == 0.0
     tie = " (tied)" if good == best_good else ""
     ours = (
-        f"I_D good {_f(good, 0)}%, bad {_f(bad, 0)}%; most good runs among the others: "
-        f"{best} {_f(best_good, 0)}%{tie}"
+        f"I_D good {fixed(good, 0)}%, bad {fixed(bad, 0)}%; most good runs among the others: "
+        f"{best} {fixed(best_good, 0)}%{tie}"
     )
     p = TABLE5[(world, "ID")]
-    paper = f"I_D good {_g(p.good)}%, bad {_g(p.bad)}%"
+    paper = f"I_D good {published(p.good)}%, bad {published(p.bad)}%"
     return (Verdict.HOLDS if ok else Verdict.DOES_NOT_HOLD), ours, paper
 
 
@@ -408,12 +371,12 @@ def _f4(a: Analysis, world: str) -> tuple[Verdict, str, str]:
     ranking = _rank_by_f(a, world)
     r8_rank = ranking.index("R8") + 1
     ours = (
-        f"best probabilistic system by mean F: {best} (F {_f(a.mean(world, str(best), 'F'))});"
-        f" R8 F {_f(a.mean(world, 'R8', 'F'))}, rank {r8_rank} of {len(ranking)} overall"
+        f"best probabilistic system by mean F: {best} (F {fixed(a.mean(world, str(best), 'F'))});"
+        f" R8 F {fixed(a.mean(world, 'R8', 'F'))}, rank {r8_rank} of {len(ranking)} overall"
     )
     paper_rank = sorted(TEN_SYSTEMS, key=lambda s: TABLE5[(world, s)].F)
     paper = (
-        f"R8 F {_g(TABLE5[(world, 'R8')].F)}, rank {paper_rank.index('R8') + 1} of "
+        f"R8 F {published(TABLE5[(world, 'R8')].F)}, rank {paper_rank.index('R8') + 1} of "
         f"{len(paper_rank)}"
     )
     return (Verdict.HOLDS if best == "R8" else Verdict.DOES_NOT_HOLD), ours, paper
@@ -430,14 +393,15 @@ def _f5(a: Analysis, world: str) -> tuple[Verdict, str, str]:
     id_good, id_bad = a.mean(world, "ID", "good_pct"), a.mean(world, "ID", "bad_pct")
     r8_good = a.mean(world, "R8", "good_pct")
     ours = (
-        f"levels T {_f(levels['T'])}, sigma {_f(levels['sigma'])}, F {_f(levels['F'])} "
-        f"(Welch {_f(welch['T'])}, {_f(welch['sigma'])}, {_f(welch['F'])}); I_D good "
-        f"{_f(id_good, 0)}% (R8 {_f(r8_good, 0)}%), bad {_f(id_bad, 0)}%"
+        f"levels T {fixed(levels['T'])}, sigma {fixed(levels['sigma'])}, F {fixed(levels['F'])} "
+        f"(Welch {fixed(welch['T'])}, {fixed(welch['sigma'])}, {fixed(welch['F'])}); I_D good "
+        f"{fixed(id_good, 0)}% (R8 {fixed(r8_good, 0)}%), bad {fixed(id_bad, 0)}%"
     )
     pl, pid, pr8 = TABLE6[(world, "R8")], TABLE5[(world, "ID")], TABLE5[(world, "R8")]
     paper = (
-        f"levels T {_p(pl.T)}, sigma {_p(pl.sigma)}, F {_p(pl.F)}; I_D good {_g(pid.good)}% "
-        f"(R8 {_g(pr8.good)}%), bad {_g(pid.bad)}%"
+        f"levels T {published_level(pl.T)}, sigma {published_level(pl.sigma)}, "
+        f"F {published_level(pl.F)}; I_D good {published(pid.good)}% "
+        f"(R8 {published(pr8.good)}%), bad {published(pid.bad)}%"
     )
     checks = [
         levels["sigma"] >= SIGNIFICANCE_LEVEL,
@@ -462,9 +426,9 @@ def _f6(a: Analysis, world: str) -> tuple[Verdict, str, str]:
         return _inconclusive_missing(["every probabilistic system"])
     mus = {s: a.mean(world, s, "mu") for s in systems}
     outside = [s for s, v in mus.items() if math.isnan(v) or abs(v - TARGET_MU) > MU_TOLERANCE]
-    ours = ", ".join(f"{s} {_f(v)}%" for s, v in mus.items())
+    ours = ", ".join(f"{s} {fixed(v)}%" for s, v in mus.items())
     paper_rows = [(s, _paper_row(a, world, s)) for s in systems]
-    paper = ", ".join(f"{s} {_g(r.mu)}%" for s, r in paper_rows if r is not None)
+    paper = ", ".join(f"{s} {published(r.mu)}%" for s, r in paper_rows if r is not None)
     if outside:
         return Verdict.DOES_NOT_HOLD, ours + f" (outside: {', '.join(outside)})", paper
     return Verdict.HOLDS, ours, paper
@@ -480,13 +444,13 @@ def _f7(a: Analysis, world: str) -> tuple[Verdict, str, str]:
     stall = a.mech(world, "ID", "mu_stall")
     recent = a.mech(world, "ID", "mu_stall_recent")
     ours = (
-        f"overall {_f(overall)}%, in stall {_f(stall)}% (stalled now or at the previous "
-        f"iteration: {_f(recent)}%)"
+        f"overall {fixed(overall)}%, in stall {fixed(stall)}% (stalled now or at the previous "
+        f"iteration: {fixed(recent)}%)"
     )
     prow = _paper_row(a, world, "ID")
     paper = (
-        f"overall {_g(prow.mu) if prow else '~' + _g(TARGET_MU)}%, in stall "
-        f"~{_g(ID_STALL_DIFFERENCE_RATE_APPROX)}% ({_g(ID_STALL_DIFFERENCE_RATE)}%)"
+        f"overall {published(prow.mu) if prow else '~' + published(TARGET_MU)}%, in stall "
+        f"~{published(ID_STALL_DIFFERENCE_RATE_APPROX)}% ({published(ID_STALL_DIFFERENCE_RATE)}%)"
     )
     if math.isnan(stall):
         return Verdict.INCONCLUSIVE, ours + " (no stall iterations)", paper
@@ -501,18 +465,19 @@ def _f7(a: Analysis, world: str) -> tuple[Verdict, str, str]:
 
 
 def _f8(a: Analysis, world: str) -> tuple[Verdict, str, str]:
-    trio = ("R7", "R8", "R9")
+    trio = STALL_SYSTEMS
     if missing := a.missing(world, trio):
         return _inconclusive_missing(missing)
     f = {s: a.mean(world, s, "F") for s in trio}
     mu = {s: a.mech(world, s, "mu_stall_recent") for s in trio}
     ours = "; ".join(
-        f"{s} F {_f(f[s])} (stall mu {_f(mu[s])}%, Table 4: {_g(STALL_MU_THEORETICAL[s])}%)"
+        f"{s} F {fixed(f[s])} (stall mu {fixed(mu[s])}%, "
+        f"Table 4: {published(STALL_MU_THEORETICAL[s])}%)"
         for s in trio
     )
     prows = {s: _paper_row(a, world, s) for s in trio}
     paper = (
-        "; ".join(f"{s} F {_g(r.F)}" for s, r in prows.items() if r is not None)
+        "; ".join(f"{s} F {published(r.F)}" for s, r in prows.items() if r is not None)
         if all(prows.values())
         else ""
     )
@@ -603,7 +568,7 @@ FINDINGS: Final = (
         "(stalled now or at the previous iteration, R7-R9's condition) is reported.",
         None,
         _f8,
-        _with("R7", "R8", "R9"),
+        _with(*STALL_SYSTEMS),
     ),
 )
 
@@ -661,20 +626,20 @@ def _table5_md(t5: pd.DataFrame) -> str:
                 str(r.world),
                 _sys_label(str(r.system), bool(r.baseline)),
                 str(r.runs),
-                _f(r.completed_pct, 0),
-                _f(r.T),
-                _g(r.T_paper),
-                _f(r.sigma),
-                _g(r.sigma_paper),
-                _f(r.F),
-                _g(r.F_paper),
-                _p(r.F_paper_recomputed),
-                _f(r.mu),
-                _g(r.mu_paper),
-                _f(r.good_pct, 0),
-                _g(r.good_pct_paper),
-                _f(r.bad_pct, 0),
-                _g(r.bad_pct_paper),
+                fixed(r.completed_pct, 0),
+                fixed(r.T),
+                published(r.T_paper),
+                fixed(r.sigma),
+                published(r.sigma_paper),
+                fixed(r.F),
+                published(r.F_paper),
+                published_level(r.F_paper_recomputed),
+                fixed(r.mu),
+                published(r.mu_paper),
+                fixed(r.good_pct, 0),
+                published(r.good_pct_paper),
+                fixed(r.bad_pct, 0),
+                published(r.bad_pct_paper),
             ]
         )
     return md_table(headers, rows)
@@ -685,8 +650,8 @@ def _table6_md(t6: pd.DataFrame) -> str:
     rows = []
     for r in t6.to_dict("records"):
         row = [str(r["world"]), str(r["system"])]
-        for m in stats.METRICS:
-            row += [f"{_f(r[m])} ({_f(r[f'{m}_welch'])})", _p(r[f"{m}_paper"])]
+        for m in METRICS:
+            row += [f"{fixed(r[m])} ({fixed(r[f'{m}_welch'])})", published_level(r[f"{m}_paper"])]
         rows.append(row)
     return md_table(headers, rows)
 
@@ -710,16 +675,16 @@ def _mechanism_md(mech: pd.DataFrame) -> str:
         [
             str(r.world),
             str(r.system),
-            _f(r.stall_share),
-            _f(r.stalled_iterations),
-            _f(r.mu),
-            _f(r.mu_stall),
-            _f(r.mu_stall_recent),
-            _f(r.mu_free),
-            _f(r.rl_success_alt_stall),
-            _f(r.rl_success_alt_free),
-            _f(r.rl_success_alpha_stall),
-            _f(r.rl_success_alpha_free),
+            fixed(r.stall_share),
+            fixed(r.stalled_iterations),
+            fixed(r.mu),
+            fixed(r.mu_stall),
+            fixed(r.mu_stall_recent),
+            fixed(r.mu_free),
+            fixed(r.rl_success_alt_stall),
+            fixed(r.rl_success_alt_free),
+            fixed(r.rl_success_alpha_stall),
+            fixed(r.rl_success_alpha_free),
         ]
         for r in mech.itertuples(index=False)
     ]
@@ -741,17 +706,17 @@ def _worlds_md(worlds: pd.DataFrame) -> str:
     ]
     rows = []
     for r in worlds.itertuples(index=False):
-        phi = "undefined (mean sigma = 0: F = T/2)" if r.sigma_zero else _f(r.phi, 3)
+        phi = "undefined (mean sigma = 0: F = T/2)" if r.sigma_zero else fixed(r.phi, 3)
         rows.append(
             [
                 str(r.world),
                 str(r.runs),
-                _f(r.mean_T),
-                _f(r.mean_sigma),
+                fixed(r.mean_T),
+                fixed(r.mean_sigma),
                 phi,
-                _f(r.phi_paper_recomputed, 3),
-                _f(r.mean_F),
-                _f(r.p90_F),
+                fixed(r.phi_paper_recomputed, 3),
+                fixed(r.mean_F),
+                fixed(r.p90_F),
                 str(r.good),
                 str(r.bad),
             ]
@@ -777,7 +742,7 @@ def differences(a: Analysis, findings: Sequence[FindingResult]) -> list[str]:
                 if math.isnan(level) or (level >= SIGNIFICANCE_LEVEL) == paper_sig:
                     continue
                 paper_level = TABLE6[(world, system)].get(metric)
-                text = f"{system} {metric} ({_f(level)} vs {_p(paper_level)})"
+                text = f"{system} {metric} ({fixed(level)} vs {published_level(paper_level)})"
                 (paper_only if paper_sig else here_only).append(text)
             if here_only or paper_only:
                 parts = []
@@ -802,7 +767,7 @@ def differences(a: Analysis, findings: Sequence[FindingResult]) -> list[str]:
                 )
         rows = a.summary[(a.summary["world"] == world)]
         incomplete = [
-            f"{r.system} {_f(_num(r.completed_pct), 0)}%"
+            f"{r.system} {fixed(_num(r.completed_pct), 0)}%"
             for r in rows.itertuples(index=False)
             if _num(r.completed_pct) < 100.0
         ]
@@ -892,10 +857,8 @@ def _check_robustness(table: pd.DataFrame, source: str | None) -> _Robustness:
         if key in cells:
             raise ConfigError(f"{at}: a second row for finding {key[0]} on {key[1]}")
         label = _text(row["label"])
-        if label not in ROBUSTNESS_LABELS:
-            raise ConfigError(
-                f"{at}: label must be one of {', '.join(ROBUSTNESS_LABELS)}, got {label!r}"
-            )
+        if label not in LABELS:
+            raise ConfigError(f"{at}: label must be one of {', '.join(LABELS)}, got {label!r}")
         holds = _whole(row["holds_blocks"], "holds_blocks", at)
         if holds > blocks:
             raise ConfigError(f"{at}: holds_blocks {holds} exceeds blocks {blocks}")
@@ -941,7 +904,7 @@ def _robustness_note(r: _Robustness) -> str:
         if r.size
         else f"{r.blocks} disjoint seed blocks"
     )
-    labels = "; ".join(f"*{k}*: {v}" for k, v in ROBUSTNESS_LABELS.items())
+    labels = "; ".join(f"*{k}*: {v}" for k, v in LABELS.items())
     return (
         f"Robustness: from {r.source}, the protocol run in {design} (block 0 the protocol's "
         "seeds), each finding decided in every block and on the pooled runs. "

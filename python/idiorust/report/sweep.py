@@ -17,7 +17,7 @@ from typing import Any, cast
 import numpy as np
 import pandas as pd
 
-from idiorust._utils.markdown import md_table
+from idiorust._utils.markdown import fixed, md_table
 from idiorust.paper import (
     ABOUT_TOLERANCE,
     EARLIER_OPTIMAL_B,
@@ -26,9 +26,16 @@ from idiorust.paper import (
     SIGNIFICANCE_LEVEL,
 )
 from idiorust.plan.plans import split_runs
-from idiorust.plan.sweep import NETWORK_PARAMS, AxisValue, SweepSpec, _fmt, axis_value, cell_label
+from idiorust.plan.sweep import (
+    NETWORK_PARAMS,
+    AxisValue,
+    SweepSpec,
+    axis_text,
+    axis_value,
+    cell_label,
+)
 from idiorust.stats.tables import fitness, one_tailed_test
-from idiorust.viz.plots import _new_figure, plot_heatmap, save_figure
+from idiorust.viz.plots import new_figure, plot_heatmap, save_figure
 
 __all__ = [
     "SweepResult",
@@ -144,7 +151,7 @@ def _plots(spec: SweepSpec, cells: pd.DataFrame, out: Path) -> dict[str, Path]:
                 files[p.name] = p
     else:
         (x,) = names
-        fig = _new_figure(8.0, 3.2)
+        fig = new_figure(8.0, 3.2)
         fig.subplots_adjust(left=0.08, right=0.98, bottom=0.16, top=0.88, wspace=0.25)
         for i, (column, label, _) in enumerate(metrics):
             ax = fig.add_subplot(1, 2, i + 1)
@@ -160,10 +167,6 @@ def _plots(spec: SweepSpec, cells: pd.DataFrame, out: Path) -> dict[str, Path]:
 
 def _pct(value: float) -> str:
     return "n/a" if not math.isfinite(value) else f"{value:.1f}%"
-
-
-def _num(value: float, digits: int = 1) -> str:
-    return "n/a" if not math.isfinite(value) else f"{value:.{digits}f}"
 
 
 def region_findings(spec: SweepSpec, runs: pd.DataFrame, cells: pd.DataFrame) -> list[str]:
@@ -192,12 +195,12 @@ def region_findings(spec: SweepSpec, runs: pd.DataFrame, cells: pd.DataFrame) ->
         verdict = "does not hold"
     out.append(
         f"**Optimal region ({region}): {verdict}.** Mean F inside the region "
-        f"{_num(float(inside_cells['F_mean'].mean()))} ({len(inside_cells)} cells, "
-        f"{int(mask.sum())} runs) against {_num(float(outside_cells['F_mean'].mean()))} "
+        f"{fixed(float(inside_cells['F_mean'].mean()))} ({len(inside_cells)} cells, "
+        f"{int(mask.sum())} runs) against {fixed(float(outside_cells['F_mean'].mean()))} "
         f"outside; Welch's one-tailed test that the runs outside are worse: level "
-        f"{_num(test.level)}% (holds at >= {SIGNIFICANCE_LEVEL:g}%; does not hold if the "
+        f"{fixed(test.level)}% (holds at >= {SIGNIFICANCE_LEVEL:g}%; does not hold if the "
         f"region's best cell is not the grid's best and the level is below that{reason}). "
-        f"The best cell by mean F is {best['label']} (F {_num(float(best['F_mean']))}), "
+        f"The best cell by mean F is {best['label']} (F {fixed(float(best['F_mean']))}), "
         f"{'inside' if best['in_region'] else 'outside'} the region; the region's best cell "
         f"ranks {int(cells['F_mean'].rank(method='min')[inside_cells.index].min())} of "
         f"{len(cells)}."
@@ -226,9 +229,9 @@ def region_findings(spec: SweepSpec, runs: pd.DataFrame, cells: pd.DataFrame) ->
         out.append(
             f"**The b axis {'is flat' if flat else 'is not flat'} above b = 10** (flat: b moves "
             f"the rate less than half as much as k1 does): across "
-            f"b >= 10 the {what} moves by {_num(float(along_b))} points on average at fixed "
-            f"k1, against {_num(float(along_k1))} points across k1 at fixed b (mean F: "
-            f"{_num(float(f_along_b))} vs {_num(float(f_along_k1))}). Mean {what} per b "
+            f"b >= 10 the {what} moves by {fixed(float(along_b))} points on average at fixed "
+            f"k1, against {fixed(float(along_k1))} points across k1 at fixed b (mean F: "
+            f"{fixed(float(f_along_b))} vs {fixed(float(f_along_k1))}). Mean {what} per b "
             f"(over k1): {listing}. Expected: with concentrations rescaled to total N, b * Sg "
             "dominates the memory term once b exceeds about 10, so k1 should move the rate far "
             "more than b (a numpy check of the network alone: 12-13% for every b from 10 to "
@@ -251,15 +254,19 @@ def render_sweep_report(
     lines = [f"# Sweep: {spec.system} on {spec.maze}", ""]
     header = {
         "Sweep": str(spec.name),
-        "Axes": "; ".join(f"{n} = {', '.join(_fmt(v) for v in vals)}" for n, vals in spec.axes),
+        "Axes": "; ".join(
+            f"{n} = {', '.join(axis_text(v) for v in vals)}" for n, vals in spec.axes
+        ),
         "Cells": str(spec.cell_count()),
         "Runs per cell": f"{spec.runs} over {', '.join(spec.paratopes)} "
         f"({' + '.join(map(str, split_runs(spec.runs, len(spec.paratopes))))})",
         "Runs": f"{len(runs)} ({executed} executed, {reused} reused from the store)",
         "Fixed parameters": ", ".join(
-            f"{k}={_fmt(v)}" for k, v in spec.params.as_dict().items() if k not in spec.axis_names
+            f"{k}={axis_text(v)}"
+            for k, v in spec.params.as_dict().items()
+            if k not in spec.axis_names
         ),
-        "phi (whole sweep)": _num(phi, 3),
+        "phi (whole sweep)": fixed(phi, 3),
         **(meta or {}),
     }
     lines += [f"- **{k}**: {v}" for k, v in header.items()]
@@ -301,16 +308,16 @@ def render_sweep_report(
     for _, c in ordered.iterrows():
         rows.append(
             [
-                *(_fmt(axis_value(n, c[n])) for n in spec.axis_names),
+                *(axis_text(axis_value(n, c[n])) for n in spec.axis_names),
                 str(int(c["runs"])),
-                _num(float(c["completed_pct"]), 0),
-                _num(float(c["T_mean"])),
-                _num(float(c["sigma_mean"])),
-                _num(float(c["F_mean"])),
-                _num(float(c["F_sd"])),
-                _num(float(c["mu_pct"])),
-                _num(float(c["mu_stall_pct"])),
-                _num(float(c["mu_free_pct"])),
+                fixed(float(c["completed_pct"]), 0),
+                fixed(float(c["T_mean"])),
+                fixed(float(c["sigma_mean"])),
+                fixed(float(c["F_mean"])),
+                fixed(float(c["F_sd"])),
+                fixed(float(c["mu_pct"])),
+                fixed(float(c["mu_stall_pct"])),
+                fixed(float(c["mu_free_pct"])),
             ]
         )
     lines += [md_table(headers, rows), ""]

@@ -22,6 +22,12 @@ from idiorust.stats.analysis import (
     time_step,
     usage_trace,
 )
+from idiorust.stats.common import (
+    ALPHA,
+    METRICS,
+    baseline_mask,
+    is_integer,
+)
 from idiorust.stats.inference import (
     ALTERNATIVES,
     BOOTSTRAP_METHODS,
@@ -46,6 +52,11 @@ from idiorust.stats.inference import (
     stratified_mean_difference,
     welch_test,
 )
+from idiorust.stats.labels import (
+    LABELS,
+    MOST,
+    label,
+)
 from idiorust.stats.optimum import (
     CELL_COLUMNS,
     N_RESAMPLES,
@@ -55,7 +66,6 @@ from idiorust.stats.optimum import (
     optimum,
 )
 from idiorust.stats.tables import (
-    METRICS,
     TTest,
     WorldFitness,
     add_fitness,
@@ -75,13 +85,16 @@ from idiorust.stats.tables import (
 )
 
 __all__ = [
+    "ALPHA",
     "ALTERNATIVES",
     "BOOTSTRAP_METHODS",
     "CELL_COLUMNS",
     "COMPARISON_COLUMNS",
     "CONDITIONS",
     "FAMILIES",
+    "LABELS",
     "METRICS",
+    "MOST",
     "N_ANTIBODIES",
     "N_RESAMPLES",
     "OPTIMUM_COLUMNS",
@@ -97,6 +110,7 @@ __all__ = [
     "a12",
     "add_fitness",
     "alternative_ranks",
+    "baseline_mask",
     "benjamini_hochberg",
     "best_probabilistic_system",
     "bootstrap_ci",
@@ -108,6 +122,8 @@ __all__ = [
     "fitness",
     "holm",
     "iqm",
+    "is_integer",
+    "label",
     "limit_cycles",
     "lock_ins",
     "mann_whitney",

@@ -28,15 +28,16 @@ import numpy as np
 import numpy.typing as npt
 import pandas as pd
 
+from idiorust import _core
 from idiorust.errors import ConfigError
 
-#: Antibodies (and S1 ranks 1..N).
-N_ANTIBODIES: Final = 16
+#: Antibodies (and S1 ranks 1..N), from the native table.
+N_ANTIBODIES: Final = len(_core.antibodies())
 #: The conditions of :func:`alternative_ranks`, in table order.
 CONDITIONS: Final = ("stall", "stall_or_previous", "free")
-#: Eq. (11)'s b and k2 at the paper's values (``NetworkParams::PAPER``).
-PAPER_B: Final = 80.0
-PAPER_K2: Final = 0.05
+#: Eq. (11)'s b and k2 at the paper's values (the native defaults, ``NetworkParams::PAPER``).
+PAPER_B: Final = float(_core.defaults()["b"])
+PAPER_K2: Final = float(_core.defaults()["k2"])
 
 
 def _rows(log: Mapping[str, Any]) -> int:

@@ -40,6 +40,7 @@ from statsmodels.stats.multitest import multipletests  # type: ignore[import-unt
 from statsmodels.stats.power import TTestIndPower  # type: ignore[import-untyped]
 
 from idiorust.errors import ConfigError
+from idiorust.stats.common import METRICS, baseline_mask, is_integer
 
 __all__ = [
     "ALTERNATIVES",
@@ -76,8 +77,6 @@ BOOTSTRAP_METHODS: Final = ("BCa", "percentile", "basic")
 STATISTICS: Final = ("mean", "median", "iqm")
 #: Default number of bootstrap resamples.
 N_RESAMPLES: Final = 9999
-#: The metrics :func:`compare_systems` tests by default (Table 6's).
-METRICS: Final = ("T", "sigma", "F")
 
 
 # -- input checks ---------------------------------------------------------------------------
@@ -106,14 +105,9 @@ def _is_real(value: object) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
 
 
-def _is_integer(value: object) -> bool:
-    """A Python or numpy integer, not a bool."""
-    return isinstance(value, numbers.Integral) and not isinstance(value, bool | np.bool_)
-
-
 def _show(value: object) -> str:
     """A value for an error message: numpy numbers shown as Python's."""
-    if _is_integer(value):
+    if is_integer(value):
         return repr(int(value))  # type: ignore[call-overload]
     if _is_real(value):
         return repr(float(value))  # type: ignore[arg-type]
@@ -136,13 +130,13 @@ def _alternative(value: str) -> Alternative:
 
 
 def _positive_int(name: str, value: int, minimum: int = 1) -> int:
-    if not _is_integer(value) or value < minimum:
+    if not is_integer(value) or value < minimum:
         raise ConfigError(f"{name}: must be an integer >= {minimum}, got {_show(value)}")
     return int(value)
 
 
 def _seed(value: int) -> int:
-    if not _is_integer(value) or value < 0:
+    if not is_integer(value) or value < 0:
         raise ConfigError(f"seed: must be a non-negative integer, got {_show(value)}")
     return int(value)
 
@@ -589,12 +583,6 @@ COMPARISON_COLUMNS: Final = (
 )
 
 
-def _baseline_mask(frame: pd.DataFrame) -> pd.Series:
-    if "baseline" in frame.columns:
-        return frame["baseline"].fillna(False).astype(bool)
-    return pd.Series(False, index=frame.index)
-
-
 def _metric_values(rows: pd.DataFrame, metric: str, where: str) -> np.ndarray:
     return _sample(f"{where} {metric}", rows[metric].to_numpy(dtype=float))
 
@@ -648,7 +636,7 @@ def compare_systems(
     for column in ("world", "system", *metrics):
         if column not in frame.columns:
             raise ConfigError(f"frame: has no {column!r} column")
-    table = frame[~_baseline_mask(frame)]
+    table = frame[~baseline_mask(frame)]
     has_completed = "completed" in table.columns
     records: list[dict[str, object]] = []
     nan = math.nan

@@ -43,6 +43,7 @@ import numpy as np
 import pandas as pd
 
 from idiorust.errors import ConfigError
+from idiorust.stats.common import is_integer
 
 __all__ = [
     "CELL_COLUMNS",
@@ -114,12 +115,8 @@ class _Boot:
     loc_high: float
 
 
-def _is_integer(value: object) -> bool:
-    return isinstance(value, numbers.Integral) and not isinstance(value, bool | np.bool_)
-
-
 def _check_args(n_resamples: int, confidence: float, seed: int) -> None:
-    if not _is_integer(n_resamples) or n_resamples < 1:
+    if not is_integer(n_resamples) or n_resamples < 1:
         raise ConfigError(f"n_resamples: must be an integer >= 1, got {n_resamples!r}")
     if (
         not isinstance(confidence, numbers.Real)
@@ -127,7 +124,7 @@ def _check_args(n_resamples: int, confidence: float, seed: int) -> None:
         or not 0.0 < float(confidence) < 1.0
     ):
         raise ConfigError(f"confidence: must be a number in (0, 1), got {confidence!r}")
-    if not _is_integer(seed) or seed < 0:
+    if not is_integer(seed) or seed < 0:
         raise ConfigError(f"seed: must be a non-negative integer, got {seed!r}")
 
 

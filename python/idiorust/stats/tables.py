@@ -41,10 +41,10 @@ from idiorust.paper import (
     paper_phi,
     paper_recomputed_f,
 )
+from idiorust.stats.common import METRICS, baseline_mask
 from idiorust.systems import PROBABILISTIC_SYSTEMS, SYSTEMS
 
 __all__ = [
-    "METRICS",
     "TTest",
     "WorldFitness",
     "add_fitness",
@@ -63,16 +63,8 @@ __all__ = [
     "world_table",
 ]
 
-#: The metrics Table 6 tests.
-METRICS: Final = ("T", "sigma", "F")
 #: Percentile of the bad-run threshold.
 BAD_PERCENTILE: Final = 90.0
-
-
-def _baseline_mask(frame: pd.DataFrame) -> pd.Series:
-    if "baseline" in frame.columns:
-        return frame["baseline"].fillna(False).astype(bool)
-    return pd.Series(False, index=frame.index)
 
 
 def _mean(values: np.ndarray) -> float:
@@ -114,7 +106,7 @@ def fitness(t: np.ndarray, sigma: np.ndarray) -> tuple[float, np.ndarray, bool]:
 
 def world_fitness(frame: pd.DataFrame) -> dict[str, WorldFitness]:
     """phi, mean F and the 90th percentile of F per world, over its table runs."""
-    table = frame[~_baseline_mask(frame)]
+    table = frame[~baseline_mask(frame)]
     out: dict[str, WorldFitness] = {}
     for world in pd.unique(frame["world"]):
         rows = table[table["world"] == world]
@@ -169,7 +161,7 @@ def _groups(frame: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
     """(world, system, rows) in world order of appearance, then the paper's system order;
     baselines after the table systems."""
     out: list[tuple[str, str, pd.DataFrame]] = []
-    base = _baseline_mask(frame)
+    base = baseline_mask(frame)
     for world in pd.unique(frame["world"]):
         in_world = frame["world"] == world
         for is_base in (False, True):
@@ -182,7 +174,7 @@ def _groups(frame: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
 def best_probabilistic_system(frame: pd.DataFrame, world: str) -> str | None:
     """The probabilistic system (R1-R9) with the lowest mean F among ``world``'s table runs
     (F with the world's phi); ties go to the earlier system. ``None`` if there is none."""
-    rows = frame[(frame["world"] == world) & ~_baseline_mask(frame)]
+    rows = frame[(frame["world"] == world) & ~baseline_mask(frame)]
     if rows.empty:
         return None
     rows = add_fitness(rows)
@@ -209,7 +201,7 @@ def _system_row(world: str, system: str, rows: pd.DataFrame) -> dict[str, object
     return {
         "world": world,
         "system": system,
-        "baseline": bool(_baseline_mask(rows).any()),
+        "baseline": bool(baseline_mask(rows).any()),
         "runs": int(rows.shape[0]),
         "completed_pct": _pct(rows["completed"]) if "completed" in rows else math.nan,
         "T": _mean_col(rows, "T"),
@@ -234,7 +226,7 @@ def world_table(frame: pd.DataFrame) -> pd.DataFrame:
     """Per world: table runs, mean T, mean sigma, phi (ours and the paper's recomputed from its
     own means), whether mean sigma is 0, mean F, the bad threshold and the good / bad counts."""
     frame = _ensure_fitness(frame)
-    table = frame[~_baseline_mask(frame)]
+    table = frame[~baseline_mask(frame)]
     records = []
     for name, wf in world_fitness(frame).items():
         rows = table[table["world"] == name]
@@ -395,7 +387,7 @@ def significance_tests(frame: pd.DataFrame, reference: str = "ID") -> pd.DataFra
     frame = _ensure_fitness(frame)
     records = []
     # The reference's rows and whether the paper's figures apply, once per world.
-    table = frame[(frame["system"] == reference) & ~_baseline_mask(frame)]
+    table = frame[(frame["system"] == reference) & ~baseline_mask(frame)]
     refs = {str(w): table[table["world"] == w] for w in pd.unique(frame["world"])}
     paper_worlds = {w: _paper_world(frame, w) for w in refs}
     for world, system, rows in _groups(frame):

@@ -24,10 +24,7 @@ from idiorust.study.mu import (
     tied_mu_free,
 )
 from idiorust.study.robustness import (
-    ALPHA,
     DEFAULT_BLOCKS,
-    LABELS,
-    MOST,
     ROBUSTNESS_COLUMNS,
     SYSTEM_SETS,
     Comparison,
@@ -77,7 +74,6 @@ from idiorust.study.sensitivity import (
 )
 
 __all__ = [
-    "ALPHA",
     "BASELINE_SETTING",
     "BESIDE_SYSTEMS",
     "BEST",
@@ -90,8 +86,6 @@ __all__ = [
     "FAMILY_GROUP",
     "FINDINGS",
     "FREE_MODES",
-    "LABELS",
-    "MOST",
     "MU_RUNS",
     "MU_SECTION",
     "MU_SYSTEMS",

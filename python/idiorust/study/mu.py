@@ -30,12 +30,12 @@ import numpy as np
 import pandas as pd
 
 from idiorust._utils.files import output_dir, output_path
-from idiorust._utils.markdown import md_table
+from idiorust._utils.markdown import cell, interval, md_table
 from idiorust._utils.progress import Progress
 from idiorust.engines.backend import Backend
 from idiorust.engines.local import Engine
 from idiorust.errors import ConfigError
-from idiorust.paper import STALL_MU_THEORETICAL, TARGET_MU
+from idiorust.paper import TARGET_MU
 from idiorust.plan.plans import Params, RunRequest, crn_seed, split_runs
 from idiorust.plan.sweep import SweepSpec, parse_values
 from idiorust.runs.runner import execute_requests
@@ -45,6 +45,7 @@ from idiorust.stats import tables as stats
 from idiorust.stats.optimum import N_RESAMPLES, cell_means, optimum
 from idiorust.study.sections import SectionWriter, StudyResult, section_meta, section_path
 from idiorust.summary import SUMMARY_FIELDS, Summary
+from idiorust.systems import STALL_MU_THEORETICAL, STALL_SYSTEMS
 from idiorust.viz import plots
 
 __all__ = [
@@ -68,7 +69,7 @@ __all__ = [
 #: The section's name: its files go to ``OUT/study/mu``.
 MU_SECTION: Final = "mu"
 #: The systems that have a stall mu rate.
-MU_SYSTEMS: Final = ("R7", "R8", "R9")
+MU_SYSTEMS: Final = STALL_SYSTEMS
 #: The swept stall mu rates by default: 0, 5, ..., 100 percent.
 DEFAULT_MU_STALL: Final = tuple(float(v) for v in range(0, 101, 5))
 #: The section of RM's optimum: its files go to ``OUT/study/rm``.
@@ -323,7 +324,7 @@ def _figure(
     cells: pd.DataFrame, best: pd.DataFrame, *, title: str, xlabel: str = "stall mu rate (%)"
 ) -> Any:
     systems = list(pd.unique(cells["system"]))
-    fig = plots._new_figure(3.6 * len(systems) + 0.6, 3.4)
+    fig = plots.new_figure(3.6 * len(systems) + 0.6, 3.4)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.15, top=0.78, wspace=0.08)
     first = None
     for i, system in enumerate(systems):
@@ -358,16 +359,6 @@ def _figure(
         ax.grid(alpha=0.3)
     fig.suptitle(title, fontsize=10)
     return fig
-
-
-def _fmt(value: object, digits: int = 1) -> str:
-    if isinstance(value, (bool, np.bool_)):
-        return "yes" if value else "no"
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        return str(value)
-    return "n/a" if not math.isfinite(number) else f"{number:.{digits}f}"
 
 
 def _changed(params: Mapping[str, Any]) -> str:
@@ -618,13 +609,13 @@ def _report(
                 if not math.isfinite(float(c["mu_free_set"]))
                 else f"{c['mu_free_set']:g}",
                 str(int(c["n"])),
-                f"{_fmt(c['mean'])} [{_fmt(c['low'])}, {_fmt(c['high'])}]",
-                _fmt(100.0 * c["share"]),
-                _fmt(bool(c["indistinguishable"])),
-                _fmt(c["completed_pct"]),
-                _fmt(c["mu_pct"]),
-                _fmt(c["mu_stall_recent_pct"]),
-                _fmt(c["stall_regime_pct"]),
+                interval(c["mean"], c["low"], c["high"], 1),
+                cell(100.0 * c["share"], 1),
+                cell(bool(c["indistinguishable"]), 1),
+                cell(c["completed_pct"], 1),
+                cell(c["mu_pct"], 1),
+                cell(c["mu_stall_recent_pct"], 1),
+                cell(c["stall_regime_pct"], 1),
             ]
         )
     lines += [
@@ -797,8 +788,8 @@ def _optimum_rows(best: pd.DataFrame) -> list[list[str]]:
             str(r["system"]),
             f"{r['best']:g}",
             f"[{r['low']:g}, {r['high']:g}]",
-            _fmt(100.0 * r["best_share"]),
-            f"{_fmt(r['best_mean'])} [{_fmt(r['best_mean_low'])}, {_fmt(r['best_mean_high'])}]",
+            cell(100.0 * r["best_share"], 1),
+            interval(r["best_mean"], r["best_mean_low"], r["best_mean_high"], 1),
             ", ".join(r["indistinguishable"].split(";")),
         ]
         for _, r in best.iterrows()

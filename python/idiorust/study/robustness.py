@@ -33,7 +33,6 @@ from idiorust.errors import ConfigError
 from idiorust.paper import (
     ABOUT_TOLERANCE,
     ID_STALL_DIFFERENCE_RATE_APPROX,
-    SIGNIFICANCE_LEVEL,
     TARGET_MU,
     WORLD_MAZES,
     significant_pairs,
@@ -43,14 +42,13 @@ from idiorust.report.reproduction import Analysis, Verdict, classify_findings
 from idiorust.runs.runner import run_plan
 from idiorust.runs.store import ResultStore
 from idiorust.stats import inference
+from idiorust.stats.common import ALPHA
+from idiorust.stats.labels import label
 from idiorust.stats.tables import best_probabilistic_system
-from idiorust.systems import EXTENSION_SYSTEMS, PROBABILISTIC_SYSTEMS
+from idiorust.systems import EXTENSION_SYSTEMS, PROBABILISTIC_SYSTEMS, STALL_SYSTEMS
 
 __all__ = [
-    "ALPHA",
     "DEFAULT_BLOCKS",
-    "LABELS",
-    "MOST",
     "ROBUSTNESS_COLUMNS",
     "SYSTEM_SETS",
     "Comparison",
@@ -64,14 +62,8 @@ __all__ = [
 
 #: Blocks of the default study.
 DEFAULT_BLOCKS: Final = 20
-#: The one-tailed level of "the opposite holds": the paper's 99% threshold.
-ALPHA: Final = 1.0 - SIGNIFICANCE_LEVEL / 100.0
-#: "Most blocks": a share of holding blocks strictly above this.
-MOST: Final = 0.5
 #: What a block runs: the paper's protocol, or every system in every world.
 SYSTEM_SETS: Final = ("paper", "all")
-#: The labels, in the order they are tried.
-LABELS: Final = ("robust", "refuted", "fragile", "inconclusive")
 #: The columns of :func:`robustness`, in order.
 ROBUSTNESS_COLUMNS: Final = (
     "finding",
@@ -227,7 +219,7 @@ def main_comparison(number: int, a: Analysis, world: str) -> Comparison | None:
         return Comparison("ID", None, column, low=target - tol, high=target + tol)
     if number == 8:
         pairs = [("R8", "R7"), ("R7", "R9")]
-        if not {"R7", "R8", "R9"} <= set(_table_systems(a, world)):
+        if not set(STALL_SYSTEMS) <= set(_table_systems(a, world)):
             return None
 
         def support(pair: tuple[str, str]) -> float:  # the claimed order's one-tailed p
@@ -312,16 +304,6 @@ def _effect(
     return out
 
 
-def _label(pooled: Verdict | None, share: float, protocol: Verdict | None, opposite: bool) -> str:
-    if pooled is Verdict.HOLDS and share > MOST:
-        return "robust"
-    if opposite:
-        return "refuted"
-    if pooled is not Verdict.HOLDS and (protocol is Verdict.HOLDS or share > 0.0):
-        return "fragile"
-    return "inconclusive"
-
-
 def block_verdicts(frames_by_block: Sequence[pd.DataFrame]) -> pd.DataFrame:
     """Every block's verdicts: one row per block, finding and world decided on it
     (``block``, ``finding``, ``world``, ``verdict``), by ``classify_findings``."""
@@ -391,7 +373,12 @@ def robustness(
                 "protocol_verdict": "" if protocol is None else str(protocol),
                 "pooled_verdict": "" if verdict is None else str(verdict),
                 **effect,
-                "label": _label(verdict, share, protocol, bool(effect["opposite"])),
+                "label": label(
+                    holds_pooled=verdict is Verdict.HOLDS,
+                    share=share,
+                    opposite_pooled=bool(effect["opposite"]),
+                    holds_at_protocol=protocol is Verdict.HOLDS,
+                ),
             }
         )
     return pd.DataFrame.from_records(records, columns=list(ROBUSTNESS_COLUMNS))

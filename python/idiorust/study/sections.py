@@ -18,7 +18,7 @@ writes its tables (CSV), pictures (PNG) and ``report.md`` into ``OUT/study/<sect
 
 The claims (:data:`CLAIMS`) are the pairwise comparisons behind the paper's findings, tested
 the same way everywhere (``docs/study.md`` defines them): one-tailed Mann-Whitney at
-:data:`~idiorust.study.robustness.ALPHA` in each unit (a block, a maze), Vargha-Delaney A12 with a
+:data:`~idiorust.stats.common.ALPHA` in each unit (a block, a maze), Vargha-Delaney A12 with a
 bootstrap interval, and a label over the units. Nothing here is tuned toward any system or the
 paper: the sizes, levels and seeds are the arguments, and the report states them.
 """
@@ -38,7 +38,7 @@ from scipy import stats as sps  # type: ignore[import-untyped]
 
 from idiorust import _core
 from idiorust._utils.files import output_dir, output_path, safe_name
-from idiorust._utils.markdown import md_table
+from idiorust._utils.markdown import cell, interval, md_table
 from idiorust.engines.backend import Backend
 from idiorust.engines.local import Engine, LocalEngine
 from idiorust.errors import ConfigError
@@ -49,10 +49,10 @@ from idiorust.runs.runner import execute_requests, run_plan
 from idiorust.runs.store import ResultStore
 from idiorust.stats import analysis, inference
 from idiorust.stats import tables as stats
+from idiorust.stats.common import ALPHA
+from idiorust.stats.labels import label
 from idiorust.study.robustness import (
-    ALPHA,
     DEFAULT_BLOCKS,
-    MOST,
     block_plans,
     block_verdicts,
     protocol_frame,
@@ -302,18 +302,6 @@ def claim_effects(
     return pd.DataFrame.from_records(records, columns=list(CLAIM_COLUMNS))
 
 
-def _label(pooled: str, share: float) -> str:
-    """robustness's labels on units: robust (holds pooled and in most units), refuted (the
-    opposite holds pooled), fragile (holds in some unit, not pooled), inconclusive."""
-    if pooled == "holds" and share > MOST:
-        return "robust"
-    if pooled == "opposite":
-        return "refuted"
-    if share > 0.0:
-        return "fragile"
-    return "inconclusive"
-
-
 def claim_labels(per_unit: pd.DataFrame, pooled: pd.DataFrame) -> pd.DataFrame:
     """One row per claim and world: the units where it holds (``holds_units`` of ``units``,
     ``share``), where the opposite holds, the pooled effect (``pooled`` rows of
@@ -340,7 +328,11 @@ def claim_labels(per_unit: pd.DataFrame, pooled: pd.DataFrame) -> pd.DataFrame:
                 "pooled_a12_low": float(p["a12_low"]) if p is not None else math.nan,
                 "pooled_a12_high": float(p["a12_high"]) if p is not None else math.nan,
                 "pooled_verdict": verdict,
-                "label": _label(verdict, holds / units if units else 0.0),
+                "label": label(
+                    holds_pooled=verdict == "holds",
+                    share=holds / units if units else 0.0,
+                    opposite_pooled=verdict == "opposite",
+                ),
             }
         )
     return pd.DataFrame.from_records(records)
@@ -404,28 +396,10 @@ def _stratified_pool(
 # -- writing ---------------------------------------------------------------------------------
 
 
-def _fmt(value: object, digits: int = 2) -> str:
-    if value is None:
-        return "-"
-    if isinstance(value, (bool, np.bool_)):
-        return "yes" if value else "no"
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    try:
-        number = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        return str(value)
-    return "n/a" if not math.isfinite(number) else f"{number:.{digits}f}"
-
-
-def _interval(estimate: object, low: object, high: object) -> str:
-    return f"{_fmt(estimate)} [{_fmt(low)}, {_fmt(high)}]"
-
-
 def _table_md(frame: pd.DataFrame, columns: Sequence[str], digits: int = 2) -> str:
     present = [c for c in columns if c in frame.columns]
     # column by column: a row of mixed dtypes would turn every integer into a float
-    cells = [[_fmt(v, digits) for v in frame[c].tolist()] for c in present]
+    cells = [[cell(v, digits) for v in frame[c].tolist()] for c in present]
     rows = [list(r) for r in zip(*cells, strict=True)] if present else []
     return md_table(present, rows)
 
@@ -486,7 +460,7 @@ def _claims_md(labels: pd.DataFrame, unit_name: str) -> list[str]:
                 f"{r['system']} vs {r['other']}",
                 f"{int(r['holds_units'])} of {int(r['units'])}",
                 str(int(r["opposite_units"])),
-                _interval(r["pooled_a12"], r["pooled_a12_low"], r["pooled_a12_high"]),
+                interval(r["pooled_a12"], r["pooled_a12_low"], r["pooled_a12_high"]),
                 str(r["pooled_verdict"]),
                 str(r["label"]),
             ]

@@ -30,7 +30,7 @@ from scipy import stats as sps  # type: ignore[import-untyped]
 
 from idiorust import _core
 from idiorust._utils.files import output_dir, output_path
-from idiorust._utils.markdown import md_table
+from idiorust._utils.markdown import interval, md_table, p_value
 from idiorust.engines.backend import Backend
 from idiorust.engines.local import Engine
 from idiorust.errors import ConfigError
@@ -40,7 +40,7 @@ from idiorust.runs.runner import run_plan
 from idiorust.runs.store import ResultStore
 from idiorust.stats import inference
 from idiorust.stats import tables as stats
-from idiorust.study.robustness import ALPHA
+from idiorust.stats.common import ALPHA
 from idiorust.study.sections import (
     DEFAULT_FAMILY,
     STUDY_RESAMPLES,
@@ -51,7 +51,7 @@ from idiorust.study.sections import (
     section_dir,
     section_meta,
 )
-from idiorust.systems import PROBABILISTIC_SYSTEMS
+from idiorust.systems import PROBABILISTIC_SYSTEMS, STALL_SYSTEMS
 from idiorust.viz import plots
 
 __all__ = [
@@ -394,7 +394,7 @@ def sensitivity_study(
     (:func:`findings_table`), ``runs.csv``, ``meta.json``, forest plots of A12 per group and
     ``report.md``. ``params``: the parameters every setting starts from (the settings
     override them)."""
-    for name in ("ID", "R7", "R8", "R9"):
+    for name in ("ID", *STALL_SYSTEMS):
         if name not in systems:
             raise ConfigError(f"systems: the sensitivity table needs {name}, got {list(systems)}")
     chosen = select_settings(settings)
@@ -476,26 +476,6 @@ def sensitivity_study(
     return StudyResult("sensitivity", directory, write.tables, write.files, executed, reused, meta)
 
 
-def _num(value: object, digits: int) -> str:
-    x = float(value)  # type: ignore[arg-type]
-    return "n/a" if not math.isfinite(x) else f"{x:.{digits}f}"
-
-
-def _with_interval(row: Any, column: str, digits: int) -> str:
-    est = _num(row[column], digits)
-    low, high = row[f"{column}_low"], row[f"{column}_high"]
-    if not (math.isfinite(float(low)) and math.isfinite(float(high))):
-        return est
-    return f"{est} [{_num(low, digits)}, {_num(high, digits)}]"
-
-
-def _p(value: object) -> str:
-    x = float(value)  # type: ignore[arg-type]
-    if not math.isfinite(x):
-        return "n/a"
-    return "<0.001" if x < 0.001 else f"{x:.3f}"
-
-
 def _finding_cell(findings: pd.DataFrame, setting: str, number: int, group: str) -> str:
     rows = findings[
         (findings["setting"] == setting)
@@ -564,9 +544,9 @@ def _report(
                 r = rows.iloc[0]
                 cells += [str(r["other"])] if named else []
                 cells += [
-                    _with_interval(r, "a12", 2),
-                    _with_interval(r, "difference", 1),
-                    f"{_p(r['p_holm'])} ({r['outcome']})",
+                    interval(r["a12"], r["a12_low"], r["a12_high"], 2),
+                    interval(r["difference"], r["difference_low"], r["difference_high"], 1),
+                    f"{p_value(r['p_holm'])} ({r['outcome']})",
                 ]
             cells += [_finding_cell(findings, setting, n, str(group)) for n in numbers]
             body.append(cells)

@@ -63,6 +63,7 @@ __all__ = [
     "maze_figure",
     "memory_weight_figure",
     "mu_rates_figure",
+    "new_figure",
     "plot_boxplots",
     "plot_concentration_use",
     "plot_concentrations",
@@ -105,7 +106,7 @@ def save_figure(
     return targets
 
 
-def _new_figure(width: float, height: float) -> Figure:
+def new_figure(width: float, height: float) -> Figure:
     from matplotlib.figure import Figure
 
     # No layout engine: constrained / tight layouts cost more than the drawing itself, and
@@ -243,7 +244,7 @@ def maze_figure(
     w = max(float(bounds[2]) - float(bounds[0]), 1e-6)
     h = max(float(bounds[3]) - float(bounds[1]), 1e-6)
     width = 8.0
-    fig = _new_figure(width, max(2.5, min(10.0, width * h / w + 0.8)))
+    fig = new_figure(width, max(2.5, min(10.0, width * h / w + 0.8)))
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.12, top=0.9)
     ax = fig.add_subplot()
     draw_maze(ax, geometry)
@@ -282,7 +283,7 @@ def boxplots_figure(frame: pd.DataFrame, world: str) -> Figure:
     base: set[str] = (
         set(rows["system"][rows["baseline"].astype(bool)]) if "baseline" in rows.columns else set()
     )
-    fig = _new_figure(min(15.0, max(7.0, 0.4 * len(systems) * 3)), 3.2)
+    fig = new_figure(min(15.0, max(7.0, 0.4 * len(systems) * 3)), 3.2)
     fig.subplots_adjust(left=0.06, right=0.99, bottom=0.2, top=0.82, wspace=0.25)
     axes = fig.subplots(1, 3)
     for ax, metric in zip(axes, ("T", "sigma", "F"), strict=True):
@@ -324,7 +325,7 @@ def concentrations_figure(log: Mapping[str, np.ndarray], title: str | None = Non
     t = np.asarray(log.get("t", np.arange(n)), dtype=float)
     t0, t1 = (float(t[0]), float(t[-1])) if t.size == n and n > 1 else (0.0, float(n))
     dt = (t1 - t0) / max(n - 1, 1)
-    fig = _new_figure(9.0, 3.6)
+    fig = new_figure(9.0, 3.6)
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.14, top=0.9)
     ax = fig.add_subplot()
     image = ax.imshow(
@@ -389,7 +390,7 @@ def mu_rates_figure(frame: pd.DataFrame, world: str) -> Figure:
     mech = mechanism_table(frame[frame["world"] == world])
     systems = list(mech["system"])
     x = np.arange(len(systems), dtype=float)
-    fig = _new_figure(min(15.0, max(7.0, 0.6 * len(systems) * 2)), 3.4)
+    fig = new_figure(min(15.0, max(7.0, 0.6 * len(systems) * 2)), 3.4)
     fig.subplots_adjust(left=0.07, right=0.99, bottom=0.2, top=0.85, wspace=0.25)
     left, right = fig.subplots(1, 2)
     panels = (
@@ -449,7 +450,7 @@ def heatmap_figure(
     from matplotlib.patches import Rectangle
 
     grid = np.asarray(values, dtype=float)
-    fig = _new_figure(1.6 + 0.75 * len(x_values), 1.4 + 0.42 * len(y_values))
+    fig = new_figure(1.6 + 0.75 * len(x_values), 1.4 + 0.42 * len(y_values))
     fig.subplots_adjust(left=0.14, right=0.95, bottom=0.16, top=0.88)
     ax = fig.add_subplot(1, 1, 1)
     masked = np.ma.masked_invalid(grid)
@@ -538,7 +539,7 @@ def rank_histogram_figure(table: pd.DataFrame, *, title: str | None = None) -> F
     if not systems:
         raise ConfigError("rank histogram: the table has no rows")
     ranks = np.arange(2, N_ANTIBODIES + 1)
-    fig = _new_figure(15.0, 3.8)
+    fig = new_figure(15.0, 3.8)
     fig.subplots_adjust(left=0.05, right=0.95, bottom=0.2, top=0.84, wspace=0.35)
     axes = fig.subplots(1, len(CONDITIONS))
     width = 0.8 / len(systems)
@@ -601,7 +602,7 @@ def cycle_timeline_figure(
     ``t`` to the last's plus one control interval (``analysis.time_step``)."""
     if not runs:
         raise ConfigError("cycle timeline: no runs to draw")
-    fig = _new_figure(10.0, 1.2 + 0.45 * len(runs))
+    fig = new_figure(10.0, 1.2 + 0.45 * len(runs))
     fig.subplots_adjust(left=0.14, right=0.98, bottom=0.3 if len(runs) < 3 else 0.15, top=0.85)
     ax = fig.add_subplot()
     labels = []
@@ -695,7 +696,7 @@ def forest_figure(
     frame = effects.reset_index(drop=True)
     groups: list[Any] = list(dict.fromkeys(frame[group])) if group is not None else [None]
     height = 1.3 + 0.28 * len(frame)
-    fig = _new_figure(7.5, height)
+    fig = new_figure(7.5, height)
     # Fixed margins in inches (x label below, title above), whatever the number of rows.
     fig.subplots_adjust(
         left=0.3,
@@ -789,7 +790,7 @@ def concentration_use_figure(
         if len(set(chosen)) != len(chosen):
             raise ConfigError(f"concentration use: antibodies {chosen} repeat one")
     t = np.asarray(log["t"], dtype=float)
-    fig = _new_figure(11.0, 3.8)
+    fig = new_figure(11.0, 3.8)
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.14, top=0.86, wspace=0.25)
     left, right = fig.subplots(1, 2)
     for i, antibody in enumerate(chosen):
@@ -855,7 +856,7 @@ def grouped_bars_figure(
         raise ConfigError("grouped bars: no rows")
     xs = list(dict.fromkeys(frame[x].tolist()))
     groups = list(dict.fromkeys(frame[group].tolist()))
-    fig = _new_figure(max(6.0, 0.6 * len(xs) * max(1, len(groups)) / 3 + 3), 3.6)
+    fig = new_figure(max(6.0, 0.6 * len(xs) * max(1, len(groups)) / 3 + 3), 3.6)
     fig.subplots_adjust(left=0.09, right=0.82, bottom=0.15, top=0.87)
     ax = fig.add_subplot(1, 1, 1)
     width = 0.8 / len(groups)
@@ -897,7 +898,7 @@ def memory_weight_figure(
     t = np.asarray(log["t"], dtype=float)
     weight = np.asarray(memory["weight"], dtype=float)
     decided = np.asarray(log["executed"]) != np.argmax(np.asarray(log["sg"]), axis=1)
-    fig = _new_figure(10.0, 3.4)
+    fig = new_figure(10.0, 3.4)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.16, top=0.86)
     ax = fig.add_subplot(1, 1, 1)
     finite = np.isfinite(weight) & (weight > 0)
