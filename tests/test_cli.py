@@ -3,6 +3,7 @@ report, resume) on the fake backend of the tests, passed in through ``main(backe
 
 from __future__ import annotations
 
+import argparse
 import json
 import subprocess
 import sys
@@ -12,42 +13,53 @@ import numpy as np
 import pandas as pd
 import pytest
 
+import idiorust
 from fakes import FakeBackend
 from helpers import run_cli
-from idiorust.experiments import RunRequest
+from idiorust.cli import build_parser
 
 
-@pytest.mark.parametrize(
-    "args",
-    [
-        [],
-        ["reproduce"],
-        ["experiment"],
-        ["run"],
-        ["mazes"],
-        ["mazes", "list"],
-        ["mazes", "show"],
-        ["mazes", "validate"],
-        ["mazes", "render"],
-        ["sweep"],
-    ],
-)
-def test_help_everywhere(args: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+def commands(
+    parser: argparse.ArgumentParser, prefix: tuple[str, ...] = ()
+) -> list[tuple[str, ...]]:
+    """Every command and subcommand the parser has, found by walking it (so a new command is
+    covered without being listed here)."""
+    found = [prefix]
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                found += commands(sub, (*prefix, name))
+    return found
+
+
+COMMANDS = commands(build_parser())
+
+
+def test_the_walk_finds_the_commands() -> None:
+    assert {("run",), ("mazes", "list"), ("study", "robustness"), ("replay",)} <= set(COMMANDS)
+
+
+@pytest.mark.parametrize("args", COMMANDS, ids=" ".join)
+def test_help_everywhere(args: tuple[str, ...], capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run_cli([*args, "--help"], capsys)
-    assert code == 0 and out.startswith("usage: idiorust")
+    assert code == 0
+    assert out.startswith(" ".join(("usage: idiorust", *args)))  # this command's own help
 
 
 def test_run_prints_the_summary(capsys: pytest.CaptureFixture[str]) -> None:
     args = ["run", "--system", "ID", "--maze", "m1", "--paratope", "D1", "--seed", "3"]
-    fake = FakeBackend()
-    code, out, _ = run_cli(args, capsys, fake)
+    code, out, _ = run_cli(args, capsys)
     assert code == 0
     summary = json.loads(out)
-    # exactly the backend's summary of the request the options describe, NaN as null
-    expected = fake.summary(RunRequest("cli", "m1", "ID", "D1", 0, 3))
-    assert summary == {k: None if v != v else v for k, v in expected.items()}
-    other = json.loads(run_cli([*args[:-1], "4"], capsys, fake)[1])
-    assert other["T"] == fake.summary(RunRequest("cli", "m1", "ID", "D1", 0, 4))["T"]
+
+    # exactly the native run the options describe, NaN as null
+    def native(seed: int) -> dict[str, object]:
+        spec = idiorust.RunSpec(idiorust.Maze.load("m1"), "ID", "D1", seed=seed)
+        return {k: None if v != v else v for k, v in idiorust.run(spec).summary.items()}
+
+    assert summary == native(3)
+    other = json.loads(run_cli([*args[:-1], "4"], capsys)[1])
+    assert other == native(4) and other != summary
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".npz", ".parquet"])

@@ -34,7 +34,7 @@ def _generated_maze_file(tmp_path: Path) -> Path:
     [
         ("m1", {}),
         ("m2", {"action": "command", "reward": "progress", "pose": True}),
-        ("file", {"blobs": 2, "render_mode": "rgb_array"}),
+        ("file", {"blob_slots": 2, "render_mode": "rgb_array"}),
     ],
     ids=["m1", "m2-command-progress-pose", "generated-file-rgb"],
 )
@@ -109,7 +109,7 @@ def test_a_seeded_episode_is_bit_identical_and_the_seed_moves_the_start() -> Non
 
 
 def test_every_observation_lies_in_its_space_with_exact_dtypes() -> None:
-    env = igym.MazeEnv("m2", pose=True, blobs=3)
+    env = igym.MazeEnv("m2", pose=True, blob_slots=3)
     space = env.observation_space
     assert space["laser"].dtype == np.float32 and space["laser"].shape == (361,)
     assert float(space["laser"].high.max()) == 8.0 and float(space["laser"].low.min()) == 0.0
@@ -137,7 +137,7 @@ def test_every_observation_lies_in_its_space_with_exact_dtypes() -> None:
         obs, _, terminated, truncated, _ = env.step(int(rng.integers(16)))
         if terminated or truncated:
             break
-    assert stalled
+    assert stalled and seen  # both flags' states occurred, so both were checked in the space
 
 
 def test_the_pose_and_the_verdicts_follow_a_controllers_run() -> None:
@@ -322,8 +322,8 @@ def test_bad_input_is_refused_with_its_name(monkeypatch: pytest.MonkeyPatch) -> 
         igym.MazeEnv("m1", reward="distance")
     with pytest.raises(ConfigError, match="door_bonus"):
         igym.MazeEnv("m1", door_bonus=2.0)
-    with pytest.raises(ConfigError, match="blobs"):
-        igym.MazeEnv("m1", blobs=0)
+    with pytest.raises(ConfigError, match="blob_slots"):
+        igym.MazeEnv("m1", blob_slots=0)
     with pytest.raises(ConfigError, match="t_max"):
         igym.MazeEnv("m1", t_max=-1.0)
     monkeypatch.delenv("DISPLAY", raising=False)

@@ -58,7 +58,14 @@ def test_store_round_trip_of_a_native_run(tmp_path: Path) -> None:
 def test_protocol_specs_are_accepted() -> None:
     backend = NativeBackend()
     plan = paper_protocol(runs=2)
+    keys = set()
+    requests = [r for world in plan.worlds for r in plan.requests(world)]
     for world in plan.worlds:
         backend.load_maze(world.maze)
-        for r in plan.requests(world):
-            backend.spec(r)
+    for r in requests:
+        spec = backend.spec(r)
+        assert (spec.system, spec.seed) == (r.system, r.seed)
+        keys.add(spec.key())
+    # M1: I_D, R1-R9, RL; M2: I_D and R8 (its best R comes from M1's runs, later)
+    assert len(requests) == 2 * (11 + 2)
+    assert len(keys) == len(requests)  # no two requests are the same run

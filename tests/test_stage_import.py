@@ -5,6 +5,7 @@ and one-line errors naming the file and line for malformed worlds."""
 from __future__ import annotations
 
 import json
+import math
 import shutil
 import struct
 import zlib
@@ -106,12 +107,13 @@ def test_doors_added_to_an_exported_world_make_a_course(
     out.write_text(out.read_text() + DOOR)
     code, stdout, err = run_cli(["mazes", "validate", str(out)], capsys)
     assert code == 0, stdout + err
-    assert "the course is completable through its 1 doors" in stdout or "1 door" in stdout
+    assert "1 door" in stdout
     code, stdout, err = run_cli(
         ["run", "--system", "ID", "--maze", str(out), "--seed", "1", "--t-max", "600"], capsys
     )
     assert code == 0, err
-    assert json.loads(stdout)["iterations"] > 0
+    summary = json.loads(stdout)
+    assert summary["doors_total"] == 1  # the added door is the course's one door
 
 
 def test_a_png_floorplan_imports_with_scale_and_origin(
@@ -210,7 +212,25 @@ def test_the_bundled_cave_is_stages(tmp_path: Path) -> None:
     # The world loads from any directory: includes and the bitmap are found relative to it.
     copy = tmp_path / "copy"
     shutil.copytree(CAVE, copy)
-    assert (
-        _core.Maze.load(copy / "cave.world").geometry()
-        == _core.Maze.load(CAVE / "cave.world").geometry()
-    )
+    geometry = _core.Maze.load(copy / "cave.world").geometry()
+    assert geometry == _core.Maze.load(CAVE / "cave.world").geometry()
+    # What Stage reads in cave.world, checked against the files, not the loader: the
+    # floorplan's size [16 16] at pose [0 0], the robot's pose [-2.297782 -0.237976 _ 4.697268
+    # deg], and a bitmap whose pixel is 16 m over the PNG's width (read from its header).
+    assert geometry["bounds"] == [-8.0, -8.0, 8.0, 8.0]
+    assert geometry["start"] == pytest.approx([-2.297782, -0.237976, math.radians(4.697268)])
+    png = (CAVE / "bitmaps" / "cave.png").read_bytes()
+    width, height = struct.unpack(">II", png[16:24])
+    pixel = 16.0 / width
+    assert (width, height) == (500, 500)
+    boxes = geometry["obstacles"]
+    assert len(boxes) > 100 and {b["kind"] for b in boxes} == {"box"}
+    # map.inc's floorplan has `boundary 1`: Stage's four 0.01 m strips along the edges
+    strips = [b for b in boxes if min(b["size"]) == pytest.approx(0.01)]
+    centres = sorted((round(b["centre"][0], 6), round(b["centre"][1], 6)) for b in strips)
+    assert centres == [(-7.995, 0.0), (0.0, -7.995), (0.0, 7.995), (7.995, 0.0)]
+    for box in boxes:
+        if box not in strips:  # the bitmap's: whole runs of pixels
+            for side in box["size"]:
+                assert side / pixel == pytest.approx(round(side / pixel), abs=1e-6)
+        assert all(-8.0 <= c <= 8.0 for corner in box["corners"] for c in corner)

@@ -211,3 +211,16 @@ def test_the_papers_figures_only_beside_the_papers_world_in_its_maze() -> None:
     t6 = stats.table6(stats.add_fitness(frame.assign(maze="m7")))
     assert t6[t6["world"] == "M1"]["T_paper"].isna().all()
     assert stats.table6(stats.add_fitness(frame.assign(maze="m1")))["T_paper"].notna().any()
+
+
+def test_no_table_column_is_named_like_a_run_parameter() -> None:
+    """An observed rate never shares a name with the run parameter that sets it (the
+    mechanism table's ``mu_stall_pct`` against ``Params.mu_stall``)."""
+    from dataclasses import fields
+
+    from idiorust.plan.plans import Params
+
+    frame = stats.add_fitness(paper_like())
+    parameters = {f.name for f in fields(Params)}
+    for table in (stats.table5(frame), stats.table6(frame), stats.mechanism_table(frame)):
+        assert not set(table.columns) & parameters

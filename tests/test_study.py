@@ -5,10 +5,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pytest
 
+from idiorust import _core
 from idiorust.engines.backend import NativeBackend
 from idiorust.errors import ConfigError
 from idiorust.plan.plans import Params
@@ -234,10 +234,14 @@ def test_mazes_study_end_to_end(tmp_path: Path) -> None:
     effects = result.tables["effects"]
     assert set(effects["unit"]) == {*mazes["maze"], "pooled"}
     claims = result.tables["claims"]
-    assert (claims["units"] == 3).all()
+    # every claim is labelled once, over the three mazes, pooled
+    assert sorted(claims["claim"]) == sorted(c.name for c in study.CLAIMS)
+    assert (claims["units"] == 3).all() and (claims["world"] == "pooled").all()
     assert set(claims["label"]) <= {"robust", "refuted", "fragile", "inconclusive"}
     findings = result.tables["findings"]
-    assert set(findings["finding"]) <= {6, 7, 8} | {1, 2, 3, 4, 5}
+    # the findings a maze without the protocol's M2 can decide (6, 7, 8), in each maze
+    assert sorted(findings["finding"]) == [6, 6, 6, 7, 7, 7, 8, 8, 8]
+    assert set(findings["maze"]) == set(mazes["maze"])
     assert "3 mazes" in (result.directory / "report.md").read_text()
     with pytest.raises(ConfigError, match="no maze"):
         study.mazes_study(backend, tmp_path, family=None)
@@ -252,4 +256,12 @@ def test_family_is_deterministic_and_validated(tmp_path: Path) -> None:
         study.MazeFamily(layouts=("maze",)).generate(tmp_path / "c")
     with pytest.raises(ConfigError, match="count"):
         study.MazeFamily(count=0).generate(tmp_path / "d")
-    assert np.all([len(b) > 0 for b in first])
+    for path in family.generate(tmp_path / "e"):  # each a maze that loads and can be completed
+        maze = _core.Maze.load(path)
+        course = maze.check_course()
+        assert maze.doors > 0 and course["doors"] == maze.doors and not course["open_world"]
+    other = [
+        p.read_bytes()
+        for p in study.MazeFamily(layouts=("grid",), count=2, seed=6).generate(tmp_path / "f")
+    ]
+    assert other[0] == first[1]  # the seed is the first maze's: seed 6 is seed 5's second

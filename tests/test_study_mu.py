@@ -37,13 +37,15 @@ def test_the_fixed_study_writes_its_files_and_resumes(tmp_path: Path) -> None:
     assert result.executed == 12 and result.reused == 0  # 2 systems x 3 cells x 2 runs
     best = pd.read_csv(directory / "optimum.csv")
     assert best["system"].tolist() == ["R7", "R8"]
-    assert best["best"].isin([10.0, 50.0, 90.0]).all()
     assert (best["low"] <= best["best"]).all() and (best["best"] <= best["high"]).all()
     assert (
         best["low"].isin([10.0, 50.0, 90.0]).all() and best["high"].isin([10.0, 50.0, 90.0]).all()
     )
     cells = pd.read_csv(directory / "cells.csv")
     assert len(cells) == 6 and (cells["n"] == 2).all()
+    # the best cell is the one of lowest mean F (ties: the lowest stall mu), per system
+    lowest = cells.sort_values(["system", "mean", "value"]).groupby("system").head(1)
+    assert best["best"].tolist() == lowest["value"].tolist()
     assert cells.groupby("system")["share"].sum().round(9).eq(1.0).all()
     assert (cells["mu_free_set"].isna()).all()  # fixed: Table 4's free rate
     runs = pd.read_csv(directory / "runs.csv")

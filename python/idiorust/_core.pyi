@@ -394,7 +394,7 @@ class VectorEnv:
         action: str = "antibody",
         reward: str = "verdict",
         door_bonus: _Num = None,
-        blobs: int | None = None,
+        blob_slots: int | None = None,
         pose: bool | None = None,
         threads: int | None = None,
         **params: Any,

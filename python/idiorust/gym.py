@@ -269,7 +269,7 @@ class MazeEnv(gymnasium.Env[dict[str, Any], Any]):
     spanning Table 2's commands. ``reward="verdict"`` (default): the RL rule's verdict on the
     action, +1 success, -1 failure; ``reward="progress"``: metres gained toward the midpoint
     of the next door's opening, plus ``door_bonus`` (default 1) per door passed. The episode
-    terminates when the last door is passed and is truncated at ``t_max``. ``blobs`` is the
+    terminates when the last door is passed and is truncated at ``t_max``. ``blob_slots`` is the
     number of camera blob slots, ``pose=True`` adds the pose to the observation. The other
     keywords are the simulator's (``t_max``, ``interval``, ``laser_noise``, ``exact``...)."""
 
@@ -287,7 +287,7 @@ class MazeEnv(gymnasium.Env[dict[str, Any], Any]):
         action: str = "antibody",
         reward: str = "verdict",
         door_bonus: float | None = None,
-        blobs: int | None = None,
+        blob_slots: int | None = None,
         pose: bool = False,
         render_mode: str | None = None,
         render_width: int = 480,
@@ -303,7 +303,7 @@ class MazeEnv(gymnasium.Env[dict[str, Any], Any]):
             action=self._action,
             reward=reward,
             door_bonus=door_bonus,
-            blobs=blobs,
+            blob_slots=blob_slots,
             pose=pose,
             threads=1,
             **params,
@@ -444,7 +444,7 @@ class MazeVectorEnv(VectorEnv[dict[str, Any], np.ndarray, np.ndarray]):
         action: str = "antibody",
         reward: str = "verdict",
         door_bonus: float | None = None,
-        blobs: int | None = None,
+        blob_slots: int | None = None,
         pose: bool = False,
         threads: int = 1,
         copy: bool = True,
@@ -472,7 +472,7 @@ class MazeVectorEnv(VectorEnv[dict[str, Any], np.ndarray, np.ndarray]):
             action=self._action,
             reward=reward,
             door_bonus=door_bonus,
-            blobs=blobs,
+            blob_slots=blob_slots,
             pose=pose,
             threads=threads,
             **params,

@@ -52,7 +52,7 @@ fn seeds(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<u64>> {
 #[pymethods]
 impl VectorEnv {
     #[new]
-    #[pyo3(signature = (maze, seeds, *, action = "antibody", reward = "verdict", door_bonus = None, blobs = None,
+    #[pyo3(signature = (maze, seeds, *, action = "antibody", reward = "verdict", door_bonus = None, blob_slots = None,
         pose = None, threads = None, **params))]
     #[allow(clippy::too_many_arguments)]
     fn new<'py>(
@@ -62,7 +62,7 @@ impl VectorEnv {
         action: &str,
         reward: &str,
         door_bonus: Option<Bound<'py, PyAny>>,
-        blobs: Option<Bound<'py, PyAny>>,
+        blob_slots: Option<Bound<'py, PyAny>>,
         pose: Option<Bound<'py, PyAny>>,
         threads: Option<Bound<'py, PyAny>>,
         params: Option<&Bound<'py, PyDict>>,
@@ -110,8 +110,10 @@ impl VectorEnv {
             if matches!(reward, Reward::Verdict) && door_bonus.as_ref().is_some_and(|b| !b.is_none()) {
                 return Err(Error::config("argument `door_bonus`: only the \"progress\" reward takes it").into());
             }
-            let blob_slots = match blobs.as_ref().filter(|b| !b.is_none()) {
-                Some(b) => args::integer(b, "blobs", 1, idio_sim::vector::MAX_BLOB_SLOTS as u64, "[1, 64]")? as usize,
+            let blob_slots = match blob_slots.as_ref().filter(|b| !b.is_none()) {
+                Some(b) => {
+                    args::integer(b, "blob_slots", 1, idio_sim::vector::MAX_BLOB_SLOTS as u64, "[1, 64]")? as usize
+                }
                 None => idio_sim::vector::DEFAULT_BLOB_SLOTS,
             };
             let config =

@@ -441,8 +441,8 @@ def _f7(a: Analysis, world: str) -> tuple[Verdict, str, str]:
     if missing := a.missing(world, ("ID",)):
         return _inconclusive_missing(missing)
     overall = a.mech(world, "ID", "mu")
-    stall = a.mech(world, "ID", "mu_stall")
-    recent = a.mech(world, "ID", "mu_stall_recent")
+    stall = a.mech(world, "ID", "mu_stall_pct")
+    recent = a.mech(world, "ID", "mu_stall_recent_pct")
     ours = (
         f"overall {fixed(overall)}%, in stall {fixed(stall)}% (stalled now or at the previous "
         f"iteration: {fixed(recent)}%)"
@@ -469,7 +469,7 @@ def _f8(a: Analysis, world: str) -> tuple[Verdict, str, str]:
     if missing := a.missing(world, trio):
         return _inconclusive_missing(missing)
     f = {s: a.mean(world, s, "F") for s in trio}
-    mu = {s: a.mech(world, s, "mu_stall_recent") for s in trio}
+    mu = {s: a.mech(world, s, "mu_stall_recent_pct") for s in trio}
     ours = "; ".join(
         f"{s} F {fixed(f[s])} (stall mu {fixed(mu[s])}%, "
         f"Table 4: {published(STALL_MU_THEORETICAL[s])}%)"
@@ -678,9 +678,9 @@ def _mechanism_md(mech: pd.DataFrame) -> str:
             fixed(r.stall_share),
             fixed(r.stalled_iterations),
             fixed(r.mu),
-            fixed(r.mu_stall),
-            fixed(r.mu_stall_recent),
-            fixed(r.mu_free),
+            fixed(r.mu_stall_pct),
+            fixed(r.mu_stall_recent_pct),
+            fixed(r.mu_free_pct),
             fixed(r.rl_success_alt_stall),
             fixed(r.rl_success_alt_free),
             fixed(r.rl_success_alpha_stall),

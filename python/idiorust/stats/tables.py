@@ -303,7 +303,9 @@ def mechanism_table(frame: pd.DataFrame) -> pd.DataFrame:
     """Per world and system, in %: the share of stall iterations, the mu rate (overall, in
     stall now, in stall now or at the previous iteration, free) and the RL success rate of the
     executed antibody when it differs from alpha (and of alpha itself), in stall and free.
-    Rates are means over runs; runs without a sample (NaN) are skipped."""
+    Rates are means over runs; runs without a sample (NaN) are skipped. The observed rates in
+    a condition carry ``_pct`` (``mu_stall_pct``), so that they never share a name with the
+    run parameters ``mu_stall`` and ``mu_free`` that set them."""
     records = []
     for world, system, rows in _groups(frame):
         records.append(
@@ -314,9 +316,9 @@ def mechanism_table(frame: pd.DataFrame) -> pd.DataFrame:
                 "stall_share": _mean_col(rows, "stall_share", 100.0),
                 "stalled_iterations": _mean_col(rows, "stalled_iterations"),
                 "mu": _mean_col(rows, "mu_rate", 100.0),
-                "mu_stall": _mean_col(rows, "mu_rate_stall", 100.0),
-                "mu_stall_recent": _mean_col(rows, "mu_rate_stall_recent", 100.0),
-                "mu_free": _mean_col(rows, "mu_rate_free", 100.0),
+                "mu_stall_pct": _mean_col(rows, "mu_rate_stall", 100.0),
+                "mu_stall_recent_pct": _mean_col(rows, "mu_rate_stall_recent", 100.0),
+                "mu_free_pct": _mean_col(rows, "mu_rate_free", 100.0),
                 "rl_success_alt_stall": _mean_col(rows, "rl_success_alt_stall", 100.0),
                 "rl_success_alt_free": _mean_col(rows, "rl_success_alt_free", 100.0),
                 "rl_success_alpha_stall": _mean_col(rows, "rl_success_alpha_stall", 100.0),

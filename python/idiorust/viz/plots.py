@@ -396,7 +396,11 @@ def mu_rates_figure(frame: pd.DataFrame, world: str) -> Figure:
     panels = (
         (
             left,
-            (("mu_stall", "stall"), ("mu_stall_recent", "stall now/prev"), ("mu_free", "free")),
+            (
+                ("mu_stall_pct", "stall"),
+                ("mu_stall_recent_pct", "stall now/prev"),
+                ("mu_free_pct", "free"),
+            ),
             "mu rate (%)",
         ),
         (
