@@ -4,6 +4,8 @@ write that leaves no temporary file behind."""
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import shutil
 from collections.abc import Mapping
@@ -20,7 +22,13 @@ from fakes import FakeBackend
 from idiorust.engines.backend import NativeBackend
 from idiorust.errors import ConfigError, StoreError
 from idiorust.plan.plans import Params, RunRequest
-from idiorust.runs.logstore import LOG_IDENTITY, LogDataset, request_identity, stream_logged_runs
+from idiorust.runs.logstore import (
+    LOG_IDENTITY,
+    MANIFEST,
+    LogDataset,
+    request_identity,
+    stream_logged_runs,
+)
 from idiorust.summary import Summary
 
 SHORT = Params(t_max=20.0)
@@ -188,11 +196,21 @@ def test_the_fake_backend_streams_too(tmp_path: Path) -> None:
         assert_same_log(log, fake.run_logged(request)[1])
 
 
+def record(dataset: LogDataset, file: Path, keys: list[str]) -> None:
+    """Enter a hand-made file in the manifest as if the dataset had written it, so that the
+    checks past the manifest's see it."""
+    path = dataset.path / MANIFEST
+    data = json.loads(path.read_text())
+    digest = hashlib.sha256(file.read_bytes()).hexdigest()
+    data["parts"][file.name] = {"sha256": digest, "bytes": file.stat().st_size, "keys": keys}
+    path.write_text(json.dumps(data))
+
+
 def test_the_write_leaves_no_temporary_file(tmp_path: Path) -> None:
     dataset = LogDataset(tmp_path / "logs")
     path = dataset.write([(identity("a"), small_log()), (identity("b"), small_log(3, False))])
     assert path.parent == dataset.path and path.exists()
-    assert sorted(os.listdir(dataset.path)) == [path.name]
+    assert sorted(os.listdir(dataset.path)) == [MANIFEST, path.name]
     runs = list(dataset.runs())
     assert [i["key"] for i, _ in runs] == ["a", "b"]
     assert runs[1][1]["concentrations"] is None and runs[1][1]["t"] is not None
@@ -209,7 +227,7 @@ def test_a_failed_write_leaves_nothing(tmp_path: Path, monkeypatch: pytest.Monke
     monkeypatch.setattr(pq.ParquetWriter, "write_table", broken)
     with pytest.raises(StoreError, match="disk full"):
         dataset.write([(identity("b"), small_log())])
-    assert len(os.listdir(dataset.path)) == 1 and dataset.keys() == {"a"}
+    assert len(os.listdir(dataset.path)) == 2 and dataset.keys() == {"a"}  # a part, the manifest
 
 
 def test_a_temporary_file_of_a_crashed_writer_is_ignored(tmp_path: Path) -> None:
@@ -229,11 +247,15 @@ def test_a_foreign_or_corrupt_file_is_refused(tmp_path: Path) -> None:
     notes.unlink()
     corrupt = dataset.path / "part-000007-0123456789ab.parquet"
     corrupt.write_bytes(b"PAR1 not really")
+    with pytest.raises(StoreError, match=r"part-000007-0123456789ab\.parquet.*not in the"):
+        dataset.keys()  # a part the dataset did not write
+    record(dataset, corrupt, ["b"])
     with pytest.raises(StoreError, match=r"part-000007-0123456789ab\.parquet.*not a readable"):
         dataset.keys()
     corrupt.unlink()
     foreign = dataset.path / "part-000008-0123456789ab.parquet"
     pd.DataFrame({"key": ["b"], "x": [1.0]}).to_parquet(foreign)
+    record(dataset, foreign, ["b"])
     with pytest.raises(StoreError, match=r"part-000008.*not a log dataset part"):
         len(dataset)
     foreign.unlink()
@@ -249,6 +271,9 @@ def test_a_part_missing_columns_is_refused(tmp_path: Path) -> None:
     without = table.drop_columns(["seed"]).replace_schema_metadata(table.schema.metadata)
     part.unlink()
     pq.write_table(without, part)
+    with pytest.raises(StoreError, match=rf"{part.name}.*its bytes changed.*run 'a'"):
+        dataset.keys()
+    record(dataset, part, ["a"])
     with pytest.raises(StoreError, match=rf"{part.name}.*missing identity column\(s\) seed"):
         dataset.keys()
 
@@ -262,6 +287,7 @@ def test_a_key_stored_twice_is_refused(tmp_path: Path) -> None:
         dataset.write([(identity("b"), small_log()), (identity("b"), small_log())])
     copy = dataset.path / "part-000009-0123456789ab.parquet"
     shutil.copy(part, copy)
+    record(dataset, copy, ["a"])
     with pytest.raises(StoreError, match=rf"'a' is stored twice.*{part.name}.*{copy.name}"):
         dataset.keys()
     with pytest.raises(StoreError, match="stored twice"):
@@ -321,5 +347,5 @@ def test_the_arrow_schema_is_documented_on_disk(tmp_path: Path) -> None:
     assert schema.field("key").type == pa.dictionary(pa.int32(), pa.string())
     assert schema.field("seed").type == pa.int64()
     assert schema.field("concentrations").type == pa.list_(pa.float64(), 16)
-    assert schema.metadata[b"idiorust.runs.logstore"] == b'{"format": 1}'
+    assert schema.metadata[b"idiorust.runs.logstore"] == b'{"format": 2}'
     assert pq.ParquetFile(part).metadata.num_row_groups == 1

@@ -13,13 +13,18 @@ Layout
 ``DIR/part-SSSSSS-XXXXXXXXXXXX.parquet``: ``S`` a sequence number (the order in which
 :meth:`LogDataset.runs` reads the parts), ``X`` random hex digits (two writers never pick the
 same name). ``DIR/.part-*.parquet.tmp`` is a part being written; one left by a crashed writer
-was never renamed into place and is ignored. Any other file in the directory is refused.
+was never renamed into place and is ignored. ``DIR/manifest.json`` lists every part with the
+SHA-256 of its bytes, its size and the keys of its runs; a part is read only after its bytes
+match its entry, and its pages carry CRC checksums that Arrow verifies as it reads them, so a
+changed byte is refused, never read as other values. A part that fails its check on a resume
+(:func:`stream_logged_runs`) is renamed to ``DIR/part-*.parquet.corrupt`` and its runs run
+again. Any other file in the directory is refused.
 
 Schema of a part
 ----------------
 One row per control iteration. One Parquet row group per run (a run's rows are contiguous
 and nothing else is in its row group). The Arrow schema's metadata holds
-``idiorust.runs.logstore = {"format": 1}``; a Parquet file without it is not a part.
+``idiorust.runs.logstore = {"format": 2}``; a Parquet file without it is not a part.
 
 * The identity, :data:`LOG_IDENTITY`, repeated on every row of the run and dictionary-encoded
   in the file: ``key``, ``world``, ``maze``, ``system``, ``paratope`` (Arrow
@@ -33,6 +38,7 @@ and nothing else is in its row group). The Arrow schema's metadata holds
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
@@ -55,6 +61,8 @@ from idiorust.summary import Summary
 __all__ = [
     "FORMAT_VERSION",
     "LOG_IDENTITY",
+    "MANIFEST",
+    "CorruptPartError",
     "LogDataset",
     "LoggingBackend",
     "stream_logged_runs",
@@ -64,11 +72,17 @@ __all__ = [
 LOG_IDENTITY: Final = ("key", "world", "maze", "system", "paratope", "replicate", "seed")
 _TEXT: Final = ("key", "world", "maze", "system", "paratope")
 _INTEGER: Final = ("replicate", "seed")
-#: The version of the part layout, in every part's schema metadata.
-FORMAT_VERSION: Final = 1
+#: The version of the part layout, in every part's schema metadata (2: page checksums and the
+#: manifest).
+FORMAT_VERSION: Final = 2
 _META_KEY: Final = b"idiorust.runs.logstore"
 _PART: Final = re.compile(r"part-(\d{6,})-[0-9a-f]{12}\.parquet")
 _TEMP: Final = re.compile(r"\.part-\d{6,}-[0-9a-f]{12}\.parquet\.tmp")
+_CORRUPT: Final = re.compile(r"part-\d{6,}-[0-9a-f]{12}\.parquet\.corrupt")
+#: The manifest: each part's hash, size and keys.
+MANIFEST: Final = "manifest.json"
+_MANIFEST_TEMP: Final = ".manifest.json.tmp"
+_HASH_BLOCK: Final = 1 << 20
 _INT64_MAX: Final = 2**63 - 1
 #: numpy kinds a log column may have: bool, signed, unsigned, float.
 _KINDS: Final = "biuf"
@@ -85,6 +99,14 @@ class LoggingBackend(Protocol):
     def run_logged_many(
         self, requests: Sequence[RunRequest], threads: int | None = None, full: bool = False
     ) -> Sequence[tuple[Summary, Log]]: ...
+
+
+class CorruptPartError(StoreError):
+    """A part whose bytes do not match the manifest (or that the manifest does not list)."""
+
+    def __init__(self, message: str, file: Path) -> None:
+        super().__init__(message)
+        self.file = file
 
 
 class _Part:
@@ -134,7 +156,9 @@ class LogDataset:
             match = _PART.fullmatch(entry.name)
             if match is not None and entry.is_file():
                 found.append((int(match.group(1)), entry.name))
-            elif _TEMP.fullmatch(entry.name) is None:
+            elif entry.name in (MANIFEST, _MANIFEST_TEMP) and entry.is_file():
+                continue
+            elif _TEMP.fullmatch(entry.name) is None and _CORRUPT.fullmatch(entry.name) is None:
                 raise StoreError(
                     f"log dataset {str(self.path)!r}: {entry.name!r} is not a part of a log "
                     "dataset (a foreign file or directory); move it out of the directory"
@@ -171,11 +195,100 @@ class LogDataset:
         cached = self._parts.get(file.name)
         if cached is not None and cached.stamp == stamp:
             return cached
+        entry = self._verify(file)
         with _open_part(file) as pf:
             keys = _row_group_keys(pf, file)
+        if keys != entry["keys"]:
+            raise CorruptPartError(
+                f"log dataset part {str(file)!r}: its runs are not the manifest's "
+                f"({_runs_named(entry['keys'])})",
+                file,
+            )
         part = _Part(stamp, keys)
         self._parts[file.name] = part
         return part
+
+    def _manifest(self) -> dict[str, dict[str, Any]]:
+        """The manifest's parts (empty when the dataset has none yet)."""
+        path = self.path / MANIFEST
+        if not path.exists():
+            return {}
+        where = f"log dataset {str(self.path)!r}: {MANIFEST}"
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            raise StoreError(f"{where}: unreadable ({type(exc).__name__})") from None
+        parts = data.get("parts") if isinstance(data, dict) else None
+        if data.get("format") != FORMAT_VERSION or not isinstance(parts, dict):
+            raise StoreError(f"{where}: not a manifest of format {FORMAT_VERSION}")
+        for name, entry in parts.items():
+            ok = (
+                isinstance(entry, dict)
+                and isinstance(entry.get("sha256"), str)
+                and isinstance(entry.get("bytes"), int)
+                and isinstance(entry.get("keys"), list)
+                and all(isinstance(k, str) for k in entry["keys"])
+            )
+            if not ok or _PART.fullmatch(str(name)) is None:
+                raise StoreError(f"{where}: a malformed entry")
+        return parts
+
+    def _write_manifest(self, parts: Mapping[str, Mapping[str, Any]]) -> None:
+        temp = self.path / _MANIFEST_TEMP
+        text = json.dumps({"format": FORMAT_VERSION, "parts": parts}, indent=1, sort_keys=True)
+        try:
+            with temp.open("w", encoding="utf-8") as fh:
+                fh.write(text)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(temp, self.path / MANIFEST)
+        except OSError as exc:
+            temp.unlink(missing_ok=True)
+            raise StoreError(
+                f"log dataset {str(self.path)!r}: cannot write its {MANIFEST}: {exc}"
+            ) from exc
+        _fsync_dir(self.path)
+
+    def _verify(self, file: Path) -> dict[str, Any]:
+        """The part's manifest entry, once its bytes are the ones the entry records."""
+        entry = self._manifest().get(file.name)
+        if entry is None:
+            raise CorruptPartError(
+                f"log dataset part {str(file)!r}: not in the dataset's {MANIFEST} (a part "
+                "whose writer stopped before recording it, or a foreign file)",
+                file,
+            )
+        size, digest = _digest(file)
+        if size != entry["bytes"] or digest != entry["sha256"]:
+            raise CorruptPartError(
+                f"log dataset part {str(file)!r}: its bytes changed since it was written "
+                f"(holding {_runs_named(entry['keys'])})",
+                file,
+            )
+        return dict(entry)
+
+    def repair(self) -> list[tuple[Path, list[str]]]:
+        """Set aside every part that fails its check, as ``part-*.parquet.corrupt`` beside the
+        others, and drop it from the manifest: its runs are then missing, so the next
+        :func:`stream_logged_runs` runs them again. Returns the parts set aside with the keys
+        the manifest gave them."""
+        out: list[tuple[Path, list[str]]] = []
+        for file in self.part_files():
+            try:
+                self._verify(file)
+            except CorruptPartError:
+                keys = list(self._manifest().get(file.name, {}).get("keys", []))
+                aside = file.with_name(file.name + ".corrupt")
+                try:
+                    os.replace(file, aside)
+                except OSError as exc:
+                    raise StoreError(f"log dataset part {str(file)!r}: {exc}") from exc
+                parts = self._manifest()
+                parts.pop(file.name, None)
+                self._write_manifest(parts)
+                self._parts.pop(file.name, None)
+                out.append((aside, keys))
+        return out
 
     def runs(
         self,
@@ -219,6 +332,7 @@ class LogDataset:
             part = self._part(file)
             if wanted is not None and wanted.isdisjoint(part.keys):
                 continue
+            self._verify(file)  # the bytes about to be read, not only those scanned
             with _open_part(file) as pf:
                 yield from _read_part(pf, file, part.keys, systems, worlds, wanted, columns)
             _release_arrow_memory()
@@ -275,7 +389,11 @@ class LogDataset:
             with (
                 temp.open("wb") as fh,
                 pq.ParquetWriter(
-                    fh, schema, compression="zstd", use_dictionary=list(_TEXT)
+                    fh,
+                    schema,
+                    compression="zstd",
+                    use_dictionary=list(_TEXT),
+                    write_page_checksum=True,
                 ) as writer,
             ):
                 for identity, log, n in checked:
@@ -285,6 +403,7 @@ class LogDataset:
                 writer.close()
                 fh.flush()
                 os.fsync(fh.fileno())
+            size, digest = _digest(temp)
             os.replace(temp, final)
         except BaseException as exc:
             temp.unlink(missing_ok=True)
@@ -294,6 +413,15 @@ class LogDataset:
                 ) from exc
             raise
         _fsync_dir(self.path)
+        # A part renamed into place but not yet recorded is refused on reading and set aside
+        # by repair(): its runs run again, none is read unverified.
+        parts = self._manifest()
+        parts[name] = {
+            "sha256": digest,
+            "bytes": size,
+            "keys": [str(i["key"]) for i, _, _ in checked],
+        }
+        self._write_manifest(parts)
         self._part(final)
         _release_arrow_memory()
         return final
@@ -315,11 +443,13 @@ def stream_logged_runs(
     when given: another executor of a chunk, e.g. an engine's, returning the runs in order),
     writing each chunk as one part; then ``on_run(request, key, summary)`` for every request
     of the chunk (after its part is on disk, so a committed summary always has its log).
-    Requests sharing a key run once. Returns the number of runs executed (0 when every key
-    is stored: a resumed study). Memory is bounded by one chunk's logs."""
+    Requests sharing a key run once. Parts that fail their check are set aside first
+    (:meth:`LogDataset.repair`), so their runs run again. Returns the number of runs executed
+    (0 when every key is stored: a resumed study). Memory is bounded by one chunk's logs."""
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise ConfigError(f"stream_logged_runs: chunk must be an integer >= 1, got {chunk!r}")
     keyed = [(r, backend.key(r)) for r in requests]  # every spec validated before any run
+    dataset.repair()  # a part that fails its check is set aside: its runs run again
     stored = dataset.keys()
     pending: dict[str, list[RunRequest]] = {}
     for request, key in keyed:
@@ -462,6 +592,26 @@ def _checked_entry(
     return ident, columns, rows[1]
 
 
+def _digest(file: Path) -> tuple[int, str]:
+    """The size and SHA-256 of a file's bytes."""
+    sha = hashlib.sha256()
+    size = 0
+    try:
+        with file.open("rb") as fh:
+            while block := fh.read(_HASH_BLOCK):
+                sha.update(block)
+                size += len(block)
+    except OSError as exc:
+        raise StoreError(f"log dataset part {str(file)!r}: cannot read it: {exc}") from exc
+    return size, sha.hexdigest()
+
+
+def _runs_named(keys: Sequence[str]) -> str:
+    shown = ", ".join(repr(k) for k in keys[:3])
+    more = f" and {len(keys) - 3} more" if len(keys) > 3 else ""
+    return f"run{'s' if len(keys) != 1 else ''} {shown}{more}" if keys else "no run"
+
+
 def _part_number(name: str) -> int:
     match = _PART.fullmatch(name)
     if match is None:  # part_files() lists parts only
@@ -525,7 +675,7 @@ class _OpenPart:
     def __init__(self, file: Path) -> None:
         self.file = file
         try:
-            self.pf = pq.ParquetFile(file)
+            self.pf = pq.ParquetFile(file, page_checksum_verification=True)
         except (pa.ArrowException, OSError) as exc:
             raise StoreError(
                 f"log dataset part {str(file)!r}: not a readable Parquet file ({exc})"

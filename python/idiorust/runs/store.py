@@ -216,6 +216,15 @@ class ResultStore(Closing):
     def _check_and_create(self, durable: bool) -> None:
         db = self.db
         tables = {name for (name,) in db.execute("SELECT name FROM sqlite_master")}
+        if tables and not self.readonly:
+            # a store being resumed: its pages are checked before a run is added to them
+            found = [row[0] for row in db.execute("PRAGMA quick_check(1)")]
+            if found != ["ok"]:
+                first = " ".join(str(found[0]).split())
+                raise StoreError(
+                    f"results store {str(self.path)!r} is damaged (SQLite's quick_check: "
+                    f"{first}); move it away, or use another output directory"
+                )
         if tables and "meta" not in tables:
             raise StoreError(
                 f"results store {str(self.path)!r}: an SQLite database of something else, not "
