@@ -156,4 +156,10 @@ pub enum SimError {
     TooManySubsteps { interval: f64, substep: f64 },
     #[error("the run is done: its {iterations} control iterations have used up t_max = {t_max} s; reset to run again")]
     OutOfTime { t_max: f64, iterations: u64 },
+    #[error(
+        "num_envs = {robots}: the vector env would need about {} MiB ({} KiB a robot in this maze), more than \
+         the {} MiB this process can still allocate; use fewer robots, or several processes",
+        need / (1 << 20), need / (*robots).max(1) / 1024, available / (1 << 20)
+    )]
+    TooManyRobots { robots: u64, need: u64, available: u64 },
 }

@@ -18,6 +18,7 @@ pub mod grid;
 pub mod key;
 pub mod laser;
 pub mod maze;
+pub mod memory;
 pub mod motion;
 mod noise;
 pub mod robot;

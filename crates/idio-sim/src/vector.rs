@@ -512,6 +512,25 @@ impl VectorBuffers {
     }
 }
 
+/// An upper estimate of one robot's memory in a vector env: the robot's own state (its
+/// physics sets, sensors and controller) and the maze's solids it copies. Measured as 46 KiB
+/// (M1) to 174 KiB (bench-open240, 244 solids); the estimate rounds both terms up.
+pub fn robot_bytes(maze: &Maze) -> u64 {
+    const BASE: u64 = 48 << 10;
+    const PER_SOLID: u64 = 1 << 10;
+    BASE + PER_SOLID * maze.world().solid_count() as u64
+}
+
+/// Refuses a vector env whose estimated memory is more than `available` bytes (none known:
+/// no check), before any robot is built.
+pub fn check_memory(maze: &Maze, robots: usize, available: Option<u64>) -> Result<(), SimError> {
+    let need = (robots as u64).saturating_mul(robot_bytes(maze));
+    match available {
+        Some(available) if need > available => Err(SimError::TooManyRobots { robots: robots as u64, need, available }),
+        _ => Ok(()),
+    }
+}
+
 /// Many robots in one maze, stepped together.
 #[derive(Debug)]
 pub struct VectorEnv {
@@ -530,6 +549,7 @@ impl VectorEnv {
         if seeds.is_empty() {
             return Err(SimError::InvalidParam { name: "num_envs", value: 0.0, reason: "must be at least 1" });
         }
+        check_memory(&maze, seeds.len(), crate::memory::available())?;
         let envs = seeds.iter().map(|&s| Env::new(Arc::clone(&maze), config, s)).collect::<Result<Vec<_>, _>>()?;
         let threads = crate::batch::thread_count(threads);
         // The calling thread steps robots too (it would only wait otherwise), so the pool
@@ -804,6 +824,20 @@ mod tests {
             step(&mut shared)
         });
         assert_eq!(inside, step(&mut alone));
+    }
+
+    #[test]
+    fn a_vector_env_larger_than_the_memory_left_is_refused_before_it_is_built() {
+        let maze = crate::builtin::load("m1").expect("m1 loads");
+        let per_robot = robot_bytes(&maze);
+        assert!(per_robot >= 46 << 10, "below the measured 46 KiB a robot in M1");
+        assert!(check_memory(&maze, 1000, Some(1000 * per_robot)).is_ok());
+        let err = check_memory(&maze, 1001, Some(1000 * per_robot)).expect_err("over the memory left");
+        assert!(matches!(err, SimError::TooManyRobots { robots: 1001, .. }));
+        assert!(err.to_string().starts_with("num_envs = 1001: the vector env would need about"), "{err}");
+        assert!(check_memory(&maze, usize::MAX, None).is_ok(), "nothing known: no refusal");
+        let busy = crate::builtin::load("bench-open240").expect("bench-open240 loads");
+        assert!(robot_bytes(&busy) > per_robot + (200 << 10), "its solids are counted");
     }
 
     #[test]
