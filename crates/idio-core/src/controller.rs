@@ -362,7 +362,7 @@ impl Controller {
     }
 
     /// A selector's failure at the current iteration, naming the selector.
-    fn failed(&self, selector: &dyn Selector, message: String, cause: Option<crate::selector::Cause>) -> Error {
+    fn failed(&self, selector: &dyn Selector, message: String, cause: Option<crate::error::Cause>) -> Error {
         Error::Selector { controller: selector.name().to_string(), iteration: self.trail.steps(), message, cause }
     }
 

@@ -1,6 +1,8 @@
 //! Typed errors: every message says what was wrong and where.
 
+use std::any::Any;
 use std::fmt;
+use std::sync::Arc;
 
 /// Everything that can go wrong in idio-core. No input makes the crate panic; bad input
 /// comes back as one of these.
@@ -56,11 +58,28 @@ pub enum Error {
     Overflow { quantity: &'static str, index: usize },
     /// An external selector (`crate::selector`) failed or answered what is no antibody.
     #[error("controller {controller}: {message}, at iteration {iteration}")]
-    Selector { controller: String, iteration: usize, message: String, cause: Option<crate::selector::Cause> },
+    Selector { controller: String, iteration: usize, message: String, cause: Option<Cause> },
     /// A controller of `System::External` stepped without its selector, or a built-in
     /// system given one.
     #[error("{0}")]
     NoSelector(&'static str),
+}
+
+/// The original error behind a selector's failure (the Python exception, for the binding),
+/// carried through the crates untouched. Two causes are equal only when they are the same.
+#[derive(Clone)]
+pub struct Cause(pub Arc<dyn Any + Send + Sync>);
+
+impl PartialEq for Cause {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+}
+
+impl fmt::Debug for Cause {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("Cause(..)")
+    }
 }
 
 /// The list of valid names, printed in error messages.

@@ -11,7 +11,7 @@ use crate::error::{Error, check_range};
 use crate::idiotope::IDIOTOPE;
 use crate::paratope::Paratope;
 use crate::rng::{Stream, StreamRng, stream_rng, uniform01};
-use crate::variant::{Competitors, IdiotypicSums, Switch, Ties, Variants};
+use crate::variant::{Competitors, ConcentrationTotal, IdiotypicSums, Switch, Ties, Variants};
 
 /// G for the dominant antigen when the antibody's paratope entry for it is positive.
 pub const G_DOMINANT: f64 = 2.0;
@@ -60,6 +60,23 @@ impl Default for NetworkParams {
 /// Concentrations at the start of a run.
 pub const fn initial_concentrations() -> [f64; N] {
     [INITIAL_CONCENTRATION; N]
+}
+
+// Here, not beside the variant: the totals count the network's N antibodies, and the variants
+// stay below the antibodies that read them.
+impl Variants {
+    /// The total of the concentrations after Eq. (13).
+    pub fn total_concentration(&self) -> f64 {
+        match self.concentration_total {
+            ConcentrationTotal::N => N as f64,
+            ConcentrationTotal::One => 1.0,
+        }
+    }
+
+    /// The concentrations a run starts with (and resets to): the total spread evenly.
+    pub fn initial_concentrations(&self) -> [f64; N] {
+        [self.total_concentration() / N as f64; N]
+    }
 }
 
 /// Every intermediate of one network iteration.

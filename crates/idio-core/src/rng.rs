@@ -27,9 +27,9 @@ pub enum Stream {
 pub const MAX_SEED: u64 = i64::MAX as u64;
 
 /// Checks that `seed` is at most [`MAX_SEED`].
-pub fn check_seed(seed: u64) -> Result<u64, crate::Error> {
+pub fn check_seed(seed: u64) -> Result<u64, crate::error::Error> {
     if seed > MAX_SEED {
-        return Err(crate::Error::InvalidSeed { seed });
+        return Err(crate::error::Error::InvalidSeed { seed });
     }
     Ok(seed)
 }

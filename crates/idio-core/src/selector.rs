@@ -8,12 +8,10 @@
 //! The Python binding implements [`Selector`] by calling a Python object; nothing of the
 //! loop is written twice.
 
-use std::any::Any;
-use std::fmt;
-use std::sync::Arc;
-
 use crate::antibody::N;
 use crate::antigen::{AntigenSet, SensorSummary};
+// The cause lives with the error that carries it, so the errors need nothing of the selectors.
+pub use crate::error::Cause;
 use crate::paratope::Paratope;
 
 /// The raw scans a sensor summary was made from, and the time they were read at: given by
@@ -55,23 +53,6 @@ pub struct Observation<'a> {
     pub alpha: u8,
     /// The paratope as learnt so far (after this iteration's RL update).
     pub paratope: &'a Paratope,
-}
-
-/// The original error behind a selector's failure (the Python exception, for the binding),
-/// carried through the crates untouched. Two causes are equal only when they are the same.
-#[derive(Clone)]
-pub struct Cause(pub Arc<dyn Any + Send + Sync>);
-
-impl PartialEq for Cause {
-    fn eq(&self, other: &Self) -> bool {
-        Arc::ptr_eq(&self.0, &other.0)
-    }
-}
-
-impl fmt::Debug for Cause {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str("Cause(..)")
-    }
 }
 
 /// Why a selector could not answer: a message saying what went wrong (the iteration and

@@ -4,7 +4,6 @@
 //! one list of them (names, values, defaults, why each alternative is plausible), read by
 //! the Python binding and the `idiorust variants` command.
 
-use crate::antibody::N;
 use crate::error::{Error, Names, check_range};
 
 /// A closed set of named values, serialised (and so keyed) by its name.
@@ -238,19 +237,6 @@ impl Variants {
             _ => return Ok(false),
         }
         Ok(true)
-    }
-
-    /// The total of the concentrations after Eq. (13).
-    pub fn total_concentration(&self) -> f64 {
-        match self.concentration_total {
-            ConcentrationTotal::N => N as f64,
-            ConcentrationTotal::One => 1.0,
-        }
-    }
-
-    /// The concentrations a run starts with (and resets to): the total spread evenly.
-    pub fn initial_concentrations(&self) -> [f64; N] {
-        [self.total_concentration() / N as f64; N]
     }
 }
 
