@@ -8,7 +8,6 @@
 pub mod batch;
 pub mod builtin;
 pub mod camera;
-mod cells;
 pub mod episode;
 pub mod error;
 pub mod fan;
@@ -23,7 +22,6 @@ mod noise;
 pub mod robot;
 pub mod scenario;
 pub mod sim;
-pub mod solvability;
 pub mod sonar;
 pub mod vector;
 pub mod world;

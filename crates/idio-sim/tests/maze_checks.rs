@@ -10,9 +10,9 @@ use std::sync::Arc;
 
 use common::{largest_room, maze, mazes_dir, ring, room};
 use idio_sim::builtin::{self, BUILTIN_MAZES};
+use idio_sim::maze::solvability::MAX_COURSE_VISITS;
 use idio_sim::maze::{MAX_COORDINATE, MAX_GRID_CELLS};
 use idio_sim::robot::{self, CIRCUMSCRIBED_RADIUS};
-use idio_sim::solvability::MAX_COURSE_VISITS;
 use idio_sim::{Maze, MazeError, MazeErrorKind, RobotPose, SimError, SimParams, Simulation};
 
 fn m1_text() -> String {

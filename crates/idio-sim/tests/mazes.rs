@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 
 use idio_sim::Maze;
-use idio_sim::solvability;
+use idio_sim::maze::solvability;
 
 fn mazes_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../mazes")

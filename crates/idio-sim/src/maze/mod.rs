@@ -7,6 +7,7 @@
 
 pub mod format;
 mod parts;
+pub mod solvability;
 mod spans;
 pub mod stage;
 mod validate;
@@ -17,6 +18,7 @@ use std::path::Path;
 
 pub use format::*;
 pub use parts::{Door, Solid, SolidKind, is_strictly_convex};
+use solvability::Course;
 pub use spans::FieldPath;
 use spans::SpanIndex;
 use validate::Validator;
@@ -24,7 +26,6 @@ use validate::Validator;
 use crate::error::{MazeError, MazeErrorKind};
 use crate::geom::RobotPose;
 pub use crate::geom::{SolidShape, point_segment_distance};
-use crate::solvability::{self, Course};
 use crate::world::World;
 
 /// The largest maze file read, bytes. A 10,000-obstacle maze is well under 2 MB.

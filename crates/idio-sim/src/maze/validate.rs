@@ -10,12 +10,13 @@
 //!    [`Validator::closed_boundary`].
 //!
 //! Whether the course can be completed is a separate, costlier search
-//! ([`crate::solvability::course`], [`Maze::check_course`]).
+//! ([`super::solvability::course`], [`Maze::check_course`]).
 
 use idio_core::error::Shown;
 use std::path::Path;
 
 use super::parts::{Door, Solid, SolidKind, is_strictly_convex};
+use super::solvability::SOLVABILITY_GRID;
 use super::spans::{FieldPath, SpanIndex};
 use super::{
     BOUNDARY_GRID, BOUNDARY_PROBE_RADIUS, DEFAULT_CLOSING_THICKNESS, JAMB_TOLERANCE, MARKER_MAX_OFFSET, MAX_COORDINATE,
@@ -27,7 +28,6 @@ use crate::geom::{
 };
 use crate::grid::Grid;
 use crate::robot::CIRCUMSCRIBED_RADIUS;
-use crate::solvability::SOLVABILITY_GRID;
 use crate::world::World;
 
 /// Closing walls farther than this from an opening point do not cover it, metres.

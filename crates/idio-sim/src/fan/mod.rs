@@ -25,7 +25,9 @@ use rapier2d::parry::bounding_volume::Aabb;
 use rapier2d::parry::query::Ray;
 use rapier2d::prelude::Collider;
 
-use crate::cells::CellGrid;
+mod cells;
+
+use cells::CellGrid;
 
 /// How a fan of rays (the laser's, the camera's columns) is cast. Both give the same bits
 /// (`tests/fan_oracle.rs`); the tree walk stays as the oracle and for comparisons.
