@@ -8,7 +8,7 @@
 //! cell that holds its nearest hit. Neither changes a bit of a reading: a solid is passed
 //! over only where none of its hits could be nearer than the hit already found.
 
-use crate::fan::{Boxes, INSIDE_MARGIN};
+use super::boxes::{Boxes, INSIDE_MARGIN};
 
 /// How far beyond its f32 bounding box a solid is listed: far above the few 1e-6 m by which
 /// a hit parry reports can lie outside the box.
@@ -17,7 +17,7 @@ const PAD: f64 = 1e-3;
 /// The grid: `nx` x `ny` square cells of side `size` from `(x0, y0)`, row by row, and the
 /// solids of each cell (`items[start[c]..start[c + 1]]`).
 #[derive(Debug, Clone)]
-pub(crate) struct CellGrid {
+pub(super) struct CellGrid {
     x0: f64,
     y0: f64,
     size: f64,
@@ -33,7 +33,7 @@ pub(crate) struct CellGrid {
 impl CellGrid {
     /// The grid over `solids` with about `per_solid` cells per solid (`None` for an empty
     /// set).
-    pub(crate) fn build(solids: &Boxes, per_solid: f64) -> Option<CellGrid> {
+    pub(super) fn build(solids: &Boxes, per_solid: f64) -> Option<CellGrid> {
         let m = solids.len();
         if m == 0 {
             return None;
@@ -126,32 +126,32 @@ impl CellGrid {
         (self.index(lo[0], 0), self.index(hi[0], 0), self.index(lo[1], 1), self.index(hi[1], 1))
     }
 
-    pub(crate) fn boxes(&self) -> &Boxes {
+    pub(super) fn boxes(&self) -> &Boxes {
         &self.boxes
     }
 
     /// The most solids any cell lists.
-    pub(crate) fn most_in_a_cell(&self) -> usize {
+    pub(super) fn most_in_a_cell(&self) -> usize {
         self.most
     }
 
     /// The number of cells.
-    pub(crate) fn cell_count(&self) -> usize {
+    pub(super) fn cell_count(&self) -> usize {
         self.nx * self.ny
     }
 
     /// Every cell's solids, cell by cell.
-    pub(crate) fn items(&self) -> &[u32] {
+    pub(super) fn items(&self) -> &[u32] {
         &self.items
     }
 
     /// Where cell `c`'s solids lie in [`CellGrid::items`].
-    pub(crate) fn entries_of(&self, c: usize) -> std::ops::Range<usize> {
+    pub(super) fn entries_of(&self, c: usize) -> std::ops::Range<usize> {
         self.start[c] as usize..self.start[c + 1] as usize
     }
 
     /// The solids cell `c` lists.
-    pub(crate) fn solids_in(&self, c: usize) -> &[u32] {
+    pub(super) fn solids_in(&self, c: usize) -> &[u32] {
         &self.items[self.entries_of(c)]
     }
 
@@ -160,7 +160,7 @@ impl CellGrid {
     /// whether to go on. A ray through a corner of four cells may skip one of them:
     /// it touches it only at the corner, which lies in the cells it visits, and a solid
     /// there (grown by [`PAD`]) is listed by them too.
-    pub(crate) fn walk(&self, o: [f64; 2], d: [f64; 2], end: f64, mut visit: impl FnMut(usize, f64) -> bool) {
+    pub(super) fn walk(&self, o: [f64; 2], d: [f64; 2], end: f64, mut visit: impl FnMut(usize, f64) -> bool) {
         let far = [self.x0 + self.nx as f64 * self.size, self.y0 + self.ny as f64 * self.size];
         let near = [self.x0, self.y0];
         // The part of the ray within the grid (every solid lies inside it).
@@ -218,7 +218,7 @@ impl CellGrid {
 #[cfg(test)]
 mod tests {
     use super::{CellGrid, PAD};
-    use crate::fan::Boxes;
+    use crate::fan::boxes::Boxes;
 
     /// A few boxes of assorted sizes (a long wall among them) over a 10 m x 6 m patch.
     fn boxes() -> Boxes {
