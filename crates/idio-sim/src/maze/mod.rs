@@ -6,6 +6,7 @@
 //! order of [`validate`]; the course check ([`Maze::check_course`]) is separate.
 
 pub mod format;
+mod limits;
 mod parts;
 pub mod solvability;
 mod spans;
@@ -17,58 +18,18 @@ use std::io::Read;
 use std::path::Path;
 
 pub use format::*;
-pub use parts::{Door, Solid, SolidKind, is_strictly_convex};
+pub use limits::{
+    BOUNDARY_GRID, BOUNDARY_PROBE_RADIUS, JAMB_TOLERANCE, MARKER_MAX_OFFSET, MAX_COORDINATE, MAX_DOORS, MAX_GRID_CELLS,
+    MAX_MAZE_BYTES, MIN_SIZE,
+};
+pub use parts::{Door, Maze, Solid, SolidKind, is_strictly_convex};
 use solvability::Course;
 pub use spans::FieldPath;
 use spans::SpanIndex;
 use validate::Validator;
 
 use crate::error::{MazeError, MazeErrorKind};
-use crate::geom::RobotPose;
 pub use crate::geom::{SolidShape, point_segment_distance};
-use crate::world::World;
-
-/// The largest maze file read, bytes. A 10,000-obstacle maze is well under 2 MB.
-pub const MAX_MAZE_BYTES: u64 = 8 * 1024 * 1024;
-/// A door's jambs must lie within this distance of solid geometry, metres.
-pub const JAMB_TOLERANCE: f64 = 0.05;
-/// A door's marker centre must lie within this distance of its opening segment, metres.
-pub const MARKER_MAX_OFFSET: f64 = 0.5;
-/// The closed-boundary check floods the free space with a disc of this radius (below half
-/// the robot's width, so any gap the robot could use is found), metres.
-pub const BOUNDARY_PROBE_RADIUS: f64 = 0.12;
-/// Grid cell of the closed-boundary flood, metres.
-pub const BOUNDARY_GRID: f64 = 0.05;
-/// Every coordinate, and every point a solid, a marker or a closing wall reaches, lies within
-/// this distance of the origin on each axis, metres. Rapier and parry run in f32, whose
-/// resolution at 1000 m is 0.06 mm (0.1 mm or better everywhere inside): a world shifted far
-/// from the origin is refused by name rather than run with coarse physics, and nothing
-/// reaches f32's overflow inside parry.
-pub const MAX_COORDINATE: f64 = 1000.0;
-/// The smallest size (thickness, box side, radius, marker size) accepted, metres: below it
-/// f32 physics cannot tell the shape from nothing.
-pub const MIN_SIZE: f64 = 1e-4;
-/// The most grid cells the closed-world and course checks may take (each costs a distance
-/// query): about 100 m x 100 m at 5 cm, a few seconds of checking at most.
-pub const MAX_GRID_CELLS: usize = 1 << 22;
-/// The most doors a maze may have.
-pub const MAX_DOORS: usize = 256;
-
-/// A validated maze, with its Rapier world built once and cloned per run.
-#[derive(Debug, Clone)]
-pub struct Maze {
-    pub name: String,
-    pub description: String,
-    /// The file it came from (or the name given to [`Maze::from_toml_str`]).
-    pub file: String,
-    pub bounds: BoundsSpec,
-    pub start: RobotPose,
-    pub solids: Vec<Solid>,
-    pub doors: Vec<Door>,
-    /// The file's content as parsed.
-    pub spec: MazeFile,
-    world: World,
-}
 
 impl Maze {
     /// Reads and validates a maze file. Only regular files are read: a FIFO, a device or a
@@ -189,13 +150,6 @@ impl Maze {
         Validator { name, spans: &spans }.validate(spec)
     }
 
-    /// Validates a parsed maze file (no text: errors carry no line). The importers build
-    /// their mazes through it.
-    pub fn from_spec(spec: MazeFile, name: &str) -> Result<Maze, MazeError> {
-        let spans = SpanIndex::new("");
-        Validator { name, spans: &spans }.validate(spec)
-    }
-
     /// Proves the course completable: a path for the robot from the start through every
     /// door in order, each passed door closed ([`solvability::course`]). A maze without
     /// doors is an open world (a run lasts until `t_max`) and passes. The error names the
@@ -203,26 +157,6 @@ impl Maze {
     /// is one.
     pub fn check_course(&self) -> Result<Course, MazeError> {
         solvability::course(self)
-    }
-
-    /// A fresh copy of the maze's world with every door open.
-    pub fn world(&self) -> &World {
-        &self.world
-    }
-
-    /// The solid shapes in world order.
-    pub fn solid_shapes(&self) -> impl Iterator<Item = &SolidShape> {
-        self.solids.iter().map(|s| &s.shape)
-    }
-
-    /// Area inside the bounds, square metres.
-    pub fn bounds_area(&self) -> f64 {
-        (self.bounds.max[0] - self.bounds.min[0]) * (self.bounds.max[1] - self.bounds.min[1])
-    }
-
-    /// Number of obstacles (boxes, polygons, discs; walls not counted).
-    pub fn obstacle_count(&self) -> usize {
-        self.solids.iter().filter(|s| s.kind != SolidKind::Wall).count()
     }
 }
 

@@ -1,8 +1,10 @@
-//! The validated parts of a maze: its solids (with where they came from in the file) and its
-//! doors.
+//! The validated maze and its parts: its solids (with where they came from in the file) and
+//! its doors. The maze's constructors are the face's and the validation's; here is what every
+//! check and search reads.
 
-use crate::geom::{SolidShape, polygon_area, signed_distance_to_line};
-use crate::world::DoorParts;
+use super::format::{BoundsSpec, MazeFile};
+use crate::geom::{RobotPose, SolidShape, polygon_area, signed_distance_to_line};
+use crate::world::{DoorParts, World};
 
 /// What a solid was in the file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -122,4 +124,42 @@ pub fn is_strictly_convex(points: &[[f64; 2]]) -> bool {
         turning += cross.atan2(u[0] * v[0] + u[1] * v[1]);
     }
     polygon_area(points).abs() > 1e-9 && (turning.abs() - std::f64::consts::TAU).abs() < 1e-6
+}
+
+/// A validated maze, with its Rapier world built once and cloned per run.
+#[derive(Debug, Clone)]
+pub struct Maze {
+    pub name: String,
+    pub description: String,
+    /// The file it came from (or the name given to [`Maze::from_toml_str`]).
+    pub file: String,
+    pub bounds: BoundsSpec,
+    pub start: RobotPose,
+    pub solids: Vec<Solid>,
+    pub doors: Vec<Door>,
+    /// The file's content as parsed.
+    pub spec: MazeFile,
+    pub(super) world: World,
+}
+
+impl Maze {
+    /// A fresh copy of the maze's world with every door open.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The solid shapes in world order.
+    pub fn solid_shapes(&self) -> impl Iterator<Item = &SolidShape> {
+        self.solids.iter().map(|s| &s.shape)
+    }
+
+    /// Area inside the bounds, square metres.
+    pub fn bounds_area(&self) -> f64 {
+        (self.bounds.max[0] - self.bounds.min[0]) * (self.bounds.max[1] - self.bounds.min[1])
+    }
+
+    /// Number of obstacles (boxes, polygons, discs; walls not counted).
+    pub fn obstacle_count(&self) -> usize {
+        self.solids.iter().filter(|s| s.kind != SolidKind::Wall).count()
+    }
 }

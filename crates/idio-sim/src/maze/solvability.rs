@@ -11,10 +11,11 @@
 //! door after door, costs the room at every door), so it takes a few seconds at most or
 //! fails saying so.
 
+use super::limits::MAX_GRID_CELLS;
+use super::parts::{Door, Maze};
 use crate::error::{MazeError, MazeErrorKind};
 use crate::geom::projection_parameter;
 use crate::grid::Grid;
-use crate::maze::{Door, Maze};
 use crate::robot::CIRCUMSCRIBED_RADIUS;
 
 /// Grid cell of the search, metres.
@@ -22,7 +23,7 @@ pub const SOLVABILITY_GRID: f64 = 0.05;
 
 /// Cell visits the search may make over all its stages: six full grids of the largest
 /// accepted size (a few seconds on one core). M1 and M2 take well under one grid.
-pub const MAX_COURSE_VISITS: usize = 6 * crate::maze::MAX_GRID_CELLS;
+pub const MAX_COURSE_VISITS: usize = 6 * MAX_GRID_CELLS;
 
 /// Why a door stops the search.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

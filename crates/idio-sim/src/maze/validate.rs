@@ -15,13 +15,14 @@
 use idio_core::error::Shown;
 use std::path::Path;
 
-use super::parts::{Door, Solid, SolidKind, is_strictly_convex};
+use super::format::{DEFAULT_CLOSING_THICKNESS, MazeFile, WallSpec};
+use super::limits::{
+    BOUNDARY_GRID, BOUNDARY_PROBE_RADIUS, JAMB_TOLERANCE, MARKER_MAX_OFFSET, MAX_COORDINATE, MAX_DOORS, MAX_GRID_CELLS,
+    MIN_SIZE,
+};
+use super::parts::{Door, Maze, Solid, SolidKind, is_strictly_convex};
 use super::solvability::SOLVABILITY_GRID;
 use super::spans::{FieldPath, SpanIndex};
-use super::{
-    BOUNDARY_GRID, BOUNDARY_PROBE_RADIUS, DEFAULT_CLOSING_THICKNESS, JAMB_TOLERANCE, MARKER_MAX_OFFSET, MAX_COORDINATE,
-    MAX_DOORS, MAX_GRID_CELLS, MIN_SIZE, Maze, MazeFile, WallSpec,
-};
 use crate::error::{MazeError, MazeErrorKind};
 use crate::geom::{
     RobotPose, SolidShape, normalize_angle, point_segment_distance, segment_distance, signed_distance_to_line,
@@ -41,6 +42,17 @@ struct Fields {
     solids: Vec<Solid>,
     /// The doors, their `far_sign` set by [`Validator::door_sides`].
     doors: Vec<Door>,
+}
+
+// Here rather than with the other constructors: the importers build their mazes through it,
+// and they lie below the face.
+impl Maze {
+    /// Validates a parsed maze file (no text: errors carry no line). The importers build
+    /// their mazes through it.
+    pub fn from_spec(spec: MazeFile, name: &str) -> Result<Maze, MazeError> {
+        let spans = SpanIndex::new("");
+        Validator { name, spans: &spans }.validate(spec)
+    }
 }
 
 pub(super) struct Validator<'a> {

@@ -24,12 +24,11 @@ use std::path::Path;
 use bitmap::{Bitmap, MAX_BITMAP_BYTES, PixelRect};
 use syntax::{DEVICES, Disk, Doc, Entity, Loc, Source, Val};
 
+use super::format::{BoundsSpec, BoxSpec, FORMAT_NAME, FORMAT_VERSION, MazeFile, PolygonSpec, StartSpec};
+use super::limits::{MAX_COORDINATE, MAX_MAZE_BYTES};
+use super::parts::Maze;
 use crate::error::{MazeError, MazeErrorKind};
 use crate::geom::{SolidShape, normalize_angle};
-use crate::maze::{
-    BoundsSpec, BoxSpec, FORMAT_NAME, FORMAT_VERSION, MAX_COORDINATE, MAX_MAZE_BYTES, Maze, MazeFile, PolygonSpec,
-    StartSpec,
-};
 use crate::world::World;
 
 /// The most solids an import may produce (boxes and polygon pieces).

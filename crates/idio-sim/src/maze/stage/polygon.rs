@@ -2,7 +2,7 @@
 //! A concave polygon is cut into triangles by ear clipping, which covers exactly its area.
 
 use crate::geom::polygon_area;
-use crate::maze::is_strictly_convex;
+use crate::maze::parts::is_strictly_convex;
 
 /// The most points a polygon may have (ear clipping is quadratic in them).
 pub const MAX_POLYGON_POINTS: usize = 1000;

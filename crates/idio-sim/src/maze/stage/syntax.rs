@@ -12,7 +12,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{MazeError, MazeErrorKind};
-use crate::maze::MAX_MAZE_BYTES;
+use crate::maze::limits::MAX_MAZE_BYTES;
 
 /// Deepest `include` nesting.
 pub const MAX_INCLUDE_DEPTH: usize = 32;
