@@ -11,6 +11,9 @@ __version__: str
 #: The canonical system names: the paper's in its order (RL-only last), then the
 #: extensions (RM).
 SYSTEMS: tuple[str, ...]
+#: The paper's systems in its order (I_D, R1-R9, RL-only last): those its protocol and
+#: tables cover.
+PAPER_SYSTEMS: tuple[str, ...]
 #: The probabilistic systems R1-R9 (those with a row in Table 4).
 PROBABILISTIC_SYSTEMS: tuple[str, ...]
 #: The RL-only baseline, reported beside the paper's tables.
@@ -30,6 +33,7 @@ __all__ = [
     "MAX_SEED",
     "MAX_THREADS",
     "MODEL_VERSION",
+    "PAPER_SYSTEMS",
     "PARATOPES",
     "PROBABILISTIC_SYSTEMS",
     "SUMMARY_FIELDS",

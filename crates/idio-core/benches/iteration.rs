@@ -2,7 +2,7 @@
 //! One control iteration (antigens, S1-S3, concentrations, selection, RL update) per system.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use idio_core::{Controller, ControllerConfig, LaserSummary, Paratope, SYSTEMS, SensorSummary};
+use idio_core::{Controller, ControllerConfig, LaserSummary, PAPER_SYSTEMS, Paratope, SensorSummary};
 use std::hint::black_box;
 
 fn summaries() -> Vec<SensorSummary> {
@@ -36,7 +36,7 @@ fn summaries() -> Vec<SensorSummary> {
 fn iteration(c: &mut Criterion) {
     let stream = summaries();
     let mut group = c.benchmark_group("control_iteration");
-    for system in SYSTEMS {
+    for system in PAPER_SYSTEMS {
         let mut ctl = Controller::new(ControllerConfig::new(system, Paratope::builtin("D1").unwrap()), 7).unwrap();
         let mut k = 0;
         group.bench_function(system.name(), |b| {

@@ -55,8 +55,5 @@ pub use network::{NetworkParams, NetworkStep, network_step};
 pub use paratope::Paratope;
 pub use rl::{Critic, RL_RULES, RlOutcome, RlParams, RlScheme, SuccessRule};
 pub use selector::{Observation, Scans, Selector};
-pub use systems::{
-    ALL_SYSTEM_NAMES, ALL_SYSTEMS, Alternative, EXTENSION_SYSTEMS, Regime, SYSTEM_CANONICAL_NAMES, SYSTEMS, Selection,
-    System, TABLE4,
-};
+pub use systems::{Alternative, PAPER_SYSTEMS, Regime, SYSTEMS, Selection, System, TABLE4};
 pub use variant::{VARIANTS, VariantInfo, Variants};

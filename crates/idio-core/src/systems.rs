@@ -29,12 +29,14 @@ pub enum System {
     Rm,
     /// A controller whose choice of antibody is made outside this crate
     /// ([`crate::selector::Selector`]), every other part of the iteration being the
-    /// controller's own. In none of the name lists: a run names it by its selector.
+    /// controller's own. In neither [`SYSTEMS`] nor [`PAPER_SYSTEMS`]: a run names it by its
+    /// selector.
     External,
 }
 
-/// The paper's systems in its order, RL-only last (the extensions are [`EXTENSION_SYSTEMS`]).
-pub const SYSTEMS: [System; 11] = [
+/// The paper's systems in its order, RL-only last: the ones its protocol and its tables cover
+/// (and the golden runs).
+pub const PAPER_SYSTEMS: [System; 11] = [
     System::Id,
     System::R1,
     System::R2,
@@ -48,44 +50,27 @@ pub const SYSTEMS: [System; 11] = [
     System::Rl,
 ];
 
-/// The systems beyond the paper: RM. They run like any other but join none of the paper's
-/// tables or its protocol.
-pub const EXTENSION_SYSTEMS: [System; 1] = [System::Rm];
-
-/// Every system: the paper's ([`SYSTEMS`]), then the extensions.
-pub const ALL_SYSTEMS: [System; 12] = {
-    let mut all = [System::Id; 12];
+/// Every system a run names: the paper's ([`PAPER_SYSTEMS`]), then the extension RM, which
+/// runs like any other but joins none of the paper's tables or its protocol. A system's name
+/// is [`System::name`].
+pub const SYSTEMS: [System; 12] = {
+    let mut all = [System::Rm; 12];
     let mut k = 0;
-    while k < SYSTEMS.len() {
-        all[k] = SYSTEMS[k];
-        k += 1;
-    }
-    while k < all.len() {
-        all[k] = EXTENSION_SYSTEMS[k - SYSTEMS.len()];
+    while k < PAPER_SYSTEMS.len() {
+        all[k] = PAPER_SYSTEMS[k];
         k += 1;
     }
     all
 };
 
-const SYSTEM_NAMES: &[&str] = &["ID", "I_D", "R1", "R2", "R3", "R4", "R5", "R6", "R7", "R8", "R9", "RL", "RM"];
-
-/// The canonical system names, in the order of [`SYSTEMS`].
-pub const SYSTEM_CANONICAL_NAMES: [&str; 11] = {
-    let mut names = [""; 11];
-    let mut k = 0;
+/// The names a system is parsed from, for the error naming them: each system's, the alias
+/// I_D after ID's.
+const ACCEPTED_NAMES: [&str; SYSTEMS.len() + 1] = {
+    let mut names = ["I_D"; SYSTEMS.len() + 1];
+    names[0] = SYSTEMS[0].name();
+    let mut k = 1;
     while k < SYSTEMS.len() {
-        names[k] = SYSTEMS[k].name();
-        k += 1;
-    }
-    names
-};
-
-/// The canonical names of every system, in the order of [`ALL_SYSTEMS`].
-pub const ALL_SYSTEM_NAMES: [&str; 12] = {
-    let mut names = [""; 12];
-    let mut k = 0;
-    while k < ALL_SYSTEMS.len() {
-        names[k] = ALL_SYSTEMS[k].name();
+        names[k + 1] = SYSTEMS[k].name();
         k += 1;
     }
     names
@@ -170,11 +155,11 @@ impl FromStr for System {
         if t.eq_ignore_ascii_case("I_D") {
             return Ok(System::Id);
         }
-        ALL_SYSTEMS
+        SYSTEMS
             .iter()
             .copied()
             .find(|sys| sys.name().eq_ignore_ascii_case(t))
-            .ok_or_else(|| Error::UnknownSystem { name: s.into(), expected: Names(SYSTEM_NAMES) })
+            .ok_or_else(|| Error::UnknownSystem { name: s.into(), expected: Names(&ACCEPTED_NAMES) })
     }
 }
 
@@ -383,24 +368,26 @@ mod tests {
 
     #[test]
     fn names_round_trip_and_alias() {
-        for s in ALL_SYSTEMS {
+        for s in SYSTEMS {
             assert_eq!(s.name().parse::<System>(), Ok(s));
         }
         assert_eq!("I_D".parse::<System>(), Ok(System::Id));
         assert_eq!("r8".parse::<System>(), Ok(System::R8));
         let e = "R10".parse::<System>().unwrap_err().to_string();
         assert!(e.contains("R10") && e.contains("R9") && e.contains("I_D"), "{e}");
+        assert!(e.ends_with("expected one of ID, I_D, R1, R2, R3, R4, R5, R6, R7, R8, R9, RL, RM"), "{e}");
     }
 
     #[test]
     fn the_probabilistic_systems_are_r1_to_r9_and_the_baseline_is_rl() {
-        let names = |f: fn(&System) -> bool| SYSTEMS.iter().filter(|s| f(s)).map(|s| s.name()).collect::<Vec<_>>();
+        let names =
+            |f: fn(&System) -> bool| PAPER_SYSTEMS.iter().filter(|s| f(s)).map(|s| s.name()).collect::<Vec<_>>();
         assert_eq!(names(|s| s.is_probabilistic()), ["R1", "R2", "R3", "R4", "R5", "R6", "R7", "R8", "R9"]);
         assert_eq!(names(|s| s.is_baseline()), ["RL"]);
         // RM is an extension: none of the paper's categories, not in its list.
-        assert_eq!(ALL_SYSTEM_NAMES[..11], SYSTEM_CANONICAL_NAMES);
-        assert_eq!(ALL_SYSTEM_NAMES[11], "RM");
-        let all = |f: fn(&System) -> bool| ALL_SYSTEMS.iter().filter(|s| f(s)).map(|s| s.name()).collect::<Vec<_>>();
+        assert_eq!(SYSTEMS[..11], PAPER_SYSTEMS);
+        assert_eq!(SYSTEMS[11], System::Rm);
+        let all = |f: fn(&System) -> bool| SYSTEMS.iter().filter(|s| f(s)).map(|s| s.name()).collect::<Vec<_>>();
         assert_eq!(all(|s| s.is_extension()), ["RM"]);
         assert!(!System::Rm.is_probabilistic() && !System::Rm.is_baseline());
         assert_eq!("rm".parse::<System>(), Ok(System::Rm));
@@ -472,10 +459,10 @@ mod tests {
     }
 
     #[test]
-    fn canonical_names_follow_systems() {
-        assert_eq!(SYSTEM_CANONICAL_NAMES[0], "ID");
-        assert_eq!(SYSTEM_CANONICAL_NAMES[10], "RL");
-        assert_eq!(SYSTEM_CANONICAL_NAMES.len(), SYSTEMS.len());
+    fn the_paper_lists_its_systems_in_its_order() {
+        let names = PAPER_SYSTEMS.map(System::name);
+        assert_eq!(names, ["ID", "R1", "R2", "R3", "R4", "R5", "R6", "R7", "R8", "R9", "RL"]);
+        assert!(!PAPER_SYSTEMS.contains(&System::Rm) && !SYSTEMS.contains(&System::External));
     }
 
     #[test]

@@ -7,8 +7,8 @@ mod common;
 
 use idio_core::network::{NetworkParams, network_step};
 use idio_core::{
-    AntigenSet, Controller, ControllerConfig, LaserSummary, MarkerObservation, Paratope, RlParams, RlScheme, SYSTEMS,
-    SensorSummary, System,
+    AntigenSet, Controller, ControllerConfig, LaserSummary, MarkerObservation, PAPER_SYSTEMS, Paratope, RlParams,
+    RlScheme, SensorSummary, System,
 };
 use proptest::prelude::*;
 
@@ -72,7 +72,7 @@ proptest! {
         fixed in any::<bool>(),
         seed in any::<u64>(),
     ) {
-        let mut cfg = ControllerConfig::new(SYSTEMS[system], p);
+        let mut cfg = ControllerConfig::new(PAPER_SYSTEMS[system], p);
         if fixed {
             cfg.rl = RlParams { scheme: RlScheme::Fixed { magnitude: 0.3 }, ..RlParams::default() };
         }
@@ -97,7 +97,7 @@ proptest! {
         system in 0usize..11,
         seed in any::<u64>(),
     ) {
-        let make = || Controller::new(ControllerConfig::new(SYSTEMS[system], Paratope::builtin("D2").unwrap()), seed).unwrap();
+        let make = || Controller::new(ControllerConfig::new(PAPER_SYSTEMS[system], Paratope::builtin("D2").unwrap()), seed).unwrap();
         let (mut a, mut b) = (make(), make());
         for s in &stream {
             prop_assert_eq!(a.step(s).unwrap(), b.step(s).unwrap());

@@ -114,7 +114,7 @@ pub fn table4(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 /// The systems' names: ID, R1..R9, RL, then the extension RM.
 #[pyfunction]
 pub fn systems() -> Vec<&'static str> {
-    idio_core::ALL_SYSTEM_NAMES.to_vec()
+    idio_core::SYSTEMS.map(idio_core::System::name).to_vec()
 }
 
 /// The canonical name of a system (accepts the alias I_D and any case).
@@ -250,16 +250,16 @@ pub fn ablations() -> Vec<(&'static str, &'static str, &'static str)> {
     idio_core::variant::ABLATIONS.to_vec()
 }
 
-/// The canonical names of every system as a tuple (`_core.SYSTEMS`): the paper's, then the
-/// extensions.
-pub fn system_names<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-    PyTuple::new(py, idio_core::ALL_SYSTEM_NAMES)
+/// The canonical names of `systems` as a tuple: `_core.SYSTEMS` (every system, the paper's
+/// then the extension RM) and `_core.PAPER_SYSTEMS` (the paper's), as in `idio_core`.
+pub fn system_names<'py>(py: Python<'py>, systems: &[idio_core::System]) -> PyResult<Bound<'py, PyTuple>> {
+    PyTuple::new(py, systems.iter().map(|s| s.name()))
 }
 
 /// The names of the systems `keep` selects, in the order of `_core.SYSTEMS`, as a tuple
 /// (`_core.PROBABILISTIC_SYSTEMS`, `_core.BASELINE_SYSTEMS`, `_core.EXTENSION_SYSTEMS`).
 pub fn system_names_where<'py>(py: Python<'py>, keep: fn(idio_core::System) -> bool) -> PyResult<Bound<'py, PyTuple>> {
-    let names: Vec<&str> = idio_core::ALL_SYSTEMS.iter().filter(|s| keep(**s)).map(|s| s.name()).collect();
+    let names: Vec<&str> = idio_core::SYSTEMS.iter().filter(|s| keep(**s)).map(|s| s.name()).collect();
     PyTuple::new(py, names)
 }
 

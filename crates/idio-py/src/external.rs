@@ -182,7 +182,7 @@ pub fn table4(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         Ok(d)
     };
     let out = PyDict::new(py);
-    for system in idio_core::SYSTEMS.iter().filter(|s| s.is_probabilistic()) {
+    for system in idio_core::PAPER_SYSTEMS.iter().filter(|s| s.is_probabilistic()) {
         let Some(rule) = system.table4() else { continue };
         let regimes = PyDict::new(py);
         let condition = match &rule {

@@ -33,7 +33,8 @@ mod _core {
         // Every error kind has its class in `idiorust.errors`, or the import fails here.
         crate::errors::check_classes(m.py())?;
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-        m.add("SYSTEMS", crate::core::system_names(m.py())?)?;
+        m.add("SYSTEMS", crate::core::system_names(m.py(), &idio_core::SYSTEMS)?)?;
+        m.add("PAPER_SYSTEMS", crate::core::system_names(m.py(), &idio_core::PAPER_SYSTEMS)?)?;
         m.add("PROBABILISTIC_SYSTEMS", crate::core::system_names_where(m.py(), idio_core::System::is_probabilistic)?)?;
         m.add("BASELINE_SYSTEMS", crate::core::system_names_where(m.py(), idio_core::System::is_baseline)?)?;
         m.add("EXTENSION_SYSTEMS", crate::core::system_names_where(m.py(), idio_core::System::is_extension)?)?;

@@ -35,7 +35,7 @@ fn specs() -> Vec<(String, RunSpec)> {
         s
     };
     let mut out = Vec::new();
-    for system in idio_core::SYSTEMS {
+    for system in idio_core::PAPER_SYSTEMS {
         for seed in [1, 2] {
             out.push((format!("m1 {} D1 seed {seed}", system.name()), spec(&m1, system, "D1", seed)));
         }
@@ -126,14 +126,14 @@ fn golden_runs_are_reproduced_or_the_model_version_is_bumped() {
 #[test]
 fn golden_specs_cover_every_system_and_differ_from_each_other() {
     let specs = specs();
-    for system in idio_core::SYSTEMS {
+    for system in idio_core::PAPER_SYSTEMS {
         assert!(specs.iter().any(|(_, s)| s.system == system), "{system} has no golden run");
     }
     let keys: std::collections::HashSet<String> = specs.iter().map(|(_, s)| idio_sim::spec_key(s).unwrap()).collect();
     assert_eq!(keys.len(), specs.len());
     // Each system's two seeds give two different runs: the golden file sees noise and choices.
     let now = outcomes();
-    for pair in now[..2 * idio_core::SYSTEMS.len()].chunks(2) {
+    for pair in now[..2 * idio_core::PAPER_SYSTEMS.len()].chunks(2) {
         assert_ne!(pair[0]["log_sha256"], pair[1]["log_sha256"], "{}", pair[0]["spec"]);
     }
 }
