@@ -3,7 +3,7 @@
 //!
 //! From the fan's origin, the solids within range are gathered by a vectorised pass over
 //! their bounding boxes (or, in a world of many solids, over the cells of a grid,
-//! [`cells`]) and visited nearest first (with a grid, the cells nearest first and a cell's
+//! `cells`) and visited nearest first (with a grid, the cells nearest first and a cell's
 //! solids in the cell's order). For each one, the contiguous range of rays
 //! whose bearings it spans is found from the bearings of its bounding circle or its corners
 //! (a cheap arctangent, widened by one ray on each side, so the range is conservative), less
@@ -20,9 +20,9 @@
 //! Convex polygons (a GJK ray cast in parry, not a closed form) are cast with parry's own
 //! function, ray by ray over their range.
 //!
-//! Its parts, each built only on those before it: [`exact`], the exact tests; [`boxes`], the
-//! boxes and their bounds from an origin; [`cells`], the grid; [`set`], the solids and their
-//! grid; [`pass`], a fan's pass; [`ray`], the sonars' single rays. This face re-exports what
+//! Its parts, each built only on those before it: `exact`, the exact tests; `boxes`, the
+//! boxes and their bounds from an origin; `cells`, the grid; `set`, the solids and their
+//! grid; `pass`, a fan's pass; `ray`, the sonars' single rays. This face re-exports what
 //! the sensors and the world use.
 
 mod boxes;
