@@ -23,10 +23,13 @@ PARATOPES: tuple[str, ...]
 MAX_SEED: int
 #: The most worker threads a batch may ask for.
 MAX_THREADS: int
+#: The most poses one ``query_*`` call takes.
+MAX_QUERY_POSES: int
 __all__ = [
     "BASELINE_SYSTEMS",
     "EXTENSION_SYSTEMS",
     "KEY_VERSION",
+    "MAX_QUERY_POSES",
     "MAX_SEED",
     "MAX_THREADS",
     "MODEL_VERSION",
@@ -52,6 +55,11 @@ __all__ = [
     "key_versions",
     "load_paratope",
     "network_step",
+    "query_camera",
+    "query_doors_closed",
+    "query_footprints",
+    "query_laser",
+    "query_laser_fan",
     "run",
     "run_batch",
     "run_stream",
@@ -262,8 +270,9 @@ class Maze:
         square ends reaching thickness/2 past the end points; ``obstacles`` dicts with ``kind``
         "box" (``centre``, ``size``, ``heading``, ``corners``), "polygon" (``points``) or "disc"
         (``centre``, ``radius``); ``doors`` dicts with ``opening`` [x0, y0, x1, y1], ``marker``
-        [x, y, size], ``closing`` [x0, y0, x1, y1, thickness] and ``closing_corners``. Numbers are
-        rounded to 1e-9."""
+        [x, y, size], ``marker_corners`` (the marker's square as the camera sees it, sides along
+        and across the opening), ``closing`` [x0, y0, x1, y1, thickness] and ``closing_corners``.
+        Numbers are rounded to 1e-9."""
         ...
 
 @final
@@ -480,6 +489,59 @@ def builtin_mazes() -> list[str]: ...
 def run(spec: RunSpec) -> RunResult: ...
 def run_batch(specs: Sequence[RunSpec], threads: int | None = None) -> list[RunResult]: ...
 def run_stream(specs: Sequence[RunSpec], threads: int | None = None) -> RunStream: ...
+
+# Queries at given poses (idio_sim::query): the simulator's own footprint, door rule, laser
+# and camera, noise-free, one batch per call with the GIL released. The poses are three 1-D
+# array-likes of equal length (at most MAX_QUERY_POSES, finite; the maze queries also want
+# each centre of rotation inside the maze's bounds). Bad input is a ConfigError naming it.
+def query_footprints(
+    x: npt.ArrayLike, y: npt.ArrayLike, theta: npt.ArrayLike
+) -> npt.NDArray[np.float64]:
+    """(n, 4, 2): the footprint's corners at each pose (front left, rear left, rear right,
+    front right)."""
+    ...
+
+def query_doors_closed(
+    maze: Maze, x: npt.ArrayLike, y: npt.ArrayLike, theta: npt.ArrayLike
+) -> npt.NDArray[np.int64]:
+    """(n,): the doors closed at each pose of the sequence by the simulator's door rule
+    applied to the moves from pose to pose (every door open at the first)."""
+    ...
+
+def query_laser(
+    maze: Maze,
+    x: npt.ArrayLike,
+    y: npt.ArrayLike,
+    theta: npt.ArrayLike,
+    doors_closed: npt.ArrayLike,
+) -> npt.NDArray[np.float32]:
+    """(n, 361): the laser's noise-free ranges at each pose with the first
+    ``doors_closed[i]`` doors closed (the maximum range where nothing is hit)."""
+    ...
+
+def query_camera(
+    maze: Maze,
+    x: npt.ArrayLike,
+    y: npt.ArrayLike,
+    theta: npt.ArrayLike,
+    doors_closed: npt.ArrayLike,
+) -> npt.NDArray[np.bool_]:
+    """(n, doors): whether the camera sees door k's marker at each pose, the first
+    ``doors_closed[i]`` doors closed (their markers hidden)."""
+    ...
+
+def query_laser_fan(
+    x: npt.ArrayLike,
+    y: npt.ArrayLike,
+    theta: npt.ArrayLike,
+    ranges: npt.ArrayLike,
+    every: int | None = None,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """The laser's fan from the readings ``ranges`` ((n, 361)): its origin at each pose
+    ((n, 2)) and the end points of rays 0, every, 2 every, ... ((n, rays, 2));
+    ``every`` None is 1."""
+    ...
+
 def key_versions(key: str) -> tuple[int, int]:
     """(key version, model version) of a stored run key; keys of layout 1 give model version
     0. ConfigError for text that is no run key."""

@@ -126,7 +126,8 @@ impl From<idio_sim::SimError> for Error {
             S::InvalidParam { .. }
             | S::InvalidAntibody(_)
             | S::TooManyIterations { .. }
-            | S::TooManySubsteps { .. } => Kind::Config,
+            | S::TooManySubsteps { .. }
+            | S::InvalidQuery(_) => Kind::Config,
             S::PoseBlocked { .. } | S::PoseOutside { .. } | S::OutOfTime { .. } => Kind::Simulation,
         };
         Error::new(kind, e.to_string())

@@ -6,6 +6,7 @@ mod convert;
 mod core;
 mod errors;
 mod external;
+mod replay;
 mod sim;
 mod simulation;
 mod vector;
@@ -19,6 +20,8 @@ mod _core {
         Controller, ablations, antibodies, antigens, check_params, defaults, load_paratope, network_step, system_name,
         systems, table4, variants,
     };
+    #[pymodule_export]
+    use crate::replay::{query_camera, query_doors_closed, query_footprints, query_laser, query_laser_fan};
     #[pymodule_export]
     use crate::sim::{Maze, RunResult, RunSpec, RunStream, builtin_mazes, key_versions, run, run_batch, run_stream};
     #[pymodule_export]
@@ -40,6 +43,7 @@ mod _core {
         m.add("PARATOPES", crate::core::paratope_names(m.py())?)?;
         m.add("MAX_SEED", idio_core::rng::MAX_SEED)?;
         m.add("MAX_THREADS", crate::args::MAX_THREADS)?;
+        m.add("MAX_QUERY_POSES", idio_sim::query::MAX_POSES)?;
         crate::sim::add_constants(m)?;
         // The test hook exists only in builds with the `test-hooks` feature, and stays out of
         // `__all__` (and so out of the stub).

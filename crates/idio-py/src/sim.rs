@@ -236,7 +236,8 @@ impl Maze {
 
     /// The geometry for plotting: bounds, walls, obstacles, doors, start. Every wall and
     /// door-closing wall also comes as its outline (`wall_corners`, `closing_corners`): the
-    /// four corners of the rectangle the simulator builds, square ends included. Numbers are
+    /// four corners of the rectangle the simulator builds, square ends included; each
+    /// marker as its square (`marker_corners`, along the opening as the camera sees it). Numbers are
     /// rounded to the nanometre (no `-3e-16` for a zero).
     fn geometry<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let m = &self.inner;
@@ -283,6 +284,7 @@ impl Maze {
             let [a, b] = door.opening;
             o.set_item("opening", clean_all([a[0], a[1], b[0], b[1]]))?;
             o.set_item("marker", clean_all([door.marker_centre[0], door.marker_centre[1], door.marker_size]))?;
+            o.set_item("marker_corners", corners(&door.marker_square()))?;
             if let SolidShape::Rect { centre, half, heading } = door.closing {
                 o.set_item("closing", clean_all(rect_as_segment(centre, half, heading)))?;
                 o.set_item("closing_corners", corners(&door.closing))?;

@@ -154,6 +154,9 @@ pub enum SimError {
         interval / substep
     )]
     TooManySubsteps { interval: f64, substep: f64 },
+    /// A query at given poses ([`crate::query`]) with bad input: the message names it.
+    #[error("{0}")]
+    InvalidQuery(String),
     #[error("the run is done: its {iterations} control iterations have used up t_max = {t_max} s; reset to run again")]
     OutOfTime { t_max: f64, iterations: u64 },
 }

@@ -20,6 +20,7 @@ pub mod laser;
 pub mod maze;
 pub mod motion;
 mod noise;
+pub mod query;
 pub mod robot;
 pub mod scenario;
 pub mod sim;

@@ -550,27 +550,7 @@ impl Simulation {
     /// crossing the next doorway and closes the door once the footprint is clear of it.
     fn track_doors(&mut self, prev: &RobotPose) -> bool {
         let k = self.doors_passed as usize;
-        let Some(door) = self.maze.doors.get(k) else { return false };
-        let (a, b) = ([prev.x, prev.y], [self.pose.x, self.pose.y]);
-        let (da, db) = (door.far_distance(a), door.far_distance(b));
-        if (da <= 0.0) != (db <= 0.0) {
-            let t = da / (da - db);
-            let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
-            let s = projection_parameter(door.opening[0], door.opening[1], p);
-            if (-0.01..=1.01).contains(&s) {
-                self.entered = db > 0.0;
-            }
-        }
-        if !self.entered {
-            return false;
-        }
-        let beyond = door.closing_half_thickness + DOOR_CLEARANCE;
-        if robot::footprint_corners(&self.pose).iter().any(|c| door.far_distance(*c) <= beyond) {
-            return false;
-        }
-        let overlaps =
-            self.world.closing_collider(k).is_none_or(|c| self.world.footprint_overlaps_collider(&self.pose, c));
-        if overlaps {
+        if !door_rule(&self.maze, &self.world, k, &mut self.entered, prev, &self.pose) {
             return false;
         }
         self.world.close_door(k);
@@ -578,6 +558,42 @@ impl Simulation {
         self.entered = false;
         true
     }
+}
+
+/// The door rule, for a move from `prev` to `pose` while door `k` is the next one: the centre
+/// of rotation crossing the opening toward the far side enters the door (`entered`; crossing
+/// back un-enters it), and an entered door closes once every footprint corner is more than
+/// the closing wall's half thickness + [`DOOR_CLEARANCE`] beyond the opening's line and the
+/// closing wall would not touch the footprint. Returns whether door `k` closes at `pose`
+/// (the caller closes it in `world`). The simulator applies it at every sub-step; a replay
+/// ([`crate::query`]) at the logged poses.
+pub(crate) fn door_rule(
+    maze: &Maze,
+    world: &World,
+    k: usize,
+    entered: &mut bool,
+    prev: &RobotPose,
+    pose: &RobotPose,
+) -> bool {
+    let Some(door) = maze.doors.get(k) else { return false };
+    let (a, b) = ([prev.x, prev.y], [pose.x, pose.y]);
+    let (da, db) = (door.far_distance(a), door.far_distance(b));
+    if (da <= 0.0) != (db <= 0.0) {
+        let t = da / (da - db);
+        let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+        let s = projection_parameter(door.opening[0], door.opening[1], p);
+        if (-0.01..=1.01).contains(&s) {
+            *entered = db > 0.0;
+        }
+    }
+    if !*entered {
+        return false;
+    }
+    let beyond = door.closing_half_thickness + DOOR_CLEARANCE;
+    if robot::footprint_corners(pose).iter().any(|c| door.far_distance(*c) <= beyond) {
+        return false;
+    }
+    world.closing_collider(k).is_some_and(|c| !world.footprint_overlaps_collider(pose, c))
 }
 
 #[cfg(test)]

@@ -84,6 +84,13 @@ impl Door {
         })
     }
 
+    /// The marker's square as the world builds it (the camera's target): centred on the
+    /// marker, its sides along and across the opening.
+    pub fn marker_square(&self) -> SolidShape {
+        let half = self.marker_size / 2.0;
+        SolidShape::Rect { centre: self.marker_centre, half: [half, half], heading: self.heading }
+    }
+
     /// What the world builder needs of the door.
     pub fn parts(&self) -> DoorParts<'_> {
         DoorParts {
