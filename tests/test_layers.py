@@ -67,7 +67,7 @@ LAYERS: tuple[tuple[Unit, ...], ...] = (
             (("store", "logstore"), ("runner",), ("sweep_runner",)),
         ),
     ),
-    (("viz", "figures and replays", (("plots",), ("replay",))),),
+    (("viz", "the maze's outlines, figures and replays", (("maze",), ("plots",), ("replay",))),),
     (
         ("gym", "the Gymnasium environments", ()),
         (

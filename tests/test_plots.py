@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
+from matplotlib.patches import Circle, Polygon
 
 from fakes import FakeBackend, fake_geometry
+from idiorust.errors import ConfigError
 from idiorust.experiments import RunRequest
 from idiorust.stats import tables as stats
 from idiorust.viz import plots
@@ -24,22 +27,88 @@ def check(files: list[Path], stem: Path) -> None:
     assert text.lstrip().startswith("<?xml") and "<svg" in text and len(text) > 1000
 
 
+def _drawn_obstacles(fig: Any) -> list[Any]:
+    (ax,) = fig.axes
+    return [p for p in ax.patches if p.get_gid() == "obstacle"]
+
+
 def test_maze_with_trajectories_and_every_shape(tmp_path: Path) -> None:
+    """Every obstacle of every native shape (box, polygon, disc) is drawn, as its own
+    outline; every door's marker square and closing wall too."""
     geometry = fake_geometry("m2")
     geometry["obstacles"] += [
-        {"kind": "box", "min": [1.0, 1.0], "max": [1.5, 2.0]},
-        {"kind": "box", "center": [2.0, 5.0], "half_extents": [0.3, 0.2], "angle": 1.0},
-        {"kind": "polygon", "points": [[1, 1]]},  # degenerate: skipped, not an error
-        {"kind": "cylinder"},
+        {
+            "kind": "box",
+            "centre": [1.25, 1.5],
+            "size": [0.5, 1.0],
+            "heading": 0.0,
+            "corners": [[1.0, 1.0], [1.5, 1.0], [1.5, 2.0], [1.0, 2.0]],
+        },
+        {"kind": "polygon", "points": [[2.0, 5.0], [2.6, 5.0], [2.3, 5.5]]},
+        {"kind": "disc", "centre": [3.0, 2.0], "radius": 0.25},
     ]
+    kinds = {o["kind"] for o in geometry["obstacles"]}
+    assert kinds == {"box", "polygon", "disc"}
     t = np.linspace(0, 1, 50)
     trajectories = [("ID", 1 + 10 * t, 3 + np.sin(6 * t)), ("R8", 1 + 12 * t, 3 - t)]
     stem = tmp_path / "maze"
     check(plots.plot_maze(geometry, stem, trajectories, title="M2"), stem)
     fig = plots.maze_figure(geometry, trajectories)
-    ax = fig.axes[0]
-    assert len(ax.lines) >= 2 + len(geometry["doors"])  # trajectories and door segments
-    assert len(ax.patches) >= len(geometry["walls"]) + 3
+    drawn = _drawn_obstacles(fig)
+    assert len(drawn) == len(geometry["obstacles"])
+    for obstacle in geometry["obstacles"]:
+        if obstacle["kind"] == "disc":
+            assert any(
+                isinstance(p, Circle)
+                and np.allclose(p.center, obstacle["centre"])
+                and p.radius == pytest.approx(obstacle["radius"])
+                for p in drawn
+            ), obstacle
+        else:
+            outline = np.asarray(obstacle.get("corners", obstacle.get("points")), dtype=float)
+            assert any(
+                isinstance(p, Polygon)
+                and np.asarray(p.get_xy())[:-1].shape == outline.shape
+                and np.allclose(np.asarray(p.get_xy())[:-1], outline)
+                for p in drawn
+            ), obstacle
+    (ax,) = fig.axes
+    for gid, key in (("marker", "marker_corners"), ("closing", "closing_corners")):
+        outlines = [np.asarray(p.get_xy())[:-1] for p in ax.patches if p.get_gid() == gid]
+        assert len(outlines) == len(geometry["doors"]) > 0
+        for door, outline in zip(geometry["doors"], outlines, strict=True):
+            np.testing.assert_allclose(outline, np.asarray(door[key], dtype=float))
+    assert len(ax.lines) >= 2 + len(geometry["doors"])  # trajectories and door openings
+
+
+@pytest.mark.parametrize(
+    ("obstacle", "match"),
+    [
+        ({"kind": "cylinder"}, r"obstacle 8: unknown kind 'cylinder'"),
+        ({"kind": "box", "min": [1.0, 1.0], "max": [1.5, 2.0]}, r"obstacle 8: no 'corners'"),
+        ({"kind": "disc", "center": [2.0, 5.0], "radius": 0.3}, r"obstacle 8: no 'centre'"),
+        ({"kind": "polygon", "vertices": [[1, 1], [2, 1], [1, 2]]}, r"no 'points'"),
+        ({"kind": "polygon", "points": [[1, 1]]}, r"at least 3 \[x, y\] points"),
+        ({"kind": "disc", "centre": [1, 1], "radius": 0}, "radius 0.0 is not positive"),
+        ({"kind": "box", "corners": [[1, 1], [2, 1], [2, float("nan")]]}, "not finite"),
+        ("box", "expected a dict"),
+    ],
+)
+def test_an_unknown_or_incomplete_shape_is_an_error(obstacle: Any, match: str) -> None:
+    """No shape is skipped: one the reader does not know, or one without what it needs, is
+    a ConfigError naming it."""
+    geometry = fake_geometry("m1")
+    assert len(geometry["obstacles"]) == 8
+    geometry["obstacles"].append(obstacle)
+    with pytest.raises(ConfigError, match=match):
+        plots.maze_figure(geometry)
+
+
+def test_a_door_without_its_outlines_is_an_error() -> None:
+    geometry = fake_geometry("m1")
+    del geometry["doors"][1]["marker_corners"]
+    with pytest.raises(ConfigError, match=r"door 1: no 'marker_corners'"):
+        plots.maze_figure(geometry)
 
 
 def test_boxplots_and_mu_rates(tmp_path: Path) -> None:

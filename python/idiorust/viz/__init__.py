@@ -1,9 +1,11 @@
-"""Pictures of runs: matplotlib figures (:mod:`.plots`) and replays of logged runs, animations
-and the interactive page (:mod:`.replay`).
+"""Pictures of runs: the maze's outlines (:mod:`.maze`, the one reader of ``Maze.geometry()``),
+matplotlib figures (:mod:`.plots`) and replays of logged runs, animations and the interactive
+page (:mod:`.replay`).
 """
 
 from __future__ import annotations
 
+from idiorust.viz.maze import Disc, DoorOutline, MazeOutlines, read_geometry
 from idiorust.viz.plots import (
     Trajectory,
     boxplots_figure,
@@ -61,6 +63,9 @@ __all__ = [
     "DEFAULT_SPEED",
     "LASER_SAMPLES",
     "REPLAY_FORMATS",
+    "Disc",
+    "DoorOutline",
+    "MazeOutlines",
     "Replay",
     "Trajectory",
     "boxplots_figure",
@@ -93,6 +98,7 @@ __all__ = [
     "plot_mu_rates",
     "plot_rank_histogram",
     "rank_histogram_figure",
+    "read_geometry",
     "render_frame",
     "run_replay",
     "save_figure",

@@ -2,7 +2,8 @@
 global pyplot state or interactive backend is involved.
 
 * :func:`maze_figure`: a maze (walls, obstacles, doors with their markers, start pose) with
-  robot trajectories, from the native ``Maze.geometry()`` dict and run logs' ``x`` / ``y``.
+  robot trajectories, from the native ``Maze.geometry()`` dict (read by
+  :mod:`idiorust.viz.maze`) and run logs' ``x`` / ``y``.
 * :func:`boxplots_figure`: T, sigma and F per system of one world.
 * :func:`concentrations_figure`: one run's antibody concentrations over time as a heat map,
   alpha and beta (the argmax of each row) marked.
@@ -22,7 +23,6 @@ Every ``plot_*`` function saves its figure with :func:`save_figure` and returns 
 
 from __future__ import annotations
 
-import logging
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -45,6 +45,7 @@ from idiorust.stats.analysis import (
     usage_trace,
 )
 from idiorust.stats.tables import mechanism_table, system_order
+from idiorust.viz.maze import read_geometry
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -76,8 +77,6 @@ __all__ = [
     "save_figure",
     "wall_outlines",
 ]
-
-_log = logging.getLogger(__name__)
 
 #: (label, x, y) of one robot course.
 Trajectory = tuple[str, Sequence[float] | np.ndarray, Sequence[float] | np.ndarray]
@@ -116,113 +115,53 @@ def _new_figure(width: float, height: float) -> Figure:
 # -- maze ------------------------------------------------------------------------------------
 
 
-def _get(d: Mapping[str, Any], *names: str) -> Any:
-    for name in names:
-        if name in d:
-            return d[name]
-    return None
-
-
-def _outline(points: Any, what: str) -> np.ndarray:
-    """An outline given as [[x, y], ...] (at least three points)."""
-    poly = np.asarray(points, dtype=float)
-    if poly.ndim != 2 or poly.shape[0] < 3 or poly.shape[1] != 2:
-        raise ValueError(f"maze geometry: {what} is not a list of at least three [x, y] points")
-    return poly
-
-
-def _box_polygon(obstacle: Mapping[str, Any]) -> np.ndarray | None:
-    """A box's outline: its ``corners`` as the simulator builds them, or (a geometry written
-    by hand) the rectangle between its ``min`` and ``max`` corners."""
-    if "corners" in obstacle:
-        return _outline(obstacle["corners"], "a box's corners")
-    if "min" in obstacle and "max" in obstacle:
-        (x0, y0), (x1, y1) = obstacle["min"], obstacle["max"]
-        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float)
-    return None
-
-
 def wall_outlines(geometry: Mapping[str, Any]) -> list[np.ndarray]:
-    """The outline of every wall as drawn: the rectangle the simulator builds (square ends
-    reaching half a thickness past the centre line's end points), from the geometry's
-    ``wall_corners``. The rule lives in the native module alone: a geometry with ``walls``
-    and no ``wall_corners`` is refused rather than drawn by a second rule."""
-    walls = list(geometry.get("walls", []))
-    corners = list(geometry.get("wall_corners", []))
-    if len(corners) != len(walls):
-        raise ValueError(
-            f"maze geometry: {len(walls)} walls but {len(corners)} wall_corners (the native "
-            "Maze.geometry() gives each wall's outline)"
-        )
-    return [_outline(c, f"wall_corners[{i}]") for i, c in enumerate(corners)]
+    """The outline of every wall as drawn (:func:`idiorust.viz.maze.read_geometry`'s)."""
+    return list(read_geometry(geometry).walls)
 
 
 def draw_maze(ax: Axes, geometry: Mapping[str, Any]) -> None:
-    """Draw a maze geometry on ``ax`` (see :func:`maze_figure`)."""
+    """Draw a maze geometry on ``ax`` (see :func:`maze_figure`), from its outlines
+    (:func:`idiorust.viz.maze.read_geometry`: a shape it does not know is an error)."""
     from matplotlib.patches import Circle, FancyArrow, Polygon, Rectangle
 
-    bounds = geometry.get("bounds")
-    if bounds is not None:
-        xmin, ymin, xmax, ymax = (float(v) for v in bounds)
-        ax.add_patch(
-            Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False, ec="0.6", lw=0.5)
-        )
-        pad = 0.02 * max(xmax - xmin, ymax - ymin)
-        ax.set_xlim(xmin - pad, xmax + pad)
-        ax.set_ylim(ymin - pad, ymax + pad)
-    for outline in wall_outlines(geometry):
+    maze = read_geometry(geometry)
+    xmin, ymin, xmax, ymax = maze.bounds
+    ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False, ec="0.6", lw=0.5))
+    pad = 0.02 * max(xmax - xmin, ymax - ymin)
+    ax.set_xlim(xmin - pad, xmax + pad)
+    ax.set_ylim(ymin - pad, ymax + pad)
+    for outline in maze.walls:
         ax.add_patch(Polygon(outline, fc="k", gid="wall"))
-    for obstacle in geometry.get("obstacles", []):
-        kind = obstacle.get("kind")
-        centre = _get(obstacle, "centre", "center")
-        if kind == "disc" and centre is not None and "radius" in obstacle:
-            ax.add_patch(Circle(tuple(centre), float(obstacle["radius"]), fc="0.35"))
-            continue
-        poly: np.ndarray | None = None
-        if kind == "box":
-            poly = _box_polygon(obstacle)
-        elif kind == "polygon":
-            points = obstacle.get("points", obstacle.get("vertices"))
-            poly = np.asarray(points, dtype=float) if points is not None else None
-        if poly is None or poly.ndim != 2 or poly.shape[0] < 3:
-            _log.info("obstacle not drawn (unknown shape): %r", obstacle)
-            continue
-        ax.add_patch(Polygon(poly, fc="0.35"))
-    for i, door in enumerate(geometry.get("doors", [])):
-        if "opening" in door:
-            x0, y0, x1, y1 = (float(v) for v in door["opening"][:4])
-            ax.plot([x0, x1], [y0, y1], ls="--", color="tab:orange", lw=1.0)
-        if "closing" in door:
-            x0, y0, x1, y1 = (float(v) for v in door["closing"][:4])
-            ax.plot([x0, x1], [y0, y1], ls=":", color="tab:red", lw=1.0)
-        if "marker" in door:
-            mx, my, size = (float(v) for v in door["marker"][:3])
-            ax.add_patch(
-                Rectangle((mx - size / 2, my - size / 2), size, size, fc="cyan", ec="teal", lw=0.5)
-            )
-            ax.annotate(
-                f"door {i + 1}",
-                (mx, my),
-                xytext=(3, 3),
-                textcoords="offset points",
-                fontsize=7,
-                color="teal",
-            )
-    start = geometry.get("start")
-    if start is not None and len(start) >= 2:
-        sx, sy = float(start[0]), float(start[1])
-        theta = float(start[2]) if len(start) > 2 else 0.0
-        ax.add_patch(
-            FancyArrow(
-                sx,
-                sy,
-                0.5 * math.cos(theta),
-                0.5 * math.sin(theta),
-                width=0.08,
-                color="tab:green",
-                length_includes_head=True,
-            )
+    for poly in maze.polygons:
+        ax.add_patch(Polygon(poly, fc="0.35", gid="obstacle"))
+    for disc in maze.discs:
+        ax.add_patch(Circle(disc.centre, disc.radius, fc="0.35", gid="obstacle"))
+    for i, door in enumerate(maze.doors):
+        (x0, y0), (x1, y1) = door.opening
+        ax.plot([x0, x1], [y0, y1], ls="--", color="tab:orange", lw=1.0)
+        ax.add_patch(Polygon(door.closing, fill=False, ls=":", ec="tab:red", lw=1.0, gid="closing"))
+        ax.add_patch(Polygon(door.marker, fc="cyan", ec="teal", lw=0.5, gid="marker"))
+        ax.annotate(
+            f"door {i + 1}",
+            door.marker_centre,
+            xytext=(3, 3),
+            textcoords="offset points",
+            fontsize=7,
+            color="teal",
         )
+    sx, sy, theta = maze.start
+    ax.add_patch(
+        FancyArrow(
+            sx,
+            sy,
+            0.5 * math.cos(theta),
+            0.5 * math.sin(theta),
+            width=0.08,
+            color="tab:green",
+            length_includes_head=True,
+        )
+    )
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -233,15 +172,12 @@ def maze_figure(
     trajectories: Sequence[Trajectory] = (),
     title: str | None = None,
 ) -> Figure:
-    """A maze with robot trajectories, from the native ``Maze.geometry()``. Walls are drawn
-    from ``wall_corners`` (each wall's rectangle, see :func:`wall_outlines`); obstacles are
-    ``{"kind": "box", "corners"}`` (or ``"min"`` / ``"max"`` corners),
-    ``{"kind": "disc", "centre", "radius"}`` or ``{"kind": "polygon", "points"}``; doors
-    have an ``"opening"`` segment (dashed), a cyan ``"marker"`` ``[x, y, size]`` and a
-    ``"closing"`` wall (dotted); ``"start"`` is ``[x, y, theta]`` (arrow)."""
-    bounds = geometry.get("bounds", [0, 0, 10, 10])
-    w = max(float(bounds[2]) - float(bounds[0]), 1e-6)
-    h = max(float(bounds[3]) - float(bounds[1]), 1e-6)
+    """A maze with robot trajectories, from the native ``Maze.geometry()`` read by
+    :func:`idiorust.viz.maze.read_geometry`: walls (each wall's rectangle, square ends
+    included), boxes, polygons and discs, doors with their opening (dashed), their cyan
+    marker square and their closing wall (dotted outline), the start (an arrow)."""
+    xmin, ymin, xmax, ymax = read_geometry(geometry).bounds
+    w, h = xmax - xmin, ymax - ymin
     width = 8.0
     fig = _new_figure(width, max(2.5, min(10.0, width * h / w + 0.8)))
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.12, top=0.9)
