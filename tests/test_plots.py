@@ -14,6 +14,7 @@ from idiorust.errors import ConfigError
 from idiorust.experiments import RunRequest
 from idiorust.stats import tables as stats
 from idiorust.viz import plots
+from idiorust.viz.replay import MazeCanvas
 from synthetic import paper_like
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -96,12 +97,14 @@ def test_maze_with_trajectories_and_every_shape(tmp_path: Path) -> None:
 )
 def test_an_unknown_or_incomplete_shape_is_an_error(obstacle: Any, match: str) -> None:
     """No shape is skipped: one the reader does not know, or one without what it needs, is
-    a ConfigError naming it."""
+    a ConfigError naming it, in every drawing."""
     geometry = fake_geometry("m1")
     assert len(geometry["obstacles"]) == 8
     geometry["obstacles"].append(obstacle)
     with pytest.raises(ConfigError, match=match):
         plots.maze_figure(geometry)
+    with pytest.raises(ConfigError, match=match):
+        MazeCanvas(geometry, 320)
 
 
 def test_a_door_without_its_outlines_is_an_error() -> None:

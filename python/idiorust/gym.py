@@ -43,7 +43,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 
 from idiorust import _core
 from idiorust.errors import ConfigError, SimulationError
-from idiorust.viz.replay import MazeCanvas, footprint_corners
+from idiorust.viz.replay import MazeCanvas
 
 if TYPE_CHECKING:
     from PIL import Image as PILImage
@@ -214,12 +214,11 @@ class _Renderer:
         c = self.canvas
         im: PILImage.Image = c.base.copy()
         draw = ImageDraw.Draw(im)
-        n = len(laser)
-        bearings = np.linspace(-math.pi / 2, math.pi / 2, n) if n > 1 else np.zeros(1)
-        c.draw_fan(draw, x, y, th, laser, bearings)
+        xs, ys, ths = np.array([x]), np.array([y]), np.array([th])
+        origins, ends = _core.query_laser_fan(xs, ys, ths, np.asarray(laser)[None, :])
+        c.draw_fan(draw, origins[0], ends[0])
         c.draw_doors(draw, doors_closed)
-        corners = footprint_corners(np.array([x]), np.array([y]), np.array([th]))[0]
-        c.draw_robot(draw, corners, x, y, th)
+        c.draw_robot(draw, _core.query_footprints(xs, ys, ths)[0], x, y, th)
         return np.asarray(im.convert("RGB"))
 
 

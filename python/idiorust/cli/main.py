@@ -1169,6 +1169,7 @@ def _cmd_run(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
     )
     if args.replay is not None:
         _replay_suffix(args.replay, "--replay")
+        replay.check_rates(args.replay_speed, replay.DEFAULT_FPS)  # before the run, not after
     if args.plot is not None or args.log is not None or args.replay is not None:
         summary, columns = backend.run_logged(request, full=args.log_level == "full")
         log = _arrays(columns)

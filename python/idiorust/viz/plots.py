@@ -75,7 +75,6 @@ __all__ = [
     "plot_rank_histogram",
     "rank_histogram_figure",
     "save_figure",
-    "wall_outlines",
 ]
 
 #: (label, x, y) of one robot course.
@@ -113,11 +112,6 @@ def _new_figure(width: float, height: float) -> Figure:
 
 
 # -- maze ------------------------------------------------------------------------------------
-
-
-def wall_outlines(geometry: Mapping[str, Any]) -> list[np.ndarray]:
-    """The outline of every wall as drawn (:func:`idiorust.viz.maze.read_geometry`'s)."""
-    return list(read_geometry(geometry).walls)
 
 
 def draw_maze(ax: Axes, geometry: Mapping[str, Any]) -> None:

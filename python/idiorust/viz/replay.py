@@ -1,60 +1,73 @@
 """Replays of logged runs, made from their logs alone: an animated GIF or MP4 and one
 self-contained HTML page (docs/replay.md).
 
-Nothing here runs the simulator. The log gives the pose, the antigens, alpha, the executed
-antibody, the concentrations and (a full log) the doors passed; the maze gives the
-geometry. What the log does not hold is computed geometrically from the two: the laser fan
-(361 rays from the laser's mount, cast in numpy against the walls, obstacles and the closed
-doors' walls), the marker the camera sees (a column ray of the 60 deg camera meeting an open
-door's marker square before any solid) and, for a basic log, the doors closed (the door rule
-applied to the logged poses). These are the sensors' geometry without their noise.
+Nothing here runs a simulation, and nothing here re-implements the simulator. The log gives
+the pose, the antigens, alpha, the executed antibody, the concentrations and (a full log)
+the doors passed. What it does not hold is asked of the native module at the logged poses,
+which answers with idio-sim's own code (``_core.query_*``, one batch each): the doors closed
+(a basic log: the simulator's door rule on the logged poses), the laser's noise-free ranges
+and its fan, the marker the camera sees and the robot's footprint. The maze is drawn from its
+outlines (:mod:`idiorust.viz.maze`, the one reader of ``Maze.geometry()``).
 
 * :func:`load_replay`: a replay's inputs from a log file (``.csv``, ``.npz``, ``.parquet``
   as ``idiorust run --log`` writes them) or a run of a log dataset, and a maze.
 * :func:`write_animation`: a GIF (Pillow) or MP4 (imageio-ffmpeg, the ``video`` extra).
-* :func:`write_page`: the HTML page (the log embedded, vanilla JavaScript, no network).
+* :func:`write_page`: the HTML page (the log embedded as data, the page's script and style
+  from package files, no network).
 * :func:`write_replay`, :func:`cli_replay`, :func:`run_replay`: by the output's suffix.
+
+Every input is bounded before anything is allocated for it: at most :data:`MAX_ROWS` rows
+(and :data:`MAX_LOG_BYTES` of log file), speeds in :data:`SPEED_RANGE`, frame rates in
+:data:`FPS_RANGE`, at most :data:`MAX_FRAMES` frames; a bad log file is a ``ConfigError``
+naming it.
 """
 
 from __future__ import annotations
 
 import base64
+import hashlib
 import json
 import math
 import os
-from collections.abc import Iterator, Mapping, Sequence
+import string
+import zipfile
+import zlib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from idiorust import _core
-from idiorust.errors import ConfigError, StoreError
+from idiorust.errors import ConfigError, InternalError, StoreError
 from idiorust.runs.logstore import LogDataset
-from idiorust.viz.plots import wall_outlines
+from idiorust.viz.maze import MazeOutlines, read_geometry
 
 if TYPE_CHECKING:
     from PIL import Image as PILImage
 
 __all__ = [
-    "CAMERA_COLUMNS",
-    "CAMERA_FOV",
     "DEFAULT_FPS",
     "DEFAULT_SPEED",
-    "LASER_SAMPLES",
+    "FPS_RANGE",
+    "MAX_FRAMES",
+    "MAX_LOG_BYTES",
+    "MAX_ROWS",
     "REPLAY_FORMATS",
+    "SPEED_RANGE",
+    "WIDTH_RANGE",
+    "MazeCanvas",
     "Replay",
-    "camera_sees",
     "canvas_transform",
+    "check_rates",
     "cli_replay",
-    "doors_closed_from_poses",
-    "footprint_corners",
     "frame_indices",
-    "laser_ranges",
     "load_log",
     "load_replay",
     "page_data",
+    "page_html",
     "render_frame",
     "run_replay",
     "write_animation",
@@ -62,28 +75,35 @@ __all__ = [
     "write_replay",
 ]
 
-# The robot's geometry, as docs/sim.md states it (the simulator's constants).
-FOOTPRINT_LENGTH = 0.44
-FOOTPRINT_WIDTH = 0.33
-#: The footprint's centre lies this far ahead of the centre of rotation (behind: negative).
-FOOTPRINT_OFFSET = -0.04
-LASER_MOUNT = 0.13
-LASER_SAMPLES = 361
-LASER_RANGE = 8.0
-CAMERA_FOV = math.radians(60.0)
-CAMERA_RANGE = 8.0
-CAMERA_COLUMNS = 80
-#: An entered door closes once every footprint corner is this far beyond its closing wall.
-DOOR_CLEARANCE = 0.01
-
 #: Simulated seconds per second of animation, and frames per second of animation.
 DEFAULT_SPEED = 20.0
 DEFAULT_FPS = 10.0
+#: The speeds and frame rates a replay takes (both ends included).
+SPEED_RANGE = (0.01, 100_000.0)
+FPS_RANGE = (0.1, 100.0)
+#: The most frames an animation may have (at the default 10 fps: 33 minutes).
+MAX_FRAMES = 20_000
+#: The widths, in pixels, a replay's maze may be drawn at.
+WIDTH_RANGE = (64, 4096)
+#: The most rows a replayed log may have: what one native query takes (a run of the
+#: default 1,200 s has 2,400).
+MAX_ROWS: int = _core.MAX_QUERY_POSES
+#: The largest log file read (its size on disk; an .npz's arrays also count uncompressed).
+MAX_LOG_BYTES = 512 << 20
+#: An .npz log with more arrays than this is not a run log.
+MAX_NPZ_ARRAYS = 1_000
 REPLAY_FORMATS = (".gif", ".mp4", ".html")
-#: Every PAGE_RAY_STEP-th laser ray goes into the page (2 deg apart: the fan's outline).
+#: Every PAGE_RAY_STEP-th laser ray goes into the page (the fan's outline).
 PAGE_RAY_STEP = 4
 
 _ROW_COLUMNS = ("t", "x", "y", "theta", "presenting", "dominant", "alpha", "executed")
+#: Integer columns and the values they hold (the panel draws from them).
+_INTEGER_COLUMNS = {
+    "presenting": 256,
+    "dominant": 8,
+    "alpha": 16,
+    "executed": 16,
+}
 
 
 # -- the inputs --------------------------------------------------------------------------------
@@ -98,7 +118,8 @@ def load_log(
     ``.parquet`` with the ``(n, 16)`` columns as ``name_0`` ... ``name_15``, stacked back) or
     a log dataset's directory (``idiorust.runs.logstore.LogDataset``), with ``key`` naming the
     run (optional when it holds one run). The identity is the dataset's ``LOG_IDENTITY``
-    fields, or ``{}`` for a file."""
+    fields, or ``{}`` for a file. A file that is not a readable run log (empty, truncated,
+    corrupt, too large, a column that is no column) is a ``ConfigError`` naming it."""
     path = Path(source)
     if path.is_dir():
         return _dataset_run(path, key)
@@ -107,30 +128,107 @@ def load_log(
     if not path.is_file():
         raise ConfigError(f"replay: no log file or log dataset at {path}")
     suffix = path.suffix.lower()
-    if suffix == ".npz":
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                columns: dict[str, np.ndarray | None] = {k: data[k] for k in data.files}
-        except (OSError, ValueError) as exc:
-            raise ConfigError(f"replay: {path} is not a readable .npz log ({exc})") from exc
-    elif suffix in (".csv", ".parquet"):
-        columns = _read_table(path, suffix)
-    else:
+    if suffix not in (".npz", ".csv", ".parquet"):
         raise ConfigError(
             f"replay: unsupported log format {path.suffix!r} of {path} (.csv, .npz, .parquet, "
             "or a log dataset's directory)"
         )
-    _check_columns(columns, str(path))
-    return columns, {}
+    size = path.stat().st_size
+    if size == 0:
+        raise ConfigError(f"replay: {path} is empty, not a {suffix} log")
+    if size > MAX_LOG_BYTES:
+        raise ConfigError(
+            f"replay: {path} is {size} bytes, more than the {MAX_LOG_BYTES} a log file may have"
+        )
+    columns = _read_npz(path) if suffix == ".npz" else _read_table(path, suffix)
+    return _check_columns(columns, str(path)), {}
+
+
+def _bad_file(path: Path, suffix: str, exc: BaseException) -> ConfigError:
+    reason = " ".join(str(exc).split()) or type(exc).__name__
+    return ConfigError(f"replay: {path} is not a readable {suffix} log ({reason:.200})")
+
+
+def _read_npz(path: Path) -> dict[str, np.ndarray | None]:
+    """The arrays of an .npz log, each member's header checked (shape, type, size) before
+    its data is read; a damaged archive (truncated, bad CRC, not a zip) is named."""
+    fmt = np.lib.format
+    columns: dict[str, np.ndarray | None] = {}
+    try:
+        with zipfile.ZipFile(path) as archive:
+            members = archive.infolist()
+            if len(members) > MAX_NPZ_ARRAYS:
+                raise ConfigError(
+                    f"replay: {path} holds {len(members)} arrays, more than a run log's "
+                    f"{MAX_NPZ_ARRAYS}"
+                )
+            total = sum(m.file_size for m in members)
+            if total > MAX_LOG_BYTES:
+                raise ConfigError(
+                    f"replay: {path} holds {total} bytes of arrays, more than the "
+                    f"{MAX_LOG_BYTES} a log may have"
+                )
+            for member in members:
+                name = member.filename.removesuffix(".npy")
+                with archive.open(member) as f:
+                    version = fmt.read_magic(f)
+                    if version == (1, 0):
+                        shape, fortran, dtype = fmt.read_array_header_1_0(f)
+                    elif version in ((2, 0), (3, 0)):
+                        shape, fortran, dtype = fmt.read_array_header_2_0(f)
+                    else:
+                        raise ValueError(f"array {name!r}: unsupported .npy version {version}")
+                    if dtype.hasobject:
+                        raise ValueError(f"array {name!r} holds Python objects")
+                    if len(shape) > 2 or (shape and shape[0] > MAX_ROWS):
+                        raise ValueError(f"array {name!r} has shape {shape}")
+                    count = math.prod(shape)
+                    if count * dtype.itemsize > member.file_size:
+                        raise ValueError(f"array {name!r} is truncated")
+                    data = f.read(count * dtype.itemsize)
+                    if len(data) != count * dtype.itemsize:
+                        raise ValueError(f"array {name!r} is truncated")
+                    flat = np.frombuffer(data, dtype=dtype)
+                    columns[name] = (
+                        flat.reshape(shape, order="F") if fortran else flat.reshape(shape)
+                    )
+    except ConfigError:
+        raise
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, TypeError) as exc:
+        raise _bad_file(path, ".npz", exc) from None
+    return columns
 
 
 def _read_table(path: Path, suffix: str) -> dict[str, np.ndarray | None]:
     import pandas as pd
 
     try:
-        frame = pd.read_csv(path) if suffix == ".csv" else pd.read_parquet(path, engine="pyarrow")
-    except (OSError, ValueError) as exc:
-        raise ConfigError(f"replay: {path} is not a readable {suffix} log ({exc})") from exc
+        if suffix == ".parquet":
+            import pyarrow as pa  # type: ignore[import-untyped]
+            import pyarrow.parquet as pq  # type: ignore[import-untyped]
+
+            try:
+                rows = pq.ParquetFile(path).metadata.num_rows
+            except pa.ArrowException as exc:
+                raise ValueError(str(exc)) from exc
+            if rows > MAX_ROWS:
+                raise ConfigError(
+                    f"replay: {path} has {rows} rows, more than the {MAX_ROWS} a replay takes"
+                )
+            try:
+                frame = pd.read_parquet(path, engine="pyarrow")
+            except pa.ArrowException as exc:
+                raise ValueError(str(exc)) from exc
+        else:
+            frame = pd.read_csv(path, nrows=MAX_ROWS + 1)
+            if len(frame) > MAX_ROWS:
+                raise ConfigError(
+                    f"replay: {path} has more than the {MAX_ROWS} rows a replay takes"
+                )
+    except ConfigError:
+        raise
+    except (OSError, ValueError, TypeError) as exc:
+        raise _bad_file(path, suffix, exc) from None
     columns: dict[str, np.ndarray | None] = {}
     wide: dict[str, dict[int, np.ndarray]] = {}
     for name in frame.columns:
@@ -163,45 +261,120 @@ def _dataset_run(
     elif key not in keys:
         raise StoreError(f"replay: the log dataset {path} has no run with key {key!r}")
     for identity, log in dataset.runs(keys={key}):
-        _check_columns(log, f"{path} (key {key})")
-        return dict(log), dict(identity)
+        return _check_columns(log, f"{path} (key {key!r})"), dict(identity)
     raise StoreError(f"replay: the log dataset {path} lost the run with key {key!r}")
 
 
-def _check_columns(columns: Mapping[str, np.ndarray | None], where: str) -> None:
+def _check_columns(
+    columns: Mapping[str, Any], where: str, doors: int | None = None
+) -> dict[str, np.ndarray | None]:
+    """The log's columns as arrays, checked: the row columns present, every column numeric
+    with one row per iteration (at most :data:`MAX_ROWS`), the pose and time finite, time
+    not decreasing, the panel's integers in range."""
     missing = [c for c in _ROW_COLUMNS if columns.get(c) is None]
     if missing:
         raise ConfigError(f"replay: {where} is not a run log: no column {', '.join(missing)}")
-    n = len(np.asarray(columns["t"]))
+    out: dict[str, np.ndarray | None] = {}
+    n: int | None = None
+    for name, values in columns.items():
+        if values is None:
+            out[str(name)] = None
+            continue
+        arr = np.asarray(values)
+        shown = f"{str(name)!r:.60}"
+        if arr.ndim == 0:
+            raise ConfigError(
+                f"replay: {where}: column {shown} is a single value, not one per iteration"
+            )
+        if arr.ndim > 2 or arr.dtype.kind not in "biuf":
+            raise ConfigError(
+                f"replay: {where}: column {shown} is not a numeric column (dtype {arr.dtype}, "
+                f"{arr.ndim} dimensions)"
+            )
+        if n is None:
+            n = len(np.asarray(columns["t"]))
+        if len(arr) != n:
+            raise ConfigError(f"replay: {where}: column {shown} has {len(arr)} rows, t has {n}")
+        out[str(name)] = arr
+    assert n is not None  # the row columns are present
     if n == 0:
         raise ConfigError(f"replay: {where} has no iterations")
-    for name, values in columns.items():
-        if values is not None and len(values) != n:
-            raise ConfigError(f"replay: {where}: column {name} has {len(values)} rows, t has {n}")
+    if n > MAX_ROWS:
+        raise ConfigError(f"replay: {where} has {n} rows, more than the {MAX_ROWS} a replay takes")
+    for name in ("t", "x", "y", "theta"):
+        col = out[name]
+        assert col is not None
+        if col.ndim != 1 or not np.isfinite(col.astype(float)).all():
+            raise ConfigError(f"replay: {where}: column {name} must be one finite number per row")
+    t = np.asarray(out["t"], dtype=float)
+    if n > 1 and (np.diff(t) < 0).any():
+        row = int(np.flatnonzero(np.diff(t) < 0)[0]) + 1
+        raise ConfigError(f"replay: {where}: t goes back in time at row {row}")
+    for name, bound in _INTEGER_COLUMNS.items():
+        _check_integers(out, name, bound, where)
+    conc = out.get("concentrations")
+    if conc is not None and conc.shape != (n, 16):
+        raise ConfigError(
+            f"replay: {where}: concentrations has shape {conc.shape}, expected ({n}, 16)"
+        )
+    if out.get("doors_passed") is not None:
+        _check_integers(out, "doors_passed", None if doors is None else doors + 1, where)
+    return out
 
 
-def _maze_geometry(maze: str | os.PathLike[str] | Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
+def _check_integers(
+    columns: Mapping[str, np.ndarray | None], name: str, bound: int | None, where: str
+) -> None:
+    arr = columns[name]
+    assert arr is not None
+    values = arr.astype(float)
+    good = (arr.ndim == 1) and bool(
+        (np.isfinite(values) & (values == np.round(values)) & (values >= 0)).all()
+    )
+    if not good:
+        raise ConfigError(f"replay: {where}: column {name} must be one whole number >= 0 per row")
+    if bound is not None and values.size and values.max() >= bound:
+        raise ConfigError(
+            f"replay: {where}: column {name} holds {int(values.max())}, beyond its {bound - 1}"
+        )
+
+
+def _load_maze(maze: object) -> _core.Maze:
+    if isinstance(maze, _core.Maze):
+        return maze
     if isinstance(maze, Mapping):
-        return str(maze.get("name", "geometry")), dict(maze)
-    loaded = _core.Maze.load(str(maze))
-    return loaded.name, dict(loaded.geometry())
+        raise ConfigError(
+            "replay: the maze is a builtin name, a maze file or a Maze (the sensors are the "
+            "simulator's, at the maze's own world), not a geometry dict"
+        )
+    if not isinstance(maze, str | os.PathLike):
+        raise ConfigError(
+            f"replay: the maze is a builtin name, a maze file or a Maze, not {maze!r:.80}"
+        )
+    return _core.Maze.load(os.fspath(maze))
 
 
 @dataclass
 class Replay:
     """What a replay draws, for every iteration of one logged run: the log's columns, the
-    maze's geometry, the doors closed, the laser ranges and the markers seen."""
+    maze (native, its geometry and its outlines), the doors closed, the laser ranges, the
+    markers seen and the footprints."""
 
     columns: dict[str, np.ndarray | None]
-    geometry: dict[str, Any]
+    maze: _core.Maze = field(repr=False)
+    geometry: dict[str, Any] = field(repr=False)
+    outlines: MazeOutlines = field(repr=False)
     title: str
     #: Doors closed when the iteration read its sensors (``doors_passed`` when logged).
     doors_closed: np.ndarray
     #: "log" (the full log's doors_passed) or "poses" (the door rule on the logged poses).
     doors_source: str
+    #: (n, 361) float32: the laser's noise-free ranges.
     laser: np.ndarray = field(repr=False)
     #: (n, doors) bool: the camera sees door k's marker at the iteration.
     seen: np.ndarray = field(repr=False)
+    #: (n, 4, 2): the footprint's corners.
+    footprints: np.ndarray = field(repr=False)
 
     @property
     def n(self) -> int:
@@ -219,22 +392,29 @@ class Replay:
             np.asarray(c["theta"], dtype=float),
         )
 
+    def fan(self, rows: np.ndarray, every: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """The laser fan at ``rows``: the laser's origins (k, 2) and the end points of every
+        ``every``-th ray (k, rays, 2), from the simulator's laser geometry."""
+        x, y, theta = (v[rows] for v in self.pose())
+        origins, ends = _core.query_laser_fan(x, y, theta, self.laser[rows], every)
+        return origins, ends
+
 
 def load_replay(
     source: str | os.PathLike[str] | Mapping[str, np.ndarray | None],
     *,
-    maze: str | os.PathLike[str] | Mapping[str, Any] | None = None,
+    maze: str | os.PathLike[str] | _core.Maze | None = None,
     key: str | None = None,
     title: str | None = None,
 ) -> Replay:
     """A :class:`Replay` of a logged run: ``source`` a log file, a log dataset's directory
     (with ``key``) or a log mapping (``RunResult.log``, ``Backend.run_logged``'s columns).
-    ``maze`` is a builtin name, a maze file or a geometry dict; a dataset's run defaults to
-    its identity's ``maze``. No simulation runs."""
+    ``maze`` is a builtin name, a maze file or a ``Maze``; a dataset's run defaults to its
+    identity's ``maze``. No simulation runs: the sensors are the native queries at the
+    logged poses."""
     identity: dict[str, Any] = {}
     if isinstance(source, Mapping):
-        columns = dict(source)
-        _check_columns(columns, "the log")
+        columns = _check_columns(source, "the log")
         where = "the log"
     else:
         columns, identity = load_log(source, key=key)
@@ -243,280 +423,96 @@ def load_replay(
         maze = identity.get("maze")
         if maze is None:
             raise ConfigError(f"replay: {where} does not name its maze: pass the maze")
-    maze_name, geometry = _maze_geometry(maze)
+    native = _load_maze(maze)
+    geometry = dict(native.geometry())
+    outlines = read_geometry(geometry)
+    doors = len(outlines.doors)
     if title is None:
         parts = [str(identity[k]) for k in ("system", "paratope") if identity.get(k)]
         if "seed" in identity:
             parts.append(f"seed {identity['seed']}")
-        title = " ".join([maze_name, *parts]) if parts else f"{maze_name}: {Path(where).name}"
+        title = " ".join([native.name, *parts]) if parts else f"{native.name}: {Path(where).name}"
     x, y, theta = (np.asarray(columns[c], dtype=float) for c in ("x", "y", "theta"))
-    doors = list(geometry.get("doors", []))
     passed = columns.get("doors_passed")
     if passed is not None:
         closed = np.asarray(passed, dtype=np.int64)
+        if closed.max() > doors:
+            raise ConfigError(
+                f"replay: {where} passes {int(closed.max())} doors but the maze {native.name} "
+                f"has {doors}: is it the run's maze?"
+            )
         source_kind = "log"
     else:
-        closed = doors_closed_from_poses(geometry, x, y, theta)
+        closed = _core.query_doors_closed(native, x, y, theta)
         source_kind = "poses"
-    if closed.size and (closed.min() < 0 or closed.max() > len(doors)):
-        raise ConfigError(
-            f"replay: {where} passes {int(closed.max())} doors but the maze {maze_name} has "
-            f"{len(doors)}: is it the run's maze?"
-        )
-    solids = _Solids(geometry)
     return Replay(
         columns=columns,
+        maze=native,
         geometry=geometry,
+        outlines=outlines,
         title=title,
         doors_closed=closed,
         doors_source=source_kind,
-        laser=laser_ranges(geometry, x, y, theta, closed, solids=solids),
-        seen=camera_sees(geometry, x, y, theta, closed, solids=solids),
+        laser=_core.query_laser(native, x, y, theta, closed),
+        seen=_core.query_camera(native, x, y, theta, closed),
+        footprints=_core.query_footprints(x, y, theta),
     )
-
-
-# -- geometry: footprint, doors, rays ----------------------------------------------------------
-
-
-def footprint_corners(x: np.ndarray, y: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """(n, 4, 2) corners of the footprint at each pose (the simulator's rectangle)."""
-    hx, hy = FOOTPRINT_LENGTH / 2, FOOTPRINT_WIDTH / 2
-    local = np.array(
-        [
-            [FOOTPRINT_OFFSET + hx, hy],
-            [FOOTPRINT_OFFSET - hx, hy],
-            [FOOTPRINT_OFFSET - hx, -hy],
-            [FOOTPRINT_OFFSET + hx, -hy],
-        ]
-    )
-    c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
-    px = x[:, None] + c * local[:, 0] - s * local[:, 1]
-    py = y[:, None] + s * local[:, 0] + c * local[:, 1]
-    return np.stack([px, py], axis=-1)
-
-
-def _far_signs(geometry: Mapping[str, Any]) -> list[tuple[np.ndarray, np.ndarray, float]]:
-    """Per door: the opening's ends and the sign that makes the far side positive (away from
-    the start for the first door, from the previous doorway's midpoint for the others)."""
-    out = []
-    start = geometry.get("start", [0.0, 0.0, 0.0])
-    reference = np.array([float(start[0]), float(start[1])])
-    for door in geometry.get("doors", []):
-        a = np.array(door["opening"][:2], dtype=float)
-        b = np.array(door["opening"][2:4], dtype=float)
-        sign = -1.0 if _side(a, b, reference[None, :])[0] > 0 else 1.0
-        out.append((a, b, sign))
-        reference = (a + b) / 2
-    return out
-
-
-def _side(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Signed distance of points ``p`` (m, 2) from the line a-b."""
-    d = b - a
-    return np.asarray((d[0] * (p[:, 1] - a[1]) - d[1] * (p[:, 0] - a[0])) / float(np.hypot(*d)))
-
-
-def doors_closed_from_poses(
-    geometry: Mapping[str, Any], x: np.ndarray, y: np.ndarray, theta: np.ndarray
-) -> np.ndarray:
-    """The doors closed at each logged pose of a basic log (no ``doors_passed``): the
-    simulator's door rule (the centre of rotation crosses the next opening toward the far
-    side, then every footprint corner gets beyond the closing wall) applied to the poses 0.5
-    s apart. A door closes at the first logged pose that satisfies it (the simulator may
-    close it within the interval before, seen from the next row here)."""
-    doors = list(geometry.get("doors", []))
-    sides = _far_signs(geometry)
-    corners = footprint_corners(x, y, theta)
-    n = len(x)
-    closed = np.zeros(n, dtype=np.int64)
-    k, entered = 0, False
-    for i in range(1, n):
-        if k < len(doors):
-            a, b, sign = sides[k]
-            pts = np.array([[x[i - 1], y[i - 1]], [x[i], y[i]]])
-            da, db = sign * _side(a, b, pts)
-            if (da <= 0) != (db <= 0):
-                u = da / (da - db)
-                p = pts[0] + u * (pts[1] - pts[0])
-                d = b - a
-                s = float(np.dot(p - a, d) / np.dot(d, d))
-                if -0.01 <= s <= 1.01:
-                    entered = db > 0
-            if entered:
-                thickness = float(doors[k].get("closing", [0, 0, 0, 0, 0.1])[4])
-                beyond = thickness / 2 + DOOR_CLEARANCE
-                if (sign * _side(a, b, corners[i]) > beyond).all():
-                    k, entered = k + 1, False
-        closed[i] = k
-    return closed
-
-
-class _Solids:
-    """Every solid's outline as segments (walls, boxes, polygons; each door's closing wall,
-    owned by its door) and the discs: what the laser and the camera's columns meet."""
-
-    def __init__(self, geometry: Mapping[str, Any]) -> None:
-        polys: list[tuple[np.ndarray, int]] = [(o, -1) for o in wall_outlines(geometry)]
-        discs = []
-        for obstacle in geometry.get("obstacles", []):
-            kind = obstacle.get("kind")
-            if kind == "disc":
-                discs.append([*map(float, obstacle["centre"]), float(obstacle["radius"])])
-            elif kind == "box" and "corners" in obstacle:
-                polys.append((np.asarray(obstacle["corners"], dtype=float), -1))
-            elif kind == "polygon":
-                polys.append((np.asarray(obstacle["points"], dtype=float), -1))
-            else:
-                raise ConfigError(
-                    f"replay: maze geometry: an obstacle of unknown shape {obstacle!r}"
-                )
-        for k, door in enumerate(geometry.get("doors", [])):
-            polys.append((np.asarray(door["closing_corners"], dtype=float), k))
-        starts, ends, owners = [], [], []
-        for poly, owner in polys:
-            starts.append(poly)
-            ends.append(np.roll(poly, -1, axis=0))
-            owners.append(np.full(len(poly), owner))
-        self.p = np.concatenate(starts)
-        self.e = np.concatenate(ends) - self.p
-        self.owner = np.concatenate(owners)
-        self.discs = np.asarray(discs, dtype=float).reshape(-1, 3)
-
-    def cast(self, o: np.ndarray, d: np.ndarray, closed: np.ndarray, limit: float) -> np.ndarray:
-        """Distances along rays ``d`` (b, r, 2, unit) from ``o`` (b, 2) to the first solid
-        (``limit`` when none is nearer); door k's wall is solid where ``closed`` (b,) > k."""
-        rel = self.p[None, :, :] - o[:, None, :]  # (b, s, 2)
-        ex, ey = self.e[:, 0], self.e[:, 1]
-        dx, dy = d[..., 0:1], d[..., 1:2]  # (b, r, 1)
-        denom = dx * ey - dy * ex  # (b, r, s)
-        rx, ry = rel[:, None, :, 0], rel[:, None, :, 1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (rx * ey - ry * ex) / denom
-            u = (rx * dy - ry * dx) / denom
-        active = self.owner[None, :] < closed[:, None]  # (b, s); owner -1 always solid
-        hit = (t >= 0) & (u >= 0) & (u <= 1) & active[:, None, :]
-        best = np.where(hit, t, limit).min(axis=2, initial=limit)
-        if len(self.discs):
-            c = self.discs[:, :2][None, :, :] - o[:, None, :]  # (b, q, 2)
-            proj = dx * c[:, None, :, 0] + dy * c[:, None, :, 1]  # (b, r, q)
-            dist2 = (c[:, None, :, 0] ** 2 + c[:, None, :, 1] ** 2) - proj**2
-            half = np.sqrt(np.maximum(self.discs[:, 2] ** 2 - dist2, 0.0))
-            near = proj - half
-            ok = (dist2 <= self.discs[:, 2] ** 2) & (near >= 0)
-            best = np.minimum(best, np.where(ok, near, limit).min(axis=2, initial=limit))
-        return np.asarray(best)
-
-
-def _chunks(n: int, size: int) -> Iterator[slice]:
-    for start in range(0, n, size):
-        yield slice(start, min(n, start + size))
-
-
-def laser_ranges(
-    geometry: Mapping[str, Any],
-    x: np.ndarray,
-    y: np.ndarray,
-    theta: np.ndarray,
-    doors_closed: np.ndarray,
-    *,
-    solids: _Solids | None = None,
-) -> np.ndarray:
-    """(n, 361) float32 laser ranges at each pose, cast geometrically (noise-free): from
-    0.13 m ahead of the centre of rotation, sample 0 at -90 deg, 8 m when nothing is hit."""
-    solids = solids or _Solids(geometry)
-    bearings = np.linspace(-math.pi / 2, math.pi / 2, LASER_SAMPLES)
-    out = np.empty((len(x), LASER_SAMPLES), dtype=np.float32)
-    for sl in _chunks(len(x), 16):
-        th = theta[sl]
-        o = np.stack([x[sl] + LASER_MOUNT * np.cos(th), y[sl] + LASER_MOUNT * np.sin(th)], 1)
-        a = th[:, None] + bearings[None, :]
-        d = np.stack([np.cos(a), np.sin(a)], axis=-1)
-        out[sl] = solids.cast(o, d, np.asarray(doors_closed[sl]), LASER_RANGE)
-    return out
-
-
-def camera_sees(
-    geometry: Mapping[str, Any],
-    x: np.ndarray,
-    y: np.ndarray,
-    theta: np.ndarray,
-    doors_closed: np.ndarray,
-    *,
-    solids: _Solids | None = None,
-) -> np.ndarray:
-    """(n, doors) bool: the camera (at the centre of rotation, 60 deg, 8 m, 80 columns) sees
-    door k's marker, which shows while the door is open: a column's ray meets the marker's
-    square before any solid, or the camera is inside the square."""
-    doors = list(geometry.get("doors", []))
-    n = len(x)
-    seen = np.zeros((n, len(doors)), dtype=bool)
-    if not doors:
-        return seen
-    solids = solids or _Solids(geometry)
-    width = CAMERA_FOV / CAMERA_COLUMNS
-    columns = CAMERA_FOV / 2 - (np.arange(CAMERA_COLUMNS) + 0.5) * width
-    squares = []
-    for door in doors:
-        (a0, a1, b0, b1) = (float(v) for v in door["opening"][:4])
-        heading = math.atan2(b1 - a1, b0 - a0)
-        mx, my, size = (float(v) for v in door["marker"][:3])
-        half = size / 2
-        c, s = math.cos(heading), math.sin(heading)
-        square = [
-            (mx + half * (sx * c - sy * s), my + half * (sx * s + sy * c))
-            for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))
-        ]
-        squares.append((np.array(square), mx, my, half, heading))
-    for sl in _chunks(n, 32):
-        o = np.stack([x[sl], y[sl]], axis=1)
-        a = theta[sl][:, None] + columns[None, :]
-        d = np.stack([np.cos(a), np.sin(a)], axis=-1)
-        closed = np.asarray(doors_closed[sl])
-        solid = solids.cast(o, d, closed, CAMERA_RANGE)
-        for k, (corners, mx, my, half, heading) in enumerate(squares):
-            shown = closed <= k
-            e = np.roll(corners, -1, axis=0) - corners
-            rel = corners[None, :, :] - o[:, None, :]
-            dx, dy = d[..., 0:1], d[..., 1:2]
-            denom = dx * e[:, 1] - dy * e[:, 0]
-            rx, ry = rel[:, None, :, 0], rel[:, None, :, 1]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t = (rx * e[:, 1] - ry * e[:, 0]) / denom
-                u = (rx * dy - ry * dx) / denom
-            hit = (t >= 0) & (u >= 0) & (u <= 1)
-            near = np.where(hit, t, np.inf).min(axis=2)
-            visible = ((near <= CAMERA_RANGE) & (near < solid)).any(axis=1)
-            lx = math.cos(heading) * (x[sl] - mx) + math.sin(heading) * (y[sl] - my)
-            ly = -math.sin(heading) * (x[sl] - mx) + math.cos(heading) * (y[sl] - my)
-            inside = (np.abs(lx) <= half) & (np.abs(ly) <= half)
-            seen[sl, k] = shown & (visible | inside)
-    return seen
 
 
 # -- frames ------------------------------------------------------------------------------------
 
 
+def check_rates(speed: float, fps: float) -> None:
+    """``speed`` (simulated seconds per second) in :data:`SPEED_RANGE` and ``fps`` in
+    :data:`FPS_RANGE`, or a ``ConfigError`` naming the one that is not."""
+    lo, hi = SPEED_RANGE
+    if not (isinstance(speed, int | float) and math.isfinite(speed) and lo <= speed <= hi):
+        raise ConfigError(
+            f"replay: speed must be a number in [{lo:g}, {hi:g}] simulated seconds per "
+            f"second, got {speed!r}"
+        )
+    lo, hi = FPS_RANGE
+    if not (isinstance(fps, int | float) and math.isfinite(fps) and lo <= fps <= hi):
+        raise ConfigError(f"replay: fps must be a number in [{lo:g}, {hi:g}], got {fps!r}")
+
+
+def _check_width(width: int) -> None:
+    lo, hi = WIDTH_RANGE
+    if isinstance(width, bool) or not isinstance(width, int) or not lo <= width <= hi:
+        raise ConfigError(f"replay: width must be an integer in [{lo}, {hi}] pixels, got {width!r}")
+
+
 def frame_indices(t: np.ndarray, speed: float, fps: float) -> np.ndarray:
     """The log row shown by each frame: frames ``speed / fps`` simulated seconds apart from
     the first row's time, each showing the last row at or before its time, the last frame
-    the last row."""
-    if not (math.isfinite(speed) and speed > 0):
-        raise ConfigError(f"replay: speed must be a positive number, got {speed!r}")
-    if not (math.isfinite(fps) and 0 < fps <= 100):
-        raise ConfigError(f"replay: fps must be in (0, 100], got {fps!r}")
+    the last row. More than :data:`MAX_FRAMES` frames is a ``ConfigError`` (checked before
+    any is counted out)."""
+    check_rates(speed, fps)
     t = np.asarray(t, dtype=float)
     step = speed / fps
-    times = t[0] + step * np.arange(math.floor((t[-1] - t[0]) / step) + 1)
+    span = float(t[-1] - t[0])
+    steps = span / step
+    if not (math.isfinite(steps) and steps < MAX_FRAMES - 1):
+        least = span * fps / (MAX_FRAMES - 2) if math.isfinite(span) else math.inf
+        raise ConfigError(
+            f"replay: {span:g} simulated seconds at speed {speed:g} and {fps:g} fps make "
+            f"{steps + 1:.4g} frames, more than the {MAX_FRAMES} an animation may have (a "
+            f"speed of at least {least:.3g} fits)"
+        )
+    times = t[0] + step * np.arange(math.floor(steps) + 1)
     rows = np.searchsorted(t, times + 1e-9, side="right") - 1
     if rows[-1] != len(t) - 1:
         rows = np.append(rows, len(t) - 1)
     return np.asarray(rows, dtype=np.int64)
 
 
-def canvas_transform(geometry: Mapping[str, Any], width: int) -> tuple[float, float, float, int]:
+def canvas_transform(
+    geometry: Mapping[str, Any] | MazeOutlines, width: int
+) -> tuple[float, float, float, int]:
     """(scale px/m, xmin, ymax, height px) of a maze drawn ``width`` pixels wide, y up: a
     point (x, y) is at pixel ((x - xmin) * scale, (ymax - y) * scale)."""
-    xmin, ymin, xmax, ymax = (float(v) for v in geometry.get("bounds", [0, 0, 10, 10]))
+    outlines = geometry if isinstance(geometry, MazeOutlines) else read_geometry(geometry)
+    xmin, ymin, xmax, ymax = outlines.bounds
     pad = 0.02 * max(xmax - xmin, ymax - ymin)
     xmin, ymin, xmax, ymax = xmin - pad, ymin - pad, xmax + pad, ymax + pad
     scale = width / (xmax - xmin)
@@ -554,15 +550,16 @@ def _palette() -> list[int]:
 
 
 class MazeCanvas:
-    """A maze drawn once with Pillow (floor, walls, obstacles) on a palette image of `width`
-    pixels for the maze (plus ``panel_width`` to its right, filled with the panel's colour;
-    at least ``min_height`` high, made even with ``even``, as a video wants), and the parts
-    that move drawn on copies of it: the laser fan, the doors and markers, the robot. The
-    replay's frames and the gym environment's ``rgb_array`` frames are drawn with it."""
+    """A maze drawn once with Pillow (floor, walls, obstacles, from its outlines) on a palette
+    image of `width` pixels for the maze (plus ``panel_width`` to its right, filled with the
+    panel's colour; at least ``min_height`` high, made even with ``even``, as a video wants),
+    and the parts that move drawn on copies of it: the laser fan, the doors and markers, the
+    robot. The replay's frames and the gym environment's ``rgb_array`` frames are drawn with
+    it, from the native queries' fans and footprints."""
 
     def __init__(
         self,
-        geometry: Mapping[str, Any],
+        geometry: Mapping[str, Any] | MazeOutlines,
         width: int,
         *,
         panel_width: int = 0,
@@ -571,8 +568,9 @@ class MazeCanvas:
     ) -> None:
         from PIL import Image, ImageDraw
 
-        self.geometry = geometry
-        self.scale, self.xmin, self.ymax, self.map_height = canvas_transform(geometry, width)
+        maze = geometry if isinstance(geometry, MazeOutlines) else read_geometry(geometry)
+        self.outlines = maze
+        self.scale, self.xmin, self.ymax, self.map_height = canvas_transform(maze, width)
         self.width = width
         self.height = max(self.map_height, min_height)
         if even:
@@ -582,16 +580,14 @@ class MazeCanvas:
         draw = ImageDraw.Draw(base)
         if panel_width:
             draw.rectangle([width, 0, width + panel_width, self.height], fill=_INDEX["panel"])
-        for outline in wall_outlines(geometry):
+        for outline in maze.walls:
             draw.polygon(self._pts(outline), fill=_INDEX["wall"])
-        for obstacle in geometry.get("obstacles", []):
-            if obstacle.get("kind") == "disc":
-                cx, cy = self._pt(*obstacle["centre"])
-                rad = float(obstacle["radius"]) * self.scale
-                draw.ellipse([cx - rad, cy - rad, cx + rad, cy + rad], fill=_INDEX["obstacle"])
-            else:
-                pts = obstacle.get("corners", obstacle.get("points"))
-                draw.polygon(self._pts(np.asarray(pts, float)), fill=_INDEX["obstacle"])
+        for poly in maze.polygons:
+            draw.polygon(self._pts(poly), fill=_INDEX["obstacle"])
+        for disc in maze.discs:
+            cx, cy = self._pt(*disc.centre)
+            rad = disc.radius * self.scale
+            draw.ellipse([cx - rad, cy - rad, cx + rad, cy + rad], fill=_INDEX["obstacle"])
         self.base = base
 
     def _pt(self, x: float, y: float) -> tuple[float, float]:
@@ -600,43 +596,32 @@ class MazeCanvas:
     def _pts(self, poly: np.ndarray) -> list[tuple[float, float]]:
         return [self._pt(px, py) for px, py in poly]
 
-    def draw_fan(
-        self, draw: Any, x: float, y: float, th: float, ranges: np.ndarray, bearings: np.ndarray
-    ) -> None:
-        """The laser fan from its mount: ``ranges`` read at ``bearings`` (robot frame)."""
-        ox, oy = x + LASER_MOUNT * math.cos(th), y + LASER_MOUNT * math.sin(th)
-        a = th + bearings
-        r = ranges.astype(float)
-        ends = zip(
-            ((ox + r * np.cos(a) - self.xmin) * self.scale).tolist(),
-            ((self.ymax - oy - r * np.sin(a)) * self.scale).tolist(),
-            strict=True,
-        )
-        draw.polygon([self._pt(ox, oy), *ends], fill=_INDEX["fan"])
+    def draw_fan(self, draw: Any, origin: np.ndarray, ends: np.ndarray) -> None:
+        """The laser fan: the polygon from the laser's ``origin`` (2,) through the rays'
+        end points ``ends`` (rays, 2), as ``_core.query_laser_fan`` gives them."""
+        xs = ((ends[:, 0] - self.xmin) * self.scale).tolist()
+        ys = ((self.ymax - ends[:, 1]) * self.scale).tolist()
+        draw.polygon([self._pt(*origin), *zip(xs, ys, strict=True)], fill=_INDEX["fan"])
 
-    def draw_doors(self, draw: Any, closed: int, seen: Sequence[bool] | None = None) -> None:
-        """The first ``closed`` doors' closing walls; the others' openings and markers, those
-        ``seen`` marks outlined."""
-        for k, door in enumerate(self.geometry.get("doors", [])):
+    def draw_doors(self, draw: Any, closed: int, seen: np.ndarray | None = None) -> None:
+        """The first ``closed`` doors' closing walls; the others' openings and marker squares,
+        those ``seen`` marks outlined."""
+        for k, door in enumerate(self.outlines.doors):
             if k < closed:
-                draw.polygon(self._pts(np.asarray(door["closing_corners"])), fill=_INDEX["closed"])
+                draw.polygon(self._pts(door.closing), fill=_INDEX["closed"])
                 continue
-            x0, y0, x1, y1 = (float(v) for v in door["opening"][:4])
-            draw.line([self._pt(x0, y0), self._pt(x1, y1)], fill=_INDEX["opening"], width=1)
-            mx, my, size = (float(v) for v in door["marker"][:3])
-            cx, cy = self._pt(mx, my)
-            half = size / 2 * self.scale
+            draw.line(self._pts(door.opening), fill=_INDEX["opening"], width=1)
             lit = seen is not None and bool(seen[k])
-            draw.rectangle(
-                [cx - half, cy - half, cx + half, cy + half],
+            draw.polygon(
+                self._pts(door.marker),
                 fill=_INDEX["seen" if lit else "marker"],
                 outline=_INDEX["text"] if lit else None,
-                width=2 if lit else 0,
+                width=2 if lit else 1,
             )
 
     def draw_robot(self, draw: Any, corners: np.ndarray, x: float, y: float, th: float) -> None:
-        """The footprint and the heading tick (it starts ahead of the centre of rotation,
-        which stays robot-coloured)."""
+        """The footprint (its corners, ``_core.query_footprints``) and the heading tick (it
+        starts ahead of the centre of rotation, which stays robot-coloured)."""
         draw.polygon(self._pts(corners), fill=_INDEX["robot"])
         tick = [self._pt(x + d * math.cos(th), y + d * math.sin(th)) for d in (0.1, 0.3)]
         draw.line(tick, fill=_INDEX["text"], width=2)
@@ -644,14 +629,14 @@ class MazeCanvas:
 
 class _Painter:
     """Draws the frames of one replay: the maze once (a :class:`MazeCanvas` with the panel),
-    the rest per frame."""
+    the rest per frame; the laser fans of ``rows`` asked of the native module in one batch."""
 
-    def __init__(self, replay: Replay, width: int) -> None:
+    def __init__(self, replay: Replay, width: int, rows: np.ndarray) -> None:
         from PIL import ImageFont
 
         self.r = replay
         self.canvas = MazeCanvas(
-            replay.geometry, width, panel_width=PANEL_WIDTH, min_height=420, even=True
+            replay.outlines, width, panel_width=PANEL_WIDTH, min_height=420, even=True
         )
         self.w = width
         self.height = self.canvas.height
@@ -662,16 +647,13 @@ class _Painter:
         self.points = list(
             zip(((x - c.xmin) * c.scale).tolist(), ((c.ymax - y) * c.scale).tolist(), strict=True)
         )
-        self.corners = footprint_corners(x, y, theta)
-        self.bearings = np.linspace(-math.pi / 2, math.pi / 2, LASER_SAMPLES)
         self.x, self.y, self.theta = x, y, theta
+        self.rows = np.unique(np.asarray(rows, dtype=np.int64))
+        self.origins, self.ends = replay.fan(self.rows)
         conc = replay.columns.get("concentrations")
         self.conc = None if conc is None else np.asarray(conc, dtype=float)
-        self.conc_max = (
-            max(1.0, float(np.nanmax(self.conc)))
-            if self.conc is not None and self.conc.size
-            else 1.0
-        )
+        finite = self.conc[np.isfinite(self.conc)] if self.conc is not None else np.empty(0)
+        self.conc_max = max(1.0, float(finite.max())) if finite.size else 1.0
 
     def frame(self, i: int) -> PILImage.Image:
         from PIL import ImageDraw
@@ -681,11 +663,16 @@ class _Painter:
         draw = ImageDraw.Draw(im)
         # The laser fan, under everything else that moves.
         x, y, th = float(self.x[i]), float(self.y[i]), float(self.theta[i])
-        c.draw_fan(draw, x, y, th, r.laser[i], self.bearings)
+        k = int(np.searchsorted(self.rows, i))
+        if k < len(self.rows) and self.rows[k] == i:
+            c.draw_fan(draw, self.origins[k], self.ends[k])
+        else:
+            origins, ends = r.fan(np.array([i]))
+            c.draw_fan(draw, origins[0], ends[0])
         if i > 0:
             draw.line(self.points[: i + 1], fill=_INDEX["trail"], width=2)
         c.draw_doors(draw, int(r.doors_closed[i]), r.seen[i])
-        c.draw_robot(draw, self.corners[i], x, y, th)
+        c.draw_robot(draw, r.footprints[i], x, y, th)
         self._panel(draw, i)
         return im
 
@@ -757,9 +744,10 @@ class _Painter:
 
 def render_frame(replay: Replay, index: int, *, width: int = 640) -> PILImage.Image:
     """One frame (a Pillow "P" image) showing log row ``index``."""
+    _check_width(width)
     if not 0 <= index < replay.n:
         raise ConfigError(f"replay: row {index} is outside the log's 0-{replay.n - 1}")
-    return _Painter(replay, width).frame(index)
+    return _Painter(replay, width, np.array([index])).frame(index)
 
 
 def write_animation(
@@ -776,9 +764,10 @@ def write_animation(
     suffix = path.suffix.lower()
     if suffix not in (".gif", ".mp4"):
         raise ConfigError(f"replay: an animation is .gif or .mp4, not {path.suffix!r} ({path})")
+    _check_width(width)
     rows = frame_indices(replay.t, speed, fps)
     width += width % 2
-    painter = _Painter(replay, width)
+    painter = _Painter(replay, width, rows)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp{path.suffix}")
     if suffix == ".gif":
@@ -822,10 +811,17 @@ def _b64(values: np.ndarray, dtype: str) -> str:
     return base64.b64encode(np.ascontiguousarray(values, dtype=dtype).tobytes()).decode("ascii")
 
 
+def _packed(values: np.ndarray, dtype: str) -> dict[str, Any]:
+    return {"dtype": dtype, "shape": list(values.shape), "data": _b64(values, "<" + dtype)}
+
+
 def page_data(replay: Replay, width: int = 640) -> dict[str, Any]:
-    """The page's embedded data: the geometry, the transform, and every column as
-    little-endian base64 (``{"dtype", "shape", "data"}``)."""
-    scale, xmin, ymax, height = canvas_transform(replay.geometry, width)
+    """The page's embedded data: the maze's outlines as point lists, the transform, every
+    column and what the native queries gave (the doors closed, the markers seen, the
+    footprints, the laser fan every :data:`PAGE_RAY_STEP`-th ray: its origin and each ray's
+    end relative to it in mm) as little-endian base64 (``{"dtype", "shape", "data"}``)."""
+    _check_width(width)
+    scale, xmin, ymax, height = canvas_transform(replay.outlines, width)
     columns: dict[str, Any] = {}
     for name, values in replay.columns.items():
         if values is None:
@@ -835,42 +831,76 @@ def page_data(replay: Replay, width: int = 640) -> dict[str, Any]:
             continue  # the page shows the 1-D columns and the concentrations only
         if arr.dtype.kind == "b":
             arr = arr.astype(np.uint8)
-        dtype = {"f": "<f8", "u": "<u4", "i": "<i4"}.get(arr.dtype.kind, "<f8")
-        columns[name] = {"dtype": dtype[1:], "shape": list(arr.shape), "data": _b64(arr, dtype)}
-    laser_mm = np.minimum(np.round(replay.laser[:, ::PAGE_RAY_STEP] * 1000), 65535)
-    doors = list(replay.geometry.get("doors", []))
-    seen_bits = np.zeros(replay.n, dtype=np.uint32)
-    for k in range(min(len(doors), 32)):
-        seen_bits |= replay.seen[:, k].astype(np.uint32) << k
+        dtype = {"f": "f8", "u": "u4", "i": "i4"}.get(arr.dtype.kind, "f8")
+        columns[name] = _packed(arr, dtype)
+    origins, ends = replay.fan(np.arange(replay.n), PAGE_RAY_STEP)
+    rays_mm = np.clip(np.round((ends - origins[:, None, :]) * 1000), -32767, 32767)
     return {
         "title": replay.title,
         "doors_source": replay.doors_source,
         "transform": {"scale": scale, "xmin": xmin, "ymax": ymax, "width": width, "height": height},
-        "walls": [o.tolist() for o in wall_outlines(replay.geometry)],
-        "obstacles": replay.geometry.get("obstacles", []),
-        "doors": doors,
-        "robot": {
-            "length": FOOTPRINT_LENGTH,
-            "width": FOOTPRINT_WIDTH,
-            "offset": FOOTPRINT_OFFSET,
-            "laser_mount": LASER_MOUNT,
-            "ray_step_rad": math.pi / (LASER_SAMPLES - 1) * PAGE_RAY_STEP,
-        },
+        "maze": replay.outlines.page(),
         "columns": columns,
         "derived": {
-            "doors_closed": {
-                "dtype": "u4",
-                "shape": [replay.n],
-                "data": _b64(replay.doors_closed, "<u4"),
-            },
-            "laser_mm": {
-                "dtype": "u2",
-                "shape": list(laser_mm.shape),
-                "data": _b64(laser_mm, "<u2"),
-            },
-            "seen": {"dtype": "u4", "shape": [replay.n], "data": _b64(seen_bits, "<u4")},
+            "doors_closed": _packed(replay.doors_closed, "u4"),
+            "seen": _packed(replay.seen.astype(np.uint8), "u1"),
+            "footprint": _packed(replay.footprints, "f4"),
+            "fan_origin": _packed(origins, "f4"),
+            "fan_mm": _packed(rays_mm, "i2"),
         },
     }
+
+
+#: What the page's data may not hold raw inside its <script> element: markup characters and
+#: the line separators some JavaScript parsers end a line at.
+_JSON_ESCAPES = {
+    "<": "\\u003c",
+    ">": "\\u003e",
+    "&": "\\u0026",
+    "\u2028": "\\u2028",
+    "\u2029": "\\u2029",
+}
+
+
+def _script_json(data: Mapping[str, Any]) -> str:
+    """``data`` as JSON that is inert inside an HTML <script> element: no ``<``, ``>`` or
+    ``&`` (so no ``</script>`` and no ``<!--``) and no U+2028 / U+2029, each escaped as
+    ``\\uXXXX`` (the same string to JSON.parse)."""
+    text = json.dumps(data, separators=(",", ":"), allow_nan=False)
+    for raw, escaped in _JSON_ESCAPES.items():
+        text = text.replace(raw, escaped)
+    return text
+
+
+def _csp_hash(text: str) -> str:
+    digest = hashlib.sha256(text.encode("utf-8")).digest()
+    return "'sha256-" + base64.b64encode(digest).decode("ascii") + "'"
+
+
+def _page_file(name: str) -> str:
+    text = resources.files("idiorust.viz").joinpath("page", name).read_text(encoding="utf-8")
+    if name != "replay.html" and ("</" in text or "<!--" in text):
+        raise InternalError(f"replay: the page's {name} holds markup ('</' or '<!--')")
+    return text
+
+
+def page_html(data: Mapping[str, Any]) -> str:
+    """The page: the template (``page/replay.html``) with its script (``replay.js``), its
+    style (``replay.css``), the Content-Security-Policy that lets only those run, and the
+    data as inert JSON, filled in one pass (a filled-in value is never read again)."""
+    script, style = _page_file("replay.js"), _page_file("replay.css")
+    csp = "; ".join(
+        [
+            "default-src 'none'",
+            f"script-src {_csp_hash(script)}",
+            f"style-src {_csp_hash(style)}",
+            "img-src 'none'",
+            "base-uri 'none'",
+            "form-action 'none'",
+        ]
+    )
+    template = string.Template(_page_file("replay.html"))
+    return template.substitute(csp=csp, style=style, script=script, data=_script_json(data))
 
 
 def write_page(replay: Replay, out: str | os.PathLike[str], *, width: int = 640) -> Path:
@@ -878,19 +908,12 @@ def write_page(replay: Replay, out: str | os.PathLike[str], *, width: int = 640)
     path = Path(out)
     if path.suffix.lower() != ".html":
         raise ConfigError(f"replay: the page is an .html file, not {path.suffix!r} ({path})")
-    data = json.dumps(page_data(replay, width), separators=(",", ":"), allow_nan=False)
-    html = _PAGE.replace("__TITLE__", _html_escape(replay.title)).replace(
-        "__DATA__", data.replace("</", "<\\/")
-    )
+    html = page_html(page_data(replay, width))
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")
     tmp.write_text(html, encoding="utf-8")
     os.replace(tmp, path)
     return path
-
-
-def _html_escape(text: str) -> str:
-    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
 
 
 # -- by suffix, and the command line's entry points --------------------------------------------
@@ -926,12 +949,13 @@ def cli_replay(
 ) -> Path:
     """``idiorust replay LOG --out FILE [--maze NAME] [--key KEY] [--speed S] [--fps F]``:
     a replay of a log file or a log dataset's run, from the log alone."""
+    check_rates(speed, fps)
     return write_replay(load_replay(log, maze=maze, key=key), out, speed=speed, fps=fps)
 
 
 def run_replay(
     log: Mapping[str, np.ndarray | None],
-    maze: str | os.PathLike[str] | Mapping[str, Any],
+    maze: str | os.PathLike[str] | _core.Maze,
     out: str | os.PathLike[str],
     *,
     title: str | None = None,
@@ -939,221 +963,5 @@ def run_replay(
     fps: float = DEFAULT_FPS,
 ) -> Path:
     """``idiorust run ... --replay FILE``: the replay of the log the run just made."""
+    check_rates(speed, fps)
     return write_replay(load_replay(log, maze=maze, title=title), out, speed=speed, fps=fps)
-
-
-_PAGE = r"""<!DOCTYPE html>
-<html lang="en">
-<head>
-<meta charset="utf-8">
-<title>__TITLE__</title>
-<style>
-body { font-family: sans-serif; margin: 12px; color: #111; }
-#layout { display: flex; gap: 16px; align-items: flex-start; }
-#controls { margin: 8px 0; display: flex; gap: 8px; align-items: center; }
-#timeline { width: 480px; }
-canvas { border: 1px solid #ccc; }
-table { border-collapse: collapse; font-size: 13px; }
-td { padding: 1px 6px; border-bottom: 1px solid #eee; }
-td:first-child { color: #555; }
-#probe { display: none; }
-</style>
-</head>
-<body>
-<h3 id="title">__TITLE__</h3>
-<div id="controls">
-  <button id="play" type="button">play</button>
-  <button id="back" type="button">&lt; step</button>
-  <button id="step" type="button">step &gt;</button>
-  <input id="timeline" type="range" min="0" value="0" step="1">
-  <label>speed <select id="speed"><option>5</option><option selected>20</option>
-    <option>50</option><option>100</option></select>x</label>
-</div>
-<div id="layout">
-  <canvas id="maze"></canvas>
-  <div>
-    <div>t = <span id="t"></span> s, row <span id="index"></span></div>
-    <div>antibody <b id="antibody"></b> (<span id="verdict"></span>), alpha <b id="alpha"></b></div>
-    <canvas id="panel" width="300" height="260"></canvas>
-    <table id="values"></table>
-  </div>
-</div>
-<pre id="probe"></pre>
-<script type="application/json" id="replay-data">__DATA__</script>
-<script>
-"use strict";
-(function () {
-  const D = JSON.parse(document.getElementById("replay-data").textContent);
-  const TYPES = { f8: Float64Array, u4: Uint32Array, i4: Int32Array, u2: Uint16Array };
-  function decode(col) {
-    const raw = atob(col.data);
-    const bytes = new Uint8Array(raw.length);
-    for (let i = 0; i < raw.length; i++) bytes[i] = raw.charCodeAt(i);
-    return new TYPES[col.dtype](bytes.buffer);
-  }
-  const C = {}, shapes = {};
-  for (const name in D.columns) {
-    C[name] = decode(D.columns[name]); shapes[name] = D.columns[name].shape;
-  }
-  const doorsClosed = decode(D.derived.doors_closed), seen = decode(D.derived.seen);
-  const laser = decode(D.derived.laser_mm), rays = D.derived.laser_mm.shape[1];
-  const n = C.t.length, T = D.transform, R = D.robot;
-  const canvas = document.getElementById("maze"), ctx = canvas.getContext("2d");
-  canvas.width = T.width; canvas.height = T.height;
-  const panel = document.getElementById("panel"), pctx = panel.getContext("2d");
-  const timeline = document.getElementById("timeline");
-  timeline.max = String(n - 1);
-  function px(x) { return (x - T.xmin) * T.scale; }
-  function py(y) { return (T.ymax - y) * T.scale; }
-  function poly(c, pts, fill) {
-    c.beginPath(); c.moveTo(px(pts[0][0]), py(pts[0][1]));
-    for (let k = 1; k < pts.length; k++) c.lineTo(px(pts[k][0]), py(pts[k][1]));
-    c.closePath(); c.fillStyle = fill; c.fill();
-  }
-  const COLOURS = { robot: "rgb(200,0,120)", alpha: "rgb(40,160,40)", bar: "rgb(110,110,200)",
-    fan: "rgb(255,236,170)", trail: "rgb(120,160,220)", marker: "rgb(0,200,220)",
-    seen: "rgb(0,110,255)", closed: "rgb(200,30,30)", opening: "rgb(255,140,0)",
-    antigen: "rgb(255,190,40)" };
-  let index = 0, timer = null;
-  function footprint(i) {
-    const x = C.x[i], y = C.y[i], th = C.theta[i], c = Math.cos(th), s = Math.sin(th);
-    const hx = R.length / 2, hy = R.width / 2, o = R.offset;
-    return [[o + hx, hy], [o - hx, hy], [o - hx, -hy], [o + hx, -hy]].map(
-      (p) => [x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]]);
-  }
-  function drawMaze(i) {
-    ctx.fillStyle = "#fff"; ctx.fillRect(0, 0, canvas.width, canvas.height);
-    const th = C.theta[i];
-    const ox = C.x[i] + R.laser_mount * Math.cos(th), oy = C.y[i] + R.laser_mount * Math.sin(th);
-    ctx.beginPath(); ctx.moveTo(px(ox), py(oy));
-    for (let k = 0; k < rays; k++) {
-      const a = th - Math.PI / 2 + k * R.ray_step_rad, r = laser[i * rays + k] / 1000;
-      ctx.lineTo(px(ox + r * Math.cos(a)), py(oy + r * Math.sin(a)));
-    }
-    ctx.closePath(); ctx.fillStyle = COLOURS.fan; ctx.fill();
-    ctx.beginPath(); ctx.moveTo(px(C.x[0]), py(C.y[0]));
-    for (let k = 1; k <= i; k++) ctx.lineTo(px(C.x[k]), py(C.y[k]));
-    ctx.strokeStyle = COLOURS.trail; ctx.lineWidth = 2; ctx.stroke();
-    for (const w of D.walls) poly(ctx, w, "#141414");
-    for (const ob of D.obstacles) {
-      if (ob.kind === "disc") {
-        ctx.beginPath();
-        ctx.arc(px(ob.centre[0]), py(ob.centre[1]), ob.radius * T.scale, 0, 2 * Math.PI);
-        ctx.fillStyle = "#5a5a5a"; ctx.fill();
-      } else { poly(ctx, ob.corners || ob.points, "#5a5a5a"); }
-    }
-    D.doors.forEach(function (door, k) {
-      if (k < doorsClosed[i]) { poly(ctx, door.closing_corners, COLOURS.closed); return; }
-      const o = door.opening;
-      ctx.beginPath(); ctx.moveTo(px(o[0]), py(o[1])); ctx.lineTo(px(o[2]), py(o[3]));
-      ctx.strokeStyle = COLOURS.opening; ctx.lineWidth = 1; ctx.stroke();
-      const m = door.marker, h = m[2] / 2 * T.scale, isSeen = (seen[i] >>> k) & 1;
-      ctx.fillStyle = isSeen ? COLOURS.seen : COLOURS.marker;
-      ctx.fillRect(px(m[0]) - h, py(m[1]) - h, 2 * h, 2 * h);
-      if (isSeen) {
-        ctx.strokeStyle = "#000"; ctx.lineWidth = 2;
-        ctx.strokeRect(px(m[0]) - h, py(m[1]) - h, 2 * h, 2 * h);
-      }
-    });
-    poly(ctx, footprint(i), COLOURS.robot);
-    ctx.beginPath(); ctx.moveTo(px(C.x[i] + 0.1 * Math.cos(th)), py(C.y[i] + 0.1 * Math.sin(th)));
-    ctx.lineTo(px(C.x[i] + 0.3 * Math.cos(th)), py(C.y[i] + 0.3 * Math.sin(th)));
-    ctx.strokeStyle = "#000"; ctx.lineWidth = 2; ctx.stroke();
-  }
-  let concMax = 1;
-  if (C.concentrations) for (let k = 0; k < C.concentrations.length; k++) {
-    if (isFinite(C.concentrations[k])) concMax = Math.max(concMax, C.concentrations[k]);
-  }
-  function drawPanel(i) {
-    const alpha = C.alpha[i], ex = C.executed[i], pres = C.presenting[i], dom = C.dominant[i];
-    pctx.fillStyle = "#f5f5f5"; pctx.fillRect(0, 0, panel.width, panel.height);
-    pctx.fillStyle = "#000"; pctx.font = "11px sans-serif";
-    pctx.fillText("antibody", 0, 14); pctx.fillText("antigens", 0, 40);
-    for (let j = 0; j < 16; j++) {
-      pctx.fillStyle = j === ex ? COLOURS.robot : (j === alpha ? COLOURS.alpha : "#fff");
-      pctx.fillRect(52 + j * 15, 3, 13, 13);
-    }
-    for (let k = 0; k < 8; k++) {
-      pctx.fillStyle = (pres >> k) & 1 ? COLOURS.antigen : "#fff";
-      pctx.fillRect(52 + k * 30, 29, 26, 14);
-      pctx.lineWidth = k === dom ? 2 : 1; pctx.strokeStyle = k === dom ? "#000" : "#ccc";
-      pctx.strokeRect(52 + k * 30, 29, 26, 14);
-      pctx.fillStyle = "#000"; pctx.fillText(String(k), 62 + k * 30, 40);
-    }
-    if (!C.concentrations) { pctx.fillText("no concentrations (no network)", 0, 70); return; }
-    pctx.fillText("concentrations", 0, 70);
-    for (let j = 0; j < 16; j++) {
-      const v = C.concentrations[i * 16 + j], h = isFinite(v) ? Math.max(0, v) / concMax * 160 : 0;
-      pctx.fillStyle = j === ex ? COLOURS.robot : (j === alpha ? COLOURS.alpha : COLOURS.bar);
-      pctx.fillRect(j * 18, 240 - h, 15, h);
-      pctx.fillStyle = "#000"; pctx.fillText(j.toString(16), j * 18 + 4, 254);
-    }
-  }
-  const table = document.getElementById("values");
-  const names = Object.keys(C).filter((k) => shapes[k].length === 1);
-  const cells = {};
-  for (const name of names.concat(["doors_closed", "markers_seen", "concentration_executed"])) {
-    const tr = table.insertRow(), a = tr.insertCell(), b = tr.insertCell();
-    a.textContent = name; b.id = "value-" + name; cells[name] = b;
-  }
-  function fmt(v) {
-    return Number.isInteger(v) ? String(v) : (isFinite(v) ? v.toFixed(4) : String(v));
-  }
-  function robotCanvasPosition(i) { return [px(C.x[i]), py(C.y[i])]; }
-  function render() {
-    const i = index;
-    drawMaze(i); drawPanel(i);
-    timeline.value = String(i);
-    document.getElementById("t").textContent = C.t[i].toFixed(1);
-    document.getElementById("index").textContent = String(i);
-    document.getElementById("antibody").textContent = String(C.executed[i]);
-    document.getElementById("alpha").textContent = String(C.alpha[i]);
-    document.getElementById("verdict").textContent =
-      C.executed[i] === C.alpha[i] ? "alpha" : "not alpha";
-    for (const name of names) cells[name].textContent = fmt(C[name][i]);
-    cells.doors_closed.textContent = String(doorsClosed[i]);
-    const s = []; for (let k = 0; k < D.doors.length; k++) if ((seen[i] >>> k) & 1) s.push(k);
-    cells.markers_seen.textContent = s.length ? s.join(", ") : "none";
-    cells.concentration_executed.textContent =
-      C.concentrations ? fmt(C.concentrations[i * 16 + C.executed[i]]) : "-";
-    const pos = robotCanvasPosition(i), rect = canvas.getBoundingClientRect();
-    const pixel = Array.from(ctx.getImageData(Math.floor(pos[0]), Math.floor(pos[1]), 1, 1).data);
-    document.getElementById("probe").textContent = JSON.stringify({
-      index: i, robot: pos, pixel: pixel, antibody: document.getElementById("antibody").textContent,
-      canvas: [rect.left, rect.top], playing: timer !== null });
-  }
-  function setIndex(i) { index = Math.max(0, Math.min(n - 1, Math.round(i))); render(); }
-  function step(d) { setIndex(index + (d === undefined ? 1 : d)); }
-  function pause() {
-    if (timer !== null) { clearInterval(timer); timer = null; }
-    document.getElementById("play").textContent = "play";
-    render();
-  }
-  function play() {
-    if (timer !== null) return;
-    // Rows are one control interval apart: a tick of 100 ms advances speed / 10 s of the run.
-    const interval = n > 1 ? (C.t[n - 1] - C.t[0]) / (n - 1) : 0.5;
-    timer = setInterval(function () {
-      const speed = Number(document.getElementById("speed").value);
-      const rows = Math.max(1, Math.round(speed / 10 / interval));
-      if (index >= n - 1) { pause(); return; }
-      setIndex(index + rows);
-    }, 100);
-    document.getElementById("play").textContent = "pause";
-  }
-  document.getElementById("play").onclick = function () { timer === null ? play() : pause(); };
-  document.getElementById("step").onclick = function () { step(1); };
-  document.getElementById("back").onclick = function () { step(-1); };
-  timeline.oninput = function () { setIndex(Number(timeline.value)); };
-  window.replay = { n: n, setIndex: setIndex, step: step, play: play, pause: pause,
-    robotCanvasPosition: robotCanvasPosition, get index() { return index; } };
-  // "#index=K&step=S&play=1" opens the page at row K, steps S times, and plays.
-  const q = new URLSearchParams(location.hash.slice(1));
-  setIndex(Number(q.get("index") || 0));
-  for (let k = 0; k < Number(q.get("step") || 0); k++) step(1);
-  if (q.get("play") === "1") play();
-})();
-</script>
-</body>
-</html>
-"""
