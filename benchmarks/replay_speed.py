@@ -3,9 +3,10 @@ the default speed-up).
 
 Runs one full-logged M1 run that lasts the whole 1,200 s (it does not complete: the first
 seed from ``--seed`` on whose run is incomplete), writes its log with ``idiorust run --log``'s
-writer, then times, from the log file alone: the replay's inputs (reading the log, the
-geometric laser fan, camera and doors), the GIF at the default speed-up, the HTML page and,
-with imageio-ffmpeg installed, the MP4. Prints one JSON object.
+writer, then times, from the log file alone: the replay's inputs (reading the log, the native
+queries of the laser, the camera, the doors and the footprints at every logged pose), the GIF
+at the default speed-up, the HTML page and, with imageio-ffmpeg installed, the MP4. Prints one
+JSON object.
 
     python benchmarks/replay_speed.py [--seed 3] [--speed 20] [--fps 10] [--repeats 1]
 """
