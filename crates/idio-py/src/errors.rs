@@ -127,7 +127,8 @@ impl From<idio_sim::SimError> for Error {
             | S::InvalidAntibody(_)
             | S::TooManyIterations { .. }
             | S::TooManySubsteps { .. }
-            | S::TooManyRobots { .. } => Kind::Config,
+            | S::TooManyRobots { .. }
+            | S::InvalidQuery(_) => Kind::Config,
             S::PoseBlocked { .. } | S::PoseOutside { .. } | S::OutOfTime { .. } => Kind::Simulation,
         };
         Error::new(kind, e.to_string())
