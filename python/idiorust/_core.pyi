@@ -23,6 +23,63 @@ PARATOPES: tuple[str, ...]
 MAX_SEED: int
 #: The most worker threads a batch may ask for.
 MAX_THREADS: int
+
+@final
+class RunParameter:
+    """One run parameter (``idio_sim::RUN_PARAMETERS``, the one list): a keyword of
+    ``RunSpec``, ``check_params`` and, by ``reads``, of ``Controller``, ``network_step`` and
+    ``Simulation``. The range is stated for people; ``check_params`` applies the rules."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def kind(self) -> Literal["number", "flag", "choice"]: ...
+    @property
+    def default(self) -> float | bool | str | None:
+        """The value when it is not given; None when no one value is (``depends`` says why)."""
+        ...
+    @property
+    def depends(self) -> str: ...
+    @property
+    def unit(self) -> str:
+        """A number's unit ("" for none)."""
+        ...
+    @property
+    def range(self) -> str:
+        """The range in words: "[0, 1]", "(0, inf)", "an integer in [1, 64]", "one of a, b"."""
+        ...
+    @property
+    def low(self) -> float | None:
+        """A number's lower end (None for a flag or a choice); ``low_open``: excluded."""
+        ...
+    @property
+    def low_open(self) -> bool: ...
+    @property
+    def high(self) -> float | None: ...
+    @property
+    def high_open(self) -> bool: ...
+    @property
+    def integer(self) -> bool: ...
+    @property
+    def choices(self) -> tuple[str, ...]:
+        """A choice's accepted names, the default first (empty for the other kinds)."""
+        ...
+    @property
+    def reads(self) -> Literal["network", "controller", "both", "simulator"]:
+        """Which part of a run reads it: "network" (and so the controller), "controller",
+        "both" (the controller and the simulator) or "simulator"."""
+        ...
+    @property
+    def systems(self) -> tuple[str, ...]:
+        """The systems that take it (any other refuses it); empty: every system."""
+        ...
+    @property
+    def doc(self) -> str:
+        """What it sets, in one line."""
+        ...
+
+#: Every run parameter, in the order ``RunSpec`` takes them.
+RUN_PARAMETERS: tuple[RunParameter, ...]
 __all__ = [
     "BASELINE_SYSTEMS",
     "EXTENSION_SYSTEMS",
@@ -32,10 +89,12 @@ __all__ = [
     "MODEL_VERSION",
     "PARATOPES",
     "PROBABILISTIC_SYSTEMS",
+    "RUN_PARAMETERS",
     "SUMMARY_FIELDS",
     "SYSTEMS",
     "Controller",
     "Maze",
+    "RunParameter",
     "RunResult",
     "RunSpec",
     "RunStream",
@@ -437,7 +496,9 @@ def network_step(
     **params: _Num | str,
 ) -> dict[str, Any]: ...
 def systems() -> list[str]: ...
-def defaults() -> dict[str, float]: ...
+def defaults() -> dict[str, float]:
+    """The default of every number of ``RUN_PARAMETERS`` with one value for every system."""
+    ...
 
 @type_check_only
 class VariantInfo(TypedDict):

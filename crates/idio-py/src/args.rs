@@ -10,7 +10,8 @@ use idio_core::{
     ControllerConfig, MemoryOverrides, MemoryRule, MotorCommand, NetworkParams, Paratope, RlParams, RlScheme,
     Selection, System, Variants,
 };
-use idio_sim::{RobotPose, SimParams};
+use idio_sim::parameters::{self, N_RUN_PARAMETERS, Reader};
+use idio_sim::{RUN_PARAMETERS, RobotPose, SimParams};
 use pyo3::PyClass;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
@@ -219,114 +220,49 @@ pub fn in_context(e: PyErr, external: Option<&idio_sim::ExternalController>) -> 
     }
 }
 
-/// The run parameters a `RunSpec`, `Controller`, `Simulation` or `check_params` takes, as
-/// given from Python: `None` (or absent) takes the native default.
-macro_rules! given {
-    ($($name:ident),* $(,)?) => {
-        #[derive(Debug, Default)]
-        pub struct Given<'py> {
-            $(pub $name: Option<Bound<'py, PyAny>>,)*
-        }
-
-        impl<'py> Given<'py> {
-            /// The parameter names, in signature order.
-            pub const NAMES: &'static [&'static str] = &[$(stringify!($name)),*];
-
-            /// Sets parameter `name`; false when there is none of that name.
-            fn set(&mut self, name: &str, value: Bound<'py, PyAny>) -> bool {
-                $(if name == stringify!($name) {
-                    self.$name = Some(value);
-                    return true;
-                })*
-                false
-            }
-        }
-    };
+/// The slot of run parameter `$name` in [`Given`]: its position in
+/// `idio_sim::RUN_PARAMETERS`, found when compiled (a name not in the list does not compile).
+macro_rules! slot {
+    ($name:literal) => {{
+        const SLOT: usize = idio_sim::parameters::position($name);
+        SLOT
+    }};
 }
 
-given!(
-    b,
-    k1,
-    k2,
-    eta,
-    rl_magnitude,
-    mu_stall,
-    mu_free,
-    memory_decay,
-    memory_weight,
-    match_weight,
-    similarity_weight,
-    interval,
-    substep,
-    t_max,
-    laser_noise,
-    sonar_noise,
-    pose_jitter_xy,
-    pose_jitter_theta,
-    stall_epsilon,
-    exact,
-    rl_scheme,
-    idiotypic_sums,
-    concentration_total,
-    competitors,
-    stimulation,
-    memory,
-    ties,
-    epsilon,
-    steering,
-    steer_gain,
-    away,
-    open_space,
-    progress_k,
-    turn_limit,
-);
+/// The run parameters a `RunSpec`, `Controller`, `Simulation` or `check_params` takes, as
+/// given from Python: one slot per entry of `idio_sim::RUN_PARAMETERS` (the one list of their
+/// names), `None` (or absent) taking the native default.
+#[derive(Debug)]
+pub struct Given<'py> {
+    slots: [Option<Bound<'py, PyAny>>; N_RUN_PARAMETERS],
+}
 
-/// The parameters a controller reads (the network's, RL's, the selection rules', the
-/// variants', the control interval and the stall threshold): everything but the simulator's.
-pub const CONTROLLER_PARAMETERS: &[&str] = &[
-    "b",
-    "k1",
-    "k2",
-    "eta",
-    "rl_magnitude",
-    "rl_scheme",
-    "interval",
-    "stall_epsilon",
-    "mu_stall",
-    "mu_free",
-    "memory_decay",
-    "memory_weight",
-    "match_weight",
-    "similarity_weight",
-    "idiotypic_sums",
-    "concentration_total",
-    "competitors",
-    "stimulation",
-    "memory",
-    "ties",
-    "epsilon",
-    "steering",
-    "steer_gain",
-    "away",
-    "open_space",
-    "progress_k",
-    "turn_limit",
-];
+impl Default for Given<'_> {
+    fn default() -> Self {
+        Given { slots: std::array::from_fn(|_| None) }
+    }
+}
 
-/// The parameters one step of the network reads: Eq. (9)'s and the network's variants.
-pub const NETWORK_PARAMETERS: &[&str] =
-    &["b", "k1", "k2", "idiotypic_sums", "concentration_total", "competitors", "stimulation", "memory", "ties"];
+/// The names of the run parameters `reads` selects, in the list's order.
+pub fn names_read_by(reads: fn(Reader) -> bool) -> Vec<&'static str> {
+    RUN_PARAMETERS.iter().filter(|p| reads(p.reads)).map(|p| p.name).collect()
+}
 
-/// Keyword parameters limited to `allowed` (a name outside it, even a run parameter, is an
-/// error naming `what` takes, never silently ignored).
-pub fn given_only<'py>(params: Option<&Bound<'py, PyDict>>, allowed: &[&str], what: &str) -> PyResult<Given<'py>> {
+/// Keyword parameters limited to those `reads` selects (a name outside them, even a run
+/// parameter, is an error naming what `what` takes, never silently ignored).
+pub fn given_only<'py>(
+    params: Option<&Bound<'py, PyDict>>,
+    reads: fn(Reader) -> bool,
+    what: &str,
+) -> PyResult<Given<'py>> {
     if let Some(d) = params {
         for key in d.keys() {
             let key: String = key.extract()?;
-            if !allowed.contains(&key.as_str()) {
+            let known = parameters::find(&key).is_some_and(|i| reads(RUN_PARAMETERS[i].reads));
+            if !known {
                 return Err(Error::config(format!(
                     "{what} takes no parameter `{key}` (it takes: {})",
-                    allowed.join(", ")
+                    names_read_by(reads).join(", ")
                 ))
                 .into());
             }
@@ -349,8 +285,10 @@ impl<'py> Given<'py> {
             let key: String = key.extract()?;
             if let Some(k) = extra.iter().position(|e| *e == key) {
                 others[k] = Some(value);
-            } else if !given.set(&key, value) {
-                let mut known: Vec<&str> = extra.iter().copied().chain(Given::NAMES.iter().copied()).collect();
+            } else if let Some(slot) = parameters::find(&key) {
+                given.slots[slot] = Some(value);
+            } else {
+                let mut known: Vec<&str> = extra.iter().copied().chain(RUN_PARAMETERS.iter().map(|p| p.name)).collect();
                 known.sort_unstable();
                 return Err(
                     Error::config(format!("unknown parameter `{key}`: expected one of {}", known.join(", "))).into()
@@ -360,12 +298,32 @@ impl<'py> Given<'py> {
         Ok((given, others))
     }
 
+    /// The value given for the parameter in `slot` (see [`slot!`]), `None` if none.
+    fn get(&self, slot: usize) -> Option<&Bound<'py, PyAny>> {
+        self.slots[slot].as_ref().filter(|v| !v.is_none())
+    }
+
+    /// The number given for the parameter in `slot`, else `default`.
+    fn float_or(&self, slot: usize, default: f64) -> PyResult<f64> {
+        float_or(self.get(slot), RUN_PARAMETERS[slot].name, default)
+    }
+
+    /// The number given for the parameter in `slot`, if one is.
+    fn opt_float(&self, slot: usize) -> PyResult<Option<f64>> {
+        opt_float(self.get(slot), RUN_PARAMETERS[slot].name)
+    }
+
+    /// The value name given for the parameter in `slot`, if one is.
+    fn opt_text(&self, slot: usize) -> PyResult<Option<String>> {
+        self.get(slot).map(|v| text(v, RUN_PARAMETERS[slot].name)).transpose()
+    }
+
     pub fn network(&self) -> PyResult<NetworkParams> {
         let p = NetworkParams::PAPER;
         let network = NetworkParams {
-            b: float_or(self.b.as_ref(), "b", p.b)?,
-            k1: float_or(self.k1.as_ref(), "k1", p.k1)?,
-            k2: float_or(self.k2.as_ref(), "k2", p.k2)?,
+            b: self.float_or(slot!("b"), p.b)?,
+            k1: self.float_or(slot!("k1"), p.k1)?,
+            k2: self.float_or(slot!("k2"), p.k2)?,
         };
         network.validate().map_err(Error::from)?;
         Ok(network)
@@ -374,12 +332,9 @@ impl<'py> Given<'py> {
     /// The RL settings: the bounded score with `eta`, or the fixed one when `rl_magnitude`
     /// is given (`rl_scheme` names the scheme explicitly; it must agree).
     pub fn rl(&self) -> PyResult<RlParams> {
-        let eta = float_or(self.eta.as_ref(), "eta", DEFAULT_ETA)?;
-        let magnitude = opt_float(self.rl_magnitude.as_ref(), "rl_magnitude")?;
-        let named = match self.rl_scheme.as_ref().filter(|v| !v.is_none()) {
-            Some(v) => Some(text(v, "rl_scheme")?),
-            None => None,
-        };
+        let eta = self.float_or(slot!("eta"), DEFAULT_ETA)?;
+        let magnitude = self.opt_float(slot!("rl_magnitude"))?;
+        let named = self.opt_text(slot!("rl_scheme"))?;
         let scheme = match (named.as_deref(), magnitude) {
             (None | Some("fixed"), Some(magnitude)) => RlScheme::Fixed { magnitude },
             (None | Some("bounded"), None) => RlScheme::Bounded { eta },
@@ -412,45 +367,46 @@ impl<'py> Given<'py> {
     pub fn variants(&self) -> PyResult<Variants> {
         let mut v = Variants::DEFAULT;
         let choices = [
-            ("idiotypic_sums", &self.idiotypic_sums),
-            ("concentration_total", &self.concentration_total),
-            ("competitors", &self.competitors),
-            ("stimulation", &self.stimulation),
-            ("memory", &self.memory),
-            ("ties", &self.ties),
-            ("steering", &self.steering),
-            ("away", &self.away),
-            ("open_space", &self.open_space),
+            slot!("idiotypic_sums"),
+            slot!("concentration_total"),
+            slot!("competitors"),
+            slot!("stimulation"),
+            slot!("memory"),
+            slot!("ties"),
+            slot!("steering"),
+            slot!("away"),
+            slot!("open_space"),
         ];
-        for (name, given) in choices {
-            if let Some(value) = given.as_ref().filter(|g| !g.is_none()) {
-                let known = v.set(name, &text(value, name)?).map_err(Error::from)?;
+        for slot in choices {
+            if let Some(value) = self.opt_text(slot)? {
+                let name = RUN_PARAMETERS[slot].name;
+                let known = v.set(name, &value).map_err(Error::from)?;
                 debug_assert!(known, "{name} is a variant");
             }
         }
-        v.epsilon = float_or(self.epsilon.as_ref(), "epsilon", v.epsilon)?;
-        v.steer_gain = float_or(self.steer_gain.as_ref(), "steer_gain", v.steer_gain)?;
-        v.progress_k = float_or(self.progress_k.as_ref(), "progress_k", v.progress_k)?;
-        v.turn_limit = float_or(self.turn_limit.as_ref(), "turn_limit", v.turn_limit)?;
+        v.epsilon = self.float_or(slot!("epsilon"), v.epsilon)?;
+        v.steer_gain = self.float_or(slot!("steer_gain"), v.steer_gain)?;
+        v.progress_k = self.float_or(slot!("progress_k"), v.progress_k)?;
+        v.turn_limit = self.float_or(slot!("turn_limit"), v.turn_limit)?;
         v.validate().map_err(Error::from)?;
         Ok(v)
     }
 
     /// Whether the fixed-magnitude RL score was asked for (it warns).
     pub fn fixed_rl_score(&self) -> bool {
-        self.rl_magnitude.as_ref().is_some_and(|v| !v.is_none())
+        self.get(slot!("rl_magnitude")).is_some()
     }
 
     /// The selection rule with the mu rates and RM's parameters given, for `system` (R7-R9's
     /// rule, RM's); with no system, the values' own ranges only.
     pub fn selection(&self, system: Option<System>) -> PyResult<Option<Selection>> {
         let o = MemoryOverrides {
-            mu_stall: opt_float(self.mu_stall.as_ref(), "mu_stall")?,
-            mu_free: opt_float(self.mu_free.as_ref(), "mu_free")?,
-            decay: opt_float(self.memory_decay.as_ref(), "memory_decay")?,
-            memory_weight: opt_float(self.memory_weight.as_ref(), "memory_weight")?,
-            match_weight: opt_float(self.match_weight.as_ref(), "match_weight")?,
-            similarity_weight: opt_float(self.similarity_weight.as_ref(), "similarity_weight")?,
+            mu_stall: self.opt_float(slot!("mu_stall"))?,
+            mu_free: self.opt_float(slot!("mu_free"))?,
+            decay: self.opt_float(slot!("memory_decay"))?,
+            memory_weight: self.opt_float(slot!("memory_weight"))?,
+            match_weight: self.opt_float(slot!("match_weight"))?,
+            similarity_weight: self.opt_float(slot!("similarity_weight"))?,
         };
         let selection = match system {
             Some(system) => Selection::for_system(system, &o),
@@ -484,8 +440,8 @@ impl<'py> Given<'py> {
         cfg.rl = self.rl()?;
         cfg.selection = selection;
         cfg.variants = self.variants()?;
-        cfg.interval = float_or(self.interval.as_ref(), "interval", DEFAULT_INTERVAL)?;
-        cfg.stall_epsilon = float_or(self.stall_epsilon.as_ref(), "stall_epsilon", DEFAULT_STALL_EPSILON)?;
+        cfg.interval = self.float_or(slot!("interval"), DEFAULT_INTERVAL)?;
+        cfg.stall_epsilon = self.float_or(slot!("stall_epsilon"), DEFAULT_STALL_EPSILON)?;
         cfg.validate().map_err(Error::from)?;
         Ok(cfg)
     }
@@ -494,30 +450,30 @@ impl<'py> Given<'py> {
     /// `SimParams::exact()` (no sensor noise, no start jitter); a non-zero noise or jitter
     /// given with it contradicts it and is refused.
     pub fn sim(&self) -> PyResult<SimParams> {
-        let exact = flag(self.exact.as_ref(), "exact", false)?;
+        let exact = flag(self.get(slot!("exact")), "exact", false)?;
         let base = if exact { SimParams::exact() } else { SimParams::default() };
         let mut p = SimParams {
-            interval: float_or(self.interval.as_ref(), "interval", base.interval)?,
-            substep: float_or(self.substep.as_ref(), "substep", base.substep)?,
-            t_max: float_or(self.t_max.as_ref(), "t_max", base.t_max)?,
-            stall_epsilon: float_or(self.stall_epsilon.as_ref(), "stall_epsilon", base.stall_epsilon)?,
+            interval: self.float_or(slot!("interval"), base.interval)?,
+            substep: self.float_or(slot!("substep"), base.substep)?,
+            t_max: self.float_or(slot!("t_max"), base.t_max)?,
+            stall_epsilon: self.float_or(slot!("stall_epsilon"), base.stall_epsilon)?,
             ..base
         };
         let noise = [
-            ("laser_noise", &self.laser_noise, &mut p.laser_noise),
-            ("sonar_noise", &self.sonar_noise, &mut p.sonar_noise),
-            ("pose_jitter_xy", &self.pose_jitter_xy, &mut p.pose_jitter_xy),
-            ("pose_jitter_theta", &self.pose_jitter_theta, &mut p.pose_jitter_theta),
+            (slot!("laser_noise"), &mut p.laser_noise),
+            (slot!("sonar_noise"), &mut p.sonar_noise),
+            (slot!("pose_jitter_xy"), &mut p.pose_jitter_xy),
+            (slot!("pose_jitter_theta"), &mut p.pose_jitter_theta),
         ];
-        for (name, given, slot) in noise {
-            let value = float_or(given.as_ref(), name, *slot)?;
-            if exact && value != 0.0 {
+        for (slot, value) in noise {
+            *value = self.float_or(slot, *value)?;
+            if exact && *value != 0.0 {
                 return Err(Error::config(format!(
-                    "argument `{name}` = {value} contradicts exact=True (no sensor noise and no start jitter)"
+                    "argument `{}` = {} contradicts exact=True (no sensor noise and no start jitter)",
+                    RUN_PARAMETERS[slot].name, *value
                 ))
                 .into());
             }
-            *slot = value;
         }
         p.validate().map_err(Error::from)?;
         Ok(p)

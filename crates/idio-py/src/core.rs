@@ -1,11 +1,14 @@
 //! Bindings of idio-core: the controllers on their own, the pure network iteration, the
 //! names and defaults, and the one parameter check.
 
-use idio_core::network::{self, NetworkParams};
+use idio_core::network;
 use idio_core::{N, System};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
+
+use idio_sim::RUN_PARAMETERS;
+use idio_sim::parameters::{DefaultValue, Kind, Reader};
 
 use crate::args::{self, Given, Seed};
 use crate::convert;
@@ -30,7 +33,7 @@ impl Controller {
         params: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Self> {
         guard(|| {
-            let given = args::given_only(params, args::CONTROLLER_PARAMETERS, "a Controller")?;
+            let given = args::given_only(params, Reader::controller, "a Controller")?;
             let cfg = given.controller(args::system(system)?, paratope)?;
             if given.fixed_rl_score() {
                 args::warn_fixed_rl_score(py)?;
@@ -83,7 +86,7 @@ pub fn network_step<'py>(
     params: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guard(|| {
-        let given = args::given_only(params, args::NETWORK_PARAMETERS, "network_step")?;
+        let given = args::given_only(params, Reader::network, "network_step")?;
         let network_params = given.network()?;
         let variants = given.variants()?;
         let p = convert::paratope(paratope)?;
@@ -200,29 +203,88 @@ pub fn antibodies<'py>(py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         .collect()
 }
 
-/// The default of every numeric parameter of `RunSpec`, from the Rust crates (the paper's
-/// values and the project's; each is defined once, there).
+/// The default of every numeric parameter of `RunSpec` that has one value for every system
+/// (`idio_sim::RUN_PARAMETERS`' numbers; each value is defined once, in the Rust crates).
 #[pyfunction]
 pub fn defaults<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-    let sim = idio_sim::SimParams::default();
     let d = PyDict::new(py);
-    d.set_item("b", NetworkParams::PAPER.b)?;
-    d.set_item("k1", NetworkParams::PAPER.k1)?;
-    d.set_item("k2", NetworkParams::PAPER.k2)?;
-    d.set_item("eta", idio_core::rl::DEFAULT_ETA)?;
-    d.set_item("interval", sim.interval)?;
-    d.set_item("substep", sim.substep)?;
-    d.set_item("t_max", sim.t_max)?;
-    d.set_item("laser_noise", sim.laser_noise)?;
-    d.set_item("sonar_noise", sim.sonar_noise)?;
-    d.set_item("pose_jitter_xy", sim.pose_jitter_xy)?;
-    d.set_item("pose_jitter_theta", sim.pose_jitter_theta)?;
-    d.set_item("stall_epsilon", sim.stall_epsilon)?;
-    d.set_item("epsilon", idio_core::Variants::DEFAULT.epsilon)?;
-    d.set_item("steer_gain", idio_core::Variants::DEFAULT.steer_gain)?;
-    d.set_item("progress_k", idio_core::Variants::DEFAULT.progress_k)?;
-    d.set_item("turn_limit", idio_core::Variants::DEFAULT.turn_limit)?;
+    for p in RUN_PARAMETERS.iter().filter(|p| p.systems.is_empty()) {
+        if let DefaultValue::Number(v) = p.default {
+            d.set_item(p.name, v)?;
+        }
+    }
     Ok(d)
+}
+
+/// One run parameter of `idio_sim::RUN_PARAMETERS` (the one list), as Python reads it.
+#[pyclass(module = "idiorust._core", frozen, get_all)]
+#[derive(Debug)]
+pub struct RunParameter {
+    name: &'static str,
+    /// "number", "flag" or "choice".
+    kind: &'static str,
+    /// The value when it is not given; None when no one value is (`depends` says why).
+    default: Py<PyAny>,
+    depends: &'static str,
+    unit: &'static str,
+    range: String,
+    low: Option<f64>,
+    low_open: bool,
+    high: Option<f64>,
+    high_open: bool,
+    integer: bool,
+    choices: Py<PyTuple>,
+    /// "network", "controller", "both" or "simulator".
+    reads: &'static str,
+    systems: Py<PyTuple>,
+    doc: &'static str,
+}
+
+#[pymethods]
+impl RunParameter {
+    fn __repr__(&self) -> String {
+        format!("RunParameter({:?}: {}, {})", self.name, self.kind, self.range)
+    }
+}
+
+/// The run parameters as a tuple of `RunParameter`, in the order `RunSpec` takes them
+/// (`_core.RUN_PARAMETERS`).
+pub fn run_parameters<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+    let items = RUN_PARAMETERS
+        .iter()
+        .map(|p| {
+            let (kind, low, high, integer, choices): (_, _, _, _, &[&str]) = match p.kind {
+                Kind::Number { low, high, integer } => ("number", Some(low), Some(high), integer, &[]),
+                Kind::Flag => ("flag", None, None, false, &[]),
+                Kind::Choice(names) => ("choice", None, None, false, names),
+            };
+            let (default, depends) = match p.default {
+                DefaultValue::Number(v) => (v.into_pyobject(py)?.into_any(), ""),
+                DefaultValue::Flag(v) => (v.into_pyobject(py)?.to_owned().into_any(), ""),
+                DefaultValue::Choice(v) => (v.into_pyobject(py)?.into_any(), ""),
+                DefaultValue::Depends(why) => (py.None().into_bound(py), why),
+            };
+            let param = RunParameter {
+                name: p.name,
+                kind,
+                default: default.unbind(),
+                depends,
+                unit: p.unit,
+                range: p.range_text(),
+                low: low.map(|e| e.value()),
+                low_open: low.is_some_and(|e| e.is_open()),
+                high: high.map(|e| e.value()),
+                high_open: high.is_some_and(|e| e.is_open()),
+                integer,
+                choices: PyTuple::new(py, choices)?.unbind(),
+                reads: p.reads.name(),
+                systems: PyTuple::new(py, p.systems.iter().map(|s| s.name()))?.unbind(),
+                doc: p.doc,
+            };
+            Bound::new(py, param)
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    PyTuple::new(py, items)
 }
 
 /// The model's variants (`idio_core::variant::VARIANTS`, the one list), each a dict: name,

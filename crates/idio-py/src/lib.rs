@@ -16,8 +16,8 @@ use pyo3::prelude::*;
 mod _core {
     #[pymodule_export]
     use crate::core::{
-        Controller, ablations, antibodies, antigens, check_params, defaults, load_paratope, network_step, system_name,
-        systems, table4, variants,
+        Controller, RunParameter, ablations, antibodies, antigens, check_params, defaults, load_paratope, network_step,
+        system_name, systems, table4, variants,
     };
     #[pymodule_export]
     use crate::sim::{Maze, RunResult, RunSpec, RunStream, builtin_mazes, key_versions, run, run_batch, run_stream};
@@ -40,6 +40,7 @@ mod _core {
         m.add("PARATOPES", crate::core::paratope_names(m.py())?)?;
         m.add("MAX_SEED", idio_core::rng::MAX_SEED)?;
         m.add("MAX_THREADS", crate::args::MAX_THREADS)?;
+        m.add("RUN_PARAMETERS", crate::core::run_parameters(m.py())?)?;
         crate::sim::add_constants(m)?;
         // The test hook exists only in builds with the `test-hooks` feature, and stays out of
         // `__all__` (and so out of the stub).

@@ -4,13 +4,17 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::args::{self, Given, Seed};
+use idio_sim::parameters::Reader;
+
+use crate::args::{self, Seed};
 use crate::convert;
 use crate::errors::{Error, guard};
 use crate::sim::Maze;
 
 /// A robot in a maze, stepped by hand: reset, read the sensors, step with an antibody or a
-/// motor command.
+/// motor command. The keywords are the simulator's run parameters (`interval`, `t_max`, the
+/// noise levels, `exact`, ...: those `idio_sim::RUN_PARAMETERS` says the simulator reads);
+/// any other name raises `ConfigError`.
 #[pyclass(module = "idiorust._core")]
 #[derive(Debug)]
 pub struct Simulation {
@@ -20,37 +24,15 @@ pub struct Simulation {
 #[pymethods]
 impl Simulation {
     #[new]
-    #[pyo3(signature = (maze, seed = Seed(0), *, pose = None, interval = None, substep = None, t_max = None,
-        laser_noise = None, sonar_noise = None, pose_jitter_xy = None, pose_jitter_theta = None,
-        stall_epsilon = None, exact = None))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (maze, seed = Seed(0), *, pose = None, **params))]
     fn new<'py>(
         maze: &Bound<'py, PyAny>,
         seed: Seed,
         pose: Option<Bound<'py, PyAny>>,
-        interval: Option<Bound<'py, PyAny>>,
-        substep: Option<Bound<'py, PyAny>>,
-        t_max: Option<Bound<'py, PyAny>>,
-        laser_noise: Option<Bound<'py, PyAny>>,
-        sonar_noise: Option<Bound<'py, PyAny>>,
-        pose_jitter_xy: Option<Bound<'py, PyAny>>,
-        pose_jitter_theta: Option<Bound<'py, PyAny>>,
-        stall_epsilon: Option<Bound<'py, PyAny>>,
-        exact: Option<Bound<'py, PyAny>>,
+        params: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Self> {
         guard(|| {
-            let given = Given {
-                interval,
-                substep,
-                t_max,
-                laser_noise,
-                sonar_noise,
-                pose_jitter_xy,
-                pose_jitter_theta,
-                stall_epsilon,
-                exact,
-                ..Given::default()
-            };
+            let given = args::given_only(params, Reader::simulator, "a Simulation")?;
             let maze = args::native::<Maze>(maze, "maze", "Maze")?;
             let params = given.sim()?;
             let pose = args::pose(pose.as_ref())?;

@@ -6,25 +6,13 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArra
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
+use idio_sim::parameters::Reader;
 use idio_sim::vector::{INFO_FIELDS, InfoKind, VectorOut, command_limits};
 use idio_sim::{Actions, EnvConfig, Reward};
 
 use crate::args::{self, Given};
 use crate::errors::{Error, guard};
 use crate::sim::Maze;
-
-/// The simulator's parameters an environment takes (the rest of `Given` is the controller's).
-const SIM_PARAMS: [&str; 9] = [
-    "interval",
-    "substep",
-    "t_max",
-    "laser_noise",
-    "sonar_noise",
-    "pose_jitter_xy",
-    "pose_jitter_theta",
-    "stall_epsilon",
-    "exact",
-];
 
 /// Robots in one maze stepped together by an agent's actions (one is a single environment).
 /// `step` and `reset` write the observations into this object's arrays (`floats`: rows of
@@ -68,13 +56,16 @@ impl VectorEnv {
         params: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Self> {
         guard(|| {
+            // The simulator's parameters only: the agent is the controller.
             if let Some(params) = params {
                 for key in params.keys() {
                     let key: String = key.extract()?;
-                    if !SIM_PARAMS.contains(&key.as_str()) {
+                    let simulator =
+                        idio_sim::parameters::find(&key).is_some_and(|i| idio_sim::RUN_PARAMETERS[i].reads.simulator());
+                    if !simulator {
                         return Err(Error::config(format!(
                             "unknown parameter `{key}`: an environment takes the simulator's {}",
-                            SIM_PARAMS.join(", ")
+                            args::names_read_by(Reader::simulator).join(", ")
                         ))
                         .into());
                     }

@@ -57,6 +57,7 @@ from idiorust.engines.backend import Backend, NativeBackend
 from idiorust.engines.local import ENGINES, Engine
 from idiorust.errors import ConfigError, IdiorustError, MazeError
 from idiorust.plan.plans import (
+    RUN_PARAMETERS,
     VARIANT_CHOICES,
     Params,
     Plan,
@@ -64,6 +65,7 @@ from idiorust.plan.plans import (
     RunRequest,
     load_plan,
     paper_protocol,
+    parameter_help,
 )
 from idiorust.report.reproduction import LoggedRun, plot_requests, read_robustness, write_outputs
 from idiorust.runs.runner import PlanResult, run_plan
@@ -154,13 +156,22 @@ def _system(text: str) -> str:
         ) from None
 
 
+def _parameter(name: str) -> _core.RunParameter:
+    return next(p for p in RUN_PARAMETERS if p.name == name)
+
+
+def _help(text: str) -> str:
+    return text.replace("%", "%%")  # argparse formats help texts with %
+
+
+def _unit(name: str) -> str:
+    """A number's unit and range, ``percent, [0, 100]``."""
+    param = _parameter(name)
+    return f"{param.unit}, {param.range}" if param.unit else param.range
+
+
 def _exact_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--exact",
-        action="store_true",
-        help="switch every source of noise off (sensor noise, start-pose jitter): the "
-        "native SimParams::exact()",
-    )
+    p.add_argument("--exact", action="store_true", help=_help(_parameter("exact").doc))
 
 
 def _variant_option(p: argparse.ArgumentParser) -> None:
@@ -289,19 +300,20 @@ def _make_engine(args: argparse.Namespace) -> Engine:
 
 
 def _param_options(p: argparse.ArgumentParser) -> None:
-    defaults = Params()
+    """``--NAME X`` for every number of the native list of run parameters, with its doc,
+    unit, range and default as the help; the flag ``--exact``; the categorical ones through
+    ``--variant``."""
     g = p.add_argument_group("parameters (the native RunSpec's keyword arguments)")
-    for f in dataclasses.fields(Params):
-        if f.name == "exact" or f.name in VARIANT_CHOICES:  # the categorical: --variant
+    for param in RUN_PARAMETERS:
+        if param.kind != "number":
             continue
-        value = getattr(defaults, f.name)
         g.add_argument(
-            f"--{f.name.replace('_', '-')}",
-            dest=f"param_{f.name}",
+            f"--{param.name.replace('_', '-')}",
+            dest=f"param_{param.name}",
             type=float,
             default=None,
             metavar="X",
-            help="default: native" if value is None else f"default {value:g}",
+            help=_help(parameter_help(param)),
         )
     _exact_option(p)
     _variant_option(p)
@@ -574,7 +586,7 @@ def _sweep_parser(sub: Any) -> None:
             dest=f"axis_{name}",
             metavar="VALUES",
             default=None,
-            help=f"values of {name}" + (" (percent)" if name.startswith("mu_") else ""),
+            help=_help(f"values of {name}: {_parameter(name).doc}; {_unit(name)}"),
         )
     g.add_argument(
         "--param",

@@ -7,6 +7,7 @@ from __future__ import annotations
 from idiorust.plan.plans import (
     MAX_REPLICATES,
     PAPER_RUNS,
+    RUN_PARAMETERS,
     VARIANT_CHOICES,
     Params,
     Plan,
@@ -16,6 +17,7 @@ from idiorust.plan.plans import (
     crn_seed,
     load_plan,
     paper_protocol,
+    parameter_help,
     plan_from_dict,
     split_runs,
 )
@@ -42,6 +44,7 @@ __all__ = [
     "MAX_VALUES",
     "NETWORK_PARAMS",
     "PAPER_RUNS",
+    "RUN_PARAMETERS",
     "VARIANT_CHOICES",
     "AxisValue",
     "Params",
@@ -56,6 +59,7 @@ __all__ = [
     "crn_seed",
     "load_plan",
     "paper_protocol",
+    "parameter_help",
     "parse_param",
     "parse_paratopes",
     "parse_values",

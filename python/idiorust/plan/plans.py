@@ -15,10 +15,13 @@ full one and shares its stored runs.
 
 Parameters
 ----------
-:class:`Params` holds the names and types of a run's parameters; every range rule lives once,
-in Rust, and is applied through ``_core.check_params`` when a :class:`Params` is made and,
-with each system, when a :class:`Plan` is validated, so a bad value fails before any work is
-sent. The runner is :mod:`idiorust.runs.runner`.
+The run parameters are listed once, in Rust (``idio_sim::RUN_PARAMETERS``, here
+:data:`RUN_PARAMETERS`): name, kind, default, unit, range and a one-line doc. :class:`Params`
+holds their names and types in that order (``tests/test_parameters.py`` checks each field
+against the list); every range rule lives once, in Rust, and is applied through
+``_core.check_params`` when a :class:`Params` is made and, with each system, when a
+:class:`Plan` is validated, so a bad value fails before any work is sent. The runner is
+:mod:`idiorust.runs.runner`.
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ from idiorust.systems import BASELINE_SYSTEMS, PARATOPES, PROBABILISTIC_SYSTEMS,
 __all__ = [
     "MAX_REPLICATES",
     "PAPER_RUNS",
+    "RUN_PARAMETERS",
     "VARIANT_CHOICES",
     "Params",
     "Plan",
@@ -49,6 +53,7 @@ __all__ = [
     "crn_seed",
     "load_plan",
     "paper_protocol",
+    "parameter_help",
     "plan_from_dict",
     "split_runs",
 ]
@@ -99,8 +104,21 @@ def _canonical_system(name: object) -> object:
         return name
 
 
+#: The run parameters, from the native list (``_core.RUN_PARAMETERS``, the one home), in the
+#: order of :class:`Params`' fields.
+RUN_PARAMETERS: Final = _core.RUN_PARAMETERS
+
 # The defaults live once, in the Rust crates (the paper's values and the project's).
 _NATIVE: Final[dict[str, float]] = _core.defaults()
+
+
+def parameter_help(p: _core.RunParameter) -> str:
+    """One line on a run parameter for people: what it sets, its unit, range and default
+    (``"the control interval ...; s, (0, inf); default 0.5"``)."""
+    default = p.depends or (f"{p.default:g}" if p.kind == "number" else str(p.default).lower())
+    unit = f"{p.unit}, " if p.unit else ""
+    return f"{p.doc}; {unit}{p.range}; default {default}"
+
 
 #: The categorical model variants (name -> accepted values, the default first), from the
 #: native list (``_core.variants()``, the one home): string-valued fields of :class:`Params`.
@@ -209,6 +227,14 @@ class Params:
             return replace(self, **overrides)  # type: ignore[arg-type]
         except ConfigError as exc:
             raise type(exc)(f"{where}: {exc}") from None
+
+
+# help(Params) lists every parameter as the native list states it.
+Params.__doc__ = (
+    (Params.__doc__ or "")
+    + "\n\n    Parameters (``_core.RUN_PARAMETERS``):\n\n"
+    + "\n".join(f"    - ``{p.name}``: {parameter_help(p)}" for p in RUN_PARAMETERS)
+)
 
 
 @dataclass(frozen=True)
