@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
 from pathlib import Path
 
 import pytest
 
-from idiorust.cli.main import main
+from fakes import FakeBackend
+from idiorust.cli.main import build_parser, main, options_from_args, section_values
+from idiorust.study import SECTION_OPTIONS, SECTIONS, STUDY_SECTIONS, StudyOptions
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
@@ -151,3 +155,51 @@ def test_study_mu_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
     with pytest.raises(SystemExit) as exit_info:
         main(["study", "mu", "--out", str(tmp_path), "--free", "loose"])
     assert exit_info.value.code == 2 and "--free" in capsys.readouterr().err
+
+
+def test_the_registry_has_every_section() -> None:
+    assert tuple(STUDY_SECTIONS) == SECTIONS == tuple(SECTION_OPTIONS)
+    assert {s.name for s in STUDY_SECTIONS.values()} == set(SECTIONS)
+
+
+@pytest.mark.parametrize("name", SECTIONS)
+def test_each_study_default_is_the_library_s(name: str) -> None:
+    """``idiorust study NAME`` with no option passes its function exactly the function's own
+    defaults, and the options the section reads at StudyOptions' defaults."""
+    section = STUDY_SECTIONS[name]
+    args = build_parser().parse_args(["study", name])
+    keywords = section.keywords(section_values(args, section))
+    signature = inspect.signature(section.function).parameters
+    assert keywords, name
+    for keyword, value in keywords.items():
+        assert value == signature[keyword].default, f"study {name} --{keyword}"
+    options = options_from_args(args)
+    defaults = {f.name: f.default for f in dataclasses.fields(StudyOptions)}
+    for option in section.reads:
+        assert getattr(options, option) == defaults[option], f"study {name}: {option}"
+    assert options.params is None and options.threads is None
+
+
+def test_the_help_shows_each_default(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["study", "mu", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "(0:100:5)" in text and "(R7,R8,R9)" in text and "(48)" in text
+    assert "bootstrap resamples (1999)" in text and "(D1,D2)" in text
+    with pytest.raises(SystemExit):
+        main(["study", "rm", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "(0,0.5,1,2,4,8)" in text and "(0:100:10)" in text
+
+
+def test_an_option_a_section_does_not_read_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # the command line offers only what a section reads ...
+    with pytest.raises(SystemExit):
+        argv = ["study", "robustness", "--out", str(tmp_path), "--paratopes", "D3"]
+        main([*argv, "--blocks", "1", "--size", "1", "--quiet"], backend=FakeBackend())
+    assert "--paratopes" in capsys.readouterr().err
+    # ... and the library refuses the rest before anything runs
+    code, _, err = run(capsys, "study", "sensitivity", "--out", str(tmp_path), "--paratopes", "")
+    assert code == 1 and "paratopes" in err

@@ -292,6 +292,7 @@ def test_a_plan_file_a_sweep_and_the_study_take_a_controller(tmp_path: Path) -> 
     assert spec.system == R1
     result = sweep(spec, tmp_path / "sweep", engine="local", threads=2, progress=False)
     assert len(result.runs) == 4 and set(result.runs["system"]) == {R1}
+    from idiorust.study import StudyOptions
     from idiorust.study import sections as study
 
     mech = study.mechanisms_study(
@@ -300,9 +301,7 @@ def test_a_plan_file_a_sweep_and_the_study_take_a_controller(tmp_path: Path) -> 
         runs=2,
         systems=("ID", R1),
         baselines=(),
-        params=Params(t_max=30.0),
-        threads=2,
-        make_plots=False,
+        options=StudyOptions(params=Params(t_max=30.0), threads=2, make_plots=False),
     )
     assert set(mech.tables["systems"]["system"]) == {"ID", R1}
 

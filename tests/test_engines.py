@@ -8,6 +8,7 @@ import math
 import os
 import pickle
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -373,13 +374,19 @@ def test_dask_logged_runs_match_the_local_engine(client: Any) -> None:
 
 
 def test_mechanisms_study_on_dask_is_the_local_study(client: Any, tmp_path: Path) -> None:
+    from idiorust.study import StudyOptions
     from idiorust.study import sections as study
 
     backend = NativeBackend()
-    options: dict[str, Any] = {"runs": 2, "params": SHORT, "make_plots": False}
-    local = study.mechanisms_study(backend, tmp_path / "local", threads=2, **options)
+    options = StudyOptions(params=SHORT, make_plots=False)
+    local = study.mechanisms_study(
+        backend, tmp_path / "local", runs=2, options=replace(options, threads=2)
+    )
     remote = study.mechanisms_study(
-        backend, tmp_path / "dask", engine=DaskEngine(client=client), **options
+        backend,
+        tmp_path / "dask",
+        runs=2,
+        options=replace(options, engine=DaskEngine(client=client)),
     )
     assert remote.executed == local.executed == 24  # 12 systems (RL, RM beside) x 2
     assert local.tables["runs"].equals(remote.tables["runs"])

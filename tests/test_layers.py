@@ -79,8 +79,15 @@ LAYERS: tuple[tuple[Unit, ...], ...] = (
     (
         (
             "study",
-            "robustness, mechanisms, mazes, mu, sensitivity",
-            (("robustness",), ("sections",), ("mu",), ("sensitivity",)),
+            "run options, robustness, mechanisms, mazes, mu, sensitivity; the sections' registry",
+            (
+                ("options",),
+                ("robustness",),
+                ("sections",),
+                ("mu",),
+                ("sensitivity",),
+                ("registry",),
+            ),
         ),
     ),
     (

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +14,7 @@ from idiorust.engines.backend import NativeBackend
 from idiorust.errors import ConfigError
 from idiorust.plan.plans import Params
 from idiorust.study import sections as study
+from idiorust.study.options import StudyOptions
 from idiorust.study.robustness import ALPHA
 
 #: Short runs: the sections' plumbing, not their findings, is under test.
@@ -100,9 +102,8 @@ def test_section_dir_refuses_unknown_sections(tmp_path: Path) -> None:
 
 def test_robustness_study_end_to_end_and_resumes(tmp_path: Path) -> None:
     backend = NativeBackend()
-    result = study.robustness_study(
-        backend, tmp_path, blocks=2, size=2, params=SHORT, threads=2, n_resamples=100
-    )
+    options = StudyOptions(params=SHORT, threads=2, n_resamples=100)
+    result = study.robustness_study(backend, tmp_path, blocks=2, size=2, options=options)
     # blocks x worlds x (ID, R1-R9, RL, RM) x runs
     assert result.executed == 2 * 2 * 12 * 2
     for name in ("robustness.csv", "blocks.csv", "effects.csv", "claims.csv", "runs.csv"):
@@ -125,14 +126,7 @@ def test_robustness_study_end_to_end_and_resumes(tmp_path: Path) -> None:
     meta = json.loads((result.directory / "meta.json").read_text())
     assert meta["blocks"] == 2 and meta["size"] == 2 and meta["systems"] == "all"
     again = study.robustness_study(
-        backend,
-        tmp_path,
-        blocks=2,
-        size=2,
-        params=SHORT,
-        threads=2,
-        n_resamples=100,
-        make_plots=False,
+        backend, tmp_path, blocks=2, size=2, options=replace(options, make_plots=False)
     )
     assert again.executed == 0 and again.reused == result.executed
     pd.testing.assert_frame_equal(again.tables["robustness"], result.tables["robustness"])
@@ -140,7 +134,8 @@ def test_robustness_study_end_to_end_and_resumes(tmp_path: Path) -> None:
 
 def test_mechanisms_study_end_to_end_and_resumes(tmp_path: Path) -> None:
     backend = NativeBackend()
-    result = study.mechanisms_study(backend, tmp_path, runs=2, params=SHORT, threads=2)
+    options = StudyOptions(params=SHORT, threads=2)
+    result = study.mechanisms_study(backend, tmp_path, runs=2, options=options)
     runs = result.tables["runs"]
     assert len(runs) == 12 * 2 and result.executed == 24
     # the log's analyses agree with the run summaries and with each other
@@ -171,7 +166,7 @@ def test_mechanisms_study_end_to_end_and_resumes(tmp_path: Path) -> None:
         assert (result.directory / name).is_file(), name
     assert (result.directory / "logs").is_dir()
     again = study.mechanisms_study(
-        backend, tmp_path, runs=2, params=SHORT, threads=2, make_plots=False
+        backend, tmp_path, runs=2, options=replace(options, make_plots=False)
     )
     assert again.executed == 0
     pd.testing.assert_frame_equal(again.tables["runs"], runs)
@@ -186,9 +181,7 @@ def test_mazes_study_end_to_end(tmp_path: Path) -> None:
         family=family,
         mazes=["m1"],
         runs=2,
-        params=SHORT,
-        threads=2,
-        n_resamples=100,
+        options=StudyOptions(params=SHORT, threads=2, n_resamples=100),
     )
     mazes = result.tables["mazes"]
     assert list(mazes["layout"]) == ["chain", "ring", "given"]
@@ -216,3 +209,34 @@ def test_family_is_deterministic_and_validated(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="count"):
         study.MazeFamily(count=0).generate(tmp_path / "d")
     assert np.all([len(b) > 0 for b in first])
+
+
+def test_a_section_refuses_the_options_it_does_not_read(tmp_path: Path) -> None:
+    backend = NativeBackend()
+    with pytest.raises(ConfigError, match=r"study robustness: option\(s\) paratopes, seed_salt"):
+        study.robustness_study(
+            backend, tmp_path, options=StudyOptions(paratopes=("D3",), seed_salt=1)
+        )
+    with pytest.raises(ConfigError, match=r"study mechanisms: option\(s\) n_resamples"):
+        study.mechanisms_study(backend, tmp_path, options=StudyOptions(n_resamples=10))
+    with pytest.raises(ConfigError, match="options must be a StudyOptions"):
+        study.mazes_study(backend, tmp_path, options={"threads": 2})  # type: ignore[arg-type]
+    assert not (tmp_path / "results.sqlite").exists()
+
+
+@pytest.mark.parametrize(
+    ("given", "message"),
+    [
+        ({"paratopes": "D1"}, "paratopes must be a sequence"),
+        ({"paratopes": ()}, "paratopes must be non-empty"),
+        ({"threads": 0}, "threads must be an int >= 1"),
+        ({"n_resamples": 0}, "n_resamples must be an int >= 1"),
+        ({"seed": -1}, "seed must be an int >= 0"),
+        ({"seed_salt": 1.5}, "seed_salt must be an int"),
+        ({"progress": 1}, "progress must be True or False"),
+        ({"params": {"t_max": 1}}, "params must be a Params"),
+    ],
+)
+def test_study_options_refuse_bad_values(given: dict[str, object], message: str) -> None:
+    with pytest.raises(ConfigError, match=message):
+        StudyOptions(**given)  # type: ignore[arg-type]

@@ -20,15 +20,22 @@ from idiorust.study.mu import (
     stall_regime_share,
     tied_mu_free,
 )
+from idiorust.study.options import StudyOptions
 
 #: Short runs: the study's plumbing, not its answer, is under test.
 SHORT = Params(t_max=40.0)
-TINY = {"systems": ("R7", "R8"), "mu_stall": (10.0, 50.0, 90.0), "runs": 2, "params": SHORT}
+TINY = {"systems": ("R7", "R8"), "mu_stall": (10.0, 50.0, 90.0), "runs": 2}
+
+
+def options(**given: object) -> StudyOptions:
+    return StudyOptions(**{"params": SHORT, **given})  # type: ignore[arg-type]
+
+
 FILES = ("cells.csv", "optimum.csv", "runs.csv", "meta.json", "report.md", "mu-optimum.png")
 
 
 def test_the_fixed_study_writes_its_files_and_resumes(tmp_path: Path) -> None:
-    result = mu_optimum_study(NativeBackend(), tmp_path, n_resamples=199, **TINY)  # type: ignore[arg-type]
+    result = mu_optimum_study(NativeBackend(), tmp_path, options=options(n_resamples=199), **TINY)  # type: ignore[arg-type]
     directory = mu_section_path(tmp_path)
     assert result.section == "mu" and result.directory == directory
     for name in FILES:
@@ -62,7 +69,7 @@ def test_the_fixed_study_writes_its_files_and_resumes(tmp_path: Path) -> None:
         assert (
             f"| {row['system']} | {row['best']:g} | [{row['low']:g}, {row['high']:g}] |" in report
         )
-    again = mu_optimum_study(NativeBackend(), tmp_path, n_resamples=199, **TINY)  # type: ignore[arg-type]
+    again = mu_optimum_study(NativeBackend(), tmp_path, options=options(n_resamples=199), **TINY)  # type: ignore[arg-type]
     assert again.executed == 0 and again.reused == 12
     pd.testing.assert_frame_equal(again.tables["optimum"], result.tables["optimum"])
 
@@ -72,8 +79,7 @@ def test_the_tied_study_keeps_the_overall_rate_at_the_target(tmp_path: Path) -> 
         NativeBackend(),
         tmp_path,
         free="tied",
-        make_plots=False,
-        n_resamples=99,
+        options=options(make_plots=False, n_resamples=99),
         **TINY,  # type: ignore[arg-type]
     )
     assert result.executed == 16  # 12 swept + 2 x 2 at the default rates
@@ -99,8 +105,7 @@ def test_the_tied_study_keeps_the_overall_rate_at_the_target(tmp_path: Path) -> 
         NativeBackend(),
         tmp_path,
         free="tied",
-        make_plots=False,
-        n_resamples=99,
+        options=options(make_plots=False, n_resamples=99),
         **TINY,  # type: ignore[arg-type]
     )
     assert again.executed == 0 and again.reused == 16
@@ -147,8 +152,9 @@ def test_bad_arguments_fail_before_anything_runs(
     tmp_path: Path, kwargs: dict[str, object], message: str
 ) -> None:
     args = {**TINY, **kwargs}
+    given = options(params=args.pop("params", SHORT))
     with pytest.raises((ConfigError, MazeError), match=message):
-        mu_optimum_study(NativeBackend(), tmp_path, **args)  # type: ignore[arg-type]
+        mu_optimum_study(NativeBackend(), tmp_path, options=given, **args)  # type: ignore[arg-type]
     store = tmp_path / "results.sqlite"
     if store.exists():
         with ResultStore(store) as s:

@@ -4,6 +4,7 @@ weight sweeps, resuming, and its argument errors."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
@@ -15,19 +16,24 @@ from idiorust.errors import ConfigError
 from idiorust.plan.plans import Params
 from idiorust.runs.store import ResultStore
 from idiorust.study.mu import RM_FORMS, rm_optimum_study
+from idiorust.study.options import StudyOptions
 
 SHORT = Params(t_max=40.0)
 TINY: dict[str, object] = {
     "mu_stall": (0.0, 50.0, 100.0),
     "weight_values": (0.0, 1.0, 4.0),
     "runs": 2,
-    "params": SHORT,
-    "n_resamples": 99,
 }
+OPTIONS = StudyOptions(params=SHORT, n_resamples=99)
 
 
 def test_rm_study_writes_both_parts_and_resumes(tmp_path: Path) -> None:
-    result = rm_optimum_study(NativeBackend(), tmp_path, threads=2, **TINY)  # type: ignore[arg-type]
+    result = rm_optimum_study(
+        NativeBackend(),
+        tmp_path,
+        options=replace(OPTIONS, threads=2),
+        **TINY,  # type: ignore[arg-type]
+    )
     # 2 forms x 3 stall rates + 3 weights x 3 values, 2 runs each; weight 1 is the same spec
     # in all three weight sweeps, so two of them reuse its runs
     assert result.executed == 2 * (2 * 3 + 3 * 3) - 2 * 2
@@ -48,7 +54,12 @@ def test_rm_study_writes_both_parts_and_resumes(tmp_path: Path) -> None:
     assert "moves the optimal stall mu rate by" in report
     meta = json.loads((directory / "meta.json").read_text())
     assert meta["forms"][RM_FORMS[1][0]] == {"memory_weight": 0.0, "similarity_weight": 0.0}
-    again = rm_optimum_study(NativeBackend(), tmp_path, make_plots=False, **TINY)  # type: ignore[arg-type]
+    again = rm_optimum_study(
+        NativeBackend(),
+        tmp_path,
+        options=replace(OPTIONS, make_plots=False),
+        **TINY,  # type: ignore[arg-type]
+    )
     assert again.executed == 0
     pd.testing.assert_frame_equal(again.tables["mu-optimum"], mu)
 
@@ -61,9 +72,7 @@ def test_the_forms_differ_only_in_the_weights(tmp_path: Path) -> None:
         weights=("similarity_weight",),
         weight_values=(0.0, 1.0),
         runs=2,
-        params=SHORT,
-        n_resamples=99,
-        make_plots=False,
+        options=replace(OPTIONS, make_plots=False),
     )
     runs = result.tables["runs"]
     forms = [runs[runs["system"] == label] for label, _ in RM_FORMS]
@@ -88,8 +97,10 @@ def test_the_forms_differ_only_in_the_weights(tmp_path: Path) -> None:
 def test_bad_arguments_fail_before_anything_runs(
     tmp_path: Path, kwargs: dict[str, object], message: str
 ) -> None:
+    args = {**TINY, **kwargs}
+    options = replace(OPTIONS, params=args.pop("params", SHORT))
     with pytest.raises(ConfigError, match=message):
-        rm_optimum_study(NativeBackend(), tmp_path, **{**TINY, **kwargs})  # type: ignore[arg-type]
+        rm_optimum_study(NativeBackend(), tmp_path, options=options, **args)  # type: ignore[arg-type]
     store = tmp_path / "results.sqlite"
     if store.exists():
         with ResultStore(store) as s:

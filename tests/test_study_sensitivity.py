@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
@@ -18,6 +19,7 @@ from idiorust.errors import ConfigError
 from idiorust.plan.plans import Params
 from idiorust.stats.tables import add_fitness
 from idiorust.study import sensitivity as study_sensitivity
+from idiorust.study.options import StudyOptions
 from idiorust.study.sections import MazeFamily
 from idiorust.study.sensitivity import (
     BASELINE_SETTING,
@@ -129,15 +131,9 @@ def test_a_finding_flips_when_its_verdict_changes() -> None:
 def test_sensitivity_study_end_to_end_and_resumes(tmp_path: Path) -> None:
     backend = NativeBackend()
     family = MazeFamily(layouts=("chain",), count=2)
-    kwargs = {
-        "settings": ["no memory"],
-        "runs": 2,
-        "family": family,
-        "params": SHORT,
-        "threads": 2,
-        "n_resamples": 100,
-    }
-    result = study_sensitivity.sensitivity_study(backend, tmp_path, **kwargs)  # type: ignore[arg-type]
+    options = StudyOptions(params=SHORT, threads=2, n_resamples=100)
+    kwargs = {"settings": ["no memory"], "runs": 2, "family": family}
+    result = study_sensitivity.sensitivity_study(backend, tmp_path, options=options, **kwargs)  # type: ignore[arg-type]
     # settings x (M1, M2, 2 mazes) x ten systems x runs (one per maze: ceil(2 / 2))
     assert result.executed == 2 * 10 * (2 + 2 + 1 + 1)
     directory = tmp_path / "study" / "sensitivity"
@@ -156,7 +152,8 @@ def test_sensitivity_study_end_to_end_and_resumes(tmp_path: Path) -> None:
     again = study_sensitivity.sensitivity_study(
         backend,
         tmp_path,
-        **{**kwargs, "make_plots": False},  # type: ignore[arg-type]
+        options=replace(options, make_plots=False),
+        **kwargs,  # type: ignore[arg-type]
     )
     assert again.executed == 0 and again.reused == result.executed
     pd.testing.assert_frame_equal(again.tables["comparisons"], comparisons)

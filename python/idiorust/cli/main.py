@@ -40,6 +40,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
+import itertools
 import json
 import math
 import os
@@ -70,9 +71,9 @@ from idiorust.plan.plans import (
 from idiorust.report.reproduction import LoggedRun, plot_requests, read_robustness, write_outputs
 from idiorust.runs.runner import PlanResult, run_plan
 from idiorust.runs.store import ResultStore
-from idiorust.study import mu as study_mu
 from idiorust.study import sections as study
-from idiorust.study import sensitivity as study_sensitivity
+from idiorust.study.options import OPTION_HELP, StudyOptions
+from idiorust.study.registry import STUDY_SECTIONS, Argument, Section
 from idiorust.sweep import (
     CLI_AXES,
     SweepError,
@@ -671,31 +672,65 @@ def _study_common(q: argparse.ArgumentParser) -> None:
     _engine_options(q)
 
 
-def _cell_study_options(q: argparse.ArgumentParser) -> None:
-    """The options of the studies that sweep cells in one world (mu, rm)."""
-    q.add_argument("--runs", type=_positive_int, default=48, help="runs per cell (48)")
-    q.add_argument("--maze", default="m1", help="builtin maze name or maze file (m1)")
-    q.add_argument("--world", default="M1", help="world name in the store (M1)")
-    q.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over")
-    q.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
+def _shown(value: object) -> str:
+    """A default as the command line would spell it: ``0:100:5`` for an even grid of three
+    or more numbers, ``a,b`` for other sequences."""
+    if isinstance(value, tuple | list):
+        numbers = [v for v in value if isinstance(v, int | float) and not isinstance(v, bool)]
+        if len(numbers) == len(value) >= 3:
+            step = numbers[1] - numbers[0]
+            if step > 0 and all(math.isclose(b - a, step) for a, b in itertools.pairwise(numbers)):
+                return f"{numbers[0]:g}:{numbers[-1]:g}:{step:g}"
+        return ",".join(f"{v:g}" if isinstance(v, float) else str(v) for v in value)
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+def _names(text: str) -> tuple[str, ...]:
+    return tuple(x.strip() for x in text.split(",") if x.strip())
+
+
+#: How the command line reads each kind of a study section's argument (``study.registry``).
+_STUDY_TYPES: Final[dict[str, Any]] = {
+    "count": _positive_int,
+    "float": float,
+    "seed": _seed,
+    "text": str,
+    "names": _names,
+}
+
+
+def _study_argument(q: argparse.ArgumentParser, section: Section, argument: Argument) -> None:
+    default = section.default(argument)
+    dest = f"arg_{argument.name}"
+    if argument.kind == "flag":
+        q.add_argument(argument.flag, dest=dest, action="store_true", help=_help(argument.help))
+        return
+    help = _help(f"{argument.help} ({_shown(default)})" if default != () else argument.help)
+    if argument.kind == "repeat":
+        q.add_argument(
+            argument.flag, dest=dest, action="append", default=[], metavar="MAZE", help=help
+        )
+        return
     q.add_argument(
-        "--resamples", type=_positive_int, default=1999, help="bootstrap resamples (1999)"
+        argument.flag,
+        dest=dest,
+        type=_STUDY_TYPES.get(argument.kind, str),
+        choices=argument.choices or None,
+        default=default,
+        metavar=None if argument.choices else argument.name.upper(),
+        help=help,
     )
-    _study_common(q)
 
 
-def _family_options(q: argparse.ArgumentParser) -> None:
-    """The generated maze family's options (mazes, sensitivity)."""
-    q.add_argument("--layouts", default="chain,ring,grid", help="generated layouts")
-    q.add_argument("--count", type=_positive_int, default=3, help="mazes per layout (3)")
-    q.add_argument("--family-seed", type=_seed, default=0, help="first generator seed (0)")
-
-
-def _family(args: argparse.Namespace) -> study.MazeFamily | None:
-    if args.no_family:
-        return None
-    layouts = tuple(x.strip() for x in args.layouts.split(",") if x.strip())
-    return study.MazeFamily(layouts=layouts, count=args.count, seed=args.family_seed)
+#: The command line's spelling and reading of each study option a section may read beyond
+#: the common ones (``StudyOptions.seed``, the bootstrap seed, has none: the default is fixed).
+_STUDY_OPTIONS: Final[dict[str, tuple[str, Any, str]]] = {
+    "paratopes": ("--paratopes", str, "NAMES"),
+    "seed_salt": ("--seed-salt", int, "N"),
+    "n_resamples": ("--resamples", _positive_int, "N"),
+}
 
 
 def _study_parser(sub: Any) -> None:
@@ -707,277 +742,72 @@ def _study_parser(sub: Any) -> None:
         "pictures. See docs/study.md.",
     )
     ssub = p.add_subparsers(dest="study_section", required=True, metavar="SECTION")
-    q = ssub.add_parser(
-        "robustness",
-        help="the protocol in disjoint seed blocks: each finding's share, pooled verdict, label",
-        description="Run the paper's protocol in --blocks disjoint seed blocks of --size runs "
-        "per system and world (block 0: the protocol's own seeds) and label each finding "
-        "robust, fragile, refuted or inconclusive; effect sizes per block and pooled.",
-    )
-    q.add_argument("--blocks", type=_positive_int, default=20, help="seed blocks (20)")
-    q.add_argument("--size", type=_positive_int, default=12, help="runs per system per block (12)")
-    q.add_argument(
-        "--systems",
-        choices=("all", "paper"),
-        default="all",
-        help="all: every system in both worlds (default); paper: the protocol's systems only",
-    )
-    q.add_argument(
-        "--resamples", type=_positive_int, default=1999, help="bootstrap resamples (1999)"
-    )
-    _study_common(q)
-    q = ssub.add_parser(
-        "mechanisms",
-        help="full logs of every system: alternative ranks, limit cycles, lock-ins, memory",
-        description="Run --runs full-logged runs per system in one world, stream the logs to "
-        "DIR/study/mechanisms/logs (Parquet) and analyse them: the S1 rank of the "
-        "alternatives by condition with their RL success rate, limit cycles, lock-ins, the "
-        "concentration memory, per paratope and per course segment.",
-    )
-    q.add_argument("--runs", type=_positive_int, default=48, help="runs per system (48)")
-    q.add_argument("--maze", default="m1", help="builtin maze name or maze file (m1)")
-    q.add_argument("--world", default="M1", help="world name in the store (M1)")
-    q.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over")
-    q.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
-    q.add_argument("--cycle-k", type=_positive_int, default=5, help="limit-cycle window (5)")
-    q.add_argument("--lock-k", type=_positive_int, default=20, help="lock-in length (20)")
-    q.add_argument("--decay", type=float, default=0.9, help="usage trace decay (0.9)")
-    _study_common(q)
-    q = ssub.add_parser(
-        "mazes",
-        help="M1's design on a family of generated mazes: each claim per maze and pooled",
-        description="Generate --count mazes of each --layouts (seeded; every one passes the "
-        "course check), add any --maze given, run every system --runs times on each and "
-        "report each claim per maze and pooled over the mazes.",
-    )
-    _family_options(q)
-    q.add_argument("--no-family", action="store_true", help="only the --maze mazes")
-    q.add_argument(
-        "--maze",
-        action="append",
-        default=[],
-        dest="mazes",
-        metavar="MAZE",
-        help="a builtin maze or maze file to add (repeatable)",
-    )
-    q.add_argument("--runs", type=_positive_int, default=12, help="runs per system (12)")
-    q.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over")
-    q.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
-    q.add_argument(
-        "--resamples", type=_positive_int, default=1999, help="bootstrap resamples (1999)"
-    )
-    _study_common(q)
-    q = ssub.add_parser(
-        "mu",
-        help="the stall mu optimum of R7-R9: a sweep of the stall mu rate, the optimum's interval",
-        description="Sweep the stall mu rate of each system (the free rate fixed, or tied so "
-        "the overall rate stays at the paper's 20%%), --runs runs per cell, and locate the "
-        "optimum of mean F with a bootstrap interval. See docs/optimum.md.",
-    )
-    q.add_argument("--systems", default="R7,R8,R9", help="systems swept (R7,R8,R9)")
-    q.add_argument(
-        "--mu-stall", default="0:100:5", help="stall mu rates, percent: a,b,c or start:stop:step"
-    )
-    q.add_argument("--free", choices=("fixed", "tied"), default="fixed", help="free mu rate")
-    _cell_study_options(q)
-    q = ssub.add_parser(
-        "rm",
-        help="RM's optimum: its stall mu rate with and without memory and similarity, its weights",
-        description="Sweep RM's stall mu rate as built and without memory and similarity "
-        "(their weights 0), and each of its weights with the others at their defaults, "
-        "--runs runs per cell; locate each sweep's optimum of mean F with a bootstrap "
-        "interval. See docs/optimum.md.",
-    )
-    q.add_argument("--mu-stall", default="0:100:10", help="stall mu rates, percent (0:100:10)")
-    q.add_argument(
-        "--weights",
-        default="memory_weight,match_weight,similarity_weight",
-        help="the weights swept one at a time",
-    )
-    q.add_argument(
-        "--weight-values", default="0,0.5,1,2,4,8", help="each weight's values (0,0.5,1,2,4,8)"
-    )
-    _cell_study_options(q)
-    q = ssub.add_parser(
-        "sensitivity",
-        help="each variant and ablation against I_D vs R8 / best R and findings 1, 5, 8",
-        description="Run the same design under every model variant's alternative, the "
-        "network's ablations and a few numeric settings (`--settings list` names them): every "
-        "table system --runs times in M1 and M2 and at least --runs times over a family of "
-        "generated mazes; report I_D against R8 and the best R (A12, mean F difference, "
-        "Holm-corrected p) and whether findings 1, 5 and 8 flip. See docs/study.md.",
-    )
-    q.add_argument("--runs", type=_positive_int, default=48, help="runs per system (48)")
-    q.add_argument(
-        "--settings",
-        default="all",
-        help="comma-separated setting names, `all` (default) or `list` to print them",
-    )
-    _family_options(q)
-    q.add_argument("--no-family", action="store_true", help="M1 and M2 only")
-    q.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over")
-    q.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
-    q.add_argument(
-        "--resamples", type=_positive_int, default=1999, help="bootstrap resamples (1999)"
-    )
-    _study_common(q)
+    defaults = {f.name: f.default for f in dataclasses.fields(StudyOptions)}
+    for section in STUDY_SECTIONS.values():
+        q = ssub.add_parser(section.name, help=section.help, description=section.description)
+        for argument in section.arguments:
+            _study_argument(q, section, argument)
+        for name in section.reads:
+            if name not in _STUDY_OPTIONS:
+                continue
+            flag, kind, metavar = _STUDY_OPTIONS[name]
+            q.add_argument(
+                flag,
+                dest=f"option_{name}",
+                type=kind,
+                default=None,
+                metavar=metavar,
+                help=_help(f"{OPTION_HELP[name]} ({_shown(defaults[name])})"),
+            )
+        _study_common(q)
 
 
-def _sensitivity(args: argparse.Namespace, backend: Backend, common: dict[str, Any]) -> Any:
-    if args.settings.strip() == "list":
-        for s in study_sensitivity.default_settings():
-            print(f"{s.name}\t{s.kind}\t{s.why}")
-        return None
-    names = None
-    if args.settings.strip() != "all":
-        names = [x.strip() for x in args.settings.split(",") if x.strip()]
-        study_sensitivity.select_settings(names)  # unknown names fail before anything runs
-    family = _family(args)
-    engine = _make_engine(args)
-    with contextlib.closing(engine):
-        return study_sensitivity.sensitivity_study(
-            backend,
-            args.out,
-            settings=names,
-            runs=args.runs,
-            family=family,
-            paratopes=parse_paratopes(args.paratopes),
-            seed_salt=args.seed_salt,
-            n_resamples=args.resamples,
-            engine=engine,
-            **common,
-        )
+def section_values(args: argparse.Namespace, section: Section) -> dict[str, Any]:
+    """The section's arguments as parsed, by name (a repeated one as a tuple)."""
+    values = {a.name: getattr(args, f"arg_{a.name}") for a in section.arguments}
+    return {
+        a.name: tuple(values[a.name]) if a.kind == "repeat" else values[a.name]
+        for a in section.arguments
+    }
 
 
-def _cmd_study(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
+def options_from_args(args: argparse.Namespace) -> StudyOptions:
+    """A study's options from the command line (the engine comes later, once the input is
+    checked)."""
     overrides: dict[str, object] = dict(_fixed_params(args.set, args.variant))
     if args.exact:
         overrides["exact"] = True
-    params = Params().with_overrides(overrides, "study") if overrides else None
-    common: dict[str, Any] = {
+    given: dict[str, Any] = {
+        "params": Params().with_overrides(overrides, "study") if overrides else None,
         "threads": args.threads,
         "progress": not args.quiet,
         "make_plots": not args.no_plots,
-        "params": params,
     }
-    section = args.study_section
-    if section == "sensitivity":
-        result = _sensitivity(args, backend, common)
-        if result is None:
-            return 0
-        print(f"report: {result.files['report.md']}")
-        print(f"runs: {result.executed} executed, {result.reused} reused")
-        for _, row in result.tables["findings"].iterrows():
-            if bool(row["flipped"]):
-                print(
-                    f"flipped: finding {row['finding']} ({row['world']}) under "
-                    f"{row['setting']}: {row['baseline_verdict']} -> {row['verdict']}"
-                )
+    for name in _STUDY_OPTIONS:
+        value = getattr(args, f"option_{name}", None)
+        if value is not None:
+            given[name] = parse_paratopes(value) if name == "paratopes" else value
+    return StudyOptions(**given)
+
+
+def _cmd_study(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
+    section = STUDY_SECTIONS[args.study_section]
+    values = section_values(args, section)
+    problem = section.conflict(values)
+    if problem is not None:
+        raise UsageError(problem)
+    listing = section.listing(values)
+    if listing is not None:
+        for line in listing:
+            print(line)
         return 0
-    if section == "mechanisms":
-        paratopes = parse_paratopes(args.paratopes)
-        backend.load_maze(args.maze)
-    elif section == "mazes":
-        paratopes = parse_paratopes(args.paratopes)
-        if args.no_family and not args.mazes:
-            raise UsageError("--no-family needs at least one --maze")
-        for maze in args.mazes:
-            backend.load_maze(maze)
-    elif section in ("mu", "rm"):
-        paratopes = parse_paratopes(args.paratopes)
-        backend.load_maze(args.maze)
+    options = options_from_args(args)
+    section.check(backend, values)  # bad input fails before an engine starts
     engine = _make_engine(args)
     with contextlib.closing(engine):
-        if section == "mu":
-            result = study_mu.mu_optimum_study(
-                backend,
-                args.out,
-                systems=args.systems,
-                mu_stall=args.mu_stall,
-                free=args.free,
-                runs=args.runs,
-                maze=args.maze,
-                world=args.world,
-                paratopes=paratopes,
-                seed_salt=args.seed_salt,
-                n_resamples=args.resamples,
-                engine=engine,
-                **common,
-            )
-        elif section == "rm":
-            result = study_mu.rm_optimum_study(
-                backend,
-                args.out,
-                mu_stall=args.mu_stall,
-                weights=tuple(w.strip() for w in args.weights.split(",") if w.strip()),
-                weight_values=args.weight_values,
-                runs=args.runs,
-                maze=args.maze,
-                world=args.world,
-                paratopes=paratopes,
-                seed_salt=args.seed_salt,
-                n_resamples=args.resamples,
-                engine=engine,
-                **common,
-            )
-        elif section == "robustness":
-            result = study.robustness_study(
-                backend,
-                args.out,
-                blocks=args.blocks,
-                size=args.size,
-                systems=args.systems,
-                engine=engine,
-                n_resamples=args.resamples,
-                **common,
-            )
-        elif section == "mechanisms":
-            result = study.mechanisms_study(
-                backend,
-                args.out,
-                runs=args.runs,
-                world=args.world,
-                maze=args.maze,
-                paratopes=paratopes,
-                seed_salt=args.seed_salt,
-                cycle_k=args.cycle_k,
-                lock_k=args.lock_k,
-                decay=args.decay,
-                engine=engine,
-                **common,
-            )
-        else:
-            result = study.mazes_study(
-                backend,
-                args.out,
-                family=_family(args),
-                mazes=args.mazes,
-                runs=args.runs,
-                paratopes=paratopes,
-                seed_salt=args.seed_salt,
-                engine=engine,
-                n_resamples=args.resamples,
-                **common,
-            )
-    print(f"report: {result.files['report.md']}")
-    print(f"runs: {result.executed} executed, {result.reused} reused")
-    labels = result.tables.get("claims")
-    if section == "robustness":
-        for _, row in result.tables["robustness"].iterrows():
-            print(f"finding {row['finding']} ({row['world']}): {row['label']}")
-    if labels is not None:
-        for _, row in labels.iterrows():
-            print(f"claim {row['claim']} ({row['world']}): {row['label']}")
-    if section == "rm":
-        for name in ("mu-optimum", "weight-optimum"):
-            for _, row in result.tables[name].iterrows():
-                print(f"optimum {row['system']}: {row['best']:g} [{row['low']:g}, {row['high']:g}]")
-    if section == "mu":
-        for _, row in result.tables["optimum"].iterrows():
-            print(
-                f"optimum {row['system']}: mu_stall {row['best']:g} "
-                f"[{row['low']:g}, {row['high']:g}]"
-            )
+        result = section.run(backend, args.out, values, dataclasses.replace(options, engine=engine))
+    for line in section.summary(result):
+        print(line)
     return 0
 
 

@@ -1,7 +1,8 @@
-"""The studies beyond one draw (``idiorust study``): the robustness of the findings over seed
-blocks (:mod:`.robustness`), the robustness, mechanisms and maze-family sections
-(:mod:`.sections`), the stall mu optimum (:mod:`.mu`) and the sensitivity table
-(:mod:`.sensitivity`).
+"""The studies beyond one draw (``idiorust study``): the run options every section takes
+(:mod:`.options`), the robustness of the findings over seed blocks (:mod:`.robustness`), the
+robustness, mechanisms and maze-family sections (:mod:`.sections`), the stall mu optimum
+(:mod:`.mu`), the sensitivity table (:mod:`.sensitivity`) and the registry of the sections
+the command line is built from (:mod:`.registry`).
 """
 
 from __future__ import annotations
@@ -23,6 +24,15 @@ from idiorust.study.mu import (
     stall_regime_share,
     tied_mu_free,
 )
+from idiorust.study.options import (
+    DEFAULT_OPTIONS,
+    SECTION_OPTIONS,
+    STUDY_PARATOPES,
+    STUDY_RESAMPLES,
+    StudyOptions,
+    study_options,
+)
+from idiorust.study.registry import STUDY_SECTIONS, Argument, Section
 from idiorust.study.robustness import (
     ALPHA,
     DEFAULT_BLOCKS,
@@ -87,6 +97,7 @@ __all__ = [
     "DEFAULT_BLOCKS",
     "DEFAULT_FAMILY",
     "DEFAULT_MU_STALL",
+    "DEFAULT_OPTIONS",
     "FAMILY_GROUP",
     "FINDINGS",
     "FREE_MODES",
@@ -103,13 +114,20 @@ __all__ = [
     "RM_WEIGHT_VALUES",
     "ROBUSTNESS_COLUMNS",
     "SECTIONS",
+    "SECTION_OPTIONS",
     "SENSITIVITY_RUNS",
+    "STUDY_PARATOPES",
+    "STUDY_RESAMPLES",
+    "STUDY_SECTIONS",
     "SYSTEM_SETS",
+    "Argument",
     "Claim",
     "Comparison",
     "MazeFamily",
+    "Section",
     "SectionWriter",
     "Setting",
+    "StudyOptions",
     "StudyResult",
     "block_plans",
     "block_verdicts",
@@ -137,5 +155,6 @@ __all__ = [
     "sensitivity_plan",
     "sensitivity_study",
     "stall_regime_share",
+    "study_options",
     "tied_mu_free",
 ]

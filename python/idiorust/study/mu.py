@@ -42,7 +42,8 @@ from idiorust.runs.runner import execute_requests
 from idiorust.runs.store import ResultStore
 from idiorust.runs.sweep_runner import run_sweep
 from idiorust.stats import tables as stats
-from idiorust.stats.optimum import N_RESAMPLES, cell_means, optimum
+from idiorust.stats.optimum import cell_means, optimum
+from idiorust.study.options import DEFAULT_OPTIONS, StudyOptions, study_options
 from idiorust.study.sections import SectionWriter, StudyResult, section_meta, section_path
 from idiorust.summary import SUMMARY_FIELDS, Summary
 from idiorust.viz import plots
@@ -388,28 +389,23 @@ def mu_optimum_study(
     mu_stall: Sequence[float] | str = DEFAULT_MU_STALL,
     free: str = "fixed",
     runs: int = MU_RUNS,
-    paratopes: Sequence[str] = ("D1", "D2"),
-    params: Params | None = None,
-    seed_salt: int = 0,
-    threads: int | None = None,
-    engine: Engine | None = None,
-    progress: bool = False,
-    make_plots: bool = True,
-    n_resamples: int = N_RESAMPLES,
-    seed: int = 0,
+    options: StudyOptions = DEFAULT_OPTIONS,
 ) -> StudyResult:
     """Sweep the stall mu rate of each of ``systems`` over ``mu_stall`` (values, or a value
-    list such as ``"0:100:5"``) on ``maze``, ``runs`` runs per cell split over ``paratopes``
-    with the seeds ``crn_seed(world, paratope, k, seed_salt)`` in every cell, the free mu rate
-    ``free`` (``"fixed"``: Table 4's; ``"tied"``: :func:`tied_mu_free` of the stall share at
-    the default rates), every other parameter from ``params``; runs into
-    ``OUT/results.sqlite`` (resuming). F has one phi over all the swept runs; the optimum per
-    system and every cell's mean with its interval come from ``n_resamples`` bootstrap
-    resamples seeded by ``seed``. Writes ``OUT/study/mu``: ``cells.csv``, ``optimum.csv``,
-    ``runs.csv``, ``meta.json``, ``report.md`` and (``make_plots``) ``mu-optimum.png``."""
-    chosen, base = _check(systems, free, runs, params)
+    list such as ``"0:100:5"``) on ``maze``, ``runs`` runs per cell split over the
+    ``options``' paratopes with the seeds ``crn_seed(world, paratope, k, seed_salt)`` in every
+    cell, the free mu rate ``free`` (``"fixed"``: Table 4's; ``"tied"``: :func:`tied_mu_free`
+    of the stall share at the default rates), every other parameter from the options' params;
+    runs into ``OUT/results.sqlite`` (resuming). F has one phi over all the swept runs; the
+    optimum per system and every cell's mean with its interval come from the options'
+    ``n_resamples`` bootstrap resamples seeded by their ``seed``. Writes ``OUT/study/mu``:
+    ``cells.csv``, ``optimum.csv``, ``runs.csv``, ``meta.json``, ``report.md`` and (the
+    options' ``make_plots``) ``mu-optimum.png``."""
+    o = study_options(options, MU_SECTION)
+    paratopes, seed_salt, engine, threads = o.paratopes, o.seed_salt, o.engine, o.threads
+    n_resamples, seed = o.n_resamples, o.seed
+    chosen, base = _check(systems, free, runs, o.params)
     values = _mu_values(mu_stall)
-    paratopes = tuple(paratopes)
     world = str(world)
     backend.load_maze(maze)  # a bad maze fails before anything runs
     for system in chosen:  # every stall rate, paratope and parameter, before anything runs
@@ -426,7 +422,7 @@ def mu_optimum_study(
             seed_salt=seed_salt,
         )
     directory = output_dir(mu_section_path(out))
-    bar = _SharedProgress(0, enabled=bool(progress), unit="cells")
+    bar = _SharedProgress(0, enabled=o.progress, unit="cells")
     frames: list[pd.DataFrame] = []
     shares: dict[str, float] = {}
     default_runs = 0
@@ -510,7 +506,7 @@ def mu_optimum_study(
     )
     write.json("meta", meta)
     picture = None
-    if make_plots:
+    if o.make_plots:
         picture = write.figure("mu-optimum", _figure(cells, best, title=_figure_title(maze, free)))
     write.report(_report(cells, best, meta, picture))
     return StudyResult(MU_SECTION, directory, write.tables, write.files, executed, reused, meta)
@@ -661,25 +657,21 @@ def rm_optimum_study(
     weights: Sequence[str] = RM_WEIGHTS,
     weight_values: Sequence[float] | str = RM_WEIGHT_VALUES,
     runs: int = MU_RUNS,
-    paratopes: Sequence[str] = ("D1", "D2"),
-    params: Params | None = None,
-    seed_salt: int = 0,
-    threads: int | None = None,
-    engine: Engine | None = None,
-    progress: bool = False,
-    make_plots: bool = True,
-    n_resamples: int = N_RESAMPLES,
-    seed: int = 0,
+    options: StudyOptions = DEFAULT_OPTIONS,
 ) -> StudyResult:
     """RM's optimum (``docs/optimum.md``, "RM"): its stall mu rate swept over ``mu_stall`` in
     each of :data:`RM_FORMS` (so how the optimum moves once memory and similarity are in),
     and each of ``weights`` swept over ``weight_values`` with the others at their defaults;
-    ``runs`` runs per cell over ``paratopes`` with the seeds of :func:`mu_optimum_study`
-    (common random numbers), into ``OUT/results.sqlite`` (resuming). One phi over all the
-    section's runs; the optimum of each sweep with its bootstrap interval. Writes
-    ``OUT/study/rm``: ``mu-cells.csv``, ``mu-optimum.csv``, ``weight-cells.csv``,
-    ``weight-optimum.csv``, ``runs.csv``, ``meta.json``, ``report.md`` and the pictures."""
-    _, base = _check(("R8",), "fixed", runs, params)  # the shared argument rules
+    ``runs`` runs per cell over the ``options``' paratopes with the seeds of
+    :func:`mu_optimum_study` (common random numbers), into ``OUT/results.sqlite``
+    (resuming). One phi over all the section's runs; the optimum of each sweep with its
+    bootstrap interval. Writes ``OUT/study/rm``: ``mu-cells.csv``, ``mu-optimum.csv``,
+    ``weight-cells.csv``, ``weight-optimum.csv``, ``runs.csv``, ``meta.json``, ``report.md``
+    and the pictures."""
+    o = study_options(options, RM_SECTION)
+    paratopes, seed_salt, engine, threads = o.paratopes, o.seed_salt, o.engine, o.threads
+    n_resamples, seed = o.n_resamples, o.seed
+    _, base = _check(("R8",), "fixed", runs, o.params)  # the shared argument rules
     for name in (*RM_WEIGHTS, "memory_decay"):
         if getattr(base, name) is not None:
             raise ConfigError(f"params.{name}: the RM study sets RM's weights itself")
@@ -691,7 +683,6 @@ def rm_optimum_study(
         raise ConfigError(
             f"weights: distinct names among {', '.join(RM_WEIGHTS)}, got {list(chosen)}"
         )
-    paratopes = tuple(paratopes)
     backend.load_maze(maze)
     stem = Path(maze).stem
     common: dict[str, Any] = {
@@ -717,7 +708,7 @@ def rm_optimum_study(
         )
         specs.append(("weight", weight, weight, spec))
     directory = output_dir(section_path(out, RM_SECTION))
-    bar = _SharedProgress(0, enabled=bool(progress), unit="cells")
+    bar = _SharedProgress(0, enabled=o.progress, unit="cells")
     frames = []
     executed = reused = 0
     try:
@@ -772,7 +763,7 @@ def rm_optimum_study(
     )
     write.json("meta", meta)
     pictures: list[str] = []
-    if make_plots:
+    if o.make_plots:
         for part, xlabel in (("mu", "stall mu rate (%)"), ("weight", "weight")):
             fig = _figure(
                 tables[f"{part}-cells"],

@@ -44,6 +44,7 @@ from idiorust.runs.runner import run_plan
 from idiorust.runs.store import ResultStore
 from idiorust.stats import inference
 from idiorust.stats.tables import best_probabilistic_system
+from idiorust.study.options import STUDY_RESAMPLES
 from idiorust.systems import EXTENSION_SYSTEMS, PROBABILISTIC_SYSTEMS
 
 __all__ = [
@@ -336,7 +337,7 @@ def block_verdicts(frames_by_block: Sequence[pd.DataFrame]) -> pd.DataFrame:
 def robustness(
     frames_by_block: Sequence[pd.DataFrame],
     *,
-    n_resamples: int = 1999,
+    n_resamples: int = STUDY_RESAMPLES,
     seed: int = 0,
     verdicts: pd.DataFrame | None = None,
 ) -> pd.DataFrame:

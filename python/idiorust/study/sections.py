@@ -40,7 +40,7 @@ from idiorust import _core
 from idiorust._utils.files import output_dir, output_path, safe_name
 from idiorust._utils.markdown import md_table
 from idiorust.engines.backend import Backend
-from idiorust.engines.local import Engine, LocalEngine
+from idiorust.engines.local import LocalEngine
 from idiorust.errors import ConfigError
 from idiorust.plan.plans import PAPER_RUNS, Params, Plan, World
 from idiorust.report.reproduction import classify_findings
@@ -49,6 +49,7 @@ from idiorust.runs.runner import execute_requests, run_plan
 from idiorust.runs.store import ResultStore
 from idiorust.stats import analysis, inference
 from idiorust.stats import tables as stats
+from idiorust.study.options import DEFAULT_OPTIONS, STUDY_RESAMPLES, StudyOptions, study_options
 from idiorust.study.robustness import (
     ALPHA,
     DEFAULT_BLOCKS,
@@ -94,8 +95,6 @@ TABLE_SYSTEMS: Final = ("ID", *PROBABILISTIC_SYSTEMS)
 BESIDE_SYSTEMS: Final = (*BASELINE_SYSTEMS, *EXTENSION_SYSTEMS)
 #: Runs per system of the mechanism study (the issue's design: 48 logged runs per system).
 MECHANISM_RUNS: Final = 48
-#: Bootstrap resamples of the studies' intervals.
-STUDY_RESAMPLES: Final = 1999
 #: Runs whose logs the cycle timelines draw, per system.
 TIMELINE_RUNS: Final = 3
 #: The systems of the focused rank histogram: I_D, the paper's best probabilistic system and
@@ -524,28 +523,26 @@ def robustness_study(
     blocks: int = DEFAULT_BLOCKS,
     size: int = PAPER_RUNS,
     systems: str = "all",
-    params: Params | None = None,
-    threads: int | None = None,
-    engine: Engine | None = None,
-    progress: bool = False,
-    make_plots: bool = True,
-    n_resamples: int = STUDY_RESAMPLES,
-    seed: int = 0,
+    options: StudyOptions = DEFAULT_OPTIONS,
 ) -> StudyResult:
     """The paper's protocol in ``blocks`` disjoint seed blocks of ``size`` runs per system
     and world (``systems="all"``: every system in both worlds, the protocol's runs among
-    them; ``"paper"``: the protocol only), into ``OUT/results.sqlite``; writes to
+    them; ``"paper"``: the protocol only), into ``OUT/results.sqlite``, with ``options``'
+    parameters, threads, engine and bootstrap (the protocol fixes the paratopes and seeds);
+    writes to
     ``OUT/study/robustness``: ``robustness.csv`` (the findings table of
     :func:`~idiorust.study.robustness.robustness`), ``blocks.csv`` (each finding's verdict per
     block), ``effects.csv`` (the claims per block and pooled), ``claims.csv`` (their labels),
     ``runs.csv``, ``meta.json``, the forest plots and ``report.md``."""
+    o = study_options(options, "robustness")
+    params, n_resamples, seed = o.params, o.n_resamples, o.seed
     directory = section_dir(out, "robustness")
     frames: list[pd.DataFrame] = []
     with ResultStore(output_path(out, "results.sqlite")) as store:
         before = len(store)
         for b, plan in enumerate(block_plans(blocks, size, params, systems=systems)):
             result = run_plan(
-                plan, backend, store, threads=threads, progress=progress, engine=engine
+                plan, backend, store, threads=o.threads, progress=o.progress, engine=o.engine
             )
             frames.append(result.frame.assign(block=b))
         executed = len(store) - before
@@ -589,7 +586,7 @@ def robustness_study(
     )
     write.json("meta", meta)
     pictures = []
-    if make_plots:
+    if o.make_plots:
         for world in pd.unique(effects["world"]):
             rows = effects[effects["world"] == world].assign(
                 label=lambda f: (
@@ -729,13 +726,7 @@ def mechanisms_study(
     maze: str = "m1",
     systems: Sequence[str] = TABLE_SYSTEMS,
     baselines: Sequence[str] = BESIDE_SYSTEMS,
-    paratopes: Sequence[str] = ("D1", "D2"),
-    params: Params | None = None,
-    seed_salt: int = 0,
-    threads: int | None = None,
-    engine: Engine | None = None,
-    progress: bool = False,
-    make_plots: bool = True,
+    options: StudyOptions = DEFAULT_OPTIONS,
     cycle_k: int = 5,
     lock_k: int = 20,
     decay: float = 0.9,
@@ -751,9 +742,12 @@ def mechanisms_study(
     ``systems.csv`` and ``paratopes.csv`` (their means per system, and per system and
     paratope), ``alternative_ranks.csv`` (the paper's future-work table per system),
     ``rooms.csv`` (time and stalls per course segment), ``concentration_use.csv`` (I_D),
-    the pictures and ``report.md``. ``engine`` (default: this machine's cores) runs the
-    logged runs, a chunk of ``chunk`` at a time; the logs come back to this process and are
-    written here."""
+    the pictures and ``report.md``. ``options`` give the runs' parameters, paratopes and seed
+    salt; their engine (default: this machine's cores) runs the logged runs, a chunk of
+    ``chunk`` at a time; the logs come back to this process and are written here."""
+    o = study_options(options, "mechanisms")
+    params, paratopes, seed_salt = o.params, o.paratopes, o.seed_salt
+    threads, engine = o.threads, o.engine
     backend.load_maze(maze)
     plan = _mechanism_plan(world, maze, runs, systems, baselines, paratopes, params, seed_salt)
     directory = section_dir(out, "mechanisms")
@@ -882,7 +876,7 @@ def mechanisms_study(
     )
     write.json("meta", meta)
     pictures: list[tuple[str, str]] = []
-    if make_plots:
+    if o.make_plots:
         focus = rank_table[rank_table["system"].isin(RANK_FOCUS)]
         if not focus.empty:
             fig = plots.rank_histogram_figure(
@@ -1086,17 +1080,9 @@ def mazes_study(
     runs: int = PAPER_RUNS,
     systems: Sequence[str] = TABLE_SYSTEMS,
     baselines: Sequence[str] = BESIDE_SYSTEMS,
-    paratopes: Sequence[str] = ("D1", "D2"),
-    params: Params | None = None,
-    seed_salt: int = 0,
-    threads: int | None = None,
-    engine: Engine | None = None,
-    progress: bool = False,
-    make_plots: bool = True,
-    n_resamples: int = STUDY_RESAMPLES,
-    seed: int = 0,
+    options: StudyOptions = DEFAULT_OPTIONS,
 ) -> StudyResult:
-    """M1's design (every system, ``runs`` each over ``paratopes``) on every maze of
+    """M1's design (every system, ``runs`` each over ``options.paratopes``) on every maze of
     ``family`` (written to ``OUT/study/mazes/worlds``) and of ``mazes`` (builtin names or
     files), each maze its own world (named after the maze). Writes ``mazes.csv`` (each
     maze: layout, doors, obstacles, free area, completion, mean T), ``effects.csv`` (the
@@ -1104,6 +1090,9 @@ def mazes_study(
     :func:`~idiorust.stats.inference.stratified_a12`), ``claims.csv`` (labels over the mazes),
     ``findings.csv`` (findings 6-8, decided on every world, per maze), ``runs.csv``,
     ``meta.json``, a forest plot and ``report.md``."""
+    o = study_options(options, "mazes")
+    params, paratopes, seed_salt = o.params, o.paratopes, o.seed_salt
+    n_resamples, seed = o.n_resamples, o.seed
     directory = section_dir(out, "mazes")
     paths: list[str] = []
     if family is not None:
@@ -1147,7 +1136,9 @@ def mazes_study(
         seed_salt=seed_salt,
     )
     with ResultStore(output_path(out, "results.sqlite")) as store:
-        result = run_plan(plan, backend, store, threads=threads, progress=progress, engine=engine)
+        result = run_plan(
+            plan, backend, store, threads=o.threads, progress=o.progress, engine=o.engine
+        )
     frame = result.frame
     fitted = stats.add_fitness(frame)
     table_runs = claim_runs(fitted).assign(unit=fitted["world"])
@@ -1195,7 +1186,7 @@ def mazes_study(
     )
     write.json("meta", meta)
     pictures = []
-    if make_plots:
+    if o.make_plots:
         rows = pd.concat([per_maze, pooled], ignore_index=True).assign(
             label=lambda f: f["system"] + " vs " + f["other"] + " · " + f["unit"]
         )

@@ -32,7 +32,6 @@ from idiorust import _core
 from idiorust._utils.files import output_dir, output_path
 from idiorust._utils.markdown import md_table
 from idiorust.engines.backend import Backend
-from idiorust.engines.local import Engine
 from idiorust.errors import ConfigError
 from idiorust.plan.plans import Params, Plan, World
 from idiorust.report.reproduction import classify_findings
@@ -40,10 +39,16 @@ from idiorust.runs.runner import run_plan
 from idiorust.runs.store import ResultStore
 from idiorust.stats import inference
 from idiorust.stats import tables as stats
+from idiorust.study.options import (
+    DEFAULT_OPTIONS,
+    STUDY_PARATOPES,
+    STUDY_RESAMPLES,
+    StudyOptions,
+    study_options,
+)
 from idiorust.study.robustness import ALPHA
 from idiorust.study.sections import (
     DEFAULT_FAMILY,
-    STUDY_RESAMPLES,
     TABLE_SYSTEMS,
     MazeFamily,
     SectionWriter,
@@ -205,7 +210,7 @@ def sensitivity_plan(
     *,
     runs: int = SENSITIVITY_RUNS,
     systems: Sequence[str] = TABLE_SYSTEMS,
-    paratopes: Sequence[str] = ("D1", "D2"),
+    paratopes: Sequence[str] = STUDY_PARATOPES,
     params: Params | None = None,
     seed_salt: int = 0,
 ) -> Plan:
@@ -378,22 +383,17 @@ def sensitivity_study(
     runs: int = SENSITIVITY_RUNS,
     family: MazeFamily | None = DEFAULT_FAMILY,
     systems: Sequence[str] = TABLE_SYSTEMS,
-    paratopes: Sequence[str] = ("D1", "D2"),
-    params: Params | None = None,
-    seed_salt: int = 0,
-    threads: int | None = None,
-    engine: Engine | None = None,
-    progress: bool = False,
-    make_plots: bool = True,
-    n_resamples: int = STUDY_RESAMPLES,
-    seed: int = 0,
+    options: StudyOptions = DEFAULT_OPTIONS,
 ) -> StudyResult:
     """Run :func:`sensitivity_plan` for every setting of :func:`select_settings` (``settings``)
     into ``OUT/results.sqlite`` (stored runs are reused) and write ``OUT/study/sensitivity``:
     ``settings.csv``, ``comparisons.csv`` (:func:`comparison_table`), ``findings.csv``
     (:func:`findings_table`), ``runs.csv``, ``meta.json``, forest plots of A12 per group and
-    ``report.md``. ``params``: the parameters every setting starts from (the settings
+    ``report.md``. The ``options``' params are what every setting starts from (the settings
     override them)."""
+    o = study_options(options, "sensitivity")
+    params, paratopes, seed_salt = o.params, o.paratopes, o.seed_salt
+    n_resamples, seed = o.n_resamples, o.seed
     for name in ("ID", "R7", "R8", "R9"):
         if name not in systems:
             raise ConfigError(f"systems: the sensitivity table needs {name}, got {list(systems)}")
@@ -417,7 +417,7 @@ def sensitivity_study(
                 seed_salt=seed_salt,
             )
             result = run_plan(
-                plan, backend, store, threads=threads, progress=progress, engine=engine
+                plan, backend, store, threads=o.threads, progress=o.progress, engine=o.engine
             )
             executed += result.executed
             reused += result.reused
@@ -460,7 +460,7 @@ def sensitivity_study(
     )
     write.json("meta", meta)
     pictures = []
-    if make_plots:
+    if o.make_plots:
         for group in pd.unique(comparisons["group"]):
             rows = comparisons[comparisons["group"] == group].assign(
                 label=lambda f: f["setting"] + " · vs " + f["other"]

@@ -1,0 +1,137 @@
+"""The run options every study takes (:class:`StudyOptions`): which runs (parameters,
+paratopes, seed salt), where and how they run (threads, engine, progress, pictures) and the
+bootstrap behind the intervals (resamples, seed). One home for their defaults; each section's
+function (``robustness_study``, ``mechanisms_study``, ...) takes one ``options`` argument
+instead of repeating them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+from typing import Final
+
+from idiorust.engines.local import Engine
+from idiorust.errors import ConfigError
+from idiorust.plan.plans import Params
+
+__all__ = [
+    "COMMON_OPTIONS",
+    "DEFAULT_OPTIONS",
+    "OPTION_HELP",
+    "SECTION_OPTIONS",
+    "STUDY_PARATOPES",
+    "STUDY_RESAMPLES",
+    "StudyOptions",
+    "study_options",
+]
+
+#: The paratopes a study's runs are split over (the paper's M1 pair).
+STUDY_PARATOPES: Final = ("D1", "D2")
+#: Bootstrap resamples of the studies' intervals.
+STUDY_RESAMPLES: Final = 1999
+
+
+@dataclass(frozen=True)
+class StudyOptions:
+    """How a study's runs are drawn and run, and how its intervals are bootstrapped.
+
+    ``params`` (default: :class:`~idiorust.plan.plans.Params`' defaults) applies to every run;
+    ``paratopes`` and ``seed_salt`` draw the runs (``crn_seed``); ``threads`` (default: every
+    core), ``engine`` (default: this machine's) and ``progress`` run them; ``make_plots``
+    draws the pictures; ``n_resamples`` bootstrap resamples seeded by ``seed`` give the
+    intervals. A section that does not read an option refuses a value other than the default
+    (:meth:`check`), so nothing given is silently ignored."""
+
+    params: Params | None = None
+    paratopes: tuple[str, ...] = STUDY_PARATOPES
+    seed_salt: int = 0
+    threads: int | None = None
+    engine: Engine | None = None
+    progress: bool = False
+    make_plots: bool = True
+    n_resamples: int = STUDY_RESAMPLES
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.params is not None and not isinstance(self.params, Params):
+            raise ConfigError(f"study options: params must be a Params, got {self.params!r}")
+        paratopes = self.paratopes
+        if isinstance(paratopes, str) or not isinstance(paratopes, Sequence):
+            raise ConfigError(
+                f"study options: paratopes must be a sequence of names, got {paratopes!r}"
+            )
+        if not paratopes or not all(isinstance(p, str) and p for p in paratopes):
+            raise ConfigError(
+                f"study options: paratopes must be non-empty names, got {paratopes!r}"
+            )
+        object.__setattr__(self, "paratopes", tuple(paratopes))
+        for name, low in (("seed_salt", None), ("n_resamples", 1), ("seed", 0)):
+            value = getattr(self, name)
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int)
+                or (low is not None and value < low)
+            ):
+                bound = "an int" if low is None else f"an int >= {low}"
+                raise ConfigError(f"study options: {name} must be {bound}, got {value!r}")
+        if self.threads is not None and (
+            isinstance(self.threads, bool) or not isinstance(self.threads, int) or self.threads < 1
+        ):
+            raise ConfigError(f"study options: threads must be an int >= 1, got {self.threads!r}")
+        for name in ("progress", "make_plots"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(
+                    f"study options: {name} must be True or False, got {getattr(self, name)!r}"
+                )
+
+    @property
+    def plan_params(self) -> Params:
+        """The runs' parameters: ``params``, or the defaults."""
+        return self.params if self.params is not None else Params()
+
+    def check(self, section: str) -> StudyOptions:
+        """These options, for ``section``: a :class:`~idiorust.errors.ConfigError` if one
+        the section does not read (:data:`SECTION_OPTIONS`) is not at its default."""
+        reads, why = SECTION_OPTIONS[section]
+        defaults = {f.name: f.default for f in fields(StudyOptions)}
+        changed = [n for n in _OPTIONAL if n not in reads and getattr(self, n) != defaults[n]]
+        if changed:
+            raise ConfigError(
+                f"study {section}: option(s) {', '.join(changed)} do not apply ({why})"
+            )
+        return self
+
+
+def study_options(options: object, section: str) -> StudyOptions:
+    """``options`` checked for ``section`` (anything but a :class:`StudyOptions` is a
+    :class:`~idiorust.errors.ConfigError`)."""
+    if not isinstance(options, StudyOptions):
+        raise ConfigError(f"study {section}: options must be a StudyOptions, got {options!r}")
+    return options.check(section)
+
+
+#: The default options.
+DEFAULT_OPTIONS: Final = StudyOptions()
+
+#: The options every section reads.
+COMMON_OPTIONS: Final = ("params", "threads", "engine", "progress", "make_plots")
+_OPTIONAL: Final = ("paratopes", "seed_salt", "n_resamples", "seed")
+_EVERY: Final = (_OPTIONAL, "")
+#: Per section, the options beyond :data:`COMMON_OPTIONS` it reads (it refuses the others
+#: when not at their defaults) and why it does not read the rest.
+SECTION_OPTIONS: Final[dict[str, tuple[tuple[str, ...], str]]] = {
+    "robustness": (("n_resamples", "seed"), "the protocol fixes its paratopes and seeds"),
+    "mechanisms": (("paratopes", "seed_salt"), "the section bootstraps no interval"),
+    "mazes": _EVERY,
+    "mu": _EVERY,
+    "rm": _EVERY,
+    "sensitivity": _EVERY,
+}
+
+#: What each option is, in a few words (the command line's help).
+OPTION_HELP: Final = {
+    "paratopes": "paratopes the runs are split over",
+    "seed_salt": "seed salt of the runs' seeds",
+    "n_resamples": "bootstrap resamples",
+}
