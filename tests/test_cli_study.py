@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 
 from fakes import FakeBackend
-from idiorust.cli.main import build_parser, main, options_from_args, section_values
+from idiorust.cli.main import build_parser, main
+from idiorust.cli.study import options_from_args, section_values
 from idiorust.study import SECTION_OPTIONS, SECTIONS, STUDY_SECTIONS, StudyOptions
 
 

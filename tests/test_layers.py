@@ -94,7 +94,18 @@ LAYERS: tuple[tuple[Unit, ...], ...] = (
         ("sweep", "sweeps in one import", ()),
         ("experiments", "experiments in one import", ()),
     ),
-    (("cli", "the command line", (("main",),)),),
+    (
+        (
+            "cli",
+            "the command line, a module per command",
+            (
+                ("common",),
+                ("experiment", "mazes", "replay", "run", "study", "sweep", "variants"),
+                ("reproduce",),
+                ("main",),
+            ),
+        ),
+    ),
     (("__main__", "`python -m idiorust`", ()),),
 )
 
