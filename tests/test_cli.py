@@ -146,3 +146,17 @@ def test_python_dash_m_entry_point() -> None:
         [sys.executable, "-m", "idiorust", "--help"], capture_output=True, text=True, check=False
     )
     assert proc.returncode == 0 and "reproduce" in proc.stdout
+
+
+def test_sweep_defaults_are_the_sweep_spec_s() -> None:
+    """``idiorust sweep`` writes none of its defaults: each is ``SweepSpec``'s."""
+    import dataclasses
+
+    from idiorust.cli.main import build_parser
+    from idiorust.sweep import SweepSpec, parse_paratopes
+
+    defaults = {f.name: f.default for f in dataclasses.fields(SweepSpec)}
+    args = build_parser().parse_args(["sweep", "--system", "ID", "--out", "x"])
+    given = {"maze": args.maze, "runs": args.runs, "seed_salt": args.seed_salt}
+    assert given == {k: defaults[k] for k in given}
+    assert parse_paratopes(args.paratopes) == defaults["paratopes"]

@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, Final
 
 from idiorust._utils.progress import Progress
 from idiorust.cli.common import (
@@ -19,10 +20,12 @@ from idiorust.cli.common import (
     parameter,
     positive_int,
     set_option,
+    shown,
     system_type,
     variant_option,
 )
 from idiorust.engines.backend import Backend
+from idiorust.plan.sweep import SweepSpec
 from idiorust.sweep import (
     CLI_AXES,
     SweepError,
@@ -33,7 +36,12 @@ from idiorust.sweep import (
 )
 from idiorust.systems import SYSTEMS
 
-__all__ = ["add_parser", "command"]
+__all__ = ["DEFAULTS", "add_parser", "command"]
+
+#: The sweep's defaults, from their one home (``SweepSpec``'s fields).
+DEFAULTS: Final = {
+    f.name: f.default for f in dataclasses.fields(SweepSpec) if f.default is not dataclasses.MISSING
+}
 
 
 def _unit(name: str) -> str:
@@ -61,7 +69,11 @@ def add_parser(sub: Any) -> None:
         help=f"controller: {', '.join(SYSTEMS)} (any case), or a controller written in "
         "Python, module:Class or module:Class(key=value, ...)",
     )
-    p.add_argument("--maze", default="m1", help="builtin maze name or maze file (m1)")
+    p.add_argument(
+        "--maze",
+        default=DEFAULTS["maze"],
+        help=f"builtin maze name or maze file ({shown(DEFAULTS['maze'])})",
+    )
     g = p.add_argument_group("swept parameters (VALUES: a,b,c or start:stop:step)")
     for name in CLI_AXES:
         g.add_argument(
@@ -80,9 +92,23 @@ def add_parser(sub: Any) -> None:
         "categorical variant's values, --param ties=lowest,random",
     )
     set_option(p, "every cell")
-    p.add_argument("--runs", type=positive_int, default=12, help="runs per cell (12)")
-    p.add_argument("--paratopes", default="D1,D2", help="paratopes the runs are split over (D1,D2)")
-    p.add_argument("--seed-salt", type=int, default=0, help="seed salt (0)")
+    p.add_argument(
+        "--runs",
+        type=positive_int,
+        default=DEFAULTS["runs"],
+        help=f"runs per cell ({shown(DEFAULTS['runs'])})",
+    )
+    p.add_argument(
+        "--paratopes",
+        default=shown(DEFAULTS["paratopes"]),
+        help=f"paratopes the runs are split over ({shown(DEFAULTS['paratopes'])})",
+    )
+    p.add_argument(
+        "--seed-salt",
+        type=int,
+        default=DEFAULTS["seed_salt"],
+        help=f"seed salt ({shown(DEFAULTS['seed_salt'])})",
+    )
     p.add_argument("--name", default=None, help="sweep name in the store")
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--threads", type=positive_int, default=None, help="local worker threads")
