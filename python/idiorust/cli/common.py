@@ -26,6 +26,26 @@ from idiorust.viz import replay
 if TYPE_CHECKING:
     import numpy as np
 
+__all__ = [
+    "UsageError",
+    "engine_options",
+    "escape_help",
+    "exact_option",
+    "fixed_params",
+    "log_arrays",
+    "make_engine",
+    "one_line",
+    "parameter",
+    "positive_int",
+    "replay_suffix",
+    "seed_type",
+    "set_option",
+    "shown",
+    "system_type",
+    "variant_option",
+    "variant_overrides",
+]
+
 
 class UsageError(Exception):
     """A usage error found after parsing (exit code 2)."""
@@ -74,6 +94,7 @@ def system_type(text: str) -> str:
 
 
 def parameter(name: str) -> _core.RunParameter:
+    """Run parameter ``name`` of the native list (its doc, unit and range for a help text)."""
     return next(p for p in RUN_PARAMETERS if p.name == name)
 
 
