@@ -79,15 +79,33 @@ LAYERS: tuple[tuple[Unit, ...], ...] = (
     (
         (
             "study",
-            "robustness, mechanisms, mazes, mu, sensitivity",
-            (("robustness",), ("sections",), ("mu",), ("sensitivity",)),
+            "run options, robustness, mechanisms, mazes, mu, sensitivity; the sections' registry",
+            (
+                ("options",),
+                ("robustness",),
+                ("sections",),
+                ("mu",),
+                ("sensitivity",),
+                ("registry",),
+            ),
         ),
     ),
     (
         ("sweep", "sweeps in one import", ()),
         ("experiments", "experiments in one import", ()),
     ),
-    (("cli", "the command line", (("main",),)),),
+    (
+        (
+            "cli",
+            "the command line, a module per command",
+            (
+                ("common",),
+                ("experiment", "mazes", "replay", "run", "study", "sweep", "variants"),
+                ("reproduce",),
+                ("main",),
+            ),
+        ),
+    ),
     (("__main__", "`python -m idiorust`", ()),),
 )
 

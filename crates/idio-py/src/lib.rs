@@ -17,8 +17,8 @@ use pyo3::prelude::*;
 mod _core {
     #[pymodule_export]
     use crate::core::{
-        Controller, ablations, antibodies, antigens, check_params, defaults, load_paratope, network_step, system_name,
-        systems, table4, variants,
+        Controller, RunParameter, ablations, antibodies, antigens, check_params, defaults, load_paratope, network_step,
+        system_name, systems, table4, variants,
     };
     #[pymodule_export]
     use crate::replay::{query_camera, query_doors_closed, query_footprints, query_laser, query_laser_fan};
@@ -45,6 +45,7 @@ mod _core {
         m.add("MAX_SEED", idio_core::rng::MAX_SEED)?;
         m.add("MAX_THREADS", crate::args::MAX_THREADS)?;
         m.add("MAX_QUERY_POSES", idio_sim::query::MAX_POSES)?;
+        m.add("RUN_PARAMETERS", crate::core::run_parameters(m.py())?)?;
         crate::sim::add_constants(m)?;
         // The test hook exists only in builds with the `test-hooks` feature, and stays out of
         // `__all__` (and so out of the stub).
