@@ -23,6 +23,7 @@ from helpers import run_cli
 from idiorust import _core, controllers
 from idiorust.engines.backend import NativeBackend
 from idiorust.experiments import Params, Plan, World, load_plan, paper_protocol, run_plan
+from idiorust.plan.plans import PlanError
 from idiorust.runs.store import ResultStore
 from idiorust.sweep import SweepSpec, sweep
 from idiorust.systems import TABLE4
@@ -280,7 +281,9 @@ def test_a_plan_file_a_sweep_and_the_study_take_a_controller(tmp_path: Path) -> 
         "paratopes = ['D1']\nruns = 1\n",
         encoding="utf-8",
     )
-    plan = load_plan(plan_file)
+    with pytest.raises(PlanError, match="names the Python controller 'example_controllers:Q"):
+        load_plan(plan_file)  # code to run: only when trusted
+    plan = load_plan(plan_file, trust=True)
     assert plan.worlds[0].systems[1] == "example_controllers:QLearner(epsilon=0.05)"
     spec = SweepSpec(
         example_controllers.PythonR1,

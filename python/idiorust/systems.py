@@ -15,6 +15,7 @@ from idiorust import _core
 __all__ = [
     "BASELINE_SYSTEMS",
     "EXTENSION_SYSTEMS",
+    "PAPER_SYSTEMS",
     "PARATOPES",
     "PROBABILISTIC_SYSTEMS",
     "STALL_MU_THEORETICAL",
@@ -26,6 +27,9 @@ __all__ = [
 #: The idiotypic system, the nine probabilistic systems and the RL-only baseline, in the
 #: paper's order, then the extensions (RM): every name a run, plan or sweep accepts.
 SYSTEMS: Final[tuple[str, ...]] = tuple(_core.SYSTEMS)
+#: The paper's eleven systems (I_D, R1-R9, the RL-only baseline): ``SYSTEMS`` without the
+#: extensions, as ``idio_core::PAPER_SYSTEMS`` is ``idio_core::SYSTEMS`` without them.
+PAPER_SYSTEMS: Final[tuple[str, ...]] = tuple(_core.PAPER_SYSTEMS)
 #: The RL-only baseline (reported beside the paper's tables, outside their statistics).
 BASELINE_SYSTEMS: Final[tuple[str, ...]] = tuple(_core.BASELINE_SYSTEMS)
 #: The probabilistic systems, R1-R9 (those with a row in Table 4).

@@ -28,6 +28,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "UsageError",
+    "allow_current_directory",
     "engine_options",
     "escape_help",
     "exact_option",
@@ -74,13 +75,20 @@ def seed_type(text: str) -> int:
     return value
 
 
+def allow_current_directory() -> None:
+    """Let a controller named on the command line be found in the current directory, as
+    ``python -m`` would: only once the user has named one (``--system``) or allowed a plan's
+    (``--allow-python``), never for a plan that is only read."""
+    if os.getcwd() not in sys.path and "" not in sys.path:
+        sys.path.append(os.getcwd())
+
+
 def system_type(text: str) -> str:
     """A system name as the API accepts it (any case, the alias I_D), canonical; or a
     controller written in Python, ``module:Class(key=value, ...)``, imported from the
     installed packages, PYTHONPATH or the current directory (as ``python -m`` would)."""
     if is_controller_name(text):
-        if os.getcwd() not in sys.path and "" not in sys.path:
-            sys.path.append(os.getcwd())
+        allow_current_directory()
         try:
             return resolve(text).name
         except ConfigError as exc:

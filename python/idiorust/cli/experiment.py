@@ -14,6 +14,7 @@ from typing import IO, Any
 from idiorust._utils.files import output_dir
 from idiorust._utils.progress import Progress
 from idiorust.cli.common import (
+    allow_current_directory,
     engine_options,
     exact_option,
     log_arrays,
@@ -59,6 +60,12 @@ def add_parser(sub: Any) -> None:
         description="Run a plan file (see idiorust.experiments.plan_from_dict for the format).",
     )
     p.add_argument("plan", type=Path, help="plan file (.toml or .json)")
+    p.add_argument(
+        "--allow-python",
+        action="store_true",
+        help="let the plan name controllers written in Python (code that runs here, imported "
+        "from the installed packages, PYTHONPATH or the current directory); refused without it",
+    )
     experiment_options(p, "out-experiment")
 
 
@@ -138,4 +145,6 @@ def _plot_inputs(
 
 
 def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
-    return run_experiment(args, load_plan(args.plan), backend, err)
+    if args.allow_python:
+        allow_current_directory()
+    return run_experiment(args, load_plan(args.plan, trust=args.allow_python), backend, err)

@@ -499,7 +499,7 @@ def paper_protocol(runs: int = PAPER_RUNS, params: Params | None = None) -> Plan
     return plan if runs == PAPER_RUNS else plan.with_runs(runs)
 
 
-def plan_from_dict(data: Mapping[str, Any], where: str = "plan") -> Plan:
+def plan_from_dict(data: Mapping[str, Any], where: str = "plan", *, trust: bool = False) -> Plan:
     """Build a plan from a mapping (a parsed TOML / JSON document)::
 
     name = "my-study"
@@ -515,6 +515,11 @@ def plan_from_dict(data: Mapping[str, Any], where: str = "plan") -> Plan:
     baselines = ["RL"]                  # optional
     best_of = "..."                     # optional, an earlier world
     seeds = [1, 2, 3]                   # optional, replaces the CRN seed function
+
+    A system may be a controller written in Python (``"package.module:Class(...)"``), which is
+    code that runs on this machine, imported from wherever Python finds it: a plan names one
+    only with ``trust=True`` (``--allow-python`` on the command line), and without it the plan
+    is refused before anything is imported.
     """
     if not isinstance(data, Mapping):
         raise PlanError(f"{where}: expected a table / object")
@@ -541,12 +546,28 @@ def plan_from_dict(data: Mapping[str, Any], where: str = "plan") -> Plan:
         for required in ("name", "maze", "systems", "paratopes"):
             if required not in wd:
                 raise PlanError(f"{where}: worlds[{i}] lacks {required!r}")
+        if not trust:
+            _refuse_python(wd, f"{where}: worlds[{i}]")
         worlds.append(World(**wd))
     return Plan(name=name, worlds=tuple(worlds), params=params, seed_salt=data.get("seed_salt", 0))
 
 
-def load_plan(path: str | Path) -> Plan:
-    """Read a plan from a ``.toml`` or ``.json`` file (see :func:`plan_from_dict`)."""
+def _refuse_python(world: Mapping[str, Any], where: str) -> None:
+    """Refuse a world that names a controller written in Python, before it is imported."""
+    for role in ("systems", "baselines"):
+        names = world.get(role, ())
+        for name in names if isinstance(names, list | tuple) else ():
+            if is_controller_name(name):
+                raise PlanError(
+                    f"{where}: {role} names the Python controller {name!r}: importing it runs "
+                    "its code on this machine; run the plan with --allow-python (trust=True "
+                    "in the API) if you trust it"
+                )
+
+
+def load_plan(path: str | Path, *, trust: bool = False) -> Plan:
+    """Read a plan from a ``.toml`` or ``.json`` file (see :func:`plan_from_dict`; ``trust``:
+    a plan may name controllers written in Python)."""
     p = Path(path)
     text = read_text_capped(p, MAX_PLAN_BYTES, "plan file", PlanError)
     try:
@@ -558,4 +579,4 @@ def load_plan(path: str | Path) -> Plan:
             data = tomllib.loads(text)
     except ValueError as exc:  # JSONDecodeError and TOMLDecodeError are ValueErrors
         raise PlanError(f"{p}: not a valid plan file: {exc}") from exc
-    return plan_from_dict(data, where=str(p))
+    return plan_from_dict(data, where=str(p), trust=trust)
