@@ -180,7 +180,7 @@ def test_completion_and_mechanism_tables() -> None:
     mech = stats.mechanism_table(frame)
     ident = mech[mech["system"] == "ID"].iloc[0]
     assert ident["rl_success_alt_stall"] == pytest.approx(50.0)  # NaN run skipped
-    assert mech[mech["system"] == "R8"].iloc[0]["mu_stall"] == pytest.approx(50.0)
+    assert mech[mech["system"] == "R8"].iloc[0]["mu_stall_pct"] == pytest.approx(50.0)
 
 
 def test_best_probabilistic_system_from_data() -> None:

@@ -40,7 +40,7 @@ from statsmodels.stats.multitest import multipletests  # type: ignore[import-unt
 from statsmodels.stats.power import TTestIndPower  # type: ignore[import-untyped]
 
 from idiorust.errors import ConfigError
-from idiorust.stats.common import METRICS, baseline_mask, is_integer
+from idiorust.stats.common import MAX_RESAMPLES, METRICS, baseline_mask, is_integer
 
 __all__ = [
     "ALTERNATIVES",
@@ -132,6 +132,8 @@ def _alternative(value: str) -> Alternative:
 def _positive_int(name: str, value: int, minimum: int = 1) -> int:
     if not is_integer(value) or value < minimum:
         raise ConfigError(f"{name}: must be an integer >= {minimum}, got {_show(value)}")
+    if name == "n_resamples" and value > MAX_RESAMPLES:
+        raise ConfigError(f"n_resamples: must be at most {MAX_RESAMPLES:,}, got {_show(value)}")
     return int(value)
 
 

@@ -43,7 +43,7 @@ import numpy as np
 import pandas as pd
 
 from idiorust.errors import ConfigError
-from idiorust.stats.common import is_integer
+from idiorust.stats.common import MAX_RESAMPLES, is_integer
 
 __all__ = [
     "CELL_COLUMNS",
@@ -116,8 +116,11 @@ class _Boot:
 
 
 def _check_args(n_resamples: int, confidence: float, seed: int) -> None:
-    if not is_integer(n_resamples) or n_resamples < 1:
-        raise ConfigError(f"n_resamples: must be an integer >= 1, got {n_resamples!r}")
+    if not is_integer(n_resamples) or not 1 <= n_resamples <= MAX_RESAMPLES:
+        raise ConfigError(
+            f"n_resamples: must be an integer >= 1 and at most {MAX_RESAMPLES:,}, "
+            f"got {n_resamples!r}"
+        )
     if (
         not isinstance(confidence, numbers.Real)
         or isinstance(confidence, bool)

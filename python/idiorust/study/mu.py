@@ -42,8 +42,9 @@ from idiorust.runs.runner import execute_requests
 from idiorust.runs.store import ResultStore
 from idiorust.runs.sweep_runner import run_sweep
 from idiorust.stats import tables as stats
+from idiorust.stats.common import check_count
 from idiorust.stats.optimum import cell_means, optimum
-from idiorust.study.options import DEFAULT_OPTIONS, StudyOptions, study_options
+from idiorust.study.options import DEFAULT_OPTIONS, MAX_RUNS, StudyOptions, study_options
 from idiorust.study.sections import SectionWriter, StudyResult, section_meta, section_path
 from idiorust.summary import SUMMARY_FIELDS, Summary
 from idiorust.systems import STALL_MU_THEORETICAL, STALL_SYSTEMS
@@ -179,8 +180,7 @@ def _check(
         raise ConfigError(f"systems: a system named twice in {list(chosen)}")
     if free not in FREE_MODES:
         raise ConfigError(f"free: must be one of {', '.join(FREE_MODES)}, got {free!r}")
-    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
-        raise ConfigError(f"runs (per cell): must be an int >= 1, got {runs!r}")
+    check_count("runs (per cell)", runs, MAX_RUNS)
     base = params if params is not None else Params()
     if not isinstance(base, Params):
         raise ConfigError("params must be a Params")

@@ -14,10 +14,14 @@ from typing import Final
 from idiorust.engines.local import Engine
 from idiorust.errors import ConfigError
 from idiorust.plan.plans import Params
+from idiorust.stats.common import MAX_RESAMPLES
 
 __all__ = [
     "COMMON_OPTIONS",
     "DEFAULT_OPTIONS",
+    "MAX_BLOCKS",
+    "MAX_MAZES",
+    "MAX_RUNS",
     "OPTION_HELP",
     "SECTION_OPTIONS",
     "STUDY_PARATOPES",
@@ -26,6 +30,12 @@ __all__ = [
     "study_options",
 ]
 
+#: The bounds of a study's counts (docs/study.md): the most seed blocks, runs per system (of
+#: a block, a cell, a maze or a setting) and generated mazes per layout. A count past its
+#: bound is refused before any plan is built, so no count can run for ever or exhaust memory.
+MAX_BLOCKS: Final = 1_000
+MAX_RUNS: Final = 100_000
+MAX_MAZES: Final = 1_000
 #: The paratopes a study's runs are split over (the paper's M1 pair).
 STUDY_PARATOPES: Final = ("D1", "D2")
 #: Bootstrap resamples of the studies' intervals.
@@ -75,6 +85,11 @@ class StudyOptions:
             ):
                 bound = "an int" if low is None else f"an int >= {low}"
                 raise ConfigError(f"study options: {name} must be {bound}, got {value!r}")
+        if self.n_resamples > MAX_RESAMPLES:
+            raise ConfigError(
+                f"study options: n_resamples must be at most {MAX_RESAMPLES:,}, "
+                f"got {self.n_resamples!r}"
+            )
         if self.threads is not None and (
             isinstance(self.threads, bool) or not isinstance(self.threads, int) or self.threads < 1
         ):

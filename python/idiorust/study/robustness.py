@@ -42,10 +42,10 @@ from idiorust.report.reproduction import Analysis, Verdict, classify_findings
 from idiorust.runs.runner import run_plan
 from idiorust.runs.store import ResultStore
 from idiorust.stats import inference
-from idiorust.stats.common import ALPHA
+from idiorust.stats.common import ALPHA, check_count
 from idiorust.stats.labels import label
 from idiorust.stats.tables import best_probabilistic_system
-from idiorust.study.options import STUDY_RESAMPLES
+from idiorust.study.options import MAX_BLOCKS, MAX_RUNS, STUDY_RESAMPLES
 from idiorust.systems import EXTENSION_SYSTEMS, PROBABILISTIC_SYSTEMS, STALL_SYSTEMS
 
 __all__ = [
@@ -108,9 +108,9 @@ def block_plans(
     beside I_D, its ``best_of`` is then moot), and the extensions (RM) beside the baseline in
     both; the protocol's runs are a subset of it, with the same seeds, and
     :func:`protocol_frame` selects them. Those plans are named ``robustness-all-<size>-b<b>``."""
-    for name, value in (("blocks", blocks), ("size", size)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ConfigError(f"{name}: must be an int >= 1, got {value!r}")
+    check_count("blocks", blocks, MAX_BLOCKS)
+    check_count("size", size, MAX_RUNS)
+    check_count("blocks x size (runs per system and world)", blocks * size, MAX_RUNS)
     if systems not in SYSTEM_SETS:
         raise ConfigError(f"systems: must be one of {', '.join(SYSTEM_SETS)}, got {systems!r}")
     base = paper_protocol(size, params)

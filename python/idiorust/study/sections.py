@@ -49,9 +49,16 @@ from idiorust.runs.runner import execute_requests, run_plan
 from idiorust.runs.store import ResultStore
 from idiorust.stats import analysis, inference
 from idiorust.stats import tables as stats
-from idiorust.stats.common import ALPHA
+from idiorust.stats.common import ALPHA, check_count
 from idiorust.stats.labels import label
-from idiorust.study.options import DEFAULT_OPTIONS, STUDY_RESAMPLES, StudyOptions, study_options
+from idiorust.study.options import (
+    DEFAULT_OPTIONS,
+    MAX_MAZES,
+    MAX_RUNS,
+    STUDY_RESAMPLES,
+    StudyOptions,
+    study_options,
+)
 from idiorust.study.robustness import (
     DEFAULT_BLOCKS,
     block_plans,
@@ -512,9 +519,10 @@ def robustness_study(
     params, n_resamples, seed = o.params, o.n_resamples, o.seed
     directory = section_dir(out, "robustness")
     frames: list[pd.DataFrame] = []
+    plans = block_plans(blocks, size, params, systems=systems)  # its counts checked first
     with ResultStore(output_path(out, "results.sqlite")) as store:
         before = len(store)
-        for b, plan in enumerate(block_plans(blocks, size, params, systems=systems)):
+        for b, plan in enumerate(plans):
             result = run_plan(
                 plan, backend, store, threads=o.threads, progress=o.progress, engine=o.engine
             )
@@ -723,6 +731,7 @@ def mechanisms_study(
     params, paratopes, seed_salt = o.params, o.paratopes, o.seed_salt
     threads, engine = o.threads, o.engine
     backend.load_maze(maze)
+    check_count("runs", runs, MAX_RUNS)
     plan = _mechanism_plan(world, maze, runs, systems, baselines, paratopes, params, seed_salt)
     directory = section_dir(out, "mechanisms")
     dataset = LogDataset(output_path(directory, "logs"))
@@ -1023,8 +1032,7 @@ class MazeFamily:
         and return their paths."""
         rooms = dict(self.rooms)
         directory = output_dir(directory)
-        if isinstance(self.count, bool) or not isinstance(self.count, int) or self.count < 1:
-            raise ConfigError(f"family: count must be an int >= 1, got {self.count!r}")
+        check_count("family: count", self.count, MAX_MAZES)
         paths = []
         for layout in self.layouts:
             if layout not in rooms:
@@ -1068,6 +1076,9 @@ def mazes_study(
     params, paratopes, seed_salt = o.params, o.paratopes, o.seed_salt
     n_resamples, seed = o.n_resamples, o.seed
     directory = section_dir(out, "mazes")
+    check_count("runs", runs, MAX_RUNS)
+    if mazes:
+        check_count("mazes", len(mazes), MAX_MAZES)
     paths: list[str] = []
     if family is not None:
         paths += [str(p) for p in family.generate(output_dir(output_path(directory, "worlds")))]

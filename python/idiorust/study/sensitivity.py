@@ -39,9 +39,10 @@ from idiorust.runs.runner import run_plan
 from idiorust.runs.store import ResultStore
 from idiorust.stats import inference
 from idiorust.stats import tables as stats
-from idiorust.stats.common import ALPHA
+from idiorust.stats.common import ALPHA, check_count
 from idiorust.study.options import (
     DEFAULT_OPTIONS,
+    MAX_RUNS,
     STUDY_PARATOPES,
     STUDY_RESAMPLES,
     StudyOptions,
@@ -218,8 +219,7 @@ def sensitivity_plan(
     times in each family maze (``(world name, maze file)`` pairs), with ``params`` and the
     setting's overrides. The seeds depend on the world, system, paratope, replicate and
     ``seed_salt`` only, so every setting draws the same starts and streams."""
-    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
-        raise ConfigError(f"runs: must be an int >= 1, got {runs!r}")
+    check_count("runs", runs, MAX_RUNS)
     base = params if params is not None else Params()
     here = base.with_overrides(dict(setting.overrides), f"setting {setting.name!r}")
     per_maze = math.ceil(runs / len(family_mazes)) if family_mazes else 0
