@@ -4,13 +4,13 @@ use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 use std::time::Duration;
 
 use idio_sim::maze::{SolidKind, SolidShape};
-use idio_sim::{Maze as SimMaze, Next, RunOutput};
+use idio_sim::{Maze as SimMaze, Next, ProcessLocal, RunOutput};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::args::{self, Given, Seed};
-use crate::errors::{Error, guard};
+use crate::errors::{Error, Kind, guard};
 
 /// A validated maze world.
 #[pyclass(module = "idiorust._core", frozen)]
@@ -572,7 +572,9 @@ const SIGNAL_POLL: Duration = Duration::from_millis(50);
 #[pyclass(module = "idiorust._core", frozen)]
 #[derive(Debug)]
 pub struct RunStream {
-    inner: Mutex<idio_sim::RunStream>,
+    /// Out of reach in a process forked after the stream started (its runs stay in the
+    /// parent, and its lock may be held by a thread that stayed there too).
+    inner: ProcessLocal<Mutex<idio_sim::RunStream>>,
 }
 
 #[pymethods]
@@ -585,10 +587,10 @@ impl RunStream {
     /// A run that failed raises its error here (the stream goes on with the others).
     fn __next__(&self, py: Python<'_>) -> PyResult<Option<(usize, RunResult)>> {
         guard(|| {
+            let inner = self.inner()?;
             loop {
                 py.check_signals()?;
-                let next =
-                    py.detach(|| self.inner.lock().unwrap_or_else(PoisonError::into_inner).next_timeout(SIGNAL_POLL));
+                let next = py.detach(|| inner.lock().unwrap_or_else(PoisonError::into_inner).next_timeout(SIGNAL_POLL));
                 match next {
                     Next::Run(index, out) => return Ok(Some((index, result(py, out.map_err(Error::from)?)?))),
                     Next::Waiting => {}
@@ -599,8 +601,21 @@ impl RunStream {
     }
 
     /// Runs not delivered yet.
-    fn __len__(&self) -> usize {
-        self.inner.lock().unwrap_or_else(PoisonError::into_inner).remaining()
+    fn __len__(&self) -> PyResult<usize> {
+        Ok(self.inner()?.lock().unwrap_or_else(PoisonError::into_inner).remaining())
+    }
+}
+
+impl RunStream {
+    fn inner(&self) -> PyResult<&Mutex<idio_sim::RunStream>> {
+        self.inner.get().ok_or_else(|| {
+            Error::new(
+                Kind::Simulation,
+                "this run stream was started before the process forked and its runs stay in the parent: \
+                 start the runs again in this process",
+            )
+            .into()
+        })
     }
 }
 
@@ -616,7 +631,7 @@ pub fn run_stream(specs: &Bound<'_, PyAny>, threads: Option<Bound<'_, PyAny>>) -
 fn stream_of(specs: &[PyRef<'_, RunSpec>], threads: Option<&Bound<'_, PyAny>>) -> PyResult<RunStream> {
     let threads = args::threads(threads)?;
     let specs: Vec<idio_sim::RunSpec> = specs.iter().map(|s| s.inner.clone()).collect();
-    Ok(RunStream { inner: Mutex::new(idio_sim::run_stream(specs, threads)) })
+    Ok(RunStream { inner: ProcessLocal::new(Mutex::new(idio_sim::run_stream(specs, threads))) })
 }
 
 /// Many runs in parallel (GIL released); results in input order, identical to running them
@@ -638,9 +653,7 @@ pub fn run_batch(
         }
         out.into_iter()
             .enumerate()
-            .map(|(i, r)| {
-                r.ok_or_else(|| Error::new(crate::errors::Kind::Internal, format!("run {i} gave no result")).into())
-            })
+            .map(|(i, r)| r.ok_or_else(|| Error::new(Kind::Internal, format!("run {i} gave no result")).into()))
             .collect()
     })
 }

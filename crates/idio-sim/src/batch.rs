@@ -1,53 +1,31 @@
 //! Many runs in parallel on one long-lived pool, delivered as they finish.
 //!
 //! [`run_stream`] hands every spec to a rayon pool (one per thread count, built on first
-//! use and kept for the life of the process) and returns a [`RunStream`] that yields
-//! `(index, result)` in the order the runs finish. [`run_batch`] is the same stream put back
-//! in input order. Every run is a pure function of its spec (its own world clone, its own
-//! seeded streams), so the results are the same bits on any number of threads as one run
-//! after another.
+//! use and kept for the life of the process; a forked child builds its own: [`crate::pool`])
+//! and returns a [`RunStream`] that yields `(index, result)` in the order the runs finish.
+//! [`run_batch`] is the same stream put back in input order. Every run is a pure function of
+//! its spec (its own world clone, its own seeded streams), so the results are the same bits
+//! on any number of threads as one run after another.
 
-use std::collections::HashMap;
 use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, channel};
-use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 use std::time::Duration;
 
 use crate::episode::{RunOutput, RunSpec, run};
 use crate::error::SimError;
+use crate::pool::{ProcessLocal, pool, thread_count};
 
 /// One finished run: its index in the specs, and its result (or the panic it raised).
 type Finished = (usize, std::thread::Result<Result<RunOutput, SimError>>);
-
-/// The pool of `threads` threads, built once per thread count; `None` when the system gives
-/// no threads.
-pub(crate) fn pool(threads: usize) -> Option<Arc<rayon::ThreadPool>> {
-    static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
-    let mut pools = POOLS.get_or_init(Default::default).lock().unwrap_or_else(PoisonError::into_inner);
-    if let Some(p) = pools.get(&threads) {
-        return Some(Arc::clone(p));
-    }
-    let built = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .thread_name(|i| format!("idio-sim-run-{i}"))
-        .build()
-        .ok()?;
-    let built = Arc::new(built);
-    pools.insert(threads, Arc::clone(&built));
-    Some(built)
-}
-
-/// The thread count that 0 stands for: one per core.
-pub(crate) fn thread_count(threads: usize) -> usize {
-    if threads == 0 { std::thread::available_parallelism().map_or(1, |n| n.get()) } else { threads }
-}
 
 /// Runs in flight on the pool, delivered as each finishes. Dropping the stream cancels the
 /// runs that have not started (the ones running finish and are discarded).
 #[derive(Debug)]
 pub struct RunStream {
-    rx: Receiver<Finished>,
+    /// The runs' results arrive here from the pool of the process that started them.
+    rx: ProcessLocal<Receiver<Finished>>,
     remaining: usize,
     cancelled: Arc<AtomicBool>,
 }
@@ -71,13 +49,23 @@ impl RunStream {
         self.remaining
     }
 
+    /// Whether this process forked after the stream started: its runs stay with the parent's
+    /// pool, and [`RunStream::next_timeout`] and [`Iterator::next`] panic.
+    pub fn is_inherited(&self) -> bool {
+        self.rx.is_inherited()
+    }
+
+    fn rx(&self) -> &Receiver<Finished> {
+        self.rx.get().expect("a RunStream is used in a process forked after it started: its runs stay in the parent")
+    }
+
     /// The next run to finish, waiting at most `timeout` (so a caller can check for an
     /// interrupt between waits). A run that panicked re-raises its panic here.
     pub fn next_timeout(&mut self, timeout: Duration) -> Next {
         if self.remaining == 0 {
             return Next::Done;
         }
-        match self.rx.recv_timeout(timeout) {
+        match self.rx().recv_timeout(timeout) {
             Ok(finished) => self.deliver(finished),
             Err(RecvTimeoutError::Timeout) => Next::Waiting,
             // Every job holds a sender until it has sent: this needs a job lost by the pool.
@@ -105,7 +93,7 @@ impl Iterator for RunStream {
         if self.remaining == 0 {
             return None;
         }
-        let finished = self.rx.recv().ok()?;
+        let finished = self.rx().recv().ok()?;
         match self.deliver(finished) {
             Next::Run(index, result) => Some((index, result)),
             Next::Waiting | Next::Done => None,
@@ -137,7 +125,7 @@ fn job(index: usize, spec: RunSpec, tx: Sender<Finished>, cancelled: Arc<AtomicB
 pub fn run_stream(specs: Vec<RunSpec>, threads: usize) -> RunStream {
     let (tx, rx) = channel();
     let cancelled = Arc::new(AtomicBool::new(false));
-    let stream = RunStream { rx, remaining: specs.len(), cancelled: Arc::clone(&cancelled) };
+    let stream = RunStream { rx: ProcessLocal::new(rx), remaining: specs.len(), cancelled: Arc::clone(&cancelled) };
     match pool(thread_count(threads)) {
         Some(pool) => {
             for (index, spec) in specs.into_iter().enumerate() {

@@ -20,6 +20,7 @@ use idio_core::{Critic, MotorCommand, RlParams, SensorSummary, Variants};
 use crate::episode::StallRuns;
 use crate::error::SimError;
 use crate::maze::Maze;
+use crate::pool::{KeptPool, thread_count};
 use crate::sim::{SimParams, Simulation};
 use crate::sonar::REAR_SONARS;
 
@@ -520,7 +521,7 @@ pub struct VectorEnv {
     needs_reset: Vec<bool>,
     threads: usize,
     /// The `threads - 1` workers that share a step with the calling thread.
-    pool: Option<Arc<rayon::ThreadPool>>,
+    pool: Option<KeptPool>,
 }
 
 impl VectorEnv {
@@ -531,10 +532,10 @@ impl VectorEnv {
             return Err(SimError::InvalidParam { name: "num_envs", value: 0.0, reason: "must be at least 1" });
         }
         let envs = seeds.iter().map(|&s| Env::new(Arc::clone(&maze), config, s)).collect::<Result<Vec<_>, _>>()?;
-        let threads = crate::batch::thread_count(threads);
+        let threads = thread_count(threads);
         // The calling thread steps robots too (it would only wait otherwise), so the pool
         // holds the other threads.
-        let pool = if threads > 1 { crate::batch::pool(threads - 1) } else { None };
+        let pool = if threads > 1 { Some(KeptPool::new(threads - 1)) } else { None };
         Ok(VectorEnv { needs_reset: vec![false; envs.len()], envs, threads, pool })
     }
 
@@ -687,7 +688,7 @@ impl VectorEnv {
                 }
             }
         };
-        match &self.pool {
+        match self.pool.as_mut().and_then(KeptPool::current) {
             // On a worker of this pool (a step inside the caller's own parallel work), the
             // helpers' shares may wait in the caller's own queue, which rayon's scope runs
             // when the caller's share is done: watching for them would only delay that, and
@@ -798,7 +799,7 @@ mod tests {
         };
         let mut alone = VectorEnv::new(Arc::clone(&maze), config, &seeds, 1).expect("a vector");
         let mut shared = VectorEnv::new(maze, config, &seeds, 2).expect("a vector");
-        let pool = crate::batch::pool(1).expect("a pool");
+        let pool = crate::pool::pool(1).expect("a pool");
         let inside = pool.install(|| {
             assert!(pool.current_thread_index().is_some());
             step(&mut shared)
