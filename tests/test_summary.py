@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
+import _thread
 import ast
+import functools
 import math
 import os
 import signal
-import threading
-import time
 import types
 from pathlib import Path
 from typing import Any, get_type_hints
@@ -15,6 +15,7 @@ from typing import Any, get_type_hints
 import numpy as np
 import pytest
 
+import held_controllers
 import idiorust
 from idiorust import _core
 from idiorust.backend import NativeBackend
@@ -118,20 +119,28 @@ def test_a_stream_yields_every_run_once_as_the_batch_does() -> None:
 
 
 def test_ctrl_c_interrupts_a_waiting_stream() -> None:
-    # Open-world runs last their whole t_max: long enough to be interrupted mid-wait (a few
-    # seconds each here, so even a machine several times faster is still in the first run).
-    maze = _core.Maze.load("bench-open20")
-    specs = [_core.RunSpec(maze, "R8", "D1", seed, t_max=400000.0) for seed in range(4)]
+    # The runs are held at their first select, so the stream can only wait. The test hook
+    # makes Ctrl-C arrive (as the signal handler would: the main thread's SIGINT handler is
+    # scheduled, no Python code runs) once the stream has waited its poll interval; the
+    # stream's next look at Ctrl-C must honour it, before it waits again.
+    on_wait = getattr(_core, "_on_stream_wait_for_tests", None)
+    if on_wait is None:
+        if os.environ.get("IDIORUST_REQUIRE_OPTIONAL"):
+            pytest.fail("_core._on_stream_wait_for_tests is missing: build with test-hooks")
+        pytest.skip("the native module was built without the test-hooks feature")
+    maze = _core.Maze.load("m1")
+    held = "held_controllers:Held(gate='ctrl-c')"
+    specs = [_core.RunSpec(maze, held, "D1", seed, t_max=20.0) for seed in range(4)]
     stream = _core.run_stream(specs, threads=1)
-    timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
-    started = time.monotonic()
-    timer.start()
+    on_wait(functools.partial(_thread.interrupt_main, signal.SIGINT))
     try:
         with pytest.raises(KeyboardInterrupt):
             next(stream)
     finally:
-        timer.cancel()
-    assert time.monotonic() - started < 5.0
+        waits = on_wait(None)
+        held_controllers.gate_named("ctrl-c").open()
+    assert waits == 1
+    assert len(stream) == 4  # nothing was delivered
     del stream  # cancels the runs not started
 
 

@@ -6,6 +6,7 @@ mod convert;
 mod core;
 mod errors;
 mod external;
+mod hooks;
 mod sim;
 mod simulation;
 mod vector;
@@ -41,10 +42,13 @@ mod _core {
         m.add("MAX_SEED", idio_core::rng::MAX_SEED)?;
         m.add("MAX_THREADS", crate::args::MAX_THREADS)?;
         crate::sim::add_constants(m)?;
-        // The test hook exists only in builds with the `test-hooks` feature, and stays out of
+        // The test hooks exist only in builds with the `test-hooks` feature, and stay out of
         // `__all__` (and so out of the stub).
         #[cfg(feature = "test-hooks")]
-        m.setattr("_panic_for_tests", pyo3::wrap_pyfunction!(crate::core::panic_for_tests, m)?)?;
+        {
+            m.setattr("_panic_for_tests", pyo3::wrap_pyfunction!(crate::core::panic_for_tests, m)?)?;
+            m.setattr("_on_stream_wait_for_tests", pyo3::wrap_pyfunction!(crate::hooks::on_stream_wait_for_tests, m)?)?;
+        }
         Ok(())
     }
 }

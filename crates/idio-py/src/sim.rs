@@ -593,7 +593,7 @@ impl RunStream {
                 let next = py.detach(|| inner.lock().unwrap_or_else(PoisonError::into_inner).next_timeout(SIGNAL_POLL));
                 match next {
                     Next::Run(index, out) => return Ok(Some((index, result(py, out.map_err(Error::from)?)?))),
-                    Next::Waiting => {}
+                    Next::Waiting => crate::hooks::waited(py)?,
                     Next::Done => return Ok(None),
                 }
             }
