@@ -24,9 +24,10 @@ from idiorust.backend import MazeInfo, RunLog
 from idiorust.experiments import SYSTEMS, PlanError, RunRequest
 from idiorust.summary import Summary
 
-#: How often a dying worker looks at the client's progress record, and for how long at most.
+#: How often a waiting fake looks at what it waits for (the client's progress record, a
+#: marker file), and for how long at most: only a broken test waits that long (a hang guard).
 _POLL: Final = 0.01
-_PATIENCE: Final = 10.0
+_PATIENCE: Final = 120.0
 
 
 def fake_geometry(name: str) -> dict[str, Any]:
@@ -42,6 +43,9 @@ class FakeBackend:
     ``exec_log``, if given, gets the key of every executed run appended (one line each), so a
     test can count executions across processes. ``favour`` names systems whose runs are made
     clearly better (T and sigma a third of the others'), for tests of the runner's choices.
+    ``hold_after`` (with ``exec_log``): once the log holds that many runs, a run about to
+    start waits (until its process is killed, or the hang guard), so a test can stop a
+    process known to be mid-experiment, however fast or slow the machine.
     """
 
     name = "fake"
@@ -53,9 +57,11 @@ class FakeBackend:
         delay: float = 0.0,
         exec_log: str | Path | None = None,
         favour: Sequence[str] = (),
+        hold_after: int | None = None,
     ) -> None:
         self.delay = delay
         self.exec_log = Path(exec_log) if exec_log is not None else None
+        self.hold_after = hold_after
         self.favour = tuple(favour)
 
     def key(self, request: RunRequest) -> str:
@@ -110,7 +116,15 @@ class FakeBackend:
             "marker_visible_share": float(rng.uniform(0.05, 0.09)),
         }
 
+    def executed(self) -> int:
+        """The runs in ``exec_log`` so far (in every process writing to it)."""
+        if self.exec_log is None or not self.exec_log.exists():
+            return 0
+        return len(self.exec_log.read_text(encoding="utf-8").splitlines())
+
     def _execute(self, request: RunRequest) -> Summary:
+        if self.hold_after is not None and self.executed() >= self.hold_after:
+            time.sleep(_PATIENCE)
         if self.delay > 0:
             time.sleep(self.delay)
         summary = self.summary(request)
@@ -212,3 +226,23 @@ class DyingBackend(FakeBackend):
                         pass
                     time.sleep(_POLL)
                 os._exit(17)
+
+
+class FirstRunFirst(FakeBackend):
+    """A fake whose runs after the first wait until ``marker`` exists (or the hang guard), so
+    a test that creates ``marker`` when the first run reaches the client knows that run
+    travelled while its batch was still running. Needs ``exec_log`` (shared by the worker
+    processes)."""
+
+    def __init__(self, marker: str | Path, **options: Any) -> None:
+        super().__init__(**options)
+        self.marker = Path(marker)
+
+    def _execute(self, request: RunRequest) -> Summary:
+        if self.executed() >= 1:
+            deadline = time.monotonic() + _PATIENCE
+            while not self.marker.exists():
+                if time.monotonic() > deadline:
+                    self.marker.touch()  # the later runs wait no more: the test fails
+                time.sleep(_POLL)
+        return super()._execute(request)

@@ -29,10 +29,14 @@ def run_cli(
     return code, out, err
 
 
-def fake_cli_command(args: list[str], exec_log: Path, delay: float = 0.05) -> list[str]:
+def fake_cli_command(
+    args: list[str], exec_log: Path, delay: float = 0.05, hold_after: int | None = None
+) -> list[str]:
     """The command of a CLI subprocess on the fake backend (favouring R8): each run takes
-    ``delay`` seconds and appends its key to ``exec_log``."""
-    return [sys.executable, str(FAKE_CLI), str(delay), str(exec_log), *args]
+    ``delay`` seconds and appends its key to ``exec_log``; once ``exec_log`` holds
+    ``hold_after`` runs, the next waits to be killed."""
+    hold = "-" if hold_after is None else str(hold_after)
+    return [sys.executable, str(FAKE_CLI), str(delay), str(exec_log), hold, *args]
 
 
 def subprocess_env() -> dict[str, str]:

@@ -13,7 +13,7 @@ from typing import Any
 
 import pytest
 
-from fakes import DyingBackend, FakeBackend
+from fakes import DyingBackend, FakeBackend, FirstRunFirst
 from helpers import count_runs, fake_cli_command, subprocess_env
 from idiorust.backend import NativeBackend
 from idiorust.dask_worker import _RunStream
@@ -150,20 +150,23 @@ def test_killed_worker_costs_only_its_batch(client: Any, tmp_path: Path) -> None
 
 
 def test_runs_stream_in_before_their_batch_ends(client: Any, tmp_path: Path) -> None:
-    log = tmp_path / "exec.log"
-    backend = FakeBackend(delay=0.5, exec_log=log)
+    log, marker = tmp_path / "exec.log", tmp_path / "first-stored"
+    # the batch's later runs wait until the first is stored (the marker): only a first run
+    # that travels before its batch ends lets them go
+    backend = FirstRunFirst(marker, exec_log=log)
     finished_at_first_commit: list[int] = []
 
     def on_done(request: RunRequest, key: str, summary: Summary) -> None:
         if not finished_at_first_commit:
             finished_at_first_commit.append(len(log.read_text().splitlines()))
+            marker.touch()
 
     engine = DaskEngine(client=client, batch_size=4)
     with ResultStore(tmp_path / "s.sqlite") as store:
         execute_requests(fake_requests(4), backend, store, plan="p", engine=engine, on_done=on_done)
         assert len(store) == 4
-    # one batch of four runs: the first was stored while the batch still ran
-    assert finished_at_first_commit[0] < 4
+    # one batch of four runs: the first was stored while the other three waited
+    assert finished_at_first_commit == [1]
 
 
 def test_a_lost_stream_loses_nothing(
@@ -314,7 +317,9 @@ def test_sigkill_of_a_dask_sweep_loses_and_repeats_nothing(tmp_path: Path) -> No
     log1, log2 = tmp_path / "exec1.log", tmp_path / "exec2.log"
     args = ["sweep", "--system", "ID", "--b", "5,80", "--k1", "0.6,0.65",
             "--runs", "6", "--out", str(out), "--quiet", "--no-plots"]  # fmt: skip
-    cmd = fake_cli_command([*args, "--engine", "dask", "--workers", "2"], log1)
+    # the workers hold the runs after the 8th (one more may slip in: two workers read the
+    # log at once), so the sweep is certainly mid-way when it is killed
+    cmd = fake_cli_command([*args, "--engine", "dask", "--workers", "2"], log1, hold_after=8)
 
     proc = subprocess.Popen(
         cmd,
@@ -324,10 +329,10 @@ def test_sigkill_of_a_dask_sweep_loses_and_repeats_nothing(tmp_path: Path) -> No
         start_new_session=True,
     )
     try:
-        deadline = time.monotonic() + 90
-        while count_runs(db) < 5:
+        deadline = time.monotonic() + 120  # a hang guard: the held sweep waits to be killed
+        while count_runs(db) < 8:
             assert proc.poll() is None, "the sweep ended before it could be killed"
-            assert time.monotonic() < deadline, "the sweep did not start"
+            assert time.monotonic() < deadline, "the sweep did not store its first 8 runs"
             time.sleep(0.02)
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
@@ -338,7 +343,7 @@ def test_sigkill_of_a_dask_sweep_loses_and_repeats_nothing(tmp_path: Path) -> No
     with ResultStore(db) as store:
         before = store.keys()
     total = 4 * 6
-    assert 5 <= len(before) < total
+    assert 8 <= len(before) <= 9
 
     from idiorust.cli import main
 

@@ -127,7 +127,7 @@ def test_a_plan_that_is_not_a_regular_file_is_refused_at_once(tmp_path: Path) ->
         # a FIFO would block in open() and /dev/zero fill memory without the check
         worker = threading.Thread(target=_load_into, args=(path, result), daemon=True)
         worker.start()
-        worker.join(10)
+        worker.join(60)  # a hang guard: the refusal takes no time
         assert not worker.is_alive(), f"{path}: blocked"
         (error,) = result
         assert isinstance(error, PlanError) and isinstance(error, IdiorustError)

@@ -75,13 +75,14 @@ def test_sigkill_mid_experiment_loses_and_repeats_nothing(
     log1, log2 = tmp_path / "exec1.log", tmp_path / "exec2.log"
     env = subprocess_env()
     args = ["reproduce", "--runs", "2", "--out", str(out), "--quiet", "--no-plots"]
-    cmd = fake_cli_command(args, log1)
+    # the run after the 7th waits to be killed: the experiment is certainly mid-way
+    cmd = fake_cli_command(args, log1, hold_after=7)
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
-        deadline = time.monotonic() + 60
-        while count_runs(db) < 5:
+        deadline = time.monotonic() + 120  # a hang guard: the held experiment waits
+        while count_runs(db) < 7:
             assert proc.poll() is None, proc.stderr.read() if proc.stderr else ""
-            assert time.monotonic() < deadline, "the experiment did not start"
+            assert time.monotonic() < deadline, "the experiment did not store its first 7 runs"
             time.sleep(0.02)
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=30)
@@ -100,9 +101,9 @@ def test_sigkill_mid_experiment_loses_and_repeats_nothing(
     # M1's best R system and M2 adds none)
     total = len(plan.requests(plan.worlds[0])) + len(plan.requests(plan.worlds[1]))
     assert total == 26
-    assert 5 <= len(before) < total
-    # at most the run in flight was executed but not committed
-    assert len(before) <= len(executed_first) <= len(before) + 1
+    assert len(before) == 7
+    # every run executed was committed (the eighth was held before it ran)
+    assert len(executed_first) == len(before)
 
     assert main(args, backend=FakeBackend(exec_log=log2, favour=("R8",))) == 0
     executed_again = _lines(log2)

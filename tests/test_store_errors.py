@@ -8,7 +8,6 @@ import signal
 import sqlite3
 import subprocess
 import sys
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -187,9 +186,7 @@ def test_a_second_process_is_refused_while_the_first_holds_the_store(tmp_path: P
     )
     try:
         assert holder.stdout is not None and holder.stdout.readline() == "holding\n"
-        started = time.monotonic()
         result = cli("reproduce", "--runs", "1", "--out", str(out), "--no-plots", "--quiet")
-        assert time.monotonic() - started < 60  # refused at once, not after running
         assert result.returncode == 1
         (line,) = result.stderr.strip().splitlines()
         assert line == (
@@ -197,6 +194,7 @@ def test_a_second_process_is_refused_while_the_first_holds_the_store(tmp_path: P
             f"use by another idiorust process (pid {holder.pid}); wait for it to finish, or "
             "use another output directory"
         )
+        # refused before running anything: no report, and (below) no run in the store
         assert not (out / "report.md").exists()
         # in this process too, and reading beside the writer is allowed
         with pytest.raises(StoreError, match="in use by another idiorust process"):

@@ -5,10 +5,15 @@
 
 mod common;
 
-use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
 
-use idio_core::{Paratope, System};
-use idio_sim::{Next, RunOutput, RunSpec, SimParams, run, run_batch, run_stream, summary_fields};
+use idio_core::selector::{Failure, Observation};
+use idio_core::{Paratope, Selector, System};
+use idio_sim::{
+    ExternalController, Next, RunOutput, RunSpec, SelectorFactory, SimError, SimParams, run, run_batch, run_stream,
+    summary_fields,
+};
 
 fn specs() -> Vec<RunSpec> {
     let m1 = common::load("m1.toml");
@@ -77,28 +82,70 @@ fn a_stream_delivers_every_run_once_with_the_same_bits() {
     }
 }
 
+/// Counts the runs that start (each makes its selector) and holds every run but seed 0's at
+/// its start until the gate opens; its selector executes alpha, as RL does.
+#[derive(Default)]
+struct Held {
+    started: AtomicUsize,
+    open: Mutex<bool>,
+    opened: Condvar,
+}
+
+impl SelectorFactory for Held {
+    fn make(&self, seed: u64) -> Result<Box<dyn Selector>, SimError> {
+        self.started.fetch_add(1, Ordering::SeqCst);
+        let mut open = self.open.lock().unwrap();
+        while seed != 0 && !*open {
+            open = self.opened.wait(open).unwrap();
+        }
+        Ok(Box::new(Alpha))
+    }
+}
+
+struct Alpha;
+
+impl Selector for Alpha {
+    fn name(&self) -> &str {
+        "alpha"
+    }
+
+    fn select(&mut self, o: &Observation<'_>) -> Result<i64, Failure> {
+        Ok(i64::from(o.alpha))
+    }
+
+    fn learn(&mut self, _success: bool) -> Result<(), Failure> {
+        Ok(())
+    }
+}
+
 #[test]
 fn a_dropped_stream_starts_no_more_runs() {
-    // Open-world runs all last t_max: 64 of them queue far longer than the two in flight.
-    let open = common::load("bench-open20.toml");
-    let long: Vec<RunSpec> = (0..64u64)
+    let held = Arc::new(Held::default());
+    let m1 = common::load("m1.toml");
+    let queued: Vec<RunSpec> = (0..64u64)
         .map(|seed| {
-            let mut spec = RunSpec::new(Arc::clone(&open), System::R8, Paratope::builtin("D1").unwrap(), seed);
-            spec.sim.t_max = 400.0;
+            let mut spec = RunSpec::new(Arc::clone(&m1), System::External, Paratope::builtin("D1").unwrap(), seed);
+            spec.sim.t_max = 20.0;
+            let factory = Arc::clone(&held) as Arc<dyn SelectorFactory>;
+            spec.controller =
+                Some(ExternalController { name: "held".into(), params: serde_json::json!({}), version: None, factory });
             spec
         })
         .collect();
-    let started = std::time::Instant::now();
-    let mut stream = run_stream(long, 2);
-    assert!(stream.next().expect("a first run").1.is_ok());
-    let one_run = started.elapsed();
+    let mut stream = run_stream(queued, 2);
+    // Only seed 0's run can finish. Before the drop, the other worker may have started seed
+    // 1's and the first, once free again, seed 2's: both wait at the gate.
+    let (index, first) = stream.next().expect("a first run");
+    assert!(index == 0 && first.is_ok());
     drop(stream);
-    // The same pool is free again once the two runs in flight end (31 runs' time if the
-    // queued ones still ran).
-    let again = std::time::Instant::now();
+    *held.open.lock().unwrap() = true;
+    held.opened.notify_all();
+    // A batch on the same pool starts after every run queued before it was taken: the
+    // dropped stream's were skipped, not run.
     let out = run_batch(&specs()[..2], 2);
     assert!(out.iter().all(Result::is_ok));
-    assert!(again.elapsed() < one_run * 10, "{:?} after dropping, one run takes {one_run:?}", again.elapsed());
+    let started = held.started.load(Ordering::SeqCst);
+    assert!((1..=3).contains(&started), "{started} of 64 runs started");
 }
 
 #[test]
