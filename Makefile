@@ -24,7 +24,8 @@ $(VENV)/.deps: pyproject.toml
 venv: $(VENV)/.deps ## Create the virtualenv with every Python dependency
 
 # Cargo features of the native module: empty for users; `make test-python` builds with
-# `test-hooks` (the panic hook the tests need), `make build FEATURES=test-hooks` does too.
+# `test-hooks` (the hooks the tests need: a panic, a stream's wait), `make build
+# FEATURES=test-hooks` does too.
 FEATURES ?=
 
 build: $(VENV)/.deps ## Build the native module (release) into the virtualenv (FEATURES=... adds cargo features)
@@ -32,13 +33,20 @@ build: $(VENV)/.deps ## Build the native module (release) into the virtualenv (F
 	$(PY) -m pip install --quiet --no-build-isolation --no-deps -e . \
 		$(if $(FEATURES),--config-settings=build-args="--features $(FEATURES)")
 
-# The replay page's test (tests/test_replay_browser.py) drives a headless Chromium, which CI
-# requires: install the system's package when no Chromium is on the PATH (Debian / Ubuntu).
+# The replay page's test (tests/test_replay_browser.py) drives a headless Chromium, which
+# `make test` requires: with none on the PATH (under any name the test looks for), install
+# the system's package, Debian's `chromium`, with apt-get (as root, or through sudo).
+BROWSERS := chromium chromium-browser google-chrome google-chrome-stable
 SUDO := $(shell [ "$$(id -u)" -eq 0 ] || echo sudo)
-browser: ## Install a headless Chromium (the system's package) unless one is installed
-	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
-		{ $(SUDO) apt-get update -qq && \
-		  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; }
+browser: ## Install a headless Chromium (Debian's package) unless one is on the PATH
+	@for name in $(BROWSERS); do command -v $$name >/dev/null 2>&1 && exit 0; done; \
+	fail() { echo "make browser: $$1; install Chromium yourself (any of: $(BROWSERS))" >&2; exit 1; }; \
+	command -v apt-get >/dev/null 2>&1 || fail "no Chromium on the PATH and no apt-get to install one"; \
+	echo "make browser: no Chromium on the PATH: installing Debian's chromium package"; \
+	{ $(SUDO) apt-get update -qq && \
+	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq -o DPkg::Lock::Timeout=300 \
+		chromium >/dev/null; } || fail "apt-get could not install the chromium package"; \
+	command -v chromium >/dev/null 2>&1 || fail "the chromium package is installed but no chromium is on the PATH"
 
 reproduce: build ## The main job: reproduce the paper's Tables 5 and 6 into $(OUT)
 	$(VENV)/bin/idiorust reproduce --out $(OUT) --threads $(THREADS)
@@ -58,11 +66,11 @@ test-rust: ## Rust tests of the core and the simulator
 	cargo test --release
 	cargo test --release -p idio-sim --features count-allocations --test allocations
 
-test-python: ## Python tests (slow ones excluded; optional dependencies and test hooks required)
+test-python: browser ## Python tests (slow ones excluded; optional dependencies, test hooks and Chromium required)
 	$(MAKE) build FEATURES=test-hooks
 	IDIORUST_REQUIRE_OPTIONAL=1 $(PY) -m pytest
 
-test-slow: ## Python tests marked slow (the SIGKILL resume tests, the docs' examples on Dask)
+test-slow: browser ## Python tests marked slow (the SIGKILL resume tests, the docs' examples on Dask)
 	$(MAKE) build FEATURES=test-hooks
 	IDIORUST_REQUIRE_OPTIONAL=1 $(PY) -m pytest -m slow
 
