@@ -6,6 +6,7 @@ mod convert;
 mod core;
 mod errors;
 mod external;
+mod hooks;
 mod replay;
 mod sim;
 mod simulation;
@@ -47,10 +48,13 @@ mod _core {
         m.add("MAX_QUERY_POSES", idio_sim::query::MAX_POSES)?;
         m.add("RUN_PARAMETERS", crate::core::run_parameters(m.py())?)?;
         crate::sim::add_constants(m)?;
-        // The test hook exists only in builds with the `test-hooks` feature, and stays out of
+        // The test hooks exist only in builds with the `test-hooks` feature, and stay out of
         // `__all__` (and so out of the stub).
         #[cfg(feature = "test-hooks")]
-        m.setattr("_panic_for_tests", pyo3::wrap_pyfunction!(crate::core::panic_for_tests, m)?)?;
+        {
+            m.setattr("_panic_for_tests", pyo3::wrap_pyfunction!(crate::core::panic_for_tests, m)?)?;
+            m.setattr("_on_stream_wait_for_tests", pyo3::wrap_pyfunction!(crate::hooks::on_stream_wait_for_tests, m)?)?;
+        }
         Ok(())
     }
 }
