@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from idiorust import _core
-from idiorust.cli.main import write_log
+from idiorust.runs.logfile import write_log
 from idiorust.viz import replay
 
 T_MAX = 1200.0

@@ -63,8 +63,8 @@ LAYERS: tuple[tuple[Unit, ...], ...] = (
     (
         (
             "runs",
-            "the results store, log datasets, the runners",
-            (("store", "logstore"), ("runner",), ("sweep_runner",)),
+            "the results store, log files and datasets, the runners",
+            (("store", "logfile", "logstore"), ("runner",), ("sweep_runner",)),
         ),
     ),
     (("viz", "the maze's outlines, figures and replays", (("maze",), ("plots",), ("replay",))),),

@@ -18,8 +18,8 @@ from PIL import Image
 
 import idiorust
 from idiorust import _core
-from idiorust.cli.main import write_log
 from idiorust.errors import ConfigError, IdiorustError, StoreError
+from idiorust.runs.logfile import write_log
 from idiorust.runs.logstore import LogDataset
 from idiorust.viz import replay
 
@@ -262,7 +262,7 @@ def test_doors_from_poses_match_doors_passed() -> None:
         mismatched = np.flatnonzero(inferred != np.asarray(log["doors_passed"]))
         assert mismatched.size == 0, (system, seed, mismatched[:5])
         closed_any += int(inferred[-1])
-        basic = {k: v for k, v in log.items() if k in replay._ROW_COLUMNS}
+        basic = {k: v for k, v in log.items() if k in replay.ROW_COLUMNS}
         r = replay.load_replay(basic, maze=maze)
         assert r.doors_source == "poses"
         np.testing.assert_array_equal(r.doors_closed, log["doors_passed"])

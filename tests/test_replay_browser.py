@@ -22,7 +22,7 @@ import pytest
 from PIL import Image
 
 import idiorust
-from idiorust.cli.main import write_log
+from idiorust.runs.logfile import write_log
 from idiorust.runs.logstore import LogDataset
 from idiorust.viz import replay
 

@@ -5,10 +5,9 @@ module per command (:mod:`.run`, :mod:`.reproduce`, :mod:`.experiment`, :mod:`.s
 
 from __future__ import annotations
 
-from idiorust.cli.main import build_parser, main, write_log
+from idiorust.cli.main import build_parser, main
 
 __all__ = [
     "build_parser",
     "main",
-    "write_log",
 ]

@@ -50,11 +50,10 @@ from typing import IO, Any, Final, NoReturn, Protocol
 
 from idiorust.cli import experiment, mazes, replay, reproduce, run, study, sweep, variants
 from idiorust.cli.common import UsageError, one_line
-from idiorust.cli.run import write_log
 from idiorust.engines.backend import Backend, NativeBackend
 from idiorust.errors import IdiorustError
 
-__all__ = ["build_parser", "main", "write_log"]
+__all__ = ["build_parser", "main"]
 
 PROG = "idiorust"
 

@@ -23,16 +23,15 @@ from idiorust.cli.common import (
 )
 from idiorust.engines.backend import Backend
 from idiorust.plan.plans import RUN_PARAMETERS, Params, PlanError, RunRequest, parameter_help
+from idiorust.runs.logfile import LOG_FORMATS, write_log
 from idiorust.systems import PARATOPES, SYSTEMS
 from idiorust.viz import replay
 from idiorust.viz.plots import plot_maze
 
 if TYPE_CHECKING:
-    import numpy as np
+    pass
 
-__all__ = ["LOG_FORMATS", "add_parser", "command", "write_log"]
-
-LOG_FORMATS = (".csv", ".npz", ".parquet")
+__all__ = ["add_parser", "command"]
 
 
 def _param_options(p: argparse.ArgumentParser) -> None:
@@ -103,32 +102,6 @@ def _json_value(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
-
-
-def write_log(log: dict[str, np.ndarray], path: Path) -> None:
-    """Write a per-iteration log as CSV / Parquet (2-D arrays become columns ``name_j``) or
-    as a compressed ``.npz`` of the arrays."""
-    import numpy as np
-
-    if path.suffix == ".npz":
-        arrays: dict[str, Any] = {k: np.asarray(v) for k, v in log.items()}
-        np.savez_compressed(path, **arrays)
-        return
-    import pandas as pd
-
-    columns: dict[str, np.ndarray] = {}
-    for name, values in log.items():
-        arr = np.asarray(values)
-        if arr.ndim == 1:
-            columns[name] = arr
-        elif arr.ndim == 2:
-            for j in range(arr.shape[1]):
-                columns[f"{name}_{j}"] = arr[:, j]
-    frame = pd.DataFrame(columns)
-    if path.suffix == ".csv":
-        frame.to_csv(path, index=False)
-    else:
-        frame.to_parquet(path, index=False, engine="pyarrow")
 
 
 def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:

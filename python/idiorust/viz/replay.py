@@ -30,8 +30,6 @@ import json
 import math
 import os
 import string
-import zipfile
-import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -42,6 +40,7 @@ import numpy as np
 
 from idiorust import _core
 from idiorust.errors import ConfigError, InternalError, StoreError
+from idiorust.runs.logfile import MAX_LOG_BYTES, MAX_ROWS, ROW_COLUMNS, read_log
 from idiorust.runs.logstore import LogDataset
 from idiorust.viz.maze import MazeOutlines, read_geometry
 
@@ -85,18 +84,10 @@ FPS_RANGE = (0.1, 100.0)
 MAX_FRAMES = 20_000
 #: The widths, in pixels, a replay's maze may be drawn at.
 WIDTH_RANGE = (64, 4096)
-#: The most rows a replayed log may have: what one native query takes (a run of the
-#: default 1,200 s has 2,400).
-MAX_ROWS: int = _core.MAX_QUERY_POSES
-#: The largest log file read (its size on disk; an .npz's arrays also count uncompressed).
-MAX_LOG_BYTES = 512 << 20
-#: An .npz log with more arrays than this is not a run log.
-MAX_NPZ_ARRAYS = 1_000
 REPLAY_FORMATS = (".gif", ".mp4", ".html")
 #: Every PAGE_RAY_STEP-th laser ray goes into the page (the fan's outline).
 PAGE_RAY_STEP = 4
 
-_ROW_COLUMNS = ("t", "x", "y", "theta", "presenting", "dominant", "alpha", "executed")
 #: Integer columns and the values they hold (the panel draws from them).
 _INTEGER_COLUMNS = {
     "presenting": 256,
@@ -125,126 +116,7 @@ def load_log(
         return _dataset_run(path, key)
     if key is not None:
         raise ConfigError(f"replay: key= selects a run of a log dataset, but {path} is a file")
-    if not path.is_file():
-        raise ConfigError(f"replay: no log file or log dataset at {path}")
-    suffix = path.suffix.lower()
-    if suffix not in (".npz", ".csv", ".parquet"):
-        raise ConfigError(
-            f"replay: unsupported log format {path.suffix!r} of {path} (.csv, .npz, .parquet, "
-            "or a log dataset's directory)"
-        )
-    size = path.stat().st_size
-    if size == 0:
-        raise ConfigError(f"replay: {path} is empty, not a {suffix} log")
-    if size > MAX_LOG_BYTES:
-        raise ConfigError(
-            f"replay: {path} is {size} bytes, more than the {MAX_LOG_BYTES} a log file may have"
-        )
-    columns = _read_npz(path) if suffix == ".npz" else _read_table(path, suffix)
-    return _check_columns(columns, str(path)), {}
-
-
-def _bad_file(path: Path, suffix: str, exc: BaseException) -> ConfigError:
-    reason = " ".join(str(exc).split()) or type(exc).__name__
-    return ConfigError(f"replay: {path} is not a readable {suffix} log ({reason:.200})")
-
-
-def _read_npz(path: Path) -> dict[str, np.ndarray | None]:
-    """The arrays of an .npz log, each member's header checked (shape, type, size) before
-    its data is read; a damaged archive (truncated, bad CRC, not a zip) is named."""
-    fmt = np.lib.format
-    columns: dict[str, np.ndarray | None] = {}
-    try:
-        with zipfile.ZipFile(path) as archive:
-            members = archive.infolist()
-            if len(members) > MAX_NPZ_ARRAYS:
-                raise ConfigError(
-                    f"replay: {path} holds {len(members)} arrays, more than a run log's "
-                    f"{MAX_NPZ_ARRAYS}"
-                )
-            total = sum(m.file_size for m in members)
-            if total > MAX_LOG_BYTES:
-                raise ConfigError(
-                    f"replay: {path} holds {total} bytes of arrays, more than the "
-                    f"{MAX_LOG_BYTES} a log may have"
-                )
-            for member in members:
-                name = member.filename.removesuffix(".npy")
-                with archive.open(member) as f:
-                    version = fmt.read_magic(f)
-                    if version == (1, 0):
-                        shape, fortran, dtype = fmt.read_array_header_1_0(f)
-                    elif version in ((2, 0), (3, 0)):
-                        shape, fortran, dtype = fmt.read_array_header_2_0(f)
-                    else:
-                        raise ValueError(f"array {name!r}: unsupported .npy version {version}")
-                    if dtype.hasobject:
-                        raise ValueError(f"array {name!r} holds Python objects")
-                    if len(shape) > 2 or (shape and shape[0] > MAX_ROWS):
-                        raise ValueError(f"array {name!r} has shape {shape}")
-                    count = math.prod(shape)
-                    if count * dtype.itemsize > member.file_size:
-                        raise ValueError(f"array {name!r} is truncated")
-                    data = f.read(count * dtype.itemsize)
-                    if len(data) != count * dtype.itemsize:
-                        raise ValueError(f"array {name!r} is truncated")
-                    flat = np.frombuffer(data, dtype=dtype)
-                    columns[name] = (
-                        flat.reshape(shape, order="F") if fortran else flat.reshape(shape)
-                    )
-    except ConfigError:
-        raise
-    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, TypeError) as exc:
-        raise _bad_file(path, ".npz", exc) from None
-    return columns
-
-
-def _read_table(path: Path, suffix: str) -> dict[str, np.ndarray | None]:
-    import pandas as pd
-
-    try:
-        if suffix == ".parquet":
-            import pyarrow as pa  # type: ignore[import-untyped]
-            import pyarrow.parquet as pq  # type: ignore[import-untyped]
-
-            try:
-                rows = pq.ParquetFile(path).metadata.num_rows
-            except pa.ArrowException as exc:
-                raise ValueError(str(exc)) from exc
-            if rows > MAX_ROWS:
-                raise ConfigError(
-                    f"replay: {path} has {rows} rows, more than the {MAX_ROWS} a replay takes"
-                )
-            try:
-                frame = pd.read_parquet(path, engine="pyarrow")
-            except pa.ArrowException as exc:
-                raise ValueError(str(exc)) from exc
-        else:
-            frame = pd.read_csv(path, nrows=MAX_ROWS + 1)
-            if len(frame) > MAX_ROWS:
-                raise ConfigError(
-                    f"replay: {path} has more than the {MAX_ROWS} rows a replay takes"
-                )
-    except ConfigError:
-        raise
-    except (OSError, ValueError, TypeError) as exc:
-        raise _bad_file(path, suffix, exc) from None
-    columns: dict[str, np.ndarray | None] = {}
-    wide: dict[str, dict[int, np.ndarray]] = {}
-    for name in frame.columns:
-        base, _, index = str(name).rpartition("_")
-        values = frame[name].to_numpy()
-        if base and index.isdigit() and str(name) not in _ROW_COLUMNS:
-            wide.setdefault(base, {})[int(index)] = values
-        else:
-            columns[str(name)] = values
-    for base, parts in wide.items():
-        if sorted(parts) != list(range(len(parts))):
-            raise ConfigError(
-                f"replay: {path}: the columns {base}_j are not numbered 0 to {len(parts) - 1}"
-            )
-        columns[base] = np.stack([parts[j] for j in range(len(parts))], axis=1)
-    return columns
+    return _check_columns(read_log(path), str(path)), {}
 
 
 def _dataset_run(
@@ -271,7 +143,7 @@ def _check_columns(
     """The log's columns as arrays, checked: the row columns present, every column numeric
     with one row per iteration (at most :data:`MAX_ROWS`), the pose and time finite, time
     not decreasing, the panel's integers in range."""
-    missing = [c for c in _ROW_COLUMNS if columns.get(c) is None]
+    missing = [c for c in ROW_COLUMNS if columns.get(c) is None]
     if missing:
         raise ConfigError(f"replay: {where} is not a run log: no column {', '.join(missing)}")
     out: dict[str, np.ndarray | None] = {}
