@@ -92,4 +92,12 @@ def test_a_geometry_without_outlines_is_refused() -> None:
     del g["wall_corners"]
     with pytest.raises(ValueError, match=r"\d+ walls but 0 wall_corners"):
         plots.maze_figure(g)
-    assert not hasattr(plots, "_wall_polygon")  # no second copy of the rule
+
+
+def test_the_drawing_takes_the_corners_it_is_given() -> None:
+    """The figure draws the native corners and computes no outline of its own: corners moved
+    in the geometry move the drawn walls with them, the centre lines unchanged."""
+    g = geometry("m1")
+    g["wall_corners"] = [[[x + 1.0, y] for x, y in wall] for wall in g["wall_corners"]]
+    for polygon, corners in zip(wall_patches(plots.maze_figure(g)), g["wall_corners"], strict=True):
+        np.testing.assert_allclose(polygon, np.asarray(corners, dtype=float), atol=1e-12)
