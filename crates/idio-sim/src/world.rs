@@ -7,6 +7,16 @@
 //! build (better than incremental insertion for a static scene) and rebuilt when a door
 //! closes; it holds collider indices, exactly as Rapier's broad phase does, so the
 //! pipeline resolves every leaf to its collider.
+//!
+//! The build is parry's PLOC, which pairs each node with its best neighbour in Morton order,
+//! pass after pass. Solids piled on one another (coincident or nested boxes) defeat it: a
+//! pass then pairs only a few nodes, the passes grow with the pile, the time grows with its
+//! square and the tree's depth with its size (52,000 coincident boxes took 48 s; 55,000
+//! overflowed the stack in parry's recursive refit). [`build_strategy`] counts PLOC's passes
+//! before building (the same arithmetic, without the tree) and, past [`MAX_PLOC_PASSES`],
+//! builds top-down by binned SAH instead, which splits a pile in halves: a shallow tree in
+//! `n log n`. Every query returns a nearest distance, a first time of impact or a yes or no,
+//! so the tree's shape changes no result; worlds that PLOC builds well keep its tree.
 
 use std::fmt;
 
@@ -16,6 +26,7 @@ use rapier2d::parry::bounding_volume::BoundingVolume;
 use rapier2d::parry::partitioning::{Bvh, BvhBuildStrategy, BvhNode};
 use rapier2d::parry::query::{DefaultQueryDispatcher, QueryDispatcher, Ray};
 use rapier2d::parry::shape::{Cuboid, Shape};
+use rapier2d::parry::utils::morton::morton_encode_u64_unorm;
 use rapier2d::prelude::{
     Collider, ColliderBuilder, ColliderHandle, ColliderSet, QueryFilter, QueryPipeline, RigidBodySet,
 };
@@ -27,6 +38,11 @@ use crate::robot;
 static DISPATCHER: DefaultQueryDispatcher = DefaultQueryDispatcher;
 /// Advancement steps a sweep may take against one collider before it counts as touching.
 const MAX_ADVANCEMENT_STEPS: usize = 256;
+/// The most passes PLOC may take over a world's solids before the tree is built top-down
+/// instead ([`build_strategy`]): a world PLOC builds well takes a few dozen (each of Stage's
+/// 21 bitmaps, up to `hospital.png`'s 6,185 boxes, takes 10 to 46; 50,000 boxes strewn at
+/// random, 45), a pile of `k` coincident solids about `k`.
+pub const MAX_PLOC_PASSES: usize = 96;
 
 /// A door's marker as the camera sees it: a square, sensor-only.
 #[derive(Debug, Clone, Copy)]
@@ -54,6 +70,8 @@ pub struct World {
     colliders: ColliderSet,
     bodies: RigidBodySet,
     bvh: Bvh,
+    /// How `bvh` is built (and rebuilt when a door closes).
+    strategy: BvhBuildStrategy,
     /// The leaves of `bvh`: (collider index, AABB) of every solid currently in the world.
     leaves: Vec<(usize, Aabb)>,
     /// The fan kernel's copy of each leaf, in the same order.
@@ -97,6 +115,66 @@ pub(crate) fn collider_for(shape: &SolidShape) -> Option<Collider> {
     Some(c.build())
 }
 
+/// The number of passes parry's PLOC build ([`BvhBuildStrategy::Ploc`]) makes over `leaves`,
+/// or `None` past `cap`: the same Morton sort and the same pairing of each node with the
+/// neighbour (16 either side) whose merged box has the least perimeter, mutual pairs merged,
+/// on the same f32 boxes, without building the tree. Each pass adds at most one level.
+pub fn ploc_passes(leaves: &[(usize, Aabb)], cap: usize) -> Option<usize> {
+    const SEARCH_RADIUS: usize = 16;
+    let mut nodes: Vec<Aabb> = leaves.iter().map(|&(_, aabb)| aabb).collect();
+    if nodes.len() < 2 {
+        return Some(0);
+    }
+    let centres = Aabb::from_points(nodes.iter().map(|a| a.center()));
+    let inv_extents = centres.extents().map(|e| 1.0 / e);
+    nodes.sort_by_cached_key(|a| morton_encode_u64_unorm((a.center() - centres.mins) * inv_extents));
+    let mut candidates = vec![usize::MAX; nodes.len()];
+    let mut next = Vec::with_capacity(nodes.len());
+    let mut passes = 0;
+    while nodes.len() > 1 {
+        passes += 1;
+        if passes > cap {
+            return None;
+        }
+        let last = nodes.len() - 1;
+        for (i, node) in nodes.iter().enumerate() {
+            let mut best = (Real::MAX, usize::MAX);
+            for (k, other) in
+                nodes.iter().enumerate().take((i + SEARCH_RADIUS).min(last) + 1).skip(i.saturating_sub(SEARCH_RADIUS))
+            {
+                let sah = node.merged(other).half_area_or_perimeter();
+                if k != i && sah < best.0 {
+                    best = (sah, k);
+                }
+            }
+            candidates[i] = best.1;
+        }
+        for (i, node) in nodes.iter().enumerate() {
+            let k = candidates[i];
+            match nodes.get(k) {
+                Some(other) if candidates.get(k) == Some(&i) => {
+                    if i < k {
+                        next.push(node.merged(other));
+                    }
+                }
+                _ => next.push(*node),
+            }
+        }
+        std::mem::swap(&mut nodes, &mut next);
+        next.clear();
+    }
+    Some(passes)
+}
+
+/// How to build the tree over `leaves`: PLOC when it takes at most [`MAX_PLOC_PASSES`]
+/// passes, else binned SAH (see the module's notes).
+pub fn build_strategy(leaves: &[(usize, Aabb)]) -> BvhBuildStrategy {
+    match ploc_passes(leaves, MAX_PLOC_PASSES) {
+        Some(_) => BvhBuildStrategy::Ploc,
+        None => BvhBuildStrategy::Binned,
+    }
+}
+
 impl World {
     /// Builds the world: solids first in the given order, then the doors' closing walls,
     /// then the markers, so collider indices are the same on every build.
@@ -126,7 +204,10 @@ impl World {
             let handle = colliders.insert(c);
             markers.push(MarkerGeom { handle, centre: d.marker_centre, half_size: half, heading: d.heading });
         }
-        let bvh = Bvh::from_iter(BvhBuildStrategy::Ploc, leaves.iter().copied());
+        // Decided once, over every solid a run may hold (all doors closed).
+        let all: Vec<(usize, Aabb)> = leaves.iter().chain(&closing).copied().collect();
+        let strategy = build_strategy(&all);
+        let bvh = Bvh::from_iter(strategy, leaves.iter().copied());
         let fan_solids = leaves
             .iter()
             .map(|&(idx, aabb)| FanSolid::new(idx, colliders.get_unknown_gen(idx as u32)?.0, &aabb))
@@ -146,6 +227,7 @@ impl World {
             colliders,
             bodies: RigidBodySet::new(),
             bvh,
+            strategy,
             leaves,
             fan_solids,
             closed: vec![false; doors.len()],
@@ -214,7 +296,7 @@ impl World {
         self.closed[door] = true;
         self.leaves.push(self.closing[door]);
         self.fan_solids.push(self.closing_fan[door].clone());
-        self.bvh = Bvh::from_iter(BvhBuildStrategy::Ploc, self.leaves.iter().copied());
+        self.bvh = Bvh::from_iter(self.strategy, self.leaves.iter().copied());
     }
 
     /// The closing wall of a door as a collider.
@@ -440,5 +522,54 @@ impl World {
     pub fn footprint_overlaps_collider(&self, pose: &RobotPose, collider: &Collider) -> bool {
         let pos12 = robot::footprint_pose(pose).inv_mul(collider.position());
         DISPATCHER.intersection_test(&pos12, &self.footprint, collider.shape()).map_or(true, |hit| hit.intersecting)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    fn square(x: f64, y: f64) -> SolidShape {
+        SolidShape::Rect { centre: [x, y], half: [0.25, 0.25], heading: 0.0 }
+    }
+
+    #[test]
+    fn scattered_solids_keep_ploc_and_a_pile_is_built_top_down() {
+        // 1,600 boxes on a grid: PLOC, in a few dozen passes.
+        let grid: Vec<SolidShape> = (0..1600).map(|i| square((i % 40) as f64, (i / 40) as f64)).collect();
+        let world = World::build(&grid, &[]).unwrap();
+        assert_eq!(world.strategy, BvhBuildStrategy::Ploc);
+        assert!(ploc_passes(&world.leaves, usize::MAX).unwrap() < 40);
+        // A pile of 300 coincident boxes: PLOC would pair one node a pass, 299 passes and a
+        // tree as deep, the count being the build's own.
+        let pile = vec![square(1.0, 1.0); 300];
+        let world = World::build(&pile, &[]).unwrap();
+        let passes = ploc_passes(&world.leaves, usize::MAX).unwrap();
+        assert_eq!(passes, 299);
+        assert!(ploc_passes(&world.leaves, MAX_PLOC_PASSES).is_none());
+        let ploc = Bvh::from_iter(BvhBuildStrategy::Ploc, world.leaves.iter().copied());
+        assert_eq!(ploc.subtree_depth(0) as usize, passes + 1);
+        // Built top-down instead: a balanced tree, kept when a door closes.
+        assert_eq!(world.strategy, BvhBuildStrategy::Binned);
+        assert!(world.bvh.subtree_depth(0) <= 12, "{}", world.bvh.subtree_depth(0));
+        let closing = SolidShape::wall([3.0, 0.0], [3.0, 1.0], 0.1);
+        let door = DoorParts { closing: &closing, marker_centre: [3.0, 0.5], marker_size: 0.3, heading: 0.0 };
+        let mut world = World::build(&pile, &[door]).unwrap();
+        world.close_door(0);
+        assert_eq!(world.strategy, BvhBuildStrategy::Binned);
+        assert!(world.bvh.subtree_depth(0) <= 12, "{}", world.bvh.subtree_depth(0));
+        // Every query answers as over PLOC's tree.
+        let mut deep = world.clone();
+        deep.bvh = Bvh::from_iter(BvhBuildStrategy::Ploc, deep.leaves.iter().copied());
+        for i in 0..400 {
+            let p = [-1.0 + 0.2 * (i % 20) as f64, -1.0 + 0.2 * (i / 20) as f64];
+            assert_eq!(world.distance_to_solids(p, 5.0), deep.distance_to_solids(p, 5.0), "{p:?}");
+            assert_eq!(world.nearest_solid(p, 5.0).map(|n| n.1), deep.nearest_solid(p, 5.0).map(|n| n.1));
+            let dir = [(i as f64).cos(), (i as f64).sin()];
+            assert_eq!(world.cast_ray(&world.query(), p, dir, 8.0), deep.cast_ray(&deep.query(), p, dir, 8.0));
+            let pose = RobotPose::new(p[0], p[1], 0.1 * i as f64);
+            assert_eq!(world.footprint_overlaps(&pose), deep.footprint_overlaps(&pose), "{p:?}");
+        }
     }
 }
