@@ -52,6 +52,11 @@ pub const MIN_SIZE: f64 = 1e-4;
 pub const MAX_GRID_CELLS: usize = 1 << 22;
 /// The most doors a maze may have.
 pub const MAX_DOORS: usize = 256;
+/// The most solids (walls, boxes, polygons, discs) a maze may have, checked before anything
+/// is built: eight times what the largest of Stage's bundled worlds needs (`hospital.png`,
+/// 6,185 boxes), and few enough that any maze of them, however piled, validates in a second
+/// or so (`docs/sim.md`).
+pub const MAX_SOLIDS: usize = 50_000;
 
 /// A validated maze, with its Rapier world built once and cloned per run.
 #[derive(Debug, Clone)]

@@ -1,7 +1,8 @@
 //! The checks a parsed maze file goes through, in order:
 //!
-//! 1. [`Validator::fields`]: every number on its own (finite, positive, within the f32 range
-//!    of [`MAX_COORDINATE`]) and every shape well-formed;
+//! 1. [`Validator::fields`]: the number of solids ([`MAX_SOLIDS`]), then every number on its
+//!    own (finite, positive, within the f32 range of [`MAX_COORDINATE`]) and every shape
+//!    well-formed;
 //! 2. [`Validator::extent`]: the whole file's size (the solids' reach, the grid work, the
 //!    number of doors), before anything is handed to Rapier or parry;
 //! 3. [`Validator::build_world`]: the Rapier world;
@@ -19,7 +20,7 @@ use super::parts::{Door, Solid, SolidKind, is_strictly_convex};
 use super::spans::{FieldPath, SpanIndex};
 use super::{
     BOUNDARY_GRID, BOUNDARY_PROBE_RADIUS, DEFAULT_CLOSING_THICKNESS, JAMB_TOLERANCE, MARKER_MAX_OFFSET, MAX_COORDINATE,
-    MAX_DOORS, MAX_GRID_CELLS, MIN_SIZE, Maze, MazeFile, WallSpec,
+    MAX_DOORS, MAX_GRID_CELLS, MAX_SOLIDS, MIN_SIZE, Maze, MazeFile, WallSpec,
 };
 use crate::error::{MazeError, MazeErrorKind};
 use crate::geom::{
@@ -137,7 +138,41 @@ impl Validator<'_> {
         Ok(SolidShape::wall(w.from, w.to, w.thickness))
     }
 
+    /// At most [`MAX_SOLIDS`] solids, counted before any is looked at: the error names the
+    /// table where the count passes the limit.
+    fn solid_count(&self, spec: &MazeFile) -> Result<(), MazeError> {
+        let tables = [
+            ("walls", spec.walls.len()),
+            ("boxes", spec.boxes.len()),
+            ("polygons", spec.polygons.len()),
+            ("discs", spec.discs.len()),
+        ];
+        let total: usize = tables.iter().map(|(_, n)| n).sum();
+        if total <= MAX_SOLIDS {
+            return Ok(());
+        }
+        let mut before = 0;
+        let (table, index) = tables
+            .iter()
+            .find_map(|&(t, n)| {
+                let at = (before + n > MAX_SOLIDS).then_some((t, MAX_SOLIDS - before));
+                before += n;
+                at
+            })
+            .unwrap_or(("boxes", 0));
+        Err(self.err(
+            MazeErrorKind::TooComplex,
+            &FieldPath::root().key(table).index(index),
+            format!(
+                "{total} solids (walls, boxes, polygons and discs); a maze has at most {MAX_SOLIDS} (this is solid \
+                 number {})",
+                MAX_SOLIDS + 1
+            ),
+        ))
+    }
+
     fn fields(&self, spec: &MazeFile) -> Result<Fields, MazeError> {
+        self.solid_count(spec)?;
         let root = FieldPath::root();
         let bp = root.key("bounds");
         let min = self.point(&bp.key("min"), spec.bounds.min)?;
