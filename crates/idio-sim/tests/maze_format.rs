@@ -298,3 +298,14 @@ fn the_shipped_mazes_round_trip_through_serde() {
         assert_eq!(again.solids, m.solids);
     }
 }
+
+#[test]
+fn a_file_of_another_kind_shows_none_of_its_text() {
+    // Another TOML file: its `format` is not shown; not TOML at all: line and column.
+    let e = expect("format = \"SECRETTOKEN12345\"\n", MazeErrorKind::NotAMaze, Some(1), Some("format"));
+    assert!(e.message.contains("found another string") && !e.message.contains("SECRET"), "{e}");
+    let e = expect("format = 7\n", MazeErrorKind::NotAMaze, Some(1), Some("format"));
+    assert!(e.message.contains("found an integer: not a maze file"), "{e}");
+    let e = expect("api_key = SECRETTOKEN12345\n", MazeErrorKind::Syntax, Some(1), None);
+    assert!(e.message.starts_with("not a TOML maze file at column 11: ") && !e.message.contains("SECRET"), "{e}");
+}

@@ -165,13 +165,16 @@ impl Maze {
         let doc = match toml::de::DeTable::parse(text) {
             Ok(doc) => doc,
             Err(e) => {
+                // toml's message says what was expected, never what was found: the text may
+                // be any file's.
                 let line = e.span().map(|s| spans.line_of(s.start));
+                let column = e.span().map(|s| format!(" at column {}", spans.column_of(s.start))).unwrap_or_default();
                 return Err(MazeError::new(
                     MazeErrorKind::Syntax,
                     name,
                     line,
                     None,
-                    format!("not a TOML maze file: {}", e.message().trim()),
+                    format!("not a TOML maze file{column}: {}", e.message().trim()),
                 ));
             }
         };
@@ -257,12 +260,20 @@ fn check_header(doc: &toml::de::DeTable<'_>, spans: &SpanIndex<'_>, name: &str) 
         Some(v) => match v.get_ref() {
             DeValue::String(s) if s.as_ref() == FORMAT_NAME => {}
             other => {
+                // Some other file's: its value is not shown.
+                let found = match other {
+                    DeValue::String(_) => "another string".to_string(),
+                    other => {
+                        let t = other.type_str();
+                        format!("{} {t}", if t.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" })
+                    }
+                };
                 return Err(MazeError::new(
                     MazeErrorKind::NotAMaze,
                     name,
                     spans.line_of_path(&root.key("format")),
                     Some("format".into()),
-                    format!("must be \"{FORMAT_NAME}\", found {}: not a maze file", describe(other)),
+                    format!("must be \"{FORMAT_NAME}\", found {found}: not a maze file"),
                 ));
             }
         },

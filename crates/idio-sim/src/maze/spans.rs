@@ -75,6 +75,14 @@ impl<'a> SpanIndex<'a> {
         1 + self.text.as_bytes()[..end].iter().filter(|&&b| b == b'\n').count()
     }
 
+    /// The 1-based column (in characters) of a byte offset.
+    pub fn column_of(&self, offset: usize) -> usize {
+        let bytes = self.text.as_bytes();
+        let end = offset.min(bytes.len());
+        let start = bytes[..end].iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        String::from_utf8_lossy(&bytes[start..end]).chars().count() + 1
+    }
+
     /// The line of a field, or of its closest existing ancestor (a missing field is
     /// reported at the table that lacks it).
     pub fn line_of_path(&self, path: &FieldPath) -> Option<usize> {
