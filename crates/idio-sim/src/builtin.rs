@@ -5,6 +5,7 @@ use std::path::Path;
 
 use crate::error::{MazeError, MazeErrorKind};
 use crate::maze::Maze;
+use crate::maze::stage::ImportOptions;
 
 /// (name, TOML text) of every built-in maze.
 pub const BUILTIN_MAZES: [(&str, &str); 4] = [
@@ -27,6 +28,11 @@ pub fn builtin(name: &str) -> Option<Result<Maze, MazeError>> {
 /// A built-in maze by name, or else a maze file at that path. A name that is neither is
 /// refused with the list of built-in names.
 pub fn load(name_or_path: impl AsRef<Path>) -> Result<Maze, MazeError> {
+    load_with(name_or_path, ImportOptions::default())
+}
+
+/// [`load`], a Stage world read with `options` (files outside its folder).
+pub fn load_with(name_or_path: impl AsRef<Path>, options: ImportOptions) -> Result<Maze, MazeError> {
     let path = name_or_path.as_ref();
     if let Some(maze) = path.to_str().and_then(builtin) {
         return maze;
@@ -41,7 +47,7 @@ pub fn load(name_or_path: impl AsRef<Path>) -> Result<Maze, MazeError> {
             format!("no such maze: not a built-in maze ({}) and no file of that name", names.join(", ")),
         ));
     }
-    Maze::load(path)
+    Maze::load_with(path, options)
 }
 
 #[cfg(test)]

@@ -53,6 +53,9 @@ pub enum MazeErrorKind {
     IncludeCycle,
     /// A bitmap that cannot be read or is not a usable floorplan.
     BadBitmap,
+    /// A Stage world's `include` or `bitmap` names a file outside the world's folder (an
+    /// absolute path, a `..` that climbs out, a symbolic link that leads out), not allowed.
+    OutsideFolder,
 }
 
 impl MazeErrorKind {
@@ -86,6 +89,7 @@ impl MazeErrorKind {
             MazeErrorKind::UnknownModel => "unknown_model",
             MazeErrorKind::IncludeCycle => "include_cycle",
             MazeErrorKind::BadBitmap => "bad_bitmap",
+            MazeErrorKind::OutsideFolder => "outside_folder",
         }
     }
 }

@@ -1,5 +1,7 @@
 //! A summary-only run allocates nothing per step: its allocations (the simulation's setup,
-//! the controller, the summary) do not grow with its length.
+//! the controller, the summary) do not grow with its length. A Stage world's macro instances
+//! share their macro's properties: what an import holds grows with its text, not with the
+//! copies its macros would make.
 //!
 //! Needs the counting allocator: `cargo test -p idio-sim --features count-allocations --test allocations`
 //! (`make test` runs it).
@@ -32,4 +34,24 @@ fn summary_only_runs_allocate_nothing_per_step() {
         assert!(short > 0, "the counter saw no allocation at all");
         assert_eq!(short, long, "{system}: {short} allocations in {n_short} iterations, {long} in {n_long}");
     }
+}
+
+#[test]
+fn macro_instances_share_their_macros_properties() {
+    // 12,000 values in a macro, 1,500 instances: 18,000,000 values in the world (within the
+    // parser's budget), 430 MB as copies, from 33 KB of text.
+    let text = format!("define m model ( big [{}] )\n{}", "1 ".repeat(12_000), "m ( )\n".repeat(1500));
+    let dir = std::env::temp_dir().join(format!("idiorust-alloc-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("shared.world");
+    std::fs::write(&path, &text).unwrap();
+    let mut values = 0;
+    let info = allocation_counter::measure(|| {
+        let doc =
+            idio_sim::maze::stage::syntax::parse(&mut idio_sim::maze::stage::syntax::Disk, &path, text.as_bytes())
+                .unwrap();
+        values = doc.entities.iter().filter_map(|e| e.prop("big")).map(|p| p.values.len()).sum::<usize>();
+    });
+    assert_eq!(values, 18_000_000);
+    assert!(info.bytes_max < 40 << 20, "{} bytes at the peak for {} bytes of text", info.bytes_max, text.len());
 }

@@ -82,10 +82,15 @@ impl Maze {
     /// maze it makes is validated. A `.png` needs a scale and is refused with a pointer to
     /// [`stage::import_png`].
     pub fn load(path: impl AsRef<Path>) -> Result<Maze, MazeError> {
+        Maze::load_with(path, stage::ImportOptions::default())
+    }
+
+    /// [`Maze::load`], a Stage world read with `options` (files outside its folder).
+    pub fn load_with(path: impl AsRef<Path>, options: stage::ImportOptions) -> Result<Maze, MazeError> {
         let path = path.as_ref();
         let name = path.display().to_string();
         match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-            Some("world") => return stage::import_world(path)?.to_maze(),
+            Some("world") => return stage::import_world_with(path, options)?.to_maze(),
             Some("png") => {
                 return Err(MazeError::new(
                     MazeErrorKind::NotAMaze,

@@ -548,7 +548,7 @@ impl Validator<'_> {
     }
 }
 
-fn out_of_range(what: &str) -> String {
+pub(crate) fn out_of_range(what: &str) -> String {
     format!(
         "{what} is beyond {MAX_COORDINATE} m from the origin: the physics runs in f32, which resolves 0.1 mm only \
          within {MAX_COORDINATE} m; move the world nearer the origin"

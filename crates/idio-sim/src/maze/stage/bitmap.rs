@@ -36,6 +36,12 @@ pub struct PixelRect {
 impl Bitmap {
     /// Decodes a PNG; the error says why it cannot be used.
     pub fn from_png(bytes: &[u8]) -> Result<Bitmap, String> {
+        Bitmap::from_png_within(bytes, MAX_BITMAP_PIXELS)
+    }
+
+    /// [`Bitmap::from_png`] for an image of at most `max_pixels` (what is left of
+    /// [`MAX_BITMAP_PIXELS`] after the other bitmaps of a world), checked from the header.
+    pub fn from_png_within(bytes: &[u8], max_pixels: u64) -> Result<Bitmap, String> {
         if !bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
             return Err("not a PNG image (idiorust reads PNG bitmaps; convert other formats to PNG)".into());
         }
@@ -49,6 +55,12 @@ impl Bitmap {
             return Err(format!(
                 "{w} x {h} pixels is more than the {MAX_BITMAP_PIXELS} pixels (4096 x 4096) a bitmap may have; \
                  scale the image down"
+            ));
+        }
+        if pixels > max_pixels {
+            return Err(format!(
+                "{w} x {h} pixels is more than the {max_pixels} pixels left of the {MAX_BITMAP_PIXELS} the bitmaps \
+                 of one world may have together"
             ));
         }
         if pixels == 0 {

@@ -14,26 +14,53 @@
 //!   range sensors are listed in [`Imported::warnings`].
 //!
 //! The world frame is Stage's (origin where Stage has it, usually the map centre).
+//!
+//! The files a world reads stay inside its folder: an `include` (relative to the including
+//! file, as in Stage) and a `bitmap` (relative to the main world file, as in Stage) that is
+//! absolute, climbs out with `..` or leads out through a symbolic link is refused by name
+//! unless [`ImportOptions::allow_outside`]. Errors quote only the main file's text
+//! ([`syntax`]'s rule): a name or value from an included file is pointed at, never shown.
+//!
+//! What an import costs follows what its text costs: macros are shared and charged at every
+//! instance ([`syntax::MAX_PARSE_STEPS`]), each bitmap file is read and decoded once however
+//! many models use it (all of them together within [`bitmap::MAX_BITMAP_PIXELS`] and
+//! [`MAX_BITMAP_BYTES`]), cutting concave polygons within [`MAX_POLYGON_WORK`], and the
+//! solids within [`MAX_IMPORTED_SOLIDS`], checked before each model's are made.
 
 pub mod bitmap;
 pub mod polygon;
 pub mod syntax;
 
-use std::path::Path;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
 
-use bitmap::{Bitmap, MAX_BITMAP_BYTES, PixelRect};
-use syntax::{DEVICES, Disk, Doc, Entity, Loc, Source, Val};
+use bitmap::{Bitmap, MAX_BITMAP_BYTES, MAX_BITMAP_PIXELS, PixelRect};
+use syntax::{DEVICES, Disk, Doc, Entity, Loc, Outside, Prop, Source, Val};
+
+use idio_core::error::Shown;
 
 use crate::error::{MazeError, MazeErrorKind};
 use crate::geom::{SolidShape, normalize_angle};
 use crate::maze::{
-    BoundsSpec, BoxSpec, FORMAT_NAME, FORMAT_VERSION, MAX_COORDINATE, MAX_MAZE_BYTES, Maze, MazeFile, PolygonSpec,
-    StartSpec,
+    BoundsSpec, BoxSpec, FORMAT_NAME, FORMAT_VERSION, MAX_COORDINATE, MAX_MAZE_BYTES, MAX_SOLIDS, MIN_SIZE, Maze,
+    MazeFile, PolygonSpec, StartSpec,
 };
 use crate::world::World;
 
-/// The most solids an import may produce (boxes and polygon pieces).
-pub const MAX_IMPORTED_SOLIDS: usize = 100_000;
+/// The most solids an import may produce (boxes and polygon pieces): a maze's limit.
+pub const MAX_IMPORTED_SOLIDS: usize = MAX_SOLIDS;
+/// The most point tests cutting an import's concave polygons may take (a polygon of `n`
+/// points takes about `n^2`, at worst `n^3`): a second or so.
+pub const MAX_POLYGON_WORK: u64 = 200_000_000;
+
+/// How an import may read files.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ImportOptions {
+    /// Read includes and bitmaps outside the world's folder too (absolute paths, `..` out of
+    /// it, symbolic links out of it). Off by default: a world is read from its folder only.
+    pub allow_outside: bool,
+}
 /// Thickness of the strips `boundary 1` adds, metres (Stage's `epsilon`).
 pub const BOUNDARY_STRIP: f64 = 0.01;
 /// A model's size when it gives none: Stage 3-4's default, metres.
@@ -85,7 +112,39 @@ impl Imported {
     /// Validates the maze, as [`Maze::load`] would a maze file; an error names the world's
     /// file and the line of the model it comes from.
     pub fn to_maze(&self) -> Result<Maze, MazeError> {
+        self.reach().map_err(|e| self.remap(e))?;
         Maze::from_spec(self.file.clone(), &self.source).map_err(|e| self.remap(e))
+    }
+
+    /// Every solid within the f32 range ([`MAX_COORDINATE`]), checked before the bounds the
+    /// validation looks at first: a model moved far from the origin is named as such (its
+    /// bounds, made of solids whose sizes vanish next to their coordinates, may have none).
+    fn reach(&self) -> Result<(), MazeError> {
+        fn beyond(vs: impl IntoIterator<Item = f64>) -> bool {
+            vs.into_iter().any(|v| !(v.is_finite() && v.abs() <= MAX_COORDINATE))
+        }
+        let spec = &self.file;
+        let boxes = spec.boxes.iter().enumerate().map(|(i, b)| {
+            let r = (b.size[0].abs() + b.size[1].abs()) / 2.0;
+            let far = beyond([b.centre[0] - r, b.centre[0] + r, b.centre[1] - r, b.centre[1] + r]);
+            (format!("boxes[{i}]"), far, b.centre)
+        });
+        let polygons = spec.polygons.iter().enumerate().map(|(i, p)| {
+            let far = beyond(p.points.iter().flatten().copied());
+            (format!("polygons[{i}]"), far, p.points.first().copied().unwrap_or_default())
+        });
+        for (field, far, at) in boxes.chain(polygons) {
+            if far {
+                return Err(MazeError::new(
+                    MazeErrorKind::OutOfRange,
+                    &self.source,
+                    None,
+                    Some(field),
+                    super::validate::out_of_range(&format!("a solid at ({}, {})", Shown(at[0]), Shown(at[1]))),
+                ));
+            }
+        }
+        Ok(())
     }
 
     fn remap(&self, mut e: MazeError) -> MazeError {
@@ -111,7 +170,7 @@ impl Imported {
     /// The maze as a maze file of the project's format (it reloads to the same maze): a
     /// comment naming the source and the warnings, then the TOML.
     pub fn to_toml(&self) -> String {
-        let mut text = format!("# Imported from {} by idiorust", self.source);
+        let mut text = format!("# Imported from {} by idiorust", comment(&self.source));
         if let Some(d) = self.dialect {
             text.push_str(&format!(" ({} world)", d.label()));
         }
@@ -120,7 +179,7 @@ impl Imported {
              # (a gap in the walls, its marker, in course order): see docs/stage.md.\n",
         );
         for w in &self.warnings {
-            text.push_str(&format!("# warning: {w}\n"));
+            text.push_str(&format!("# warning: {}\n", comment(w)));
         }
         // `toml::to_string` of the format's own structs cannot fail (no maps with non-string
         // keys, no unsupported values); an empty body would fail to load and be reported.
@@ -129,16 +188,55 @@ impl Imported {
     }
 }
 
-/// Imports a Stage world file (and its includes, and its bitmaps).
+/// Text for one line of a TOML comment: as it is when it has no control character (a line
+/// break in a file's name would end the comment and write the rest as TOML), else quoted and
+/// escaped as a one-line TOML string.
+fn comment(text: &str) -> String {
+    if !text.chars().any(char::is_control) {
+        return text.to_string();
+    }
+    let mut out = String::from("\"");
+    for c in text.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            c if c.is_control() => out.push_str(&format!("\\u{:04X}", u32::from(c))),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+/// Imports a Stage world file (and its includes, and its bitmaps, all inside its folder).
 pub fn import_world(path: impl AsRef<Path>) -> Result<Imported, MazeError> {
+    import_world_with(path, ImportOptions::default())
+}
+
+/// [`import_world`] with `options` (files outside the world's folder).
+pub fn import_world_with(path: impl AsRef<Path>, options: ImportOptions) -> Result<Imported, MazeError> {
     let path = path.as_ref();
     let shown = path.display().to_string();
     let bytes = syntax::read_text(path, &shown, MAX_MAZE_BYTES)?;
-    import_world_from(&mut Disk, path, &bytes)
+    import_world_from_with(&mut Disk, path, &bytes, options)
 }
 
-/// Imports a world whose text is `bytes`, reading includes and bitmaps from `source`.
+/// Imports a world whose text is `bytes`, reading includes from `source` and bitmaps from
+/// the disk, all inside the world's folder.
 pub fn import_world_from<S: Source>(source: &mut S, path: &Path, bytes: &[u8]) -> Result<Imported, MazeError> {
+    import_world_from_with(source, path, bytes, ImportOptions::default())
+}
+
+/// [`import_world_from`] with `options`.
+pub fn import_world_from_with<S: Source>(
+    source: &mut S,
+    path: &Path,
+    bytes: &[u8],
+    options: ImportOptions,
+) -> Result<Imported, MazeError> {
     if bytes.iter().all(u8::is_ascii_whitespace) {
         return Err(MazeError::new(
             MazeErrorKind::Empty,
@@ -148,8 +246,9 @@ pub fn import_world_from<S: Source>(source: &mut S, path: &Path, bytes: &[u8]) -
             "empty file, not a Stage world".into(),
         ));
     }
-    let doc = syntax::parse(source, path, bytes)?;
-    let mut b = Builder::new(&doc, path)?;
+    let doc = syntax::parse_with(source, path, bytes, options.allow_outside)?;
+    let root = (!options.allow_outside).then(|| syntax::world_root(&Disk, path));
+    let mut b = Builder::new(&doc, path, root)?;
     b.walk(0, Pose::ZERO)?;
     b.finish(&doc, path)
 }
@@ -167,10 +266,50 @@ pub fn import_png(path: impl AsRef<Path>, scale: f64, origin: [f64; 2]) -> Resul
     if !origin.iter().all(|v| v.is_finite()) {
         return Err(bad(format!("the origin must be finite, found {origin:?}")));
     }
+    // The f32 rule of the maze format: a pixel must be a size the physics resolves, and the
+    // image must lie where it resolves one (else its walls would round away to nothing).
+    if scale < MIN_SIZE {
+        return Err(MazeError::new(
+            MazeErrorKind::NonPositive,
+            &shown,
+            None,
+            None,
+            format!("a scale of {} m a pixel is below {MIN_SIZE} m, the resolution of the f32 physics", Shown(scale)),
+        ));
+    }
+    let far = |v: f64| v.abs() > MAX_COORDINATE;
+    if far(origin[0]) || far(origin[1]) {
+        return Err(MazeError::new(
+            MazeErrorKind::OutOfRange,
+            &shown,
+            None,
+            None,
+            super::validate::out_of_range(&format!("the origin ({}, {})", Shown(origin[0]), Shown(origin[1]))),
+        ));
+    }
     let bytes =
         read_bitmap_file(path, &shown).map_err(|m| MazeError::new(MazeErrorKind::BadBitmap, &shown, None, None, m))?;
     let bm = Bitmap::from_png(&bytes).map_err(|m| bitmap_error(&shown, None, &m))?;
     let (w, h) = (bm.width as f64 * scale, bm.height as f64 * scale);
+    let corner = [origin[0] + w, origin[1] + h];
+    if far(corner[0]) || far(corner[1]) {
+        return Err(MazeError::new(
+            MazeErrorKind::OutOfRange,
+            &shown,
+            None,
+            None,
+            super::validate::out_of_range(&format!(
+                "the image's far corner ({}, {}) ({} x {} px at {} m from ({}, {}))",
+                Shown(corner[0]),
+                Shown(corner[1]),
+                bm.width,
+                bm.height,
+                Shown(scale),
+                Shown(origin[0]),
+                Shown(origin[1])
+            )),
+        ));
+    }
     let rects = bm.rects();
     check_count(rects.len(), &shown, None)?;
     let mut boxes: Vec<BoxSpec> = rects
@@ -275,7 +414,9 @@ fn maze_file(
         lo = [lo[0].min(a[0]), lo[1].min(a[1])];
         hi = [hi[0].max(b[0]), hi[1].max(b[1])];
     }
-    if !(lo[0] < hi[0] && lo[1] < hi[1]) {
+    // Solids whose bounds have no area (moved so far that their sizes round away) are left to
+    // the f32 check of `Imported::to_maze`, which names them.
+    if boxes.is_empty() && polygons.is_empty() {
         return Err(MazeError::new(
             MazeErrorKind::MissingField,
             &name,
@@ -383,6 +524,11 @@ enum Raw {
     Poly(Vec<[f64; 2]>),
 }
 
+/// A bitmap file as the import uses it: its wall rectangles.
+struct Decoded {
+    rects: Vec<PixelRect>,
+}
+
 struct Builder<'d> {
     doc: &'d Doc,
     unit_length: f64,
@@ -393,10 +539,19 @@ struct Builder<'d> {
     origins: Vec<Origin>,
     start: Option<(Pose, Loc, String)>,
     warnings: Vec<String>,
+    /// The folder bitmaps must lie in (`None`: anywhere).
+    root: Option<PathBuf>,
+    /// Each bitmap file read, by where it really is: read and decoded once.
+    bitmaps: HashMap<PathBuf, Rc<Decoded>>,
+    /// Pixels and bytes of the bitmaps read so far.
+    bitmap_pixels: u64,
+    bitmap_bytes: u64,
+    /// Point tests spent cutting concave polygons.
+    polygon_work: u64,
 }
 
 impl<'d> Builder<'d> {
-    fn new(doc: &'d Doc, path: &Path) -> Result<Builder<'d>, MazeError> {
+    fn new(doc: &'d Doc, path: &Path, root: Option<PathBuf>) -> Result<Builder<'d>, MazeError> {
         let world = doc.entities.first();
         let unit = |name: &str, choices: &[(&str, f64)], default: f64| -> Result<f64, MazeError> {
             let Some(p) = world.and_then(|w| w.prop(name)) else { return Ok(default) };
@@ -415,10 +570,8 @@ impl<'d> Builder<'d> {
             &[("degrees", std::f64::consts::PI / 180.0), ("radians", 1.0)],
             std::f64::consts::PI / 180.0,
         )?;
-        let stage2 = doc
-            .entities
-            .iter()
-            .any(|e| e.props.iter().any(|p| (p.name == "pose" && p.values.len() == 3) || p.name == "polygons"));
+        // Each property once, however many entities share it.
+        let stage2 = doc.properties().any(|p| (p.name == "pose" && p.values.len() == 3) || p.name == "polygons");
         let _ = path;
         Ok(Builder {
             doc,
@@ -430,6 +583,11 @@ impl<'d> Builder<'d> {
             origins: Vec::new(),
             start: None,
             warnings: Vec::new(),
+            root,
+            bitmaps: HashMap::new(),
+            bitmap_pixels: 0,
+            bitmap_bytes: 0,
+            polygon_work: 0,
         })
     }
 
@@ -441,12 +599,14 @@ impl<'d> Builder<'d> {
         format!("{}:{}", self.doc.file_of(e.loc), e.loc.line)
     }
 
+    /// How a model is named in warnings and errors: its macro, its type and its `name`, each
+    /// only when written in the main file (Stage's types are shown from any file).
     fn label(&self, e: &Entity) -> String {
-        let name = match e.prop("name").map(|p| p.values.as_slice()) {
+        let name = match e.prop("name").filter(|p| p.loc.quotable()).map(|p| p.values.as_slice()) {
             Some([Val::Str(s)]) => format!(" \"{s}\""),
             _ => String::new(),
         };
-        if e.written_as() == e.kind {
+        if e.written_as() == e.kind || !e.loc.quotable() {
             format!("{}{name}", e.kind)
         } else {
             format!("{} ({}){name}", e.written_as(), e.kind)
@@ -459,7 +619,18 @@ impl<'d> Builder<'d> {
     }
 
     fn numbers(&self, e: &Entity, name: &str, counts: &[usize], form: &str) -> Result<Option<Vec<f64>>, MazeError> {
-        let Some(p) = e.prop(name) else { return Ok(None) };
+        self.numbers_of(e.prop(name), name, counts, form)
+    }
+
+    /// The numbers of the property `p` called `name`, of one of the lengths `counts`.
+    fn numbers_of(
+        &self,
+        p: Option<&Prop>,
+        name: &str,
+        counts: &[usize],
+        form: &str,
+    ) -> Result<Option<Vec<f64>>, MazeError> {
+        let Some(p) = p else { return Ok(None) };
         let nums: Option<Vec<f64>> =
             p.values.iter().map(|v| if let Val::Num(n) = v { Some(*n) } else { None }).collect();
         match nums {
@@ -494,11 +665,8 @@ impl<'d> Builder<'d> {
             [v.first().copied().unwrap_or(0.0) * self.unit_length, v.get(1).copied().unwrap_or(0.0) * self.unit_length];
         if !(s[0] > 0.0 && s[1] > 0.0) {
             let loc = e.prop("size").map_or(e.loc, |p| p.loc);
-            return Err(self.doc.err(
-                MazeErrorKind::NonPositive,
-                loc,
-                format!("`size` must be positive, found [{} {}]", s[0], s[1]),
-            ));
+            let found = if loc.quotable() { format!(", found [{} {}]", s[0], s[1]) } else { String::new() };
+            return Err(self.doc.err(MazeErrorKind::NonPositive, loc, format!("`size` must be positive{found}")));
         }
         Ok(s)
     }
@@ -551,24 +719,21 @@ impl<'d> Builder<'d> {
             let Some(Val::Str(name)) = p.values.first() else {
                 return Err(self.doc.err(MazeErrorKind::WrongType, p.loc, "`bitmap` must be a \"file name\"".into()));
             };
-            // Stage reads bitmaps relative to the main world file.
-            let main = self.doc.files.first().map(String::as_str).unwrap_or("");
-            let path = Path::new(main).parent().map(|d| d.join(name)).unwrap_or_else(|| name.into());
-            let file = self.doc.file_of(p.loc).to_string();
-            let bytes = read_bitmap_file(&path, &path.display().to_string())
-                .map_err(|m| MazeError::new(MazeErrorKind::BadBitmap, &file, Some(p.loc.line), None, m))?;
-            let bm = Bitmap::from_png(&bytes).map_err(|m| {
-                bitmap_error(&file, Some(p.loc.line), &format!("the bitmap \"{name}\" ({}): {m}", path.display()))
-            })?;
-            let rects = bm.rects();
-            check_count(rects.len() + self.boxes.len(), &file, Some(p.loc.line))?;
+            let decoded = self.bitmap(p, name)?;
+            let rects = &decoded.rects;
+            check_count(
+                rects.len() + self.boxes.len() + self.polygons.len(),
+                self.doc.file_of(p.loc),
+                Some(p.loc.line),
+            )?;
             raw.extend(rects.iter().map(|&PixelRect { x0, y0, x1, y1 }| {
                 // Row 0 is the top: y grows downwards in the image.
                 Raw::Rect([x0 as f64, -(y1 as f64), x1 as f64, -(y0 as f64)])
             }));
             if rects.is_empty() {
+                let named = if p.loc.quotable() { format!(" \"{name}\"") } else { String::new() };
                 let w = format!(
-                    "{}: {}: its bitmap \"{name}\" has no wall pixels (every first sample above 127)",
+                    "{}: {}: its bitmap{named} has no wall pixels (every first sample above 127)",
                     self.where_(e),
                     self.label(e)
                 );
@@ -578,14 +743,15 @@ impl<'d> Builder<'d> {
         for &c in &e.children {
             let Some(b) = self.entity(c) else { continue };
             if b.kind == "block" {
-                raw.push(Raw::Poly(self.points(b, "points", |k| format!("point[{k}]"))?));
+                raw.push(Raw::Poly(self.points(b, &b.props.latest(), "points", |k| format!("point[{k}]"))?));
             }
         }
         if let Some(n) = self.int(e, "polygons")? {
             let n = self.count(e, "polygons", n)?;
+            let props = e.props.latest();
             for l in 0..n {
                 raw.push(Raw::Poly(
-                    self.points(e, &format!("polygon[{l}].points"), |k| format!("polygon[{l}].point[{k}]"))?,
+                    self.points(e, &props, &format!("polygon[{l}].points"), |k| format!("polygon[{l}].point[{k}]"))?,
                 ));
             }
         }
@@ -636,13 +802,30 @@ impl<'d> Builder<'d> {
                     }
                     Raw::Poly(points) => {
                         let mapped: Vec<[f64; 2]> = points.iter().map(|&p| frame.apply(map(p))).collect();
-                        let Some(pieces) = polygon::convex_pieces(&mapped) else {
+                        let cut = polygon::convex_pieces_within(&mapped, &mut self.polygon_work, MAX_POLYGON_WORK)
+                            .map_err(|_| {
+                                self.doc.err(
+                                    MazeErrorKind::TooComplex,
+                                    e.loc,
+                                    format!(
+                                        "cutting the world's concave polygons into triangles takes more than \
+                                         {MAX_POLYGON_WORK} point tests (at {}); simplify its blocks or polygons",
+                                        self.label(e)
+                                    ),
+                                )
+                            })?;
+                        let Some(pieces) = cut else {
                             return Err(self.doc.err(
                                 MazeErrorKind::BadPolygon,
                                 e.loc,
                                 format!("a polygon of {} has no area or crosses itself", self.label(e)),
                             ));
                         };
+                        check_count(
+                            pieces.len() + self.boxes.len() + self.polygons.len(),
+                            self.doc.file_of(e.loc),
+                            Some(e.loc.line),
+                        )?;
                         self.polygons.extend(pieces.into_iter().map(|points| PolygonSpec { points }));
                     }
                 }
@@ -666,6 +849,48 @@ impl<'d> Builder<'d> {
         Ok(())
     }
 
+    /// The bitmap `name` of the property `p`, relative to the main world file's folder
+    /// (Stage's rule, also for a bitmap named in an include), inside the world's folder
+    /// unless allowed; each file read and decoded once, all of them within one bitmap's
+    /// limits together.
+    fn bitmap(&mut self, p: &Prop, name: &str) -> Result<Rc<Decoded>, MazeError> {
+        let main = self.doc.files.first().map(String::as_str).unwrap_or("");
+        let path = Path::new(main).parent().map(|d| d.join(name)).unwrap_or_else(|| name.into());
+        let file = self.doc.file_of(p.loc).to_string();
+        let err = |kind, m: String| MazeError::new(kind, &file, Some(p.loc.line), None, m);
+        let quotable = p.loc.quotable();
+        let real = std::fs::canonicalize(&path).ok();
+        if let Some(root) = &self.root {
+            let named = if quotable { format!("`bitmap \"{name}\"`") } else { "the `bitmap` on this line".into() };
+            let outside = |why| err(MazeErrorKind::OutsideFolder, syntax::outside_error(&named, why, root));
+            syntax::confined_depth(Path::new(name), 0).map_err(outside)?;
+            if real.as_ref().is_some_and(|r| !r.starts_with(root)) {
+                return Err(outside(Outside::Link));
+            }
+        }
+        let key = real.clone().unwrap_or_else(|| path.clone());
+        if let Some(decoded) = self.bitmaps.get(&key) {
+            return Ok(decoded.clone());
+        }
+        let shown = if quotable { path.display().to_string() } else { "named on this line".into() };
+        let bytes = read_bitmap_file(&key, &shown).map_err(|m| err(MazeErrorKind::BadBitmap, m))?;
+        self.bitmap_bytes += bytes.len() as u64;
+        if self.bitmap_bytes > MAX_BITMAP_BYTES {
+            return Err(err(
+                MazeErrorKind::TooLarge,
+                format!("the world's bitmaps are larger than {MAX_BITMAP_BYTES} bytes together"),
+            ));
+        }
+        let bm = Bitmap::from_png_within(&bytes, MAX_BITMAP_PIXELS - self.bitmap_pixels).map_err(|m| {
+            let which = if quotable { format!("\"{name}\" ({})", path.display()) } else { shown.clone() };
+            bitmap_error(&file, Some(p.loc.line), &format!("the bitmap {which}: {m}"))
+        })?;
+        self.bitmap_pixels += (bm.width * bm.height) as u64;
+        let decoded = Rc::new(Decoded { rects: bm.rects() });
+        self.bitmaps.insert(key, decoded.clone());
+        Ok(decoded)
+    }
+
     fn add_box(&mut self, frame: Pose, heading: f64, a: [f64; 2], b: [f64; 2]) {
         let centre = frame.apply([(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0]);
         self.boxes.push(BoxSpec { centre, size: [(b[0] - a[0]).abs(), (b[1] - a[1]).abs()], heading });
@@ -676,24 +901,33 @@ impl<'d> Builder<'d> {
             Ok(n as usize)
         } else {
             let loc = e.prop(name).map_or(e.loc, |p| p.loc);
+            let found = if loc.quotable() { format!(", found {n}") } else { String::new() };
             Err(self.doc.err(
                 MazeErrorKind::WrongType,
                 loc,
-                format!("`{name}` must be a whole number from 0 to {}, found {n}", polygon::MAX_POLYGON_POINTS),
+                format!("`{name}` must be a whole number from 0 to {}{found}", polygon::MAX_POLYGON_POINTS),
             ))
         }
     }
 
-    /// A polygon's points: the count in `count`, each in `point(k)` as [x y].
-    fn points(&self, e: &Entity, count: &str, point: impl Fn(usize) -> String) -> Result<Vec<[f64; 2]>, MazeError> {
-        let n = self.int(e, count)?.ok_or_else(|| {
+    /// A polygon's points: the count in `count`, each in `point(k)` as [x y], looked up in
+    /// `props` (the entity's latest property of each name).
+    fn points(
+        &self,
+        e: &Entity,
+        props: &HashMap<&str, &Prop>,
+        count: &str,
+        point: impl Fn(usize) -> String,
+    ) -> Result<Vec<[f64; 2]>, MazeError> {
+        let n = self.numbers_of(props.get(count).copied(), count, &[1], "a number")?.and_then(|v| v.first().copied());
+        let n = n.ok_or_else(|| {
             self.doc.err(MazeErrorKind::MissingField, e.loc, format!("{} has no `{count}`", self.label(e)))
         })?;
         let n = self.count(e, count, n)?;
         (0..n)
             .map(|k| {
                 let key = point(k);
-                let v = self.numbers(e, &key, &[2], "[x y]")?.ok_or_else(|| {
+                let v = self.numbers_of(props.get(key.as_str()).copied(), &key, &[2], "[x y]")?.ok_or_else(|| {
                     self.doc.err(MazeErrorKind::MissingField, e.loc, format!("{} has no `{key}`", self.label(e)))
                 })?;
                 Ok([

@@ -8,8 +8,26 @@
 //! entity with the macro's properties, then the instance's (a later property of the same
 //! name wins). Every error names the file and the line; nothing here panics or recurses
 //! without a bound.
+//!
+//! What reading costs is what the text costs: a body (a macro's, or an entity's inside one)
+//! is read into properties once and its properties are shared by every instance
+//! ([`Props`]); every instance still pays, in [`MAX_PARSE_STEPS`], for each property, entity
+//! and tuple value it holds.
+//!
+//! An `include` stays inside the main world's folder: an absolute path, a `..` that climbs
+//! out of it or a symbolic link that leads out of it is refused by name
+//! ([`MazeErrorKind::OutsideFolder`]) unless the reader allows it ([`parse_with`]).
+//!
+//! An error quotes the text of a file only when that file is the one the user named (the
+//! main world) and the text helps fix it: a name, a value, one unexpected character. A
+//! syntax error never quotes the token it found (the file may be no world at all), and text
+//! from an included file is never quoted: the error gives the file, the line, the column and
+//! what was expected. Stage's own words (its model types, `include`, `define`, the
+//! properties the importer reads) may be quoted from any file.
 
-use std::path::{Path, PathBuf};
+use std::collections::HashMap;
+use std::path::{Component, Path, PathBuf};
+use std::sync::Arc;
 
 use crate::error::{MazeError, MazeErrorKind};
 use crate::maze::MAX_MAZE_BYTES;
@@ -20,8 +38,11 @@ pub const MAX_INCLUDE_DEPTH: usize = 32;
 pub const MAX_NESTING: usize = 64;
 /// The most entities a world may expand to (a macro instantiated in a macro... grows fast).
 pub const MAX_ENTITIES: usize = 100_000;
-/// The most tokens the parser may visit, macro bodies counted at every instance: a large
-/// macro instantiated many times is refused rather than parsed for minutes.
+/// The most steps the parser may take: one for each property, entity and line break it
+/// reads and one for each value of a tuple, a macro's body counted at every instance. A
+/// large macro instantiated many times is refused rather than read for minutes; a world
+/// without macros costs at most about one step per two bytes (a world and its includes are at
+/// most [`MAX_MAZE_BYTES`]).
 pub const MAX_PARSE_STEPS: usize = 20_000_000;
 
 /// Model types the importer knows are devices (sensors, actuators), not obstacles or robots.
@@ -47,10 +68,48 @@ pub const DEVICES: [&str; 16] = [
 /// The model types of Stage 2.x and 3-4 besides the devices (and the GUI's `window`).
 const OTHER_TYPES: [&str; 6] = ["model", "position", "power", "block", "window", "gui"];
 
+/// The properties the importer reads (besides `point[K]`, `polygon[L].points` and
+/// `polygon[L].point[K]`).
+const READ_PROPERTIES: [&str; 13] = [
+    "name",
+    "pose",
+    "size",
+    "origin",
+    "bitmap",
+    "boundary",
+    "noblocks",
+    "ranger_return",
+    "laser_return",
+    "polygons",
+    "points",
+    "unit_length",
+    "unit_angle",
+];
+
 /// Whether `name` is one of Stage's model types (the names an entity may have besides a
 /// macro's).
 pub fn is_known_type(name: &str) -> bool {
     DEVICES.contains(&name) || OTHER_TYPES.contains(&name)
+}
+
+/// Whether `word` is one of Stage's own words (a model type, `include`, `define`, a property
+/// the importer reads): an error may quote it from any file.
+pub fn is_vocabulary(word: &str) -> bool {
+    fn index(s: &str) -> Option<&str> {
+        let (digits, rest) = s.split_at(s.find(']')?);
+        (!digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit())).then(|| &rest[1..])
+    }
+    let point = |s: &str| s.strip_prefix("point[").and_then(index) == Some("");
+    let polygon = |s: &str| match s.strip_prefix("polygon[").and_then(index) {
+        Some(".points") => true,
+        Some(rest) => rest.strip_prefix('.').is_some_and(point),
+        None => false,
+    };
+    is_known_type(word)
+        || READ_PROPERTIES.contains(&word)
+        || ["include", "define"].contains(&word)
+        || point(word)
+        || polygon(word)
 }
 
 /// Where something is: an index into [`Doc::files`] and a 1-based line.
@@ -58,6 +117,14 @@ pub fn is_known_type(name: &str) -> bool {
 pub struct Loc {
     pub file: usize,
     pub line: usize,
+}
+
+impl Loc {
+    /// Whether an error may quote text found here: only from the main world, the file the
+    /// user named.
+    pub fn quotable(self) -> bool {
+        self.file == 0
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -75,23 +142,64 @@ pub struct Prop {
     pub loc: Loc,
 }
 
+/// An entity's properties: one layer per body it was made from (its macros' bodies,
+/// outermost parent first, then its own), each in the order written. A macro's layer is
+/// shared by all its instances. A later property of a name wins.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Props(Vec<Arc<[Prop]>>);
+
+impl Props {
+    /// Every property, in order.
+    pub fn iter(&self) -> impl Iterator<Item = &Prop> {
+        self.0.iter().flat_map(|layer| layer.iter())
+    }
+
+    /// The last property called `name`.
+    pub fn get(&self, name: &str) -> Option<&Prop> {
+        self.0.iter().rev().find_map(|layer| layer.iter().rev().find(|p| p.name == name))
+    }
+
+    /// The last property of each name, for reading many (a block's points) at one pass.
+    pub fn latest(&self) -> HashMap<&str, &Prop> {
+        self.iter().map(|p| (p.name.as_str(), p)).collect()
+    }
+}
+
+/// The macros an entity was made through, the instance's first; shared by the instances
+/// of a macro.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Names(Arc<[String]>);
+
+impl std::ops::Deref for Names {
+    type Target = [String];
+    fn deref(&self) -> &[String] {
+        &self.0
+    }
+}
+
+impl<const N: usize> PartialEq<[&str; N]> for Names {
+    fn eq(&self, other: &[&str; N]) -> bool {
+        self.0.len() == N && self.0.iter().zip(other).all(|(a, b)| a == b)
+    }
+}
+
 /// An entity: a model (or a block, a sensor, the GUI window) with its properties.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Entity {
     /// The Stage type at the root of its macro chain (`model`, `position`, ...).
     pub kind: String,
     /// The macros it was made through, the instance's first (`floorplan`, then its parents).
-    pub macros: Vec<String>,
+    pub macros: Names,
     pub parent: Option<usize>,
     pub children: Vec<usize>,
-    pub props: Vec<Prop>,
+    pub props: Props,
     pub loc: Loc,
 }
 
 impl Entity {
     /// The last value given to `name` (Stage's rule: a later property wins).
     pub fn prop(&self, name: &str) -> Option<&Prop> {
-        self.props.iter().rev().find(|p| p.name == name)
+        self.props.get(name)
     }
 
     /// How it was written: the macro it was instantiated through, else its type.
@@ -106,6 +214,8 @@ impl Entity {
 pub struct Doc {
     pub files: Vec<String>,
     pub entities: Vec<Entity>,
+    /// Every distinct layer of properties read (each once, however many entities share it).
+    pub layers: Vec<Arc<[Prop]>>,
 }
 
 impl Doc {
@@ -116,6 +226,11 @@ impl Doc {
 
     pub fn file_of(&self, loc: Loc) -> &str {
         self.files.get(loc.file).map(String::as_str).unwrap_or("?")
+    }
+
+    /// Every property read, each once (a macro's once however many instances share it).
+    pub fn properties(&self) -> impl Iterator<Item = &Prop> {
+        self.layers.iter().flat_map(|layer| layer.iter())
     }
 }
 
@@ -135,19 +250,27 @@ enum Tk {
 struct Tok {
     tk: Tk,
     loc: Loc,
+    /// 1-based byte column in its line.
+    col: usize,
 }
 
-fn describe(tk: &Tk) -> String {
+/// What a token is, without its text (a syntax error never quotes what it found).
+fn describe(tk: &Tk) -> &'static str {
     match tk {
-        Tk::Word(w) => format!("`{w}`"),
-        Tk::Num(n) => format!("the number `{n}`"),
-        Tk::Str(s) => format!("the string \"{s}\""),
-        Tk::Open => "`(`".into(),
-        Tk::Close => "`)`".into(),
-        Tk::TupleOpen => "`[`".into(),
-        Tk::TupleClose => "`]`".into(),
-        Tk::Eol => "the end of the line".into(),
+        Tk::Word(_) => "a word",
+        Tk::Num(_) => "a number",
+        Tk::Str(_) => "a string",
+        Tk::Open => "`(`",
+        Tk::Close => "`)`",
+        Tk::TupleOpen => "`[`",
+        Tk::TupleClose => "`]`",
+        Tk::Eol => "the end of the line",
     }
+}
+
+/// ` `word`` when `word` is one of Stage's own words, else nothing (for syntax errors).
+fn vocab(word: &str) -> String {
+    if is_vocabulary(word) { format!(" `{word}`") } else { String::new() }
 }
 
 /// Reads a file for the world reader: a regular file of at most `budget` bytes, no NUL.
@@ -188,6 +311,12 @@ pub trait Source {
     fn read(&mut self, path: &Path, shown: &str, budget: u64) -> Result<Vec<u8>, MazeError>;
     /// A stable identity for the include-cycle check.
     fn identity(&self, path: &Path) -> PathBuf;
+    /// Where `path` really is, every `..` and symbolic link resolved (`None` when it does not
+    /// exist), for the check that an include stays inside the world's folder. By default the
+    /// path with its `.` and `..` resolved by name (files in memory have no links).
+    fn canonical(&self, path: &Path) -> Option<PathBuf> {
+        Some(lexical(path))
+    }
 }
 
 /// Files on disk.
@@ -201,14 +330,98 @@ impl Source for Disk {
     fn identity(&self, path: &Path) -> PathBuf {
         std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
     }
+    fn canonical(&self, path: &Path) -> Option<PathBuf> {
+        std::fs::canonicalize(path).ok()
+    }
+}
+
+/// `path` with `.` dropped and each `..` cancelling the name before it (by name only).
+pub fn lexical(path: &Path) -> PathBuf {
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir if matches!(out.components().next_back(), Some(Component::Normal(_))) => {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    out
+}
+
+/// Why a file named in a world lies outside the world's folder.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outside {
+    /// An absolute path.
+    Absolute,
+    /// A `..` that climbs out of the folder.
+    Climbs,
+    /// A symbolic link that leads out of it.
+    Link,
+}
+
+impl Outside {
+    /// What is wrong, after the name.
+    pub fn says(self) -> &'static str {
+        match self {
+            Outside::Absolute => "is an absolute path",
+            Outside::Climbs => "climbs out of the world's folder",
+            Outside::Link => "leads out of the world's folder through a symbolic link",
+        }
+    }
+}
+
+/// The depth below the world's folder of the directory of a file named `name` by a file
+/// whose directory is `depth` levels below it, by name (its `..` counted against the names
+/// before them); an absolute `name`, or one whose `..` climb out, is refused.
+pub fn confined_depth(name: &Path, depth: usize) -> Result<usize, Outside> {
+    let mut d = depth;
+    let mut last_is_name = false;
+    for c in name.components() {
+        last_is_name = false;
+        match c {
+            Component::Prefix(_) | Component::RootDir => return Err(Outside::Absolute),
+            Component::CurDir => {}
+            Component::ParentDir => d = d.checked_sub(1).ok_or(Outside::Climbs)?,
+            Component::Normal(_) => {
+                d += 1;
+                last_is_name = true;
+            }
+        }
+    }
+    Ok(if last_is_name { d - 1 } else { d })
+}
+
+/// The error for a file outside the folder `root`; `named` is the quoted `include "x"` or
+/// `bitmap "x"` (the main file's), or what it is ("an `include` (column 3)").
+pub fn outside_error(named: &str, why: Outside, root: &Path) -> String {
+    format!(
+        "{named} {}: a world's includes and bitmaps stay inside its folder ({}); allow files outside it \
+         with --allow-outside (Python: allow_outside=True) if you trust the world",
+        why.says(),
+        root.display()
+    )
+}
+
+/// The folder a world's files must stay in: `main`'s directory, resolved by `source`.
+pub fn world_root<S: Source + ?Sized>(source: &S, main: &Path) -> PathBuf {
+    let dir = match main.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    source.canonical(&dir).unwrap_or(dir)
 }
 
 struct Lexer<'s, S: Source> {
     source: &'s mut S,
     files: Vec<String>,
     toks: Vec<Tok>,
-    /// Identities of the files being read, outermost first (the include-cycle check).
-    stack: Vec<PathBuf>,
+    /// Identities of the files being read, outermost first (the include-cycle check), each
+    /// with its directory's depth below the world's folder.
+    stack: Vec<(PathBuf, usize)>,
+    /// The world's folder, outside which no include may lie (`None`: allowed).
+    root: Option<PathBuf>,
     budget: u64,
 }
 
@@ -222,10 +435,12 @@ impl<S: Source> Lexer<'_, S> {
         let file = self.files.len();
         self.files.push(path.display().to_string());
         let mut line = 1usize;
+        let mut line_start = 0usize;
         let mut i = 0usize;
         let at = |line| Loc { file, line };
         while let Some(&c) = bytes.get(i) {
             let loc = at(line);
+            let col = i - line_start + 1;
             match c {
                 b'#' => {
                     while bytes.get(i).is_some_and(|&b| b != b'\n' && b != b'\r') {
@@ -237,8 +452,9 @@ impl<S: Source> Lexer<'_, S> {
                     // CR LF and LF CR count as one line break, as in Stage.
                     let other = if c == b'\r' { b'\n' } else { b'\r' };
                     i += if bytes.get(i + 1) == Some(&other) { 2 } else { 1 };
-                    self.toks.push(Tok { tk: Tk::Eol, loc });
+                    self.toks.push(Tok { tk: Tk::Eol, loc, col });
                     line += 1;
+                    line_start = i;
                 }
                 b'(' | b')' | b'[' | b']' => {
                     let tk = match c {
@@ -247,7 +463,7 @@ impl<S: Source> Lexer<'_, S> {
                         b'[' => Tk::TupleOpen,
                         _ => Tk::TupleClose,
                     };
-                    self.toks.push(Tok { tk, loc });
+                    self.toks.push(Tok { tk, loc, col });
                     i += 1;
                 }
                 b'"' => {
@@ -259,7 +475,9 @@ impl<S: Source> Lexer<'_, S> {
                                 return Err(self.err(
                                     MazeErrorKind::Syntax,
                                     loc,
-                                    "unterminated string: a `\"` without its closing `\"` on the same line".into(),
+                                    format!(
+                                        "unterminated string: a `\"` (column {col}) without its closing `\"` on the same line"
+                                    ),
                                 ));
                             }
                             Some(b'"') => break,
@@ -267,7 +485,7 @@ impl<S: Source> Lexer<'_, S> {
                         }
                     }
                     let s = String::from_utf8_lossy(bytes.get(start..j).unwrap_or_default()).into_owned();
-                    self.toks.push(Tok { tk: Tk::Str(s), loc });
+                    self.toks.push(Tok { tk: Tk::Str(s), loc, col });
                     i = j + 1;
                 }
                 c if c.is_ascii_alphabetic() => {
@@ -277,9 +495,9 @@ impl<S: Source> Lexer<'_, S> {
                     }
                     let w = String::from_utf8_lossy(bytes.get(start..i).unwrap_or_default()).into_owned();
                     if w == "include" {
-                        i = self.include(bytes, i, loc, path)?;
+                        i = self.include(bytes, i, loc, col, path)?;
                     } else {
-                        self.toks.push(Tok { tk: Tk::Word(w), loc });
+                        self.toks.push(Tok { tk: Tk::Word(w), loc, col });
                     }
                 }
                 c if b"+-.0123456789".contains(&c) => {
@@ -288,36 +506,45 @@ impl<S: Source> Lexer<'_, S> {
                         i += 1;
                     }
                     let n = String::from_utf8_lossy(bytes.get(start..i).unwrap_or_default()).into_owned();
-                    self.toks.push(Tok { tk: Tk::Num(n), loc });
+                    self.toks.push(Tok { tk: Tk::Num(n), loc, col });
                 }
                 other => {
-                    let shown = if other.is_ascii_graphic() {
+                    let shown = if !loc.quotable() {
+                        "character".to_string()
+                    } else if other.is_ascii_graphic() {
                         format!("`{}`", other as char)
                     } else {
-                        format!("the byte 0x{other:02x}")
+                        format!("byte 0x{other:02x}")
                     };
                     return Err(self.err(
                         MazeErrorKind::Syntax,
                         loc,
-                        format!("syntax error: unexpected {shown} (a Stage world has words, numbers, \"strings\", ( ) and [ ])"),
+                        format!(
+                            "syntax error: unexpected {shown} at column {col} (a Stage world has words, numbers, \
+                             \"strings\", ( ) and [ ])"
+                        ),
                     ));
                 }
             }
         }
         // A file ends a line: a tuple or include may not run on into the next file.
-        self.toks.push(Tok { tk: Tk::Eol, loc: at(line) });
+        self.toks.push(Tok { tk: Tk::Eol, loc: at(line), col: i - line_start + 1 });
         Ok(())
     }
 
     /// `include "FILE"`: the file's tokens go in place, read relative to the including
     /// file's directory; the rest of the line is skipped, as Stage does. Returns the offset
     /// after the line.
-    fn include(&mut self, bytes: &[u8], mut i: usize, loc: Loc, from: &Path) -> Result<usize, MazeError> {
+    fn include(&mut self, bytes: &[u8], mut i: usize, loc: Loc, col: usize, from: &Path) -> Result<usize, MazeError> {
         while bytes.get(i).is_some_and(|&b| b == b' ' || b == b'\t') {
             i += 1;
         }
         if bytes.get(i) != Some(&b'"') {
-            return Err(self.err(MazeErrorKind::Syntax, loc, "`include` must be followed by a \"file name\"".into()));
+            return Err(self.err(
+                MazeErrorKind::Syntax,
+                loc,
+                format!("`include` (column {col}) must be followed by a \"file name\""),
+            ));
         }
         let start = i + 1;
         let mut j = start;
@@ -325,39 +552,55 @@ impl<S: Source> Lexer<'_, S> {
             j += 1;
         }
         if bytes.get(j) != Some(&b'"') {
-            return Err(self.err(MazeErrorKind::Syntax, loc, "unterminated string in `include`".into()));
+            return Err(self.err(
+                MazeErrorKind::Syntax,
+                loc,
+                format!("unterminated string in `include` (column {col})"),
+            ));
         }
         let name = String::from_utf8_lossy(bytes.get(start..j).unwrap_or_default()).into_owned();
         let mut k = j + 1;
         while bytes.get(k).is_some_and(|&b| b != b'\n' && b != b'\r') {
             k += 1;
         }
+        // The main file's own text may be quoted; an included file's never is.
+        let named =
+            if loc.quotable() { format!("`include \"{name}\"`") } else { format!("the `include` at column {col}") };
         let target = from.parent().map(|d| d.join(&name)).unwrap_or_else(|| PathBuf::from(&name));
         let shown = target.display().to_string();
         if self.stack.len() >= MAX_INCLUDE_DEPTH {
             return Err(self.err(
                 MazeErrorKind::IncludeCycle,
                 loc,
-                format!("`include \"{name}\"` nests more than {MAX_INCLUDE_DEPTH} files deep"),
+                format!("{named} nests more than {MAX_INCLUDE_DEPTH} files deep"),
             ));
         }
+        let outer = self.stack.last().map_or(0, |(_, d)| *d);
+        let mut depth = outer;
+        let mut real = None;
+        if let Some(root) = &self.root {
+            let refuse = |why| self.err(MazeErrorKind::OutsideFolder, loc, outside_error(&named, why, root));
+            depth = confined_depth(Path::new(&name), outer).map_err(refuse)?;
+            real = self.source.canonical(&target);
+            if real.as_ref().is_some_and(|r| !r.starts_with(root)) {
+                return Err(refuse(Outside::Link));
+            }
+        }
         let id = self.source.identity(&target);
-        if self.stack.contains(&id) {
+        if self.stack.iter().any(|(s, _)| *s == id) {
+            let what = if loc.quotable() { format!(" ({shown})") } else { String::new() };
             return Err(self.err(
                 MazeErrorKind::IncludeCycle,
                 loc,
-                format!("include cycle: `include \"{name}\"` includes a file that is already being read ({shown})"),
+                format!("include cycle: {named} includes a file that is already being read{what}"),
             ));
         }
-        let text = self.source.read(&target, &shown, self.budget).map_err(|e| {
-            self.err(
-                e.kind,
-                loc,
-                format!("`include \"{name}\"`: {}", e.to_string().trim_start_matches(&format!("{shown}: "))),
-            )
+        // What was checked is what is read.
+        let text = self.source.read(real.as_deref().unwrap_or(&target), &shown, self.budget).map_err(|e| {
+            self.err(e.kind, loc, format!("{named}: {}", e.to_string().trim_start_matches(&format!("{shown}: "))))
         })?;
         self.budget = self.budget.saturating_sub(text.len() as u64);
-        self.stack.push(id);
+        self.stack.push((id, depth));
         self.file(&target, &text)?;
         self.stack.pop();
         Ok(k)
@@ -369,13 +612,19 @@ struct Macro {
     /// The token after the definition's `(`.
     body: usize,
     loc: Loc,
+    col: usize,
+    /// The macros its instances are made through, once known.
+    chain: Option<Names>,
 }
 
 struct Parser {
     toks: Vec<Tok>,
     doc: Doc,
-    macros: Vec<(String, Macro)>,
+    macros: HashMap<String, Macro>,
     steps: usize,
+    /// The properties of each body read so far, by its first token: a body inside a macro is
+    /// read once and its layer shared by every instance.
+    read: HashMap<usize, Arc<[Prop]>>,
 }
 
 impl Parser {
@@ -391,113 +640,196 @@ impl Parser {
         self.err(MazeErrorKind::Syntax, loc, message)
     }
 
-    fn skip_eol(&self, mut i: usize) -> usize {
+    /// Counts `n` steps against [`MAX_PARSE_STEPS`]; `i` is the token being read.
+    fn charge(&mut self, n: usize, i: usize) -> Result<(), MazeError> {
+        self.steps = self.steps.saturating_add(n);
+        if self.steps <= MAX_PARSE_STEPS {
+            return Ok(());
+        }
+        let loc = self.tok(i).map_or(Loc { file: 0, line: 1 }, |t| t.loc);
+        Err(self.err(
+            MazeErrorKind::TooComplex,
+            loc,
+            format!(
+                "the world's macros expand to more than {MAX_PARSE_STEPS} steps of reading (a property, an entity or a \
+                 tuple value each, a macro's body counted at every instance)"
+            ),
+        ))
+    }
+
+    /// The first token at or after `i` that is not a line break, each one skipped charged.
+    fn skip_eol(&mut self, mut i: usize) -> Result<usize, MazeError> {
+        let from = i;
         while matches!(self.tok(i), Some(Tok { tk: Tk::Eol, .. })) {
             i += 1;
         }
-        i
+        self.charge(i - from, i)?;
+        Ok(i)
     }
 
     /// The properties and children of `ent` from token `i` up to its `)` (or the end of the
-    /// tokens for the world itself). Returns the index after the `)`.
-    fn body(&mut self, ent: usize, mut i: usize, opened: Option<Loc>, depth: usize) -> Result<usize, MazeError> {
-        loop {
-            i = self.skip_eol(i);
-            self.steps += 1;
-            if self.steps > MAX_PARSE_STEPS {
-                let loc = self.tok(i).map_or(Loc { file: 0, line: 1 }, |t| t.loc);
-                return Err(self.err(
-                    MazeErrorKind::TooComplex,
-                    loc,
-                    format!("the world's macros expand to more than {MAX_PARSE_STEPS} tokens"),
-                ));
-            }
+    /// tokens for the world itself; `opened` is where its `(` is). Returns the index after
+    /// the `)`. A body read before (a macro's, at an earlier instance) keeps its properties:
+    /// they are skipped, and charged, and its layer is shared.
+    fn body(
+        &mut self,
+        ent: usize,
+        mut i: usize,
+        opened: Option<(Loc, usize)>,
+        depth: usize,
+    ) -> Result<usize, MazeError> {
+        let start = i;
+        let known = self.read.get(&start).cloned();
+        let mut own: Vec<Prop> = Vec::new();
+        let end = loop {
+            i = self.skip_eol(i)?;
+            self.charge(1, i)?;
             let Some(tok) = self.tok(i).cloned() else {
-                return match opened {
-                    None => Ok(i),
-                    Some(loc) => Err(self.syntax(
-                        loc,
-                        format!("missing `)`: the `(` on line {} is never closed (unbalanced brackets)", loc.line),
-                    )),
-                };
+                match opened {
+                    None => break i,
+                    Some((loc, col)) => {
+                        return Err(self.syntax(
+                            loc,
+                            format!(
+                                "missing `)`: the `(` on line {} (column {col}) is never closed (unbalanced brackets)",
+                                loc.line
+                            ),
+                        ));
+                    }
+                }
             };
             match tok.tk {
-                Tk::Close if opened.is_some() => return Ok(i + 1),
+                Tk::Close if opened.is_some() => break i + 1,
                 Tk::Word(w) if w == "define" => {
                     if opened.is_some() {
-                        return Err(self
-                            .syntax(tok.loc, "`define` inside an entity; macros are defined at the top level".into()));
+                        return Err(self.syntax(
+                            tok.loc,
+                            format!(
+                                "`define` (column {}) inside an entity; macros are defined at the top level",
+                                tok.col
+                            ),
+                        ));
                     }
-                    i = self.define(i + 1, tok.loc)?;
+                    i = self.define(i + 1, tok.loc, tok.col)?;
                 }
                 Tk::Word(name) => {
-                    let j = self.skip_eol(i + 1);
-                    match self.tok(j).map(|t| t.tk.clone()) {
+                    let j = self.skip_eol(i + 1)?;
+                    let next = self.tok(j).cloned();
+                    match next.as_ref().map(|t| &t.tk) {
                         Some(Tk::Open) => {
                             if depth >= MAX_NESTING {
-                                return Err(self.syntax(tok.loc, format!("entities nest more than {MAX_NESTING} deep")));
+                                return Err(self.syntax(
+                                    tok.loc,
+                                    format!("entities nest more than {MAX_NESTING} deep (column {})", tok.col),
+                                ));
                             }
-                            let child = self.instantiate(&name, ent, tok.loc, depth + 1)?;
-                            i = self.body(child, j + 1, Some(tok.loc), depth + 1)?;
+                            let open = next.as_ref().map_or((tok.loc, tok.col), |t| (t.loc, t.col));
+                            let child = self.instantiate(&name, ent, tok.loc, tok.col, depth + 1)?;
+                            i = self.body(child, j + 1, Some(open), depth + 1)?;
                         }
                         Some(Tk::Num(n)) => {
-                            let v = self.number(&n, tok.loc)?;
-                            self.add_prop(ent, name, vec![v], false, tok.loc);
+                            if known.is_none() {
+                                let v = self.number(n, tok.loc, next.as_ref().map_or(tok.col, |t| t.col))?;
+                                own.push(Prop { name, values: vec![v], tuple: false, loc: tok.loc });
+                            }
                             i = j + 1;
                         }
                         Some(Tk::Str(s)) => {
-                            self.add_prop(ent, name, vec![Val::Str(s)], false, tok.loc);
+                            if known.is_none() {
+                                own.push(Prop { name, values: vec![Val::Str(s.clone())], tuple: false, loc: tok.loc });
+                            }
                             i = j + 1;
                         }
                         Some(Tk::TupleOpen) => {
-                            let (values, next) = self.tuple(j + 1, &name, tok.loc)?;
-                            self.add_prop(ent, name, values, true, tok.loc);
-                            i = next;
+                            let (values, after) = self.tuple(j + 1, &name, tok.loc, known.is_none())?;
+                            if known.is_none() {
+                                own.push(Prop { name, values, tuple: true, loc: tok.loc });
+                            }
+                            i = after;
                         }
                         other => {
-                            let found = other.map(|t| describe(&t)).unwrap_or_else(|| "the end of the file".into());
+                            let found = match other {
+                                Some(t) => format!("{} at column {}", describe(t), next.as_ref().map_or(0, |n| n.col)),
+                                None => "the end of the file".into(),
+                            };
                             return Err(self.syntax(
                                 tok.loc,
-                                format!("syntax error: `{name}` must be followed by a value, a [tuple] or `(`, found {found}"),
+                                format!(
+                                    "syntax error: the name{} at column {} must be followed by a value, a [tuple] or \
+                                     `(`, found {found}",
+                                    vocab(&name),
+                                    tok.col
+                                ),
                             ));
                         }
                     }
                 }
                 Tk::Close => {
-                    return Err(self.syntax(tok.loc, "unbalanced brackets: a `)` without its `(`".into()));
-                }
-                other => {
-                    return Err(self.syntax(tok.loc, format!("syntax error: unexpected {}", describe(&other))));
-                }
-            }
-        }
-    }
-
-    fn number(&self, text: &str, loc: Loc) -> Result<Val, MazeError> {
-        match text.parse::<f64>() {
-            Ok(v) if v.is_finite() => Ok(Val::Num(v)),
-            _ => Err(self.err(MazeErrorKind::WrongType, loc, format!("`{text}` is not a number"))),
-        }
-    }
-
-    /// A tuple's values from after its `[` to its `]`, on one line as Stage requires.
-    fn tuple(&self, mut i: usize, name: &str, loc: Loc) -> Result<(Vec<Val>, usize), MazeError> {
-        let mut values = Vec::new();
-        loop {
-            let Some(tok) = self.tok(i) else {
-                return Err(self.syntax(loc, format!("bad tuple `{name}`: `[` without its `]`")));
-            };
-            match &tok.tk {
-                Tk::Num(n) => values.push(self.number(n, tok.loc)?),
-                Tk::Str(s) => values.push(Val::Str(s.clone())),
-                Tk::TupleClose => return Ok((values, i + 1)),
-                Tk::Eol => {
-                    return Err(self.syntax(loc, format!("bad tuple `{name}`: `[` without its `]` on the same line")));
+                    return Err(self
+                        .syntax(tok.loc, format!("unbalanced brackets: a `)` (column {}) without its `(`", tok.col)));
                 }
                 other => {
                     return Err(self.syntax(
                         tok.loc,
-                        format!("bad tuple `{name}`: expected numbers or strings, found {}", describe(other)),
+                        format!("syntax error: unexpected {} at column {}", describe(&other), tok.col),
+                    ));
+                }
+            }
+        };
+        let layer = match known {
+            Some(layer) => layer,
+            None => {
+                let layer: Arc<[Prop]> = own.into();
+                self.read.insert(start, layer.clone());
+                if !layer.is_empty() {
+                    self.doc.layers.push(layer.clone());
+                }
+                layer
+            }
+        };
+        if !layer.is_empty()
+            && let Some(e) = self.doc.entities.get_mut(ent)
+        {
+            e.props.0.push(layer);
+        }
+        Ok(end)
+    }
+
+    fn number(&self, text: &str, loc: Loc, col: usize) -> Result<Val, MazeError> {
+        match text.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(Val::Num(v)),
+            _ => {
+                let what = if loc.quotable() { format!("`{text}`") } else { "the value".into() };
+                Err(self.err(MazeErrorKind::WrongType, loc, format!("{what} at column {col} is not a number")))
+            }
+        }
+    }
+
+    /// A tuple's values from after its `[` to its `]`, on one line as Stage requires, each
+    /// charged; the values are kept when `keep`. Returns them and the index after the `]`.
+    fn tuple(&mut self, mut i: usize, name: &str, loc: Loc, keep: bool) -> Result<(Vec<Val>, usize), MazeError> {
+        let mut values = Vec::new();
+        let opened = self.tok(i.saturating_sub(1)).map_or(0, |t| t.col);
+        let bad = |rest: String| format!("bad tuple{}: {rest}", vocab(name));
+        loop {
+            let Some(tok) = self.tok(i).cloned() else {
+                return Err(self.syntax(loc, bad(format!("`[` (column {opened}) without its `]`"))));
+            };
+            self.charge(1, i)?;
+            match &tok.tk {
+                Tk::Num(n) if keep => values.push(self.number(n, tok.loc, tok.col)?),
+                Tk::Str(s) if keep => values.push(Val::Str(s.clone())),
+                Tk::Num(_) | Tk::Str(_) => {}
+                Tk::TupleClose => return Ok((values, i + 1)),
+                Tk::Eol => {
+                    return Err(
+                        self.syntax(loc, bad(format!("`[` (column {opened}) without its `]` on the same line")))
+                    );
+                }
+                other => {
+                    return Err(self.syntax(
+                        tok.loc,
+                        bad(format!("expected numbers or strings, found {} at column {}", describe(other), tok.col)),
                     ));
                 }
             }
@@ -505,41 +837,40 @@ impl Parser {
         }
     }
 
-    fn add_prop(&mut self, ent: usize, name: String, values: Vec<Val>, tuple: bool, loc: Loc) {
-        if let Some(e) = self.doc.entities.get_mut(ent) {
-            e.props.push(Prop { name, values, tuple, loc });
-        }
-    }
-
     /// `define NAME PARENT ( ... )` from after `define`: records the macro, checks that its
     /// brackets balance, returns the index after its `)`.
-    fn define(&mut self, i: usize, loc: Loc) -> Result<usize, MazeError> {
+    fn define(&mut self, i: usize, loc: Loc, col: usize) -> Result<usize, MazeError> {
         let mut words = Vec::new();
         let mut j = i;
         loop {
-            j = self.skip_eol(j);
-            match self.tok(j).map(|t| &t.tk) {
-                Some(Tk::Word(w)) if words.len() < 2 => words.push(w.clone()),
-                Some(Tk::Open) => break,
-                Some(other) => {
+            j = self.skip_eol(j)?;
+            match self.tok(j).map(|t| (&t.tk, t.col)) {
+                Some((Tk::Word(w), _)) if words.len() < 2 => words.push(w.clone()),
+                Some((Tk::Open, _)) => break,
+                Some((other, at)) => {
                     let message = if words.len() < 2 {
                         format!(
-                            "`define` needs a macro name and a parent: `define NAME PARENT ( ... )`, found {}",
+                            "`define` (column {col}) needs a macro name and a parent: `define NAME PARENT ( ... )`, \
+                             found {} at column {at}",
                             describe(other)
                         )
                     } else {
-                        format!("extra tokens in macro definition: {}", describe(other))
+                        format!("extra tokens in macro definition: {} at column {at}", describe(other))
                     };
                     return Err(self.syntax(loc, message));
                 }
                 None => {
-                    return Err(self.syntax(loc, "incomplete macro definition: `define NAME PARENT ( ... )`".into()));
+                    return Err(self.syntax(
+                        loc,
+                        format!("incomplete macro definition (column {col}): `define NAME PARENT ( ... )`"),
+                    ));
                 }
             }
             j += 1;
         }
-        let [name, parent] = <[String; 2]>::try_from(words)
-            .map_err(|_| self.syntax(loc, "missing name in macro definition: `define NAME PARENT ( ... )`".into()))?;
+        let [name, parent] = <[String; 2]>::try_from(words).map_err(|_| {
+            self.syntax(loc, format!("missing name in macro definition (column {col}): `define NAME PARENT ( ... )`"))
+        })?;
         let body = j + 1;
         let mut depth = 1usize;
         let mut k = body;
@@ -552,7 +883,8 @@ impl Parser {
                     return Err(self.syntax(
                         loc,
                         format!(
-                            "missing `)`: `define {name}` opened on line {} is never closed (unbalanced brackets)",
+                            "missing `)`: the `define` opened on line {} (column {col}) is never closed (unbalanced \
+                             brackets)",
                             loc.line
                         ),
                     ));
@@ -561,19 +893,26 @@ impl Parser {
             k += 1;
         }
         // Stage keeps the first definition of a name.
-        if !self.macros.iter().any(|(n, _)| *n == name) {
-            self.macros.push((name, Macro { parent, body, loc }));
-        }
+        self.macros.entry(name).or_insert(Macro { parent, body, loc, col, chain: None });
         Ok(k)
     }
 
     /// A new entity written as `name`, child of `parent`: a macro's parent entity with the
     /// macro's body applied, or an entity of a Stage type.
-    fn instantiate(&mut self, name: &str, parent: usize, loc: Loc, depth: usize) -> Result<usize, MazeError> {
+    fn instantiate(
+        &mut self,
+        name: &str,
+        parent: usize,
+        loc: Loc,
+        col: usize,
+        depth: usize,
+    ) -> Result<usize, MazeError> {
+        let named = |what: &str| if loc.quotable() { format!("{what} `{name}`") } else { format!("a {what}") };
         if depth > MAX_NESTING {
-            return Err(
-                self.syntax(loc, format!("macro `{name}`: macros nest more than {MAX_NESTING} deep (a macro cycle?)"))
-            );
+            return Err(self.syntax(
+                loc,
+                format!("{} (column {col}): macros nest more than {MAX_NESTING} deep (a macro cycle?)", named("macro")),
+            ));
         }
         if self.doc.entities.len() >= MAX_ENTITIES {
             return Err(self.err(
@@ -582,25 +921,42 @@ impl Parser {
                 format!("the world expands to more than {MAX_ENTITIES} entities"),
             ));
         }
-        if let Some((_, m)) = self.macros.iter().find(|(n, _)| n == name) {
-            let (base, body, mloc) = (m.parent.clone(), m.body, m.loc);
-            let ent = self.instantiate(&base, parent, loc, depth + 1).map_err(|e| {
+        if let Some(m) = self.macros.get(name) {
+            let (base, body, mloc, mcol) = (m.parent.clone(), m.body, m.loc, m.col);
+            let ent = self.instantiate(&base, parent, loc, col, depth + 1).map_err(|e| {
                 if e.kind == MazeErrorKind::UnknownModel && !e.message.starts_with("unknown parent") {
                     let file = self.doc.file_of(mloc).to_string();
+                    let which = if mloc.quotable() {
+                        format!("unknown parent `{base}` of macro `{name}`")
+                    } else {
+                        format!("unknown parent of the macro defined at column {mcol}")
+                    };
                     MazeError::new(
                         e.kind,
                         &file,
                         Some(mloc.line),
                         None,
-                        format!("unknown parent `{base}` of macro `{name}`: not a Stage model type nor a macro defined before it is used"),
+                        format!("{which}: not a Stage model type nor a macro defined before it is used"),
                     )
                 } else {
                     e
                 }
             })?;
-            self.body(ent, body, Some(mloc), depth + 1)?;
+            self.body(ent, body, Some((mloc, mcol)), depth + 1)?;
+            let known = self.macros.get(name).and_then(|m| m.chain.clone());
+            let chain = match known {
+                Some(chain) => chain,
+                None => {
+                    let outer = self.doc.entities.get(ent).map(|e| e.macros.clone()).unwrap_or_default();
+                    let chain = Names(std::iter::once(name.to_string()).chain(outer.iter().cloned()).collect());
+                    if let Some(m) = self.macros.get_mut(name) {
+                        m.chain = Some(chain.clone());
+                    }
+                    chain
+                }
+            };
             if let Some(e) = self.doc.entities.get_mut(ent) {
-                e.macros.insert(0, name.to_string());
+                e.macros = chain;
                 e.loc = loc;
             }
             return Ok(ent);
@@ -609,16 +965,19 @@ impl Parser {
             return Err(self.err(
                 MazeErrorKind::UnknownModel,
                 loc,
-                format!("unknown model type or macro `{name}` (define it, or include the file that does)"),
+                format!(
+                    "unknown model type or macro{} at column {col} (define it, or include the file that does)",
+                    if loc.quotable() { format!(" `{name}`") } else { String::new() }
+                ),
             ));
         }
         let id = self.doc.entities.len();
         self.doc.entities.push(Entity {
             kind: name.to_string(),
-            macros: Vec::new(),
+            macros: Names::default(),
             parent: Some(parent),
             children: Vec::new(),
-            props: Vec::new(),
+            props: Props::default(),
             loc,
         });
         if let Some(p) = self.doc.entities.get_mut(parent) {
@@ -628,17 +987,25 @@ impl Parser {
     }
 }
 
-/// Parses a world file and its includes from `source`; `main` is the world's path.
+/// Parses a world file and its includes from `source`; `main` is the world's path. An include
+/// outside the world's folder is refused.
 pub fn parse<S: Source>(source: &mut S, main: &Path, bytes: &[u8]) -> Result<Doc, MazeError> {
+    parse_with(source, main, bytes, false)
+}
+
+/// [`parse`], reading includes outside the world's folder too when `allow_outside`.
+pub fn parse_with<S: Source>(source: &mut S, main: &Path, bytes: &[u8], allow_outside: bool) -> Result<Doc, MazeError> {
+    let root = (!allow_outside).then(|| world_root(source, main));
     let mut lexer = Lexer {
         source,
         files: Vec::new(),
         toks: Vec::new(),
         stack: Vec::new(),
+        root,
         budget: MAX_MAZE_BYTES.saturating_sub(bytes.len() as u64),
     };
     let id = lexer.source.identity(main);
-    lexer.stack.push(id);
+    lexer.stack.push((id, 0));
     lexer.file(main, bytes)?;
     let files = lexer.files;
     let mut p = Parser {
@@ -647,15 +1014,17 @@ pub fn parse<S: Source>(source: &mut S, main: &Path, bytes: &[u8]) -> Result<Doc
             files,
             entities: vec![Entity {
                 kind: "world".into(),
-                macros: Vec::new(),
+                macros: Names::default(),
                 parent: None,
                 children: Vec::new(),
-                props: Vec::new(),
+                props: Props::default(),
                 loc: Loc { file: 0, line: 1 },
             }],
+            layers: Vec::new(),
         },
-        macros: Vec::new(),
+        macros: HashMap::new(),
         steps: 0,
+        read: HashMap::new(),
     };
     p.body(0, 0, None, 0)?;
     Ok(p.doc)
