@@ -194,16 +194,21 @@ class Controller:
 @final
 class Maze:
     @staticmethod
-    def load(name_or_path: str | PathLike[str]) -> Maze:
+    def load(name_or_path: str | PathLike[str], *, allow_outside: bool = False) -> Maze:
         """A builtin maze by name, a maze file, or a Stage world (``.world``, imported as
-        ``import_world`` does). A ``.png`` needs a scale: ``import_png``."""
+        ``import_world`` does, ``allow_outside`` with it). A ``.png`` needs a scale:
+        ``import_png``."""
         ...
     @staticmethod
-    def import_world(path: str | PathLike[str]) -> tuple[Maze, str, list[str]]:
+    def import_world(
+        path: str | PathLike[str], *, allow_outside: bool = False
+    ) -> tuple[Maze, str, list[str]]:
         """Import a Stage world (2.x or 3-4; includes and bitmaps read relative to it): the
         validated maze, the equivalent maze file's TOML text (it reloads to the same maze) and
         one warning line per model not imported. A malformed world raises ``MazeError`` naming
-        the file and line."""
+        the file and line. Includes and bitmaps must lie inside the world's folder (an
+        absolute path, a ``..`` out of it or a symbolic link out of it raises ``MazeError``
+        of kind ``outside_folder``) unless ``allow_outside``."""
         ...
     @staticmethod
     def import_png(

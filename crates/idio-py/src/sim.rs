@@ -21,11 +21,14 @@ pub struct Maze {
 
 #[pymethods]
 impl Maze {
-    /// A built-in maze by name (`builtin_mazes()`) or a path to a maze file.
+    /// A built-in maze by name (`builtin_mazes()`) or a path to a maze file. A Stage world's
+    /// includes and bitmaps must lie inside its folder unless `allow_outside`.
     #[staticmethod]
-    fn load(py: Python<'_>, name_or_path: std::path::PathBuf) -> PyResult<Maze> {
+    #[pyo3(signature = (name_or_path, *, allow_outside = false))]
+    fn load(py: Python<'_>, name_or_path: std::path::PathBuf, allow_outside: bool) -> PyResult<Maze> {
         guard(|| {
-            let maze = py.detach(|| idio_sim::builtin::load(&name_or_path)).map_err(Error::from)?;
+            let options = idio_sim::maze::stage::ImportOptions { allow_outside };
+            let maze = py.detach(|| idio_sim::builtin::load_with(&name_or_path, options)).map_err(Error::from)?;
             Ok(Maze { inner: Arc::new(maze) })
         })
     }
@@ -141,13 +144,21 @@ impl Maze {
     /// Imports a Stage world file (`idio_sim::maze::stage`; its includes and bitmaps are
     /// read relative to it). Returns `(maze, toml_text, warnings)`: the validated maze, the
     /// equivalent maze file (it reloads to the same maze) and one line per model not
-    /// imported. A malformed world is a `MazeError` naming the file and line.
+    /// imported. A malformed world is a `MazeError` naming the file and line. Includes and
+    /// bitmaps outside the world's folder are refused (`outside_folder`) unless
+    /// `allow_outside`.
     #[staticmethod]
-    fn import_world(py: Python<'_>, path: std::path::PathBuf) -> PyResult<(Maze, String, Vec<String>)> {
+    #[pyo3(signature = (path, *, allow_outside = false))]
+    fn import_world(
+        py: Python<'_>,
+        path: std::path::PathBuf,
+        allow_outside: bool,
+    ) -> PyResult<(Maze, String, Vec<String>)> {
         guard(|| {
+            let options = idio_sim::maze::stage::ImportOptions { allow_outside };
             let (maze, text, warnings) = py
                 .detach(|| {
-                    let imported = idio_sim::maze::stage::import_world(&path)?;
+                    let imported = idio_sim::maze::stage::import_world_with(&path, options)?;
                     Ok::<_, idio_sim::MazeError>((imported.to_maze()?, imported.to_toml(), imported.warnings))
                 })
                 .map_err(Error::from)?;

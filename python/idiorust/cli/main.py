@@ -16,9 +16,10 @@ Commands::
                                            (every study: --set NAME=X, --variant NAME=VALUE)
     idiorust replay LOG --out FILE.gif|.mp4|.html [--maze NAME] [--key KEY] [--speed 20]
     idiorust variants                      (the model's variants and ablations)
-    idiorust mazes list | show NAME | validate FILE... [--no-course-check]
+    idiorust mazes list | show NAME | validate FILE... [--no-course-check] [--allow-outside]
                    | render NAME [--out FILE]
                    | import FILE.world|FILE.png [--scale M_PER_PX --origin X Y] [--out FILE]
+                     [--allow-outside]
                    | generate --layout ring --rooms 6 --seed 3 [--obstacles N | --free-fraction F]
 
 Exit codes: 0 success; 1 input refused or a failure once the command line has parsed (an
@@ -425,6 +426,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="skip the search for a path through the doors (the file and geometry are checked)",
     )
+    _allow_outside_option(q)
     q = msub.add_parser(
         "import",
         help="import a Stage world (.world) or a PNG floorplan as a maze file",
@@ -449,6 +451,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="world position of the image's bottom-left corner (PNG only; default 0 0)",
     )
     q.add_argument("--out", type=Path, default=None, help="write the maze here (default: stdout)")
+    _allow_outside_option(q)
     q = msub.add_parser(
         "render",
         help="draw a maze (PNG / SVG)",
@@ -517,6 +520,15 @@ def _generate_parser(msub: Any) -> None:
     )
     q.add_argument("--name", help="maze name (the --out file's stem, else gen-LAYOUT-ROOMS-sSEED)")
     q.add_argument("--out", type=Path, default=None, help="write the maze here (default: stdout)")
+
+
+def _allow_outside_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--allow-outside",
+        action="store_true",
+        help="let a Stage world include or read bitmaps outside its folder (absolute paths, "
+        "`..` out of it, symbolic links out of it); refused by default",
+    )
 
 
 def _mazes_generate(args: argparse.Namespace, err: IO[str]) -> int:
@@ -1216,7 +1228,7 @@ def _cmd_mazes(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         failed = 0
         for maze in args.mazes:
             try:
-                loaded = _core.Maze.load(maze)
+                loaded = _core.Maze.load(maze, allow_outside=args.allow_outside)
                 course = (
                     "course not checked"
                     if args.no_course_check
@@ -1250,7 +1262,7 @@ def _mazes_import(args: argparse.Namespace, err: IO[str]) -> int:
     else:
         if args.scale is not None or args.origin is not None:
             raise UsageError("--scale and --origin are for PNG floorplans only")
-        maze, text, warnings = _core.Maze.import_world(source)
+        maze, text, warnings = _core.Maze.import_world(source, allow_outside=args.allow_outside)
     for warning in warnings:
         print(f"warning: {warning}", file=err)
     if args.out is None:

@@ -493,6 +493,9 @@ def plan_from_dict(data: Mapping[str, Any], where: str = "plan") -> Plan:
     if not isinstance(data, Mapping):
         raise PlanError(f"{where}: expected a table / object")
     known = {"name", "seed_salt", "params", "worlds"}
+    if not known & set(data):
+        # Some other file's: its keys and values are not shown (it may hold anything).
+        raise PlanError(f"{where}: not a plan: it has none of the keys {', '.join(sorted(known))}")
     unknown = sorted(set(data) - known)
     if unknown:
         raise PlanError(f"{where}: unknown key(s) {', '.join(unknown)}")
