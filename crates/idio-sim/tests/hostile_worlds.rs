@@ -370,3 +370,27 @@ fn worlds_far_from_the_origin_are_refused_by_the_f32_rule() {
     assert_eq!((e.kind, e.line), (MazeErrorKind::OutOfRange, Some(1)), "{e}");
     assert!(e.message.contains("beyond 1000 m") && e.message.contains("from model at"), "{e}");
 }
+
+#[test]
+fn cutting_polygons_stays_within_its_budget() {
+    let d = dir("polygons");
+    // A triangle drawn with 1,000 points, 997 of them on its base: simplifying it costs about
+    // half a million point tests, at every one of 500 instances (250 million).
+    let points: String = (0..999)
+        .map(|k| format!("point[{k}] [{} 0] ", k as f64 / 998.0))
+        .chain(std::iter::once("point[999] [0.5 1] ".to_string()))
+        .collect();
+    let mut text = format!("{ROOM}define tri model ( size [0.05 0.05 1] block ( points 1000 {points}) )\n");
+    for i in 0..500 {
+        text.push_str(&format!("tri ( pose [{} {} 0 0] )\n", 0.07 * (i % 25) as f64, 0.07 * (i / 25) as f64 - 0.5));
+    }
+    let t = Instant::now();
+    let e = stage::import_world(write(&d, "tri.world", &text)).unwrap_err();
+    assert_eq!(e.kind, MazeErrorKind::TooComplex, "{e}");
+    assert!(e.message.contains(&format!("more than {} point tests", stage::MAX_POLYGON_WORK)), "{e}");
+    assert!(t.elapsed() < Duration::from_secs(20), "{:?}", t.elapsed());
+    // A tenth of them is within it.
+    let few: String = text.lines().take(3 + 50).map(|l| format!("{l}\n")).collect();
+    let imported = stage::import_world(write(&d, "few.world", &few)).unwrap();
+    assert_eq!(imported.file.polygons.len(), 50);
+}
