@@ -351,10 +351,10 @@ fn worlds_far_from_the_origin_are_refused_by_the_f32_rule() {
     let d = dir("far");
     let p = d.join("room.png");
     png(&p, 40, 40, |x, y| x == 0 || y == 0 || x == 39 || y == 39);
-    for origin in [[1e17, 0.0], [0.0, -2e3]] {
+    for (origin, shown) in [([1e17, 0.0], "(1e17, 0)"), ([0.0, -2e3], "(0, -2000)")] {
         let e = stage::import_png(&p, 0.05, origin).unwrap_err();
         assert_eq!(e.kind, MazeErrorKind::OutOfRange, "{e}");
-        assert!(e.message.contains("the origin") && e.message.contains("beyond 1000 m"), "{e}");
+        assert!(e.message.starts_with(&format!("the origin {shown} is beyond 1000 m from the origin")), "{e}");
     }
     let e = stage::import_png(&p, 0.5, [990.0, 0.0]).unwrap_err();
     assert_eq!(e.kind, MazeErrorKind::OutOfRange, "{e}");
