@@ -369,6 +369,10 @@ fn worlds_far_from_the_origin_are_refused_by_the_f32_rule() {
     let e = stage::import_world(&world).unwrap().to_maze().unwrap_err();
     assert_eq!((e.kind, e.line), (MazeErrorKind::OutOfRange, Some(1)), "{e}");
     assert!(e.message.contains("beyond 1000 m") && e.message.contains("from model at"), "{e}");
+    // A room whose east wall reaches 999.5 m is within the rule (the check is the validation's
+    // own, on each solid's bounding box).
+    let text = "model ( size [4 4 1] pose [997.5 0 0 0] noblocks 1 boundary 1 )\nposition ( pose [997.5 0 0 0] )\n";
+    stage::import_world(write(&d, "edge.world", text)).unwrap().to_maze().unwrap();
 }
 
 #[test]

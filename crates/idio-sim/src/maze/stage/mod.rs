@@ -61,6 +61,7 @@ pub struct ImportOptions {
     /// it, symbolic links out of it). Off by default: a world is read from its folder only.
     pub allow_outside: bool,
 }
+
 /// Thickness of the strips `boundary 1` adds, metres (Stage's `epsilon`).
 pub const BOUNDARY_STRIP: f64 = 0.01;
 /// A model's size when it gives none: Stage 3-4's default, metres.
@@ -120,29 +121,23 @@ impl Imported {
     /// validation looks at first: a model moved far from the origin is named as such (its
     /// bounds, made of solids whose sizes vanish next to their coordinates, may have none).
     fn reach(&self) -> Result<(), MazeError> {
-        fn beyond(vs: impl IntoIterator<Item = f64>) -> bool {
-            vs.into_iter().any(|v| !(v.is_finite() && v.abs() <= MAX_COORDINATE))
-        }
         let spec = &self.file;
-        let boxes = spec.boxes.iter().enumerate().map(|(i, b)| {
-            let r = (b.size[0].abs() + b.size[1].abs()) / 2.0;
-            let far = beyond([b.centre[0] - r, b.centre[0] + r, b.centre[1] - r, b.centre[1] + r]);
-            (format!("boxes[{i}]"), far, b.centre)
-        });
-        let polygons = spec.polygons.iter().enumerate().map(|(i, p)| {
-            let far = beyond(p.points.iter().flatten().copied());
-            (format!("polygons[{i}]"), far, p.points.first().copied().unwrap_or_default())
-        });
-        for (field, far, at) in boxes.chain(polygons) {
-            if far {
-                return Err(MazeError::new(
-                    MazeErrorKind::OutOfRange,
-                    &self.source,
-                    None,
-                    Some(field),
-                    super::validate::out_of_range(&format!("a solid at ({}, {})", Shown(at[0]), Shown(at[1]))),
-                ));
+        for (i, shape) in shapes(&spec.boxes, &spec.polygons).enumerate() {
+            // The validation's own test: the shape's bounding box within the range.
+            let (lo, hi) = shape.bounding_box();
+            if [lo[0], lo[1], hi[0], hi[1]].iter().all(|v| v.is_finite() && v.abs() <= MAX_COORDINATE) {
+                continue;
             }
+            let nb = spec.boxes.len();
+            let field = if i < nb { format!("boxes[{i}]") } else { format!("polygons[{}]", i - nb) };
+            let at = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0];
+            return Err(MazeError::new(
+                MazeErrorKind::OutOfRange,
+                &self.source,
+                None,
+                Some(field),
+                super::validate::out_of_range(&format!("a solid at ({}, {})", Shown(at[0]), Shown(at[1]))),
+            ));
         }
         Ok(())
     }
