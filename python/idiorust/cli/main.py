@@ -16,9 +16,10 @@ Commands::
                                            (every study: --set NAME=X, --variant NAME=VALUE)
     idiorust replay LOG --out FILE.gif|.mp4|.html [--maze NAME] [--key KEY] [--speed 20]
     idiorust variants                      (the model's variants and ablations)
-    idiorust mazes list | show NAME | validate FILE... [--no-course-check]
+    idiorust mazes list | show NAME | validate FILE... [--no-course-check] [--allow-outside]
                    | render NAME [--out FILE]
                    | import FILE.world|FILE.png [--scale M_PER_PX --origin X Y] [--out FILE]
+                     [--allow-outside]
                    | generate --layout ring --rooms 6 --seed 3 [--obstacles N | --free-fraction F]
 
 Exit codes: 0 success; 1 input refused or a failure once the command line has parsed (an

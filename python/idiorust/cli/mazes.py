@@ -50,6 +50,7 @@ def add_parser(sub: Any) -> None:
         action="store_true",
         help="skip the search for a path through the doors (the file and geometry are checked)",
     )
+    _allow_outside_option(q)
     q = msub.add_parser(
         "import",
         help="import a Stage world (.world) or a PNG floorplan as a maze file",
@@ -74,6 +75,7 @@ def add_parser(sub: Any) -> None:
         help="world position of the image's bottom-left corner (PNG only; default 0 0)",
     )
     q.add_argument("--out", type=Path, default=None, help="write the maze here (default: stdout)")
+    _allow_outside_option(q)
     q = msub.add_parser(
         "render",
         help="draw a maze (PNG / SVG)",
@@ -99,6 +101,15 @@ def _rooms(text: str) -> tuple[int, int | None]:
         return numbers[0] * numbers[1], numbers[0]
     raise argparse.ArgumentTypeError(
         f"expected a room count (6) or rows x cols (2x3), got {text!r}"
+    )
+
+
+def _allow_outside_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--allow-outside",
+        action="store_true",
+        help="let a Stage world include or read bitmaps outside its folder (absolute paths, "
+        "`..` out of it, symbolic links out of it); refused by default",
     )
 
 
@@ -186,7 +197,7 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         failed = 0
         for maze in args.mazes:
             try:
-                loaded = _core.Maze.load(maze)
+                loaded = _core.Maze.load(maze, allow_outside=args.allow_outside)
                 course = (
                     "course not checked"
                     if args.no_course_check
@@ -220,7 +231,7 @@ def _mazes_import(args: argparse.Namespace, err: IO[str]) -> int:
     else:
         if args.scale is not None or args.origin is not None:
             raise UsageError("--scale and --origin are for PNG floorplans only")
-        maze, text, warnings = _core.Maze.import_world(source)
+        maze, text, warnings = _core.Maze.import_world(source, allow_outside=args.allow_outside)
     for warning in warnings:
         print(f"warning: {warning}", file=err)
     if args.out is None:

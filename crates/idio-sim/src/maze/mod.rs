@@ -20,7 +20,7 @@ use std::path::Path;
 pub use format::*;
 pub use limits::{
     BOUNDARY_GRID, BOUNDARY_PROBE_RADIUS, JAMB_TOLERANCE, MARKER_MAX_OFFSET, MAX_COORDINATE, MAX_DOORS, MAX_GRID_CELLS,
-    MAX_MAZE_BYTES, MIN_SIZE,
+    MAX_MAZE_BYTES, MAX_SOLIDS, MIN_SIZE,
 };
 pub use parts::{Door, Maze, Solid, SolidKind, is_strictly_convex};
 use solvability::Course;
@@ -39,10 +39,15 @@ impl Maze {
     /// maze it makes is validated. A `.png` needs a scale and is refused with a pointer to
     /// [`stage::import_png`].
     pub fn load(path: impl AsRef<Path>) -> Result<Maze, MazeError> {
+        Maze::load_with(path, stage::ImportOptions::default())
+    }
+
+    /// [`Maze::load`], a Stage world read with `options` (files outside its folder).
+    pub fn load_with(path: impl AsRef<Path>, options: stage::ImportOptions) -> Result<Maze, MazeError> {
         let path = path.as_ref();
         let name = path.display().to_string();
         match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-            Some("world") => return stage::import_world(path)?.to_maze(),
+            Some("world") => return stage::import_world_with(path, options)?.to_maze(),
             Some("png") => {
                 return Err(MazeError::new(
                     MazeErrorKind::NotAMaze,
@@ -122,13 +127,16 @@ impl Maze {
         let doc = match toml::de::DeTable::parse(text) {
             Ok(doc) => doc,
             Err(e) => {
+                // toml's message says what was expected, never what was found: the text may
+                // be any file's.
                 let line = e.span().map(|s| spans.line_of(s.start));
+                let column = e.span().map(|s| format!(" at column {}", spans.column_of(s.start))).unwrap_or_default();
                 return Err(MazeError::new(
                     MazeErrorKind::Syntax,
                     name,
                     line,
                     None,
-                    format!("not a TOML maze file: {}", e.message().trim()),
+                    format!("not a TOML maze file{column}: {}", e.message().trim()),
                 ));
             }
         };
@@ -187,12 +195,20 @@ fn check_header(doc: &toml::de::DeTable<'_>, spans: &SpanIndex<'_>, name: &str) 
         Some(v) => match v.get_ref() {
             DeValue::String(s) if s.as_ref() == FORMAT_NAME => {}
             other => {
+                // Some other file's: its value is not shown.
+                let found = match other {
+                    DeValue::String(_) => "another string".to_string(),
+                    other => {
+                        let t = other.type_str();
+                        format!("{} {t}", if t.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" })
+                    }
+                };
                 return Err(MazeError::new(
                     MazeErrorKind::NotAMaze,
                     name,
                     spans.line_of_path(&root.key("format")),
                     Some("format".into()),
-                    format!("must be \"{FORMAT_NAME}\", found {}: not a maze file", describe(other)),
+                    format!("must be \"{FORMAT_NAME}\", found {found}: not a maze file"),
                 ));
             }
         },

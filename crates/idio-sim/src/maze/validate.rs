@@ -1,7 +1,8 @@
 //! The checks a parsed maze file goes through, in order:
 //!
-//! 1. [`Validator::fields`]: every number on its own (finite, positive, within the f32 range
-//!    of [`MAX_COORDINATE`]) and every shape well-formed;
+//! 1. [`Validator::fields`]: the number of solids ([`MAX_SOLIDS`]), then every number on its
+//!    own (finite, positive, within the f32 range of [`MAX_COORDINATE`]) and every shape
+//!    well-formed;
 //! 2. [`Validator::extent`]: the whole file's size (the solids' reach, the grid work, the
 //!    number of doors), before anything is handed to Rapier or parry;
 //! 3. [`Validator::build_world`]: the Rapier world;
@@ -18,7 +19,7 @@ use std::path::Path;
 use super::format::{DEFAULT_CLOSING_THICKNESS, MazeFile, WallSpec};
 use super::limits::{
     BOUNDARY_GRID, BOUNDARY_PROBE_RADIUS, JAMB_TOLERANCE, MARKER_MAX_OFFSET, MAX_COORDINATE, MAX_DOORS, MAX_GRID_CELLS,
-    MIN_SIZE,
+    MAX_SOLIDS, MIN_SIZE,
 };
 use super::parts::{Door, Maze, Solid, SolidKind, is_strictly_convex};
 use super::solvability::SOLVABILITY_GRID;
@@ -149,7 +150,41 @@ impl Validator<'_> {
         Ok(SolidShape::wall(w.from, w.to, w.thickness))
     }
 
+    /// At most [`MAX_SOLIDS`] solids, counted before any is looked at: the error names the
+    /// table where the count passes the limit.
+    fn solid_count(&self, spec: &MazeFile) -> Result<(), MazeError> {
+        let tables = [
+            ("walls", spec.walls.len()),
+            ("boxes", spec.boxes.len()),
+            ("polygons", spec.polygons.len()),
+            ("discs", spec.discs.len()),
+        ];
+        let total: usize = tables.iter().map(|(_, n)| n).sum();
+        if total <= MAX_SOLIDS {
+            return Ok(());
+        }
+        let mut before = 0;
+        let (table, index) = tables
+            .iter()
+            .find_map(|&(t, n)| {
+                let at = (before + n > MAX_SOLIDS).then_some((t, MAX_SOLIDS - before));
+                before += n;
+                at
+            })
+            .unwrap_or(("boxes", 0));
+        Err(self.err(
+            MazeErrorKind::TooComplex,
+            &FieldPath::root().key(table).index(index),
+            format!(
+                "{total} solids (walls, boxes, polygons and discs); a maze has at most {MAX_SOLIDS} (this is solid \
+                 number {})",
+                MAX_SOLIDS + 1
+            ),
+        ))
+    }
+
     fn fields(&self, spec: &MazeFile) -> Result<Fields, MazeError> {
+        self.solid_count(spec)?;
         let root = FieldPath::root();
         let bp = root.key("bounds");
         let min = self.point(&bp.key("min"), spec.bounds.min)?;
@@ -525,7 +560,7 @@ impl Validator<'_> {
     }
 }
 
-fn out_of_range(what: &str) -> String {
+pub(crate) fn out_of_range(what: &str) -> String {
     format!(
         "{what} is beyond {MAX_COORDINATE} m from the origin: the physics runs in f32, which resolves 0.1 mm only \
          within {MAX_COORDINATE} m; move the world nearer the origin"
