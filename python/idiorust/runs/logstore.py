@@ -176,8 +176,9 @@ class LogDataset:
         for name in [n for n in self._parts if n not in seen]:
             del self._parts[name]
         where: dict[str, Path] = {}
+        manifest = self._manifest() if files else {}
         for file in files:
-            for key in self._part(file).keys:
+            for key in self._part(file, manifest).keys:
                 if key in where:
                     raise StoreError(
                         f"log dataset {str(self.path)!r}: run {key!r} is stored twice "
@@ -186,7 +187,7 @@ class LogDataset:
                 where[key] = file
         return where
 
-    def _part(self, file: Path) -> _Part:
+    def _part(self, file: Path, manifest: Mapping[str, Mapping[str, Any]]) -> _Part:
         try:
             st = file.stat()
         except OSError as exc:
@@ -195,7 +196,7 @@ class LogDataset:
         cached = self._parts.get(file.name)
         if cached is not None and cached.stamp == stamp:
             return cached
-        entry = self._verify(file)
+        entry = self._verify(file, manifest)
         with _open_part(file) as pf:
             keys = _row_group_keys(pf, file)
         if keys != entry["keys"]:
@@ -249,9 +250,10 @@ class LogDataset:
             ) from exc
         _fsync_dir(self.path)
 
-    def _verify(self, file: Path) -> dict[str, Any]:
-        """The part's manifest entry, once its bytes are the ones the entry records."""
-        entry = self._manifest().get(file.name)
+    def _verify(self, file: Path, manifest: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+        """The part's entry in ``manifest`` (the dataset's, read once by the caller), once its
+        bytes are the ones the entry records."""
+        entry = manifest.get(file.name)
         if entry is None:
             raise CorruptPartError(
                 f"log dataset part {str(file)!r}: not in the dataset's {MANIFEST} (a part "
@@ -273,19 +275,20 @@ class LogDataset:
         :func:`stream_logged_runs` runs them again. Returns the parts set aside with the keys
         the manifest gave them."""
         out: list[tuple[Path, list[str]]] = []
-        for file in self.part_files():
+        files = self.part_files()
+        parts = self._manifest() if files else {}
+        for file in files:
             try:
-                self._verify(file)
+                self._verify(file, parts)
             except CorruptPartError:
-                keys = list(self._manifest().get(file.name, {}).get("keys", []))
+                keys = list(parts.get(file.name, {}).get("keys", []))
                 aside = file.with_name(file.name + ".corrupt")
                 try:
                     os.replace(file, aside)
                 except OSError as exc:
                     raise StoreError(f"log dataset part {str(file)!r}: {exc}") from exc
-                parts = self._manifest()
                 parts.pop(file.name, None)
-                self._write_manifest(parts)
+                self._write_manifest(parts)  # at once: the part is already set aside
                 self._parts.pop(file.name, None)
                 out.append((aside, keys))
         return out
@@ -328,11 +331,12 @@ class LogDataset:
         wanted: frozenset[str] | None,
         columns: list[str] | None,
     ) -> Iterator[tuple[dict[str, object], dict[str, np.ndarray | None]]]:
+        manifest = self._manifest() if files else {}
         for file in files:
-            part = self._part(file)
+            part = self._part(file, manifest)
             if wanted is not None and wanted.isdisjoint(part.keys):
                 continue
-            self._verify(file)  # the bytes about to be read, not only those scanned
+            self._verify(file, manifest)  # the bytes about to be read, not only those scanned
             with _open_part(file) as pf:
                 yield from _read_part(pf, file, part.keys, systems, worlds, wanted, columns)
             _release_arrow_memory()
@@ -422,7 +426,7 @@ class LogDataset:
             "keys": [str(i["key"]) for i, _, _ in checked],
         }
         self._write_manifest(parts)
-        self._part(final)
+        self._part(final, parts)
         _release_arrow_memory()
         return final
 
