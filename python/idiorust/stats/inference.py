@@ -129,11 +129,11 @@ def _alternative(value: str) -> Alternative:
     return value  # type: ignore[return-value]
 
 
-def _positive_int(name: str, value: int, minimum: int = 1) -> int:
+def _positive_int(name: str, value: int, minimum: int = 1, maximum: int | None = None) -> int:
     if not is_integer(value) or value < minimum:
         raise ConfigError(f"{name}: must be an integer >= {minimum}, got {_show(value)}")
-    if name == "n_resamples" and value > MAX_RESAMPLES:
-        raise ConfigError(f"n_resamples: must be at most {MAX_RESAMPLES:,}, got {_show(value)}")
+    if maximum is not None and value > maximum:
+        raise ConfigError(f"{name}: must be at most {maximum:,}, got {_show(value)}")
     return int(value)
 
 
@@ -283,7 +283,7 @@ def _stratified(
     if not strata:
         raise ConfigError("strata: no stratum")
     conf = _level("confidence", confidence)
-    _positive_int("n_resamples", n_resamples, 2)
+    _positive_int("n_resamples", n_resamples, 2, MAX_RESAMPLES)
     rng = np.random.default_rng(_seed(seed))
     samples = [
         (_sample(f"strata[{i}] a", a), _sample(f"strata[{i}] b", b))
@@ -425,7 +425,7 @@ def _bootstrap(
     seed: int,
 ) -> Interval:
     conf = _level("confidence", confidence)
-    _positive_int("n_resamples", n_resamples, 2)
+    _positive_int("n_resamples", n_resamples, 2, MAX_RESAMPLES)
     if method not in BOOTSTRAP_METHODS:
         raise ConfigError(f"method: must be one of {', '.join(BOOTSTRAP_METHODS)}, got {method!r}")
     rng = np.random.default_rng(_seed(seed))
