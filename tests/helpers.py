@@ -1,17 +1,28 @@
 """Helpers shared by the tests: the CLI in-process, the CLI on the fake backend in a
-subprocess, and a read-only look at a results store that another process is writing."""
+subprocess, a read-only look at a results store that another process is writing, and small
+trees of files written for a test."""
 
 from __future__ import annotations
 
 import os
 import sqlite3
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 
 import pytest
 
 from idiorust.cli.main import main
 from idiorust.engines.backend import Backend
+
+
+def write_files(root: Path, files: Mapping[str, str]) -> Path:
+    """Write ``files`` (relative path -> text) under ``root``, folders made as needed."""
+    for name, text in files.items():
+        (root / name).parent.mkdir(parents=True, exist_ok=True)
+        (root / name).write_text(text, encoding="utf-8")
+    return root
+
 
 #: The script that runs the command line on the fake backend in a subprocess.
 FAKE_CLI = Path(__file__).with_name("fake_cli.py")

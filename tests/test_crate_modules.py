@@ -25,6 +25,8 @@ from pathlib import Path
 
 import pytest
 
+from helpers import write_files
+
 ROOT = Path(__file__).resolve().parents[1]
 CRATES = ("idio-core", "idio-sim", "idio-py")
 #: The crate itself (``lib.rs``), as a node of its graph.
@@ -389,11 +391,7 @@ def test_the_crate_has_no_module_cycle(crate: str) -> None:
 
 
 def _crate(tmp_path: Path, files: Mapping[str, str]) -> Path:
-    src = tmp_path / "src"
-    for name, text in files.items():
-        (src / name).parent.mkdir(parents=True, exist_ok=True)
-        (src / name).write_text(text, encoding="utf-8")
-    return src
+    return write_files(tmp_path / "src", files)
 
 
 def test_the_check_finds_a_cycle(tmp_path: Path) -> None:

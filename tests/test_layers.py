@@ -25,6 +25,8 @@ from pathlib import Path
 
 import pytest
 
+from helpers import write_files
+
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE_DIR = ROOT / "python" / "idiorust"
 
@@ -263,12 +265,7 @@ def test_the_readme_lists_the_layers() -> None:
 
 
 def _package(tmp_path: Path, files: Mapping[str, str]) -> Path:
-    root = tmp_path / "pkg"
-    root.mkdir()
-    for name, text in files.items():
-        (root / name).parent.mkdir(parents=True, exist_ok=True)
-        (root / name).write_text(text, encoding="utf-8")
-    return root
+    return write_files(tmp_path / "pkg", files)
 
 
 def _flat(*layers: tuple[str, ...]) -> tuple[tuple[Unit, ...], ...]:
