@@ -98,6 +98,8 @@ class FakeBackend:
             "sigma": sigma,
             "stalled_iterations": stalled,
             "longest_stall": min(stalled, 3 + int(rng.integers(0, 10))),
+            # Not drawn from rng, so the other fields keep their values.
+            "contacts": sigma // 2,
             "iterations": iterations,
             "mu_rate": mu,
             "mu_rate_stall": mu_stall,

@@ -155,6 +155,9 @@ class RunSummary(TypedDict):
     sigma: int
     stalled_iterations: int
     longest_stall: int
+    #: Contact onsets: maximal runs of consecutive intervals in which a sub-step was blocked
+    #: (the robot touched a wall).
+    contacts: int
     iterations: int
     #: Share of iterations whose executed antibody is not alpha (I_D: the idiotypic
     #: difference rate).

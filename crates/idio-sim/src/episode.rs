@@ -123,6 +123,9 @@ pub struct RunSummary {
     pub sigma: u32,
     pub stalled_iterations: u32,
     pub longest_stall: u32,
+    /// Contact onsets: maximal runs of consecutive intervals in which a sub-step was blocked
+    /// (the robot touched a wall).
+    pub contacts: u32,
     pub iterations: u32,
     /// Share of iterations whose executed antibody differs from alpha (for I_D the
     /// idiotypic difference rate).
@@ -349,7 +352,7 @@ pub struct RunOutput {
 
 /// The stall antigens' runs over a run's iterations: the iterations stalled, sigma (the
 /// number of maximal stalled runs) and the longest run. The run summary and the gym
-/// environment's info both count with it.
+/// environment's info both count with it, stalls and contacts (blocked intervals) alike.
 #[derive(Debug, Default, Clone, Copy)]
 pub(crate) struct StallRuns {
     pub stalled: u32,
@@ -379,6 +382,8 @@ impl StallRuns {
 struct Tally {
     iterations: u32,
     stalls: StallRuns,
+    /// Blocked intervals (`StepOutcome::blocked`): its `sigma` is the contact onsets.
+    contacts: StallRuns,
     differs: u32,
     differs_stall: u32,
     differs_recent: u32,
@@ -432,6 +437,7 @@ impl Tally {
             sigma: self.stalls.sigma,
             stalled_iterations: stalled,
             longest_stall: self.stalls.longest,
+            contacts: self.contacts.sigma,
             iterations: self.iterations,
             mu_rate: rate(self.differs, self.iterations),
             mu_rate_stall: rate(self.differs_stall, stalled),
@@ -527,7 +533,9 @@ pub fn run_with(spec: &RunSpec, caster: RayCaster) -> Result<RunOutput, SimError
                 full.push(&rec, controller.paratope(), u16::try_from(doors_passed).unwrap_or(u16::MAX));
             }
         }
-        if sim.step(command)?.completed {
+        let outcome = sim.step(command)?;
+        tally.contacts.push(outcome.blocked);
+        if outcome.completed {
             break;
         }
     }
@@ -544,4 +552,18 @@ pub fn run_with(spec: &RunSpec, caster: RayCaster) -> Result<RunOutput, SimError
     let t = sim.completed_at().unwrap_or(spec.sim.t_max);
     let summary = tally.summary(completed, t, sim.path_length(), sim.doors_passed(), sim.doors_total());
     Ok(RunOutput { summary, log })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn contact_onsets_are_the_maximal_blocked_runs() {
+        let mut contacts = StallRuns::default();
+        for blocked in [false, true, true, false, true] {
+            contacts.push(blocked);
+        }
+        assert_eq!((contacts.sigma, contacts.stalled, contacts.longest), (2, 3, 2));
+    }
 }

@@ -30,7 +30,7 @@ pub const KEY_VERSION: u32 = 3;
 /// The behaviour of the model. Bump it with every change that changes the outcome of some
 /// spec (sensors, physics, controllers, RL, the episode loop), then regenerate the golden
 /// runs (`IDIORUST_BLESS=1 cargo test --release -p idio-sim --test golden`).
-pub const MODEL_VERSION: u32 = 1;
+pub const MODEL_VERSION: u32 = 2;
 
 /// The spec's canonical JSON: its whole serialisation (the maze's content, the paratope's
 /// values, every parameter; not the `log` flag), keys sorted at every level.

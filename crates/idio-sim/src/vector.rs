@@ -143,13 +143,14 @@ pub struct ObsMut<'a> {
 }
 
 /// The info of an episode so far, one number per [`INFO_FIELDS`] entry.
-pub const INFO_FIELDS: [(&str, InfoKind); 14] = [
+pub const INFO_FIELDS: [(&str, InfoKind); 15] = [
     ("completed", InfoKind::Bool),
     ("T", InfoKind::Float),
     ("iterations", InfoKind::Int),
     ("sigma", InfoKind::Int),
     ("stalled_iterations", InfoKind::Int),
     ("longest_stall", InfoKind::Int),
+    ("contacts", InfoKind::Int),
     ("stall_share", InfoKind::Float),
     ("distance", InfoKind::Float),
     ("doors_passed", InfoKind::Int),
@@ -194,6 +195,8 @@ pub struct StepResult {
 struct Tally {
     iterations: u32,
     stalls: StallRuns,
+    /// Blocked intervals: its `sigma` is the contact onsets.
+    contacts: StallRuns,
     marker_seen: u32,
     judged: u32,
     successes: u32,
@@ -270,6 +273,7 @@ impl Env {
         self.count(no_marker);
         let next_door = self.next_door_distance();
         let outcome = self.sim.step(command)?;
+        self.tally.contacts.push(outcome.blocked);
         let summary = self.sim.sense()?;
         self.stalled = outcome.stalled;
         self.presenting = antigen::detect(summary, outcome.stalled);
@@ -348,6 +352,7 @@ impl Env {
             f64::from(t.stalls.sigma),
             f64::from(t.stalls.stalled),
             f64::from(t.stalls.longest),
+            f64::from(t.contacts.sigma),
             rate(t.stalls.stalled, t.iterations),
             self.sim.path_length(),
             f64::from(self.sim.doors_passed()),

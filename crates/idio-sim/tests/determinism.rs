@@ -200,6 +200,7 @@ fn summary_json_has_exactly_the_documented_keys() {
         "sigma",
         "stalled_iterations",
         "longest_stall",
+        "contacts",
         "iterations",
         "mu_rate",
         "mu_rate_stall",
@@ -230,7 +231,7 @@ fn summary_json_has_exactly_the_documented_keys() {
         (kind("completed"), kind("T"), kind("sigma"), kind("mu_rate")),
         (Some("bool"), Some("float"), Some("int"), Some("float"))
     );
-    assert_eq!(fields.iter().filter(|(_, k)| *k == "int").count(), 6);
+    assert_eq!(fields.iter().filter(|(_, k)| *k == "int").count(), 7);
     // Rates without a sample are NaN, written as null.
     let mut s = out.summary;
     s.rl_success_alt_stall = f64::NAN;
