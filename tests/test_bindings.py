@@ -646,7 +646,7 @@ def test_controller_accepts_every_controller_parameter_by_name() -> None:
     from idiorust.plan.plans import Params
 
     simulator = {"substep", "t_max", "laser_noise", "sonar_noise", "pose_jitter_xy"}
-    simulator |= {"pose_jitter_theta", "exact"}
+    simulator |= {"pose_jitter_theta", "exact", "stall_count"}
     names = [f.name for f in fields(Params) if f.name not in simulator]
     assert "ties" in names and "memory_weight" in names
     idiorust.Controller("RM", **dict.fromkeys(names))  # None: each default

@@ -50,8 +50,8 @@ LAYERS: tuple[tuple[Unit, ...], ...] = (
     (
         (
             "stats",
-            "metrics and tables, inference, analyses, optima",
-            (("common",), ("labels", "tables", "inference", "analysis", "optimum")),
+            "metrics and tables, inference, analyses, optima, the distance to a table",
+            (("common",), ("labels", "tables", "inference", "analysis", "optimum"), ("distance",)),
         ),
         ("plan", "parameters, runs, worlds, plans, seeds; sweeps", (("plans",), ("sweep",))),
     ),
@@ -81,13 +81,16 @@ LAYERS: tuple[tuple[Unit, ...], ...] = (
     (
         (
             "study",
-            "run options, robustness, mechanisms, mazes, mu, sensitivity; the sections' registry",
+            "run options, robustness, mechanisms, mazes, mu, sensitivity, screening and "
+            "calibration; the sections' registry",
             (
                 ("options",),
+                ("factors",),
                 ("robustness",),
                 ("sections",),
-                ("mu",),
-                ("sensitivity",),
+                ("points", "mu"),
+                ("sensitivity", "screen"),
+                ("fit",),
                 ("registry",),
             ),
         ),

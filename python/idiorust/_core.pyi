@@ -393,6 +393,7 @@ class RunSpec:
         open_space: Literal["forward", "progress", "progress_turn"] | None = None,
         progress_k: _Num = None,
         turn_limit: _Num = None,
+        stall_count: Literal["episodes", "iterations", "contacts"] | None = None,
         log: bool | Literal["off", "basic", "full"] | None = None,
     ) -> RunSpec: ...
     def key(self) -> str:

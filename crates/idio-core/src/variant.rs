@@ -124,6 +124,20 @@ choice!(
     }
 );
 
+choice!(
+    /// What a run's sigma (Table 5's stalls) counts. A measurement, not behaviour: no
+    /// controller reads it.
+    StallCount {
+        /// Stall episodes: maximal runs of consecutive iterations with antigen 5 or 6.
+        Episodes = "episodes",
+        /// Stalled iterations: every iteration with antigen 5 or 6.
+        Iterations = "iterations",
+        /// Contact onsets: maximal runs of consecutive intervals in which the robot touched a
+        /// wall (a sub-step was blocked).
+        Contacts = "contacts",
+    }
+);
+
 /// The default exploration rate epsilon of I_D (none).
 pub const DEFAULT_EPSILON: f64 = 0.0;
 /// The default gain of proportional steering, 1/s: what facing the target in one default
@@ -163,6 +177,7 @@ pub struct Variants {
     pub progress_k: f64,
     /// The turn-rate limit of `progress_turn`, deg/s.
     pub turn_limit: f64,
+    pub stall_count: StallCount,
 }
 
 impl Default for Variants {
@@ -187,6 +202,7 @@ impl Variants {
         open_space: OpenSpaceRule::Forward,
         progress_k: DEFAULT_PROGRESS_K,
         turn_limit: DEFAULT_TURN_LIMIT_DEG,
+        stall_count: StallCount::Episodes,
     };
 
     /// epsilon is a probability; the steering gain is finite and not negative.
@@ -234,6 +250,7 @@ impl Variants {
             "open_space" => {
                 self.open_space = parse("open_space", value, OpenSpaceRule::NAMES, OpenSpaceRule::from_name)?
             }
+            "stall_count" => self.stall_count = parse("stall_count", value, StallCount::NAMES, StallCount::from_name)?,
             _ => return Ok(false),
         }
         Ok(true)
@@ -387,6 +404,16 @@ pub const VARIANTS: &[VariantInfo] = &[
         default: "35",
         changes: "the turn-rate limit of open_space = progress_turn, deg/s",
         alternatives: &[("other limits", "how sharp a turn may still count as progress is not given")],
+    },
+    VariantInfo {
+        name: "stall_count",
+        values: StallCount::NAMES,
+        default: "episodes",
+        changes: "what a run's sigma counts: stall episodes (runs of iterations with antigen 5 or 6), stalled iterations, or contact onsets (runs of intervals touching a wall)",
+        alternatives: &[
+            ("iterations", "the paper's 'number of stalls' may count every stalled iteration"),
+            ("contacts", "a stall may be the robot getting stuck against a wall, counted when it touches"),
+        ],
     },
 ];
 

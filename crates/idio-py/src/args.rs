@@ -376,6 +376,7 @@ impl<'py> Given<'py> {
             slot!("steering"),
             slot!("away"),
             slot!("open_space"),
+            slot!("stall_count"),
         ];
         for slot in choices {
             if let Some(value) = self.opt_text(slot)? {

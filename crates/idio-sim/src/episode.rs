@@ -9,6 +9,7 @@
 use std::sync::Arc;
 
 use idio_core::selector::Scans;
+use idio_core::variant::StallCount;
 use idio_core::{
     Controller, ControllerConfig, IterationRecord, N, NetworkParams, Paratope, RlOutcome, RlParams, Selection,
     Selector, System, Variants,
@@ -119,7 +120,9 @@ pub struct RunSummary {
     /// Seconds to complete the course; `t_max` when incomplete.
     #[serde(rename = "T")]
     pub t: f64,
-    /// Stall episodes: maximal runs of consecutive iterations with antigen 5 or 6.
+    /// The stalls of Table 5, as the `stall_count` variant counts them: by default stall
+    /// episodes (maximal runs of consecutive iterations with antigen 5 or 6), else
+    /// `stalled_iterations` or `contacts`.
     pub sigma: u32,
     pub stalled_iterations: u32,
     pub longest_stall: u32,
@@ -424,7 +427,15 @@ impl Tally {
         cell.1 += 1;
     }
 
-    fn summary(&self, completed: bool, t: f64, distance: f64, doors_passed: u32, doors_total: u32) -> RunSummary {
+    fn summary(
+        &self,
+        count: StallCount,
+        completed: bool,
+        t: f64,
+        distance: f64,
+        doors_passed: u32,
+        doors_total: u32,
+    ) -> RunSummary {
         let rate = |a: u32, b: u32| if b == 0 { f64::NAN } else { a as f64 / b as f64 };
         let sum = |cells: &[(u32, u32)]| cells.iter().fold((0, 0), |acc, c| (acc.0 + c.0, acc.1 + c.1));
         let [alt, alpha] = self.rl;
@@ -434,7 +445,11 @@ impl Tally {
         RunSummary {
             completed,
             t,
-            sigma: self.stalls.sigma,
+            sigma: match count {
+                StallCount::Episodes => self.stalls.sigma,
+                StallCount::Iterations => stalled,
+                StallCount::Contacts => self.contacts.sigma,
+            },
             stalled_iterations: stalled,
             longest_stall: self.stalls.longest,
             contacts: self.contacts.sigma,
@@ -550,7 +565,8 @@ pub fn run_with(spec: &RunSpec, caster: RayCaster) -> Result<RunOutput, SimError
     }
     let completed = sim.completed();
     let t = sim.completed_at().unwrap_or(spec.sim.t_max);
-    let summary = tally.summary(completed, t, sim.path_length(), sim.doors_passed(), sim.doors_total());
+    let count = spec.variants.stall_count;
+    let summary = tally.summary(count, completed, t, sim.path_length(), sim.doors_passed(), sim.doors_total());
     Ok(RunOutput { summary, log })
 }
 

@@ -168,6 +168,7 @@ mod tests {
             open_space: OpenSpaceRule::Progress,
             progress_k: 6.0,
             turn_limit: 20.0,
+            stall_count: idio_core::variant::StallCount::Contacts,
         };
         let mut cap = variant.clone();
         cap.variants.steering = Steering::Cap;

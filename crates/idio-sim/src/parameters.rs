@@ -15,7 +15,7 @@ use idio_core::network::MAX_PARAM_MAGNITUDE;
 use idio_core::rl::{DEFAULT_ETA, MAX_FIXED_MAGNITUDE};
 use idio_core::variant::{
     Away, Competitors, ConcentrationTotal, IdiotypicSums, MAX_PROGRESS_K, MAX_STEER_GAIN, OpenSpaceRule,
-    RL_SCHEME_NAMES, Steering, Switch, Ties,
+    RL_SCHEME_NAMES, StallCount, Steering, Switch, Ties,
 };
 use idio_core::{NetworkParams, System, Variants};
 
@@ -74,6 +74,8 @@ pub enum Reader {
     Both,
     /// The simulator only.
     Simulator,
+    /// The episode's summary only: a measurement no controller or simulator reads.
+    Episode,
 }
 
 impl Reader {
@@ -82,7 +84,7 @@ impl Reader {
     }
 
     pub const fn controller(self) -> bool {
-        !matches!(self, Reader::Simulator)
+        matches!(self, Reader::Network | Reader::Controller | Reader::Both)
     }
 
     pub const fn simulator(self) -> bool {
@@ -95,6 +97,7 @@ impl Reader {
             Reader::Controller => "controller",
             Reader::Both => "both",
             Reader::Simulator => "simulator",
+            Reader::Episode => "episode",
         }
     }
 }
@@ -461,6 +464,15 @@ pub const RUN_PARAMETERS: &[RunParameter] = &[
         reads: Reader::Controller,
         systems: &[],
         doc: "variant: the turn-rate limit of open_space = progress_turn",
+    },
+    RunParameter {
+        name: "stall_count",
+        kind: Kind::Choice(StallCount::NAMES),
+        default: DefaultValue::Choice(Variants::DEFAULT.stall_count.name()),
+        unit: "",
+        reads: Reader::Episode,
+        systems: &[],
+        doc: "variant: what sigma counts (stall episodes, stalled iterations or contact onsets)",
     },
 ];
 

@@ -78,3 +78,34 @@ fn the_environments_info_counts_contacts_as_the_run_does() {
     assert_eq!(onsets.first(), Some(&0.0));
     assert_eq!(onsets.last(), Some(&f64::from(run(&spec).unwrap().summary.contacts)));
 }
+
+#[test]
+fn the_stall_count_variant_chooses_what_sigma_counts() {
+    use idio_core::variant::StallCount;
+    let m = maze(&room(4.0, (2.0, 2.0, 0.0), ""));
+    let mut spec = RunSpec::new(m, System::Id, Paratope::builtin("D1").unwrap(), 3);
+    spec.sim.t_max = 120.0;
+    let base = run(&spec).unwrap().summary;
+    assert!(base.stalled_iterations > base.sigma, "a stall lasting one iteration only: {base:?}");
+    for (count, expected) in [
+        (StallCount::Episodes, base.sigma),
+        (StallCount::Iterations, base.stalled_iterations),
+        (StallCount::Contacts, base.contacts),
+    ] {
+        spec.variants.stall_count = count;
+        let got = run(&spec).unwrap().summary;
+        assert_eq!(got.sigma, expected, "{count:?}");
+        // A measurement only: everything else is the same run.
+        assert_eq!(RunSummaryRest::of(&got), RunSummaryRest::of(&base), "{count:?}");
+    }
+}
+
+/// A summary without sigma.
+#[derive(Debug, PartialEq)]
+struct RunSummaryRest(f64, u32, u32, u32, f64);
+
+impl RunSummaryRest {
+    fn of(s: &idio_sim::RunSummary) -> Self {
+        RunSummaryRest(s.t, s.stalled_iterations, s.contacts, s.iterations, s.distance)
+    }
+}

@@ -183,6 +183,7 @@ class Params:
     open_space: str | None = None
     progress_k: float | None = None
     turn_limit: float | None = None
+    stall_count: str | None = None
 
     def __post_init__(self) -> None:
         # Every rule that does not need the system (the mu rates' ranges included); whether

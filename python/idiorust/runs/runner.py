@@ -23,7 +23,7 @@ from idiorust.runs.store import ResultStore
 from idiorust.stats.tables import best_probabilistic_system
 from idiorust.summary import SUMMARY_FIELDS, Summary
 
-__all__ = ["PlanResult", "execute_requests", "run_plan"]
+__all__ = ["PlanResult", "execute_requests", "run_plan", "run_requests"]
 
 
 @dataclass(frozen=True)
@@ -193,6 +193,40 @@ def run_plan(
     done.sort(key=order)
     frame = pd.DataFrame([_row(r, keys[r], summaries[keys[r]]) for r in done])
     return PlanResult(plan=plan, frame=frame, systems=systems, executed=executed, reused=reused)
+
+
+def run_requests(
+    requests: Sequence[RunRequest],
+    backend: Backend,
+    store: ResultStore,
+    *,
+    plan: str,
+    engine: Engine | None = None,
+    threads: int | None = None,
+    progress: Progress | bool = False,
+) -> tuple[pd.DataFrame, int, int]:
+    """:func:`execute_requests` for requests that need not come from one plan (each with its
+    own parameters: the points of a screen or a fit, batched into one native batch), as
+    ``(frame, executed, reused)``: the frame has one row per request, in their order, with
+    :func:`run_plan`'s columns. ``plan`` names the membership recorded in the store."""
+    store.record_plan(plan, {"name": plan, "requests": "ad hoc"})
+    bar = progress if isinstance(progress, Progress) else Progress(0, enabled=bool(progress))
+    bar.add_total(len(requests))
+    got: dict[RunRequest, tuple[str, Summary]] = {}
+
+    def collect(request: RunRequest, key: str, summary: Summary) -> None:
+        got[request] = (key, summary)
+        bar.update()
+
+    try:
+        executed, reused = execute_requests(
+            requests, backend, store, plan=plan, engine=engine, threads=threads, on_done=collect
+        )
+    finally:
+        if not isinstance(progress, Progress):
+            bar.close()
+    frame = pd.DataFrame([_row(r, *got[r]) for r in requests])
+    return frame, executed, reused
 
 
 def _row(request: RunRequest, key: str, summary: Summary) -> dict[str, Any]:

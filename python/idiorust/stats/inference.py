@@ -64,6 +64,7 @@ __all__ = [
     "power",
     "stratified_a12",
     "stratified_mean_difference",
+    "student_test",
     "welch_test",
 ]
 
@@ -216,6 +217,17 @@ def welch_test(
         warnings.simplefilter("ignore", RuntimeWarning)
         res = sps.ttest_ind(x, y, equal_var=False, alternative=alt)
     return TestResult(float(res.statistic), float(res.pvalue))
+
+
+def student_test(
+    a: Sequence[float] | np.ndarray,
+    b: Sequence[float] | np.ndarray,
+    *,
+    alternative: str = "greater",
+) -> TestResult:
+    """Student's equal-variance t-test of ``a`` against ``b`` (the paper's test), with
+    :func:`welch_test`'s conventions."""
+    return _student(_sample("a", a, 2), _sample("b", b, 2), _alternative(alternative))
 
 
 def _student(x: np.ndarray, y: np.ndarray, alternative: Alternative) -> TestResult:

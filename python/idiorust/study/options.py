@@ -142,6 +142,8 @@ SECTION_OPTIONS: Final[dict[str, tuple[tuple[str, ...], str]]] = {
     "mu": _EVERY,
     "rm": _EVERY,
     "sensitivity": _EVERY,
+    "screen": (("seed",), "the protocol fixes its paratopes and seeds; SALib its resamples"),
+    "fit": (("n_resamples", "seed"), "the protocol fixes its paratopes and seeds"),
 }
 
 #: What each option is, in a few words (the command line's help).

@@ -15,10 +15,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Final, Literal
 
+import pandas as pd
+
 from idiorust.engines.backend import Backend
+from idiorust.study.factors import factor_table, select_factors
+from idiorust.study.fit import FITS, SAMPLERS, fit_study
 from idiorust.study.mu import mu_optimum_study, rm_optimum_study
 from idiorust.study.options import SECTION_OPTIONS, StudyOptions
 from idiorust.study.robustness import SYSTEM_SETS
+from idiorust.study.screen import screen_study
 from idiorust.study.sections import (
     DEFAULT_FAMILY,
     MazeFamily,
@@ -235,6 +240,55 @@ def _sensitivity_listing(values: Mapping[str, Any]) -> list[str] | None:
     return [f"{s.name}\t{s.kind}\t{s.why}" for s in default_settings()]
 
 
+def _target_check(backend: Backend, values: Mapping[str, Any]) -> None:
+    from idiorust.stats.distance import read_target
+
+    if values.get("target") is not None:
+        read_target(values["target"])  # a bad target fails before anything runs
+
+
+def _screen_keywords(values: Mapping[str, Any]) -> dict[str, Any]:
+    return dict(values)
+
+
+def _fit_keywords(values: Mapping[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in values.items() if k != "list_factors"}
+
+
+def _fit_check(backend: Backend, values: Mapping[str, Any]) -> None:
+    _target_check(backend, values)
+    if values.get("factors") is not None:
+        select_factors(values["factors"], "--factors")
+
+
+def _fit_listing(values: Mapping[str, Any]) -> list[str] | None:
+    if not values.get("list_factors"):
+        return None
+    return [
+        "\t".join(row)
+        for row in [["factor", "scope", "range", "default", "applies", "why"], *factor_table()]
+    ]
+
+
+def _fit_summary(result: StudyResult) -> list[str]:
+    lines = _head(result)
+    for s in result.meta.get("summary", []):
+        if "distance" in s:
+            lines.append(f"fit {s['fit']}: distance {s['distance']:.3g} at {s['point']}")
+        else:
+            lines.append(f"fit {s['fit']}: {s['note']}")
+    return lines
+
+
+def _screen_summary(result: StudyResult) -> list[str]:
+    table = result.tables["morris"]
+    lines = _head(result)
+    for output in pd.unique(table["output"]):
+        hot = table[(table["output"] == output) & table["influential"]]["factor"]
+        lines.append(f"{output}: influential {', '.join(map(str, hot)) or 'none'}")
+    return lines
+
+
 _MAZE: Final = Argument("maze", "builtin maze name or maze file")
 _WORLD: Final = Argument("world", "world name in the store")
 
@@ -367,6 +421,55 @@ STUDY_SECTIONS: Final[dict[str, Section]] = {
             check=_sensitivity_check,
             listing=_sensitivity_listing,
             summary=_sensitivity_summary,
+        ),
+        Section(
+            "screen",
+            help="Morris screening of the open choices: mu* and sigma per factor, the noise floor",
+            description="Run Morris elementary effects (SALib) over the declared factor space "
+            "(`idiorust study fit --list-factors`): --trajectories trajectories, each point the "
+            "paper's protocol in --blocks disjoint seed blocks; mu* and sigma of each factor for "
+            "the distance to the target, I_D vs R8's A12 in M1 and M2, I_D's mean T and phi, "
+            "against the noise floor. Needs the fit extra. See docs/fit.md.",
+            function=screen_study,
+            arguments=(
+                Argument("trajectories", "Morris trajectories", "count"),
+                Argument("levels", "grid levels", "count"),
+                Argument("blocks", "seed blocks per point (>= 2)", "count"),
+                Argument("size", "runs per system and world per block", "count"),
+                Argument("target", "a CSV in table5.csv's schema (default: the paper's Table 5)"),
+            ),
+            keywords=_screen_keywords,
+            check=_target_check,
+            summary=_screen_summary,
+        ),
+        Section(
+            "fit",
+            help="calibrate the open choices to a published table (Optuna), confirm on "
+            "held-out seeds",
+            description="Search the factor space for the points closest to the target with "
+            "Optuna (successive halving over seed blocks), in three fits: the shared factors "
+            "against R1-R9's rows, I_D's own against I_D's rows, and all jointly; then label "
+            "findings 1-8 and the claims at each best point on held-out seed blocks. Resumable "
+            "(DIR/fit.sqlite). Needs the fit extra. See docs/fit.md.",
+            function=fit_study,
+            arguments=(
+                Argument(
+                    "fits",
+                    f"comma-separated fits among {', '.join(n for n, _, _ in FITS)}",
+                    "names",
+                ),
+                Argument("trials", "trials per fit", "count"),
+                Argument("factors", "comma-separated factors searched (default: all)", "names"),
+                Argument("target", "a CSV in table5.csv's schema (default: the paper's Table 5)"),
+                Argument("sampler", "Optuna's sampler", "choice", choices=SAMPLERS),
+                Argument("size", "runs per system and world per block", "count"),
+                Argument("confirm_blocks", "held-out seed blocks of the confirmation", "count"),
+                Argument("list_factors", "print the factor space and stop", "flag", default=False),
+            ),
+            keywords=_fit_keywords,
+            check=_fit_check,
+            listing=_fit_listing,
+            summary=_fit_summary,
         ),
     )
 }

@@ -92,7 +92,7 @@ __all__ = [
     "section_path",
 ]
 
-SECTIONS: Final = ("robustness", "mechanisms", "mazes", "mu", "rm", "sensitivity")
+SECTIONS: Final = ("robustness", "mechanisms", "mazes", "mu", "rm", "sensitivity", "screen", "fit")
 #: The comparator "the best probabilistic system" of a claim (lowest pooled mean F).
 BEST: Final = "best R"
 #: Every system the studies run by default: the table systems and the baseline.
@@ -179,6 +179,10 @@ CLAIMS: Final = (
     # RM, the controller the paper's discussion asks for, against the paper's best R and I_D.
     Claim("rm_vs_r8", "RM has a lower F than R8", "RM", "R8"),
     Claim("id_vs_rm", "I_D has a lower F than RM", "ID", "RM"),
+    # The earlier paper's claim, the seed of this one: I_D completes the course faster and with
+    # fewer stalls than the RL-only baseline.
+    Claim("id_vs_rl_T", "I_D completes the course faster than RL-only", "ID", "RL", "T"),
+    Claim("id_vs_rl_sigma", "I_D stalls less than RL-only", "ID", "RL", "sigma"),
 )
 #: The columns of :func:`claim_effects`.
 CLAIM_COLUMNS: Final = (
@@ -197,14 +201,17 @@ CLAIM_COLUMNS: Final = (
     "p_claim",
     "p_opposite",
     "verdict",
+    "p_student",
+    "p_welch",
+    "verdict_means",
 )
 
 
 def claim_runs(fitted: pd.DataFrame) -> pd.DataFrame:
-    """The runs the claims compare: the table systems' and the extensions' (RM), not the
-    RL-only baseline's."""
-    beside = fitted["baseline"].astype(bool) & ~fitted["system"].isin(EXTENSION_SYSTEMS)
-    return fitted[~beside]
+    """The runs the claims compare: the table systems', the extensions' (RM) and the RL-only
+    baseline's (the earlier paper's claim compares I_D with it); every other claim names
+    its systems, so the baseline's runs change none of them."""
+    return fitted
 
 
 def _values(runs: pd.DataFrame, system: str, metric: str) -> np.ndarray:
@@ -271,6 +278,15 @@ def _effect_row(
             p_opposite=float(sps.mannwhitneyu(x, y, alternative="greater").pvalue),
         )
     row["verdict"] = _verdict(float(row["p_claim"]), float(row["p_opposite"]))  # type: ignore[arg-type]
+    # The same claim on means: the paper's Student's t (its verdict) and Welch's t beside.
+    row["p_student"] = row["p_welch"] = math.nan
+    row["verdict_means"] = "n/a"
+    if x.size >= 2 and y.size >= 2:
+        student = inference.student_test(x, y, alternative="less").pvalue
+        opposite = inference.student_test(x, y, alternative="greater").pvalue
+        row["p_student"] = student
+        row["p_welch"] = inference.welch_test(x, y, alternative="less").pvalue
+        row["verdict_means"] = _verdict(student, opposite)
     return row
 
 
@@ -379,6 +395,9 @@ def _stratified_pool(
             "p_claim": math.nan,
             "p_opposite": math.nan,
             "verdict": "n/a",
+            "p_student": math.nan,
+            "p_welch": math.nan,
+            "verdict_means": "n/a",
         }
         if strata:
             ci = inference.stratified_a12(

@@ -61,10 +61,13 @@ __all__ = [
     "forest_figure",
     "grouped_bars_figure",
     "heatmap_figure",
+    "history_figure",
     "maze_figure",
     "memory_weight_figure",
     "mu_rates_figure",
+    "mu_sigma_figure",
     "new_figure",
+    "parallel_figure",
     "plot_boxplots",
     "plot_concentration_use",
     "plot_concentrations",
@@ -858,4 +861,114 @@ def memory_weight_figure(
         f"{memory['memory_share']:.2%}",
         fontsize=9,
     )
+    return fig
+
+
+# -- screening and calibration ---------------------------------------------------------------
+
+
+def mu_sigma_figure(morris: pd.DataFrame, outputs: Mapping[str, str]) -> Figure:
+    """Morris's mu*-sigma plane, one panel per output of ``morris`` (columns ``output``,
+    ``factor``, ``mu_star``, ``sigma``, ``noise_floor``, ``influential``): each factor a
+    point, named when influential; the noise floor a dashed line."""
+    _require(
+        morris, ("output", "factor", "mu_star", "sigma", "noise_floor", "influential"), "mu-sigma"
+    )
+    names = [n for n in outputs if (morris["output"] == n).any()]
+    if not names:
+        raise ConfigError("mu-sigma: no rows")
+    fig = new_figure(4.0 * len(names), 4.0)
+    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.13, top=0.86, wspace=0.3)
+    for k, name in enumerate(names):
+        rows = morris[morris["output"] == name]
+        ax = fig.add_subplot(1, len(names), k + 1)
+        hot = rows["influential"].astype(bool)
+        ax.scatter(rows.loc[~hot, "mu_star"], rows.loc[~hot, "sigma"], s=14, color="0.6")
+        ax.scatter(rows.loc[hot, "mu_star"], rows.loc[hot, "sigma"], s=18, color="C3")
+        for factor, x, y in zip(
+            rows.loc[hot, "factor"], rows.loc[hot, "mu_star"], rows.loc[hot, "sigma"], strict=True
+        ):
+            ax.annotate(str(factor), (float(x), float(y)), fontsize=6)
+        ax.axvline(float(rows["noise_floor"].iloc[0]), color="0.3", ls="--", lw=0.8)
+        ax.set_xlabel("mu*")
+        ax.set_ylabel("sigma")
+        ax.set_title(f"{name}\n{outputs[name]}", fontsize=7)
+        ax.grid(alpha=0.3)
+    return fig
+
+
+def history_figure(trials: pd.DataFrame, title: str | None = None) -> Figure:
+    """A calibration's history: each trial's value (``number``, ``value``, ``fit``; pruned
+    trials at their last reported value, ``state``), the best so far as a line per fit."""
+    _require(trials, ("fit", "number", "value", "state"), "history")
+    fits = list(dict.fromkeys(trials["fit"].tolist()))
+    if not fits:
+        raise ConfigError("history: no trials")
+    fig = new_figure(4.0 * len(fits), 3.6)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.14, top=0.84, wspace=0.3)
+    for k, fit in enumerate(fits):
+        rows = trials[trials["fit"] == fit].sort_values("number")
+        ax = fig.add_subplot(1, len(fits), k + 1)
+        done = rows[rows["state"] == "COMPLETE"]
+        pruned = rows[rows["state"] != "COMPLETE"]
+        ax.scatter(pruned["number"], pruned["value"], s=8, color="0.7", label="pruned")
+        ax.scatter(done["number"], done["value"], s=12, color="C0", label="complete")
+        if len(done):
+            ax.plot(done["number"], done["value"].cummin(), color="C3", lw=1.2, label="best")
+        ax.set_xlabel("trial")
+        ax.set_ylabel("distance")
+        ax.set_yscale("log")
+        ax.set_title(str(fit), fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    return fig
+
+
+def parallel_figure(
+    points: pd.DataFrame, axes: Sequence[tuple[str, Sequence[str] | tuple[float, float, bool]]]
+) -> Figure:
+    """Parallel coordinates of calibration points (``value`` the distance, one column per
+    axis): an axis is ``(name, levels)`` for a categorical factor or ``(name, (low, high,
+    log))`` for a numeric one, drawn on [0, 1]; the lines coloured by distance, the best
+    darkest and on top."""
+    _require(points, ("value", *(a for a, _ in axes)), "parallel coordinates")
+    if points.empty or not axes:
+        raise ConfigError("parallel coordinates: no points or no axes")
+    import matplotlib
+
+    fig = new_figure(max(6.0, 0.75 * len(axes) + 2.0), 4.0)
+    fig.subplots_adjust(left=0.05, right=0.9, bottom=0.25, top=0.92)
+    ax = fig.add_subplot(1, 1, 1)
+    columns = []
+    for name, scale in axes:
+        values = points[name]
+        if isinstance(scale, tuple) and len(scale) == 3 and not isinstance(scale[0], str):
+            low, high, log = float(scale[0]), float(scale[1]), bool(scale[2])
+            v = values.astype(float).to_numpy()
+            if log:
+                u = (np.log(np.maximum(v, low)) - np.log(low)) / (np.log(high) - np.log(low))
+            else:
+                u = (v - low) / (high - low) if high > low else np.zeros_like(v)
+        else:
+            levels = [str(x) for x in scale]
+            u = np.array([levels.index(str(x)) / max(1, len(levels) - 1) for x in values])
+        columns.append(u)
+    grid = np.column_stack(columns)
+    value = points["value"].astype(float).to_numpy()
+    order = np.argsort(-value)
+    finite = value[np.isfinite(value)]
+    low, high = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    cmap = matplotlib.colormaps["viridis"]
+    xs = np.arange(len(axes))
+    for i in order:
+        shade = (value[i] - low) / (high - low) if high > low else 0.0
+        ax.plot(xs, grid[i], color=cmap(float(shade)), lw=0.8, alpha=0.7)
+    ax.set_xticks(xs)
+    ax.set_xticklabels([a for a, _ in axes], rotation=60, ha="right", fontsize=7)
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_ylabel("position in the factor's range")
+    norm = matplotlib.colors.Normalize(vmin=low, vmax=high)
+    fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, label="distance")
     return fig
