@@ -878,7 +878,7 @@ def mu_sigma_figure(morris: pd.DataFrame, outputs: Mapping[str, str]) -> Figure:
     if not names:
         raise ConfigError("mu-sigma: no rows")
     fig = new_figure(4.0 * len(names), 4.0)
-    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.13, top=0.86, wspace=0.3)
+    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.14, top=0.86, wspace=0.3)
     for k, name in enumerate(names):
         rows = morris[morris["output"] == name]
         ax = fig.add_subplot(1, len(names), k + 1)
