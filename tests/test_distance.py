@@ -18,6 +18,7 @@ from idiorust.stats.distance import (
     distance,
     paper_target,
     read_target,
+    reference_scale,
     target_from_frame,
 )
 
@@ -74,31 +75,61 @@ def _target(f_id: float, f_r1: float, good_id: float = math.nan) -> pd.DataFrame
 
 
 def test_the_distance_is_the_hand_computation() -> None:
-    # z = (ours - target) / (s sqrt(1/3 + 1/12)): ID T (200 - 250) / 100 -> -0.7746; ID
-    # sigma and mu 0; R1 T 0; R1 sigma (6 - 5) / 2 -> 0.7746; R1 mu: sd 0, floored at 1,
-    # (20 - 25) / 1 -> -7.746. rms = sqrt((0.6 + 0.6 + 60) / 6) = sqrt(10.2).
+    # s pooled over the world's systems: T sqrt((2 100^2 + 2 100^2) / 4) = 100, sigma
+    # sqrt((2 + 8) / 4) = 1.5811, mu sqrt((200 + 0) / 4) = 7.0711. z = (ours - target) /
+    # (s sqrt(1/3 + 1/12)): ID T -50 / 100 -> -0.7746; ID sigma, ID mu, R1 T 0; R1 sigma
+    # 1 / 1.5811 -> 0.9798; R1 mu -5 / 7.0711 -> -1.0954. rms = sqrt((0.6 + 0.96 + 1.2) / 6).
+    c = math.sqrt(1 / 3 + 1 / 12)
     got = distance(_runs(), _target(100.0, 200.0))
     keys = zip(got.cells["system"], got.cells["metric"], strict=True)
     z = dict(zip(keys, got.cells["z"], strict=True))
-    assert z[("ID", "T")] == pytest.approx(-50 / (100 * math.sqrt(1 / 3 + 1 / 12)))
-    assert z[("R1", "mu")] == pytest.approx(-5 / math.sqrt(1 / 3 + 1 / 12))
-    assert z[("R1", "sigma")] == pytest.approx(1 / (2 * math.sqrt(1 / 3 + 1 / 12)))
-    assert got.rms_z == pytest.approx(math.sqrt(10.2))
+    assert z[("ID", "T")] == pytest.approx(-50 / (100 * c))
+    assert z[("ID", "sigma")] == pytest.approx(0.0)
+    assert z[("R1", "sigma")] == pytest.approx(1 / (math.sqrt(2.5) * c))
+    assert z[("R1", "mu")] == pytest.approx(-5 / (math.sqrt(50) * c))
+    assert got.rms_z == pytest.approx(math.sqrt(0.46))
     # our F: phi = 350 / 4, ID's mean F 187.5 < R1's 512.5, the target's order: tau = 1
     assert got.tau == {"M1": pytest.approx(1.0)}
-    assert got.value == pytest.approx(math.sqrt(10.2))
+    assert got.value == pytest.approx(math.sqrt(0.46))
     reversed_order = distance(_runs(), _target(300.0, 200.0))
     assert reversed_order.tau == {"M1": pytest.approx(-1.0)}
-    assert reversed_order.value == pytest.approx(math.sqrt(10.2) + 2.0)
+    assert reversed_order.value == pytest.approx(math.sqrt(0.46) + 2.0)
 
 
-def test_a_share_uses_the_smoothed_proportion() -> None:
-    # every ID run is good (F below the world's mean F 350): p = 3.5 / 4
+def test_a_cell_without_spread_takes_the_world_s_pooled_spread() -> None:
+    runs = _runs()
+    runs.loc[runs["system"] == "R1", "T"] = 1200.0  # every R1 run at t_max
+    got = distance(runs, _target(100.0, 200.0))
+    row = got.cells[(got.cells["system"] == "R1") & (got.cells["metric"] == "T")].iloc[0]
+    pooled = math.sqrt((2 * 100**2 + 0) / 4)
+    assert row["se"] == pytest.approx(pooled * math.sqrt(1 / 3 + 1 / 12))
+
+
+def test_a_share_uses_the_target_s_smoothed_proportion() -> None:
+    # every ID run is good (F below the world's mean F 350); the target's 50% of 12 runs:
+    # p = (6 + 1/2) / 13 = 1/2, s = 50
     got = distance(_runs(), _target(100.0, 200.0, good_id=50.0))
     row = got.cells[(got.cells["system"] == "ID") & (got.cells["metric"] == "good_pct")].iloc[0]
     assert row["ours"] == 100.0
-    sd = 100 * math.sqrt(0.875 * 0.125)
-    assert row["z"] == pytest.approx(50 / (sd * math.sqrt(1 / 3 + 1 / 12)))
+    assert row["z"] == pytest.approx(50 / (50 * math.sqrt(1 / 3 + 1 / 12)))
+
+
+def test_a_fixed_scale_cannot_be_gamed_by_spreading_the_runs() -> None:
+    runs = _runs()
+    scale = reference_scale(runs)
+    assert scale[("M1", "T")] == pytest.approx(100.0)
+    wide = runs.copy()
+    ids = wide["system"] == "ID"
+    wide.loc[ids, "T"] = [-400.0, 200.0, 800.0]  # the same mean, six times the spread
+    same = distance(wide, _target(100.0, 200.0), scale=scale).cells
+    before = distance(runs, _target(100.0, 200.0), scale=scale).cells
+    pick = (same["system"] == "ID") & (same["metric"] == "T")
+    assert same.loc[pick, "z"].iloc[0] == pytest.approx(before.loc[pick, "z"].iloc[0])
+    # without the fixed scale, the spread would have pulled the z toward 0
+    own = distance(wide, _target(100.0, 200.0)).cells
+    assert abs(own.loc[pick, "z"].iloc[0]) < abs(before.loc[pick, "z"].iloc[0])
+    with pytest.raises(ConfigError, match="no T scale for world M1"):
+        distance(runs, _target(1.0, 2.0), scale={})
 
 
 def test_systems_select_the_rows_and_a_missing_row_is_refused() -> None:

@@ -12,6 +12,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
 import pytest
 
 from fakes import DyingBackend, FakeBackend, FirstRunFirst
@@ -396,3 +397,31 @@ def test_mechanisms_study_on_dask_is_the_local_study(client: Any, tmp_path: Path
     assert remote.executed == local.executed == 24  # 12 systems (RL, RM beside) x 2
     assert local.tables["runs"].equals(remote.tables["runs"])
     assert local.tables["alternative_ranks"].equals(remote.tables["alternative_ranks"])
+
+
+def test_a_fit_on_dask_is_the_local_fit(client: Any, tmp_path: Path) -> None:
+    """The fit's trials (asked, pruned, told) are a pure function of its seed and its runs,
+    whichever engine runs them."""
+    require("optuna")
+    from idiorust.study import StudyOptions
+    from idiorust.study.fit import fit_study
+
+    backend = NativeBackend()
+    options = StudyOptions(params=SHORT, make_plots=False)
+    kwargs: dict[str, Any] = {
+        "fits": ("joint",),
+        "factors": ("steering", "stall_epsilon"),
+        "trials": 6,
+        "size": 1,
+        "confirm_blocks": 1,
+    }
+    local = fit_study(backend, tmp_path / "local", options=replace(options, threads=2), **kwargs)
+    remote = fit_study(
+        backend,
+        tmp_path / "dask",
+        options=replace(options, engine=DaskEngine(client=client)),
+        **kwargs,
+    )
+    assert len(local.tables["trials"]) == 6
+    pd.testing.assert_frame_equal(local.tables["trials"], remote.tables["trials"])
+    pd.testing.assert_frame_equal(local.tables["confirmation"], remote.tables["confirmation"])

@@ -4,6 +4,7 @@ that resumes without losing or repeating a trial."""
 
 from __future__ import annotations
 
+import json
 import math
 import signal
 import subprocess
@@ -155,6 +156,9 @@ def test_a_fit_recovers_a_point_from_its_own_table(
     best = done.iloc[0]
     assert best["steering"] == TRUTH["steering"]
     assert abs(math.log(best["stall_epsilon"] / TRUTH["stall_epsilon"])) < math.log(1.5)
+    # the joint fit's best point, as a preset would take it
+    fitted = json.loads((out / "study" / "fit" / "paper-fit.json").read_text(encoding="utf-8"))
+    assert Params().with_overrides(fitted["overrides"]).steering == TRUTH["steering"]
 
 
 @pytest.mark.slow

@@ -53,7 +53,11 @@ LAYERS: tuple[tuple[Unit, ...], ...] = (
             "metrics and tables, inference, analyses, optima, the distance to a table",
             (("common",), ("labels", "tables", "inference", "analysis", "optimum"), ("distance",)),
         ),
-        ("plan", "parameters, runs, worlds, plans, seeds; sweeps", (("plans",), ("sweep",))),
+        (
+            "plan",
+            "parameters, runs, worlds, plans, seeds; sweeps; presets",
+            (("plans",), ("sweep", "presets")),
+        ),
     ),
     (
         (

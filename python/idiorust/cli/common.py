@@ -20,6 +20,7 @@ from idiorust.engines import get_engine
 from idiorust.engines.local import ENGINES, Engine
 from idiorust.errors import ConfigError
 from idiorust.plan.plans import RUN_PARAMETERS, VARIANT_CHOICES
+from idiorust.plan.presets import PRESETS, preset_overrides
 from idiorust.systems import SYSTEMS
 from idiorust.viz import replay
 
@@ -116,6 +117,13 @@ def exact_option(p: argparse.ArgumentParser) -> None:
 
 def variant_option(p: argparse.ArgumentParser) -> None:
     p.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        default=None,
+        help="start from a named preset of parameters (docs/fit.md); --set and --variant "
+        "override it",
+    )
+    p.add_argument(
         "--variant",
         action="append",
         default=[],
@@ -125,9 +133,9 @@ def variant_option(p: argparse.ArgumentParser) -> None:
     )
 
 
-def variant_overrides(texts: Sequence[str]) -> dict[str, object]:
-    """``--variant NAME=VALUE`` options as Params overrides (the values are checked by the
-    native rules when the Params is made)."""
+def variant_overrides(texts: Sequence[str], preset: str | None = None) -> dict[str, object]:
+    """``--preset NAME`` and then ``--variant NAME=VALUE`` options as Params overrides (the
+    values are checked by the native rules when the Params is made)."""
     out: dict[str, object] = {}
     for text in texts:
         name, sep, value = text.partition("=")
@@ -143,7 +151,7 @@ def variant_overrides(texts: Sequence[str]) -> dict[str, object]:
         if name in out:
             raise UsageError(f"--variant: {name} given twice")
         out[name] = value.strip()
-    return out
+    return {**preset_overrides(preset), **out}
 
 
 def set_option(p: argparse.ArgumentParser, what: str) -> None:
@@ -157,11 +165,14 @@ def set_option(p: argparse.ArgumentParser, what: str) -> None:
 
 
 def fixed_params(
-    set_texts: Sequence[str], variant_texts: Sequence[str], error: type[Exception] = UsageError
+    set_texts: Sequence[str],
+    variant_texts: Sequence[str],
+    error: type[Exception] = UsageError,
+    preset: str | None = None,
 ) -> dict[str, float | str]:
-    """``--set NAME=X`` (a number, or a categorical variant's value) and ``--variant
-    NAME=VALUE`` options as parameter overrides; the native rules check them when the
-    Params is made."""
+    """``--preset NAME``, then ``--set NAME=X`` (a number, or a categorical variant's value)
+    and ``--variant NAME=VALUE`` options as parameter overrides; the native rules check them
+    when the Params is made."""
     fixed: dict[str, float | str] = {}
     for text in set_texts:
         name, _, value = text.partition("=")
@@ -179,7 +190,7 @@ def fixed_params(
         if variant in fixed:
             raise UsageError(f"{variant} given by both --set and --variant")
         fixed[variant] = str(choice)
-    return fixed
+    return {**preset_overrides(preset), **fixed}
 
 
 def engine_options(p: argparse.ArgumentParser) -> None:

@@ -88,7 +88,7 @@ def run_experiment(
     its report, citing the table ``robustness`` finds."""
     if args.runs is not None:
         plan = plan.with_runs(args.runs)
-    overrides = variant_overrides(args.variant)
+    overrides = variant_overrides(args.variant, args.preset)
     if args.exact:
         overrides["exact"] = True
     if overrides:

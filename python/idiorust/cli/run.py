@@ -122,6 +122,8 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
     }
     if args.exact:
         overrides["exact"] = True
+    # the preset first: every option given on the command line overrides it
+    overrides = {**variant_overrides((), args.preset), **overrides}
     overrides.update(variant_overrides(args.variant))
     params = Params().with_overrides(overrides, "run")
     if args.paratope not in PARATOPES and not Path(args.paratope).is_file():

@@ -139,7 +139,7 @@ def section_values(args: argparse.Namespace, section: Section) -> dict[str, Any]
 def options_from_args(args: argparse.Namespace) -> StudyOptions:
     """A study's options from the command line (the engine comes later, once the input is
     checked)."""
-    overrides: dict[str, object] = dict(fixed_params(args.set, args.variant))
+    overrides: dict[str, object] = dict(fixed_params(args.set, args.variant, preset=args.preset))
     if args.exact:
         overrides["exact"] = True
     given: dict[str, Any] = {

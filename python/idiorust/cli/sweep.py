@@ -126,7 +126,7 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         if not sep:
             raise SweepError(f"--param: expected NAME=VALUES, got {text!r}")
         axes.append((name.strip().replace("-", "_"), values))
-    fixed = fixed_params(args.set, args.variant, SweepError)
+    fixed = fixed_params(args.set, args.variant, SweepError, preset=args.preset)
     spec = spec_from_options(
         system=args.system,
         maze=args.maze,

@@ -10,10 +10,14 @@ For every cell (world, system, metric) of the target that our runs cover::
 
     z = (our mean - target mean) / (s * sqrt(1 / n_ours + 1 / n_target))
 
-with ``s`` our runs' standard deviation (floored at the metric's published resolution, one
-unit; for the good and bad shares ``100 sqrt(p (1 - p))`` with the smoothed share
-``p = (k + 1/2) / (n + 1)``). The target's mean is itself a draw of ``n_target`` runs, hence
-its term: a faithful reconstruction has ``E[z^2] = 1`` whatever our number of runs. Then::
+with ``s`` a fixed scale: for T, sigma and mu the standard deviation of the metric in the
+world in a *reference* set of our runs (:func:`reference_scale`; a fit's reference is the
+documented model on the same seed blocks), pooled over its systems and floored at the
+metric's published resolution, one unit; for the good and bad shares ``100 sqrt(p (1 - p))``
+at the target's share, smoothed: ``p = (n_target share + 1/2) / (n_target + 1)``. The
+target's mean is itself a draw of ``n_target`` runs, hence its term: a reconstruction that is
+the target's model, with the reference's spread, has about ``E[z^2] = 1`` whatever our number
+of runs. The scale is fixed so that no point can come closer by spreading its runs. Then::
 
     distance = sqrt(mean z^2) + RANK_WEIGHT * mean over worlds of (1 - tau)
 
@@ -25,7 +29,7 @@ from __future__ import annotations
 
 import io
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Final
@@ -51,6 +55,7 @@ __all__ = [
     "distance",
     "paper_target",
     "read_target",
+    "reference_scale",
     "target_from_frame",
 ]
 
@@ -214,11 +219,27 @@ def _ours(frame: pd.DataFrame) -> dict[tuple[str, str], dict[str, float]]:
         for metric, column in _SHARES.items():
             k = float(rows[column].astype(bool).sum())
             n = float(len(rows))
-            p = (k + 0.5) / (n + 1.0)
             cell[metric] = 100.0 * k / n
             cell[f"{metric}_n"] = n
-            cell[f"{metric}_sd"] = 100.0 * math.sqrt(p * (1.0 - p))
         out[(str(world), str(system))] = cell
+    return out
+
+
+def reference_scale(frame: pd.DataFrame) -> dict[tuple[str, str], float]:
+    """The scale of each (world, continuous metric): the standard deviation of the metric in
+    ``frame``'s runs of the world, pooled over its systems, floored at the metric's published
+    resolution. A fit takes it once, from the documented model's runs, so that every point is
+    measured with the same yardstick (a point cannot come closer by spreading its runs)."""
+    cells = _ours(frame)
+    out: dict[tuple[str, str], float] = {}
+    for world in dict.fromkeys(w for w, _ in cells):
+        here = [c for (w, _), c in cells.items() if w == world]
+        for metric, floor in _RESOLUTION.items():
+            dof = [(c[f"{metric}_n"] - 1.0, c[f"{metric}_sd"]) for c in here]
+            dof = [(d, sd) for d, sd in dof if d > 0 and math.isfinite(sd)]
+            total = sum(d for d, _ in dof)
+            pooled = math.sqrt(sum(d * sd * sd for d, sd in dof) / total) if total else 0.0
+            out[(world, metric)] = max(pooled, floor)
     return out
 
 
@@ -227,12 +248,14 @@ def distance(
     target: pd.DataFrame,
     *,
     systems: Sequence[str] | None = None,
+    scale: Mapping[tuple[str, str], float] | None = None,
 ) -> Distance:
     """The distance (module docstring) from the runs of ``frame`` (one row per run, the
     columns of a plan's frame) to ``target`` (:func:`check_target`'s schema), over the target's
     rows of ``systems`` (default: all). A target row without runs of ours is a
     :class:`~idiorust.errors.ConfigError`: the protocol must run what the target publishes."""
     ours = _ours(frame)
+    yardstick = reference_scale(frame) if scale is None else scale
     rows = target if systems is None else target[target["system"].isin(list(systems))]
     if rows.empty:
         raise ConfigError(f"target: no rows for the systems {', '.join(systems or ())}")
@@ -248,9 +271,14 @@ def distance(
             mean = cell[metric]
             if not (math.isfinite(published) and math.isfinite(mean)):
                 continue
-            sd = cell[f"{metric}_sd"]
             if metric in _RESOLUTION:
-                sd = max(sd, _RESOLUTION[metric]) if math.isfinite(sd) else _RESOLUTION[metric]
+                if (key[0], metric) not in yardstick:
+                    raise ConfigError(f"scale: no {metric} scale for world {key[0]}")
+                sd = yardstick[(key[0], metric)]
+            else:  # a share: its spread under the target, smoothed
+                n_t = float(t.runs)
+                p = (published / 100.0 * n_t + 0.5) / (n_t + 1.0)
+                sd = 100.0 * math.sqrt(p * (1.0 - p))
             se = sd * math.sqrt(1.0 / cell[f"{metric}_n"] + 1.0 / float(t.runs))
             cells.append(
                 {

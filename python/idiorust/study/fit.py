@@ -37,7 +37,7 @@ from idiorust.errors import ConfigError
 from idiorust.runs.store import ResultStore
 from idiorust.stats import tables as stats
 from idiorust.stats.common import check_count
-from idiorust.stats.distance import distance, paper_target, read_target
+from idiorust.stats.distance import distance, paper_target, read_target, reference_scale
 from idiorust.study.factors import FACTORS, OWN, SHARED, Factor, Point, factor_table, select_factors
 from idiorust.study.options import DEFAULT_OPTIONS, StudyOptions, study_options
 from idiorust.study.points import Protocol, protocol_frames
@@ -155,6 +155,7 @@ def run_fit(
     sampler: str = "tpe",
     seed: int = 0,
     protocol: Protocol | None = None,
+    scale: Mapping[tuple[str, str], float] | None = None,
     rungs: Sequence[int] = RUNGS,
     engine: Any = None,
     threads: int | None = None,
@@ -162,7 +163,8 @@ def run_fit(
     on_batch: Callable[[int], None] | None = None,
 ) -> Any:
     """Run (or resume) the fit ``spec`` to ``trials`` trials in the Optuna ``storage`` and
-    return its study (module docstring)."""
+    return its study (module docstring); ``scale``: the distance's yardstick
+    (:func:`~idiorust.stats.distance.reference_scale`; default: each trial's own runs)."""
     optuna = fit_extra()
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     check_count("trials", trials, 100_000)
@@ -202,7 +204,7 @@ def run_fit(
                 )
                 for j, i in enumerate(todo):
                     frame = pd.concat([got.frames[(j, b)] for b in range(rung)], ignore_index=True)
-                    value = distance(frame, target, systems=spec.systems).value
+                    value = distance(frame, target, systems=spec.systems, scale=scale).value
                     batch_trials[i].report(value, rung)
                     last[i] = value
             for i in alive:
@@ -360,6 +362,23 @@ def fit_study(
     summary: list[dict[str, Any]] = []
     with ResultStore(output_path(out, "results.sqlite")) as store:
         before = len(store)
+        # The documented model on the held-out blocks: what every fitted point is held against.
+        default_findings, default_claims, frames = _confirm(
+            Point({}), backend, store, protocol, confirm_blocks, o
+        )
+        default_runs = pd.concat(frames, ignore_index=True)
+        # The distance's yardstick: the documented model on the trials' blocks.
+        reference = protocol_frames(
+            [Point({})],
+            range(RUNGS[-1]),
+            backend,
+            store,
+            protocol=protocol,
+            name="fit",
+            engine=o.engine,
+            threads=o.threads,
+        )
+        scale = reference_scale(pd.concat(reference.frames.values(), ignore_index=True))
         for name, scope, systems in FITS:
             if name not in fits:
                 continue
@@ -379,6 +398,7 @@ def fit_study(
                 sampler=sampler,
                 seed=o.seed,
                 protocol=protocol,
+                scale=scale,
                 engine=o.engine,
                 threads=o.threads,
                 progress=o.progress,
@@ -404,10 +424,10 @@ def fit_study(
                 threads=o.threads,
             )
             runs = pd.concat([got.frames[(0, b)] for b in blocks], ignore_index=True)
-            fitted = distance(runs, goal, systems=systems)
+            fitted = distance(runs, goal, systems=systems, scale=scale)
             write.csv(f"table5-{name}", _beside(stats.table5(runs), goal))
             findings, claims, raw = _confirm(point, backend, store, protocol, confirm_blocks, o)
-            held = distance(pd.concat(raw, ignore_index=True), goal, systems=systems)
+            held = distance(pd.concat(raw, ignore_index=True), goal, systems=systems, scale=scale)
             confirmations.append(findings.assign(point=name))
             claim_frames.append(claims.assign(point=name))
             summary.append(
@@ -419,17 +439,20 @@ def fit_study(
                     "rms_z": fitted.rms_z,
                     "rank": fitted.rank,
                     "held_out_distance": held.value,
+                    "held_out_distance_all": distance(
+                        pd.concat(raw, ignore_index=True), goal, scale=scale
+                    ).value,
+                    "default_held_out_distance": distance(
+                        default_runs, goal, systems=systems, scale=scale
+                    ).value,
                     "point": point.text(free),
                     "overrides": point.overrides(),
                 }
             )
-        # The documented model beside the fitted points, on the same held-out blocks.
-        findings, claims, frames = _confirm(Point({}), backend, store, protocol, confirm_blocks, o)
-        confirmations.append(findings.assign(point="defaults"))
-        claim_frames.append(claims.assign(point="defaults"))
-        default_runs = pd.concat(frames, ignore_index=True)
+        confirmations.append(default_findings.assign(point="defaults"))
+        claim_frames.append(default_claims.assign(point="defaults"))
         executed = len(store) - before
-    default_distance = distance(default_runs, goal)
+    default_distance = distance(default_runs, goal, scale=scale)
     trials_all = pd.concat(trial_frames, ignore_index=True) if trial_frames else pd.DataFrame()
     write.csv(
         "factors",
@@ -529,7 +552,16 @@ def _report(
         "## The fits",
         "",
         md_table(
-            ["fit", "trials (complete)", "distance", "rms z", "rank term", "best point"],
+            [
+                "fit",
+                "trials (complete)",
+                "distance",
+                "rms z",
+                "rank term",
+                "held out",
+                "documented model, held out",
+                "best point",
+            ],
             [
                 [
                     str(s["fit"]),
@@ -537,15 +569,19 @@ def _report(
                     f"{s['distance']:.3g}",
                     f"{s['rms_z']:.3g}",
                     f"{s['rank']:.3g}",
+                    f"{s['held_out_distance']:.3g}",
+                    f"{s['default_held_out_distance']:.3g}",
                     str(s["point"]),
                 ]
                 if "distance" in s
-                else [str(s["fit"]), "-", "-", "-", "-", str(s["note"])]
+                else [str(s["fit"]), "-", "-", "-", "-", "-", "-", str(s["note"])]
                 for s in summary
             ],
         ),
         "",
-        f"The documented model's distance on the held-out blocks: {default_distance:.3g}.",
+        "*distance*: the best trial's, on its 4 trial blocks, over the fit's rows; *held out*: "
+        "the same point on the held-out blocks, beside the documented model's there. "
+        f"The documented model's distance over every row, held out: {default_distance:.3g}.",
         "",
         "## Held-out confirmation: findings 1-8",
         "",
@@ -642,13 +678,13 @@ def _answer(
         ]
         if len(rows) and (rows["label"] == "robust").all():
             holding.append(str(s["fit"]))
-    closest = min(fitted, key=lambda s: s["held_out_distance"]) if fitted else None
+    closest = min(fitted, key=lambda s: s["held_out_distance_all"]) if fitted else None
     if closest is None:
         near = "no fit completed"
     else:
         near = (
-            f"the closest point (the {closest['fit']} fit's) is at distance "
-            f"{closest['held_out_distance']:.3g} on held-out seeds, the documented model at "
+            f"the closest point to the whole table (the {closest['fit']} fit's) is at distance "
+            f"{closest['held_out_distance_all']:.3g} on held-out seeds, the documented model at "
             f"{default:.3g}"
         )
     if holding:

@@ -28,7 +28,7 @@ from idiorust.errors import ConfigError
 from idiorust.runs.store import ResultStore
 from idiorust.stats import inference
 from idiorust.stats.common import check_count
-from idiorust.stats.distance import distance, paper_target, read_target
+from idiorust.stats.distance import distance, paper_target, read_target, reference_scale
 from idiorust.stats.tables import add_fitness, world_fitness
 from idiorust.study.factors import FACTORS, Factor, Point, factor_table
 from idiorust.study.options import DEFAULT_OPTIONS, StudyOptions, study_options
@@ -173,10 +173,12 @@ def _f(frame: pd.DataFrame, world: str, system: str) -> np.ndarray:
     return rows["F"].to_numpy(dtype=float)
 
 
-def point_outputs(frame: pd.DataFrame, target: pd.DataFrame) -> dict[str, float]:
-    """The :data:`OUTPUTS` of one block's runs."""
+def point_outputs(
+    frame: pd.DataFrame, target: pd.DataFrame, scale: Mapping[tuple[str, str], float]
+) -> dict[str, float]:
+    """The :data:`OUTPUTS` of one block's runs (the distance with the fixed ``scale``)."""
     runs = add_fitness(frame)
-    out: dict[str, float] = {"distance": distance(frame, target).value}
+    out: dict[str, float] = {"distance": distance(frame, target, scale=scale).value}
     for world in ("M1", "M2"):
         x, y = _f(runs, world, "ID"), _f(runs, world, "R8")
         out[f"a12_{world}"] = inference.a12(x, y) if x.size and y.size else math.nan
@@ -217,8 +219,20 @@ def screen_study(
     directory = section_dir(out, "screen")
     names = [name for name, _ in OUTPUTS]
     y = {name: np.full((len(points), blocks), np.nan) for name in names}
-    executed = reused = 0
     with ResultStore(output_path(out, "results.sqlite")) as store:
+        # The distance's yardstick: the documented model's runs on the same blocks.
+        reference = protocol_frames(
+            [Point({})],
+            range(blocks),
+            backend,
+            store,
+            protocol=protocol,
+            name="screen",
+            engine=o.engine,
+            threads=o.threads,
+        )
+        scale = reference_scale(pd.concat(reference.frames.values(), ignore_index=True))
+        executed, reused = reference.executed, reference.reused
         for start in range(0, len(points), _CHUNK):
             chunk = points[start : start + _CHUNK]
             got = protocol_frames(
@@ -234,7 +248,7 @@ def screen_study(
             )
             executed, reused = executed + got.executed, reused + got.reused
             for (i, b), frame in got.frames.items():
-                for name, value in point_outputs(frame, goal).items():
+                for name, value in point_outputs(frame, goal, scale).items():
                     y[name][start + i, b] = value
             if on_chunk is not None:
                 on_chunk(start + len(chunk), len(points))
