@@ -314,10 +314,12 @@ def _confirm(
     kw = {"unit": "block", "n_resamples": o.n_resamples, "seed": o.seed}
     effects_blocks = claim_effects(per_block, **kw)  # type: ignore[arg-type]
     effects_pooled = claim_effects(pooled, **kw)  # type: ignore[arg-type]
-    claims = claim_labels(effects_blocks, effects_pooled).merge(
-        effects_pooled[["claim", "world", "p_student", "p_welch", "verdict_means"]],
-        on=["claim", "world"],
-        how="left",
+    claims = claim_labels(effects_blocks, effects_pooled).rename(
+        columns={
+            "pooled_p_student": "p_student",
+            "pooled_p_welch": "p_welch",
+            "pooled_verdict_means": "verdict_means",
+        }
     )
     return findings, claims, raw
 

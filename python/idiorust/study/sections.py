@@ -38,7 +38,7 @@ from scipy import stats as sps  # type: ignore[import-untyped]
 
 from idiorust import _core
 from idiorust._utils.files import output_dir, output_path, safe_name
-from idiorust._utils.markdown import cell, interval, md_table
+from idiorust._utils.markdown import cell, interval, md_table, p_value
 from idiorust.engines.backend import Backend
 from idiorust.engines.local import LocalEngine
 from idiorust.errors import ConfigError
@@ -350,6 +350,10 @@ def claim_labels(per_unit: pd.DataFrame, pooled: pd.DataFrame) -> pd.DataFrame:
                 "pooled_a12_low": float(p["a12_low"]) if p is not None else math.nan,
                 "pooled_a12_high": float(p["a12_high"]) if p is not None else math.nan,
                 "pooled_verdict": verdict,
+                # the same claim on means (the paper's Student's t; Welch's beside)
+                "pooled_p_student": math.nan if p is None else float(p.get("p_student", math.nan)),
+                "pooled_p_welch": math.nan if p is None else float(p.get("p_welch", math.nan)),
+                "pooled_verdict_means": "n/a" if p is None else str(p.get("verdict_means", "n/a")),
                 "label": label(
                     holds_pooled=verdict == "holds",
                     share=holds / units if units else 0.0,
@@ -474,6 +478,15 @@ def _versions() -> dict[str, int]:
     return {"key_version": int(_core.KEY_VERSION), "model_version": int(_core.MODEL_VERSION)}
 
 
+def _means_cell(r: pd.Series) -> str:
+    """The pooled claim on means, marked where its verdict is not the ranks'."""
+    verdict = str(r.get("pooled_verdict_means", "n/a"))
+    if verdict == "n/a":
+        return "n/a"
+    text = f"{verdict} ({p_value(r['pooled_p_student'])}, {p_value(r['pooled_p_welch'])})"
+    return f"**{text}, disagrees**" if verdict != str(r["pooled_verdict"]) else text
+
+
 def _claims_md(labels: pd.DataFrame, unit_name: str) -> list[str]:
     rows = []
     for _, r in labels.iterrows():
@@ -487,6 +500,7 @@ def _claims_md(labels: pd.DataFrame, unit_name: str) -> list[str]:
                 str(int(r["opposite_units"])),
                 interval(r["pooled_a12"], r["pooled_a12_low"], r["pooled_a12_high"]),
                 str(r["pooled_verdict"]),
+                _means_cell(r),
                 str(r["label"]),
             ]
         )
@@ -497,7 +511,8 @@ def _claims_md(labels: pd.DataFrame, unit_name: str) -> list[str]:
         f"holds in ({unit_name})",
         "opposite in",
         "pooled A12 [interval]",
-        "pooled",
+        "pooled (ranks)",
+        "pooled on means: Student p, Welch p",
         "label",
     ]
     return [md_table(head, rows)]
