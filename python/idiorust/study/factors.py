@@ -23,6 +23,7 @@ from idiorust.plan.plans import Params
 
 __all__ = [
     "FACTORS",
+    "FACTOR_COLUMNS",
     "OWN",
     "SHARED",
     "Factor",
@@ -331,6 +332,10 @@ def _show(value: float | str) -> str:
 def default_point() -> Point:
     """The documented model."""
     return Point({})
+
+
+#: The columns of :func:`factor_table`.
+FACTOR_COLUMNS: Final = ("factor", "scope", "range", "default", "applies", "why")
 
 
 def factor_table() -> list[list[str]]:

@@ -37,10 +37,19 @@ from idiorust.errors import ConfigError
 from idiorust.runs.store import ResultStore
 from idiorust.stats import tables as stats
 from idiorust.stats.common import check_count
-from idiorust.stats.distance import distance, paper_target, read_target, reference_scale
-from idiorust.study.factors import FACTORS, OWN, SHARED, Factor, Point, factor_table, select_factors
+from idiorust.stats.distance import distance, paper_target, read_target
+from idiorust.study.factors import (
+    FACTOR_COLUMNS,
+    FACTORS,
+    OWN,
+    SHARED,
+    Factor,
+    Point,
+    factor_table,
+    select_factors,
+)
 from idiorust.study.options import DEFAULT_OPTIONS, StudyOptions, study_options
-from idiorust.study.points import Protocol, protocol_frames
+from idiorust.study.points import Protocol, documented_scale, protocol_frames
 from idiorust.study.robustness import block_verdicts, protocol_frame, robustness
 from idiorust.study.screen import fit_extra, target_extra
 from idiorust.study.sections import (
@@ -48,7 +57,6 @@ from idiorust.study.sections import (
     StudyResult,
     claim_effects,
     claim_labels,
-    claim_runs,
     section_dir,
     section_meta,
 )
@@ -307,10 +315,8 @@ def _confirm(
     findings = robustness(
         frames, verdicts=block_verdicts(frames), n_resamples=o.n_resamples, seed=o.seed
     )
-    per_block = claim_runs(pd.concat([stats.add_fitness(f) for f in frames], ignore_index=True))
-    pooled = claim_runs(stats.add_fitness(pd.concat(frames, ignore_index=True))).assign(
-        block="pooled"
-    )
+    per_block = pd.concat([stats.add_fitness(f) for f in frames], ignore_index=True)
+    pooled = stats.add_fitness(pd.concat(frames, ignore_index=True)).assign(block="pooled")
     kw = {"unit": "block", "n_resamples": o.n_resamples, "seed": o.seed}
     effects_blocks = claim_effects(per_block, **kw)  # type: ignore[arg-type]
     effects_pooled = claim_effects(pooled, **kw)  # type: ignore[arg-type]
@@ -370,8 +376,7 @@ def fit_study(
         )
         default_runs = pd.concat(frames, ignore_index=True)
         # The distance's yardstick: the documented model on the trials' blocks.
-        reference = protocol_frames(
-            [Point({})],
+        scale, _ = documented_scale(
             range(RUNGS[-1]),
             backend,
             store,
@@ -380,7 +385,6 @@ def fit_study(
             engine=o.engine,
             threads=o.threads,
         )
-        scale = reference_scale(pd.concat(reference.frames.values(), ignore_index=True))
         for name, scope, systems in FITS:
             if name not in fits:
                 continue
@@ -458,9 +462,7 @@ def fit_study(
     trials_all = pd.concat(trial_frames, ignore_index=True) if trial_frames else pd.DataFrame()
     write.csv(
         "factors",
-        pd.DataFrame(
-            factor_table(), columns=["factor", "scope", "range", "default", "applies", "why"]
-        ),
+        pd.DataFrame(factor_table(), columns=list(FACTOR_COLUMNS)),
     )
     write.csv("trials", trials_all)
     write.csv("top", pd.concat(top_frames, ignore_index=True) if top_frames else pd.DataFrame())

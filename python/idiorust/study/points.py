@@ -26,11 +26,12 @@ from idiorust.plan.plans import PAPER_RUNS, Params, Plan, RunRequest, paper_prot
 from idiorust.runs.runner import run_requests
 from idiorust.runs.store import ResultStore
 from idiorust.stats.common import check_count
+from idiorust.stats.distance import reference_scale
 from idiorust.stats.tables import best_probabilistic_system
 from idiorust.study.factors import Point
 from idiorust.study.options import MAX_RUNS
 
-__all__ = ["Evaluation", "Protocol", "protocol_frames"]
+__all__ = ["Evaluation", "Protocol", "documented_scale", "protocol_frames"]
 
 #: The most (point, block) cells one call runs: a bound on the work asked at once.
 MAX_CELLS: Final = 100_000
@@ -153,3 +154,28 @@ def _protocol_frames(
         rows = rows.sort_values("world", key=lambda s: s.map(order), kind="stable")
         frames[(i, b)] = rows.reset_index(drop=True).assign(block=b)
     return Evaluation(frames, executed, reused)
+
+
+def documented_scale(
+    blocks: Sequence[int],
+    backend: Backend,
+    store: ResultStore,
+    *,
+    protocol: Protocol | None = None,
+    name: str = "points",
+    engine: Engine | None = None,
+    threads: int | None = None,
+) -> tuple[dict[tuple[str, str], float], Evaluation]:
+    """The distance's yardstick (:func:`~idiorust.stats.distance.reference_scale`) from the
+    documented model's runs of the protocol in ``blocks``, and those runs."""
+    got = protocol_frames(
+        [Point({})],
+        blocks,
+        backend,
+        store,
+        protocol=protocol,
+        name=name,
+        engine=engine,
+        threads=threads,
+    )
+    return reference_scale(pd.concat(got.frames.values(), ignore_index=True)), got

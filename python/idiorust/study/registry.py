@@ -18,7 +18,7 @@ from typing import Any, Final, Literal
 import pandas as pd
 
 from idiorust.engines.backend import Backend
-from idiorust.study.factors import factor_table, select_factors
+from idiorust.study.factors import FACTOR_COLUMNS, factor_table, select_factors
 from idiorust.study.fit import FITS, SAMPLERS, fit_study
 from idiorust.study.mu import mu_optimum_study, rm_optimum_study
 from idiorust.study.options import SECTION_OPTIONS, StudyOptions
@@ -264,10 +264,7 @@ def _fit_check(backend: Backend, values: Mapping[str, Any]) -> None:
 def _fit_listing(values: Mapping[str, Any]) -> list[str] | None:
     if not values.get("list_factors"):
         return None
-    return [
-        "\t".join(row)
-        for row in [["factor", "scope", "range", "default", "applies", "why"], *factor_table()]
-    ]
+    return ["\t".join(row) for row in [list(FACTOR_COLUMNS), *factor_table()]]
 
 
 def _fit_summary(result: StudyResult) -> list[str]:

@@ -28,11 +28,11 @@ from idiorust.errors import ConfigError
 from idiorust.runs.store import ResultStore
 from idiorust.stats import inference
 from idiorust.stats.common import check_count
-from idiorust.stats.distance import distance, paper_target, read_target, reference_scale
+from idiorust.stats.distance import distance, paper_target, read_target
 from idiorust.stats.tables import add_fitness, world_fitness
-from idiorust.study.factors import FACTORS, Factor, Point, factor_table
+from idiorust.study.factors import FACTOR_COLUMNS, FACTORS, Factor, Point, factor_table
 from idiorust.study.options import DEFAULT_OPTIONS, StudyOptions, study_options
-from idiorust.study.points import Protocol, protocol_frames
+from idiorust.study.points import Protocol, documented_scale, protocol_frames
 from idiorust.study.sections import SectionWriter, StudyResult, section_dir, section_meta
 from idiorust.viz import plots
 
@@ -221,8 +221,7 @@ def screen_study(
     y = {name: np.full((len(points), blocks), np.nan) for name in names}
     with ResultStore(output_path(out, "results.sqlite")) as store:
         # The distance's yardstick: the documented model's runs on the same blocks.
-        reference = protocol_frames(
-            [Point({})],
+        scale, reference = documented_scale(
             range(blocks),
             backend,
             store,
@@ -231,7 +230,6 @@ def screen_study(
             engine=o.engine,
             threads=o.threads,
         )
-        scale = reference_scale(pd.concat(reference.frames.values(), ignore_index=True))
         executed, reused = reference.executed, reference.reused
         for start in range(0, len(points), _CHUNK):
             chunk = points[start : start + _CHUNK]
@@ -267,9 +265,7 @@ def screen_study(
         for b in range(blocks):
             point_rows[f"{name}_b{b}"] = y[name][:, b]
     write = SectionWriter(directory)
-    factor_frame = pd.DataFrame(
-        factor_table(), columns=["factor", "scope", "range", "default", "applies", "why"]
-    )
+    factor_frame = pd.DataFrame(factor_table(), columns=list(FACTOR_COLUMNS))
     write.csv("factors", factor_frame)
     write.csv("points", point_rows)
     write.csv("morris", morris)

@@ -82,7 +82,6 @@ __all__ = [
     "StudyResult",
     "claim_effects",
     "claim_labels",
-    "claim_runs",
     "mazes_study",
     "mechanisms_study",
     "robustness_mismatch",
@@ -205,13 +204,6 @@ CLAIM_COLUMNS: Final = (
     "p_welch",
     "verdict_means",
 )
-
-
-def claim_runs(fitted: pd.DataFrame) -> pd.DataFrame:
-    """The runs the claims compare: the table systems', the extensions' (RM) and the RL-only
-    baseline's (the earlier paper's claim compares I_D with it); every other claim names
-    its systems, so the baseline's runs change none of them."""
-    return fitted
 
 
 def _values(runs: pd.DataFrame, system: str, metric: str) -> np.ndarray:
@@ -570,9 +562,8 @@ def robustness_study(
     write.csv("blocks", verdicts)
     all_runs = pd.concat(frames, ignore_index=True)
     per_block = pd.concat([stats.add_fitness(f) for f in frames], ignore_index=True)
-    per_block = claim_runs(per_block)
     pooled_runs = stats.add_fitness(all_runs)
-    pooled_runs = claim_runs(pooled_runs).assign(block="pooled")
+    pooled_runs = pooled_runs.assign(block="pooled")
     comparators = {
         (c.name, str(w)): _resolve(c, rows)
         for w, rows in pooled_runs.groupby("world", sort=False)
@@ -1160,7 +1151,7 @@ def mazes_study(
         )
     frame = result.frame
     fitted = stats.add_fitness(frame)
-    table_runs = claim_runs(fitted).assign(unit=fitted["world"])
+    table_runs = fitted.assign(unit=fitted["world"])
     per_maze = claim_effects(table_runs, unit="unit", n_resamples=n_resamples, seed=seed)
     pooled = _stratified_pool(per_maze, table_runs, "unit", n_resamples, seed)
     labels = claim_labels(per_maze.assign(world="pooled"), pooled)
