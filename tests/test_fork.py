@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -101,3 +102,21 @@ def test_a_child_forked_after_a_python_controller_batch_runs_batches() -> None:
     assert got["status"] == 0
     assert got["child"] == {"ok": got["expected"]}
     assert got["parent"] == got["expected"] == got["parent_after"]
+
+
+#: What makes a value on first use: a fork while another thread is making one leaves the
+#: child waiting forever for a build that stayed in the parent (a stream's first runs fill
+#: such values in the very moments a caller may fork).
+LAZY = re.compile(r"\b(OnceLock|LazyLock|OnceCell|Once::new|lazy_static!|once_cell::)")
+
+
+def test_nothing_on_the_run_path_is_made_on_first_use() -> None:
+    crates = TESTS.parent / "crates"
+    found = [
+        f"{path.relative_to(crates)}:{n}"
+        for name in ("idio-core", "idio-sim")
+        for path in sorted((crates / name / "src").rglob("*.rs"))
+        for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+        if LAZY.search(line) and not line.lstrip().startswith("//")
+    ]
+    assert found == []
