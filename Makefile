@@ -81,6 +81,12 @@ lint: $(VENV)/.deps ## Formatting and lints: rustfmt, clippy, ruff, mypy
 	cargo clippy -p idio-py --all-targets --features test-hooks -- -D warnings
 	@! cargo tree -p idio-core --edges normal,build | grep -E "rapier|parry|pyo3|numpy" || \
 		{ echo "idio-core must not depend on physics or Python"; exit 1; }
+	# idio-core without std (docs/embedding.md): the crate alone, then a `no_std` crate on it;
+	# on an embedded target too when one is installed.
+	cargo build -p idio-core --no-default-features
+	cargo build -p idio-core-nostd-check
+	@if rustup target list --installed 2>/dev/null | grep -qx thumbv7em-none-eabihf; then \
+		cargo build -p idio-core --no-default-features --target thumbv7em-none-eabihf; fi
 	$(VENV)/bin/ruff check python tests benchmarks scripts
 	$(VENV)/bin/ruff format --check python tests benchmarks scripts
 	$(VENV)/bin/mypy

@@ -113,8 +113,8 @@ pub fn action_with(index: usize, summary: &SensorSummary, interval: f64, variant
             // obstacle 90 deg to the side, turning the same way.
             let b = summary.laser.z_min_bearing;
             let half_turn = match variants.away {
-                Away::Behind => std::f64::consts::PI,
-                Away::Abeam => std::f64::consts::FRAC_PI_2,
+                Away::Behind => core::f64::consts::PI,
+                Away::Abeam => core::f64::consts::FRAC_PI_2,
             };
             let away = if b > 0.0 { b - half_turn } else { b + half_turn };
             toward(away)

@@ -1,6 +1,8 @@
 //! Antigens: the sensed situations of Table 1, their detection from a sensor summary, the
 //! dominant antigen and the antigen array G of Eq. (3).
 
+use alloc::{format, string::String, vec::Vec};
+
 use crate::error::Error;
 
 /// The number of antigens, L.

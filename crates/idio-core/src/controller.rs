@@ -1,5 +1,10 @@
 //! The controller: one call per control iteration, sensor summary in, motor command out.
 
+use alloc::{
+    format,
+    string::{String, ToString},
+};
+
 use crate::antibody::{self, MotorCommand, N};
 use crate::antigen::{self, AntigenSet, SensorSummary};
 use crate::error::{Error, check_param};
@@ -447,7 +452,7 @@ impl Controller {
     /// compared being those the antibodies would issue on these sensors.
     fn memory_alternative(&mut self, alpha: u8, s1: &[f64; N], summary: &SensorSummary, rule: &MemoryRule) -> u8 {
         let commands: [MotorCommand; N] =
-            std::array::from_fn(|i| antibody::action_with(i, summary, self.interval, &self.variants));
+            core::array::from_fn(|i| antibody::action_with(i, summary, self.interval, &self.variants));
         let similarity = memory::similarity(&commands, alpha);
         let p = memory::alternative_probabilities(alpha, s1, self.memory.trace(), &similarity, rule);
         memory::draw(&p, uniform01(&mut self.rng))

@@ -1,8 +1,10 @@
 //! Typed errors: every message says what was wrong and where.
 
-use std::any::Any;
-use std::fmt;
-use std::sync::Arc;
+use alloc::string::String;
+
+use alloc::sync::Arc;
+use core::any::Any;
+use core::fmt;
 
 /// Everything that can go wrong in idio-core. No input makes the crate panic; bad input
 /// comes back as one of these.

@@ -31,11 +31,16 @@
 //! # Ok::<(), idio_core::Error>(())
 //! ```
 
+#![cfg_attr(not(feature = "std"), no_std)]
+
+extern crate alloc;
+
 pub mod antibody;
 pub mod antigen;
 pub mod controller;
 pub mod error;
 pub mod idiotope;
+mod math;
 pub mod memory;
 pub mod network;
 pub mod paratope;

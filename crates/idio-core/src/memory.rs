@@ -165,10 +165,10 @@ fn command_spans() -> (f64, f64) {
 pub fn similarity(commands: &[MotorCommand; N], alpha: u8) -> [f64; N] {
     let (v_span, w_span) = command_spans();
     let a = commands[alpha as usize];
-    std::array::from_fn(|i| {
+    core::array::from_fn(|i| {
         let dv = (commands[i].linear - a.linear) / v_span;
         let dw = (commands[i].angular - a.angular) / w_span;
-        (1.0 - (dv * dv + dw * dw).sqrt() / std::f64::consts::SQRT_2).clamp(0.0, 1.0)
+        (1.0 - crate::math::sqrt(dv * dv + dw * dw) / core::f64::consts::SQRT_2).clamp(0.0, 1.0)
     })
 }
 
@@ -176,7 +176,7 @@ pub fn similarity(commands: &[MotorCommand; N], alpha: u8) -> [f64; N] {
 /// is not positive.
 fn over_candidates(values: &[f64; N], alpha: usize) -> [f64; N] {
     let top = (0..N).filter(|&j| j != alpha).map(|j| values[j]).fold(0.0, f64::max);
-    std::array::from_fn(|i| if i == alpha || top <= 0.0 { 0.0 } else { values[i] / top })
+    core::array::from_fn(|i| if i == alpha || top <= 0.0 { 0.0 } else { values[i] / top })
 }
 
 /// The probability of each antibody being drawn as the alternative to alpha: 0 for alpha, and
@@ -196,12 +196,12 @@ pub fn alternative_probabilities(
 ) -> [f64; N] {
     let a = alpha as usize;
     let (m, s) = (over_candidates(trace, a), over_candidates(s1, a));
-    let score: [f64; N] = std::array::from_fn(|i| {
+    let score: [f64; N] = core::array::from_fn(|i| {
         rule.memory_weight * m[i] + rule.match_weight * s[i] + rule.similarity_weight * similarity[i]
     });
     // Shifted by the largest score so no exponential overflows.
     let top = (0..N).filter(|&j| j != a).map(|j| score[j]).fold(f64::NEG_INFINITY, f64::max);
-    let mut p: [f64; N] = std::array::from_fn(|i| if i == a { 0.0 } else { (score[i] - top).exp() });
+    let mut p: [f64; N] = core::array::from_fn(|i| if i == a { 0.0 } else { crate::math::exp(score[i] - top) });
     let total: f64 = p.iter().sum();
     for x in p.iter_mut() {
         *x /= total;

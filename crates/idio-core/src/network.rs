@@ -127,7 +127,7 @@ pub fn argmax(values: &[f64; N]) -> u8 {
 /// Antibodies ranked by S1, best first, ties to the lowest index.
 #[inline]
 pub fn rank(s1: &[f64; N]) -> [u8; N] {
-    let mut order: [u8; N] = std::array::from_fn(|i| i as u8);
+    let mut order: [u8; N] = core::array::from_fn(|i| i as u8);
     // Insertion sort: stable, allocation-free and fast for sixteen entries.
     for k in 1..N {
         let mut m = k;

@@ -1,5 +1,7 @@
 //! The paratope matrix P (N x L): each antibody's RL-learnt match to each antigen.
 
+use alloc::{format, string::String, vec::Vec};
+
 use crate::antibody::N;
 use crate::antigen::L;
 use crate::error::Error;
@@ -13,6 +15,7 @@ pub const BUILTIN_PARATOPES: [(&str, &str); 3] = [
 ];
 
 /// A paratope file larger than this is not a paratope (it would take 16 x 8 numbers).
+#[cfg(feature = "std")]
 const MAX_FILE_BYTES: u64 = 1 << 20;
 
 /// The fields of `content`, the non-blank text of `line` before any `#` (so it starts where
@@ -21,7 +24,7 @@ fn fields<'a>(line: &str, content: &'a str) -> Vec<(usize, &'a str)> {
     let offset = line.len() - line.trim_start().len();
     let mut out = Vec::new();
     let mut start = None;
-    for (i, c) in content.char_indices().chain(std::iter::once((content.len(), ' '))) {
+    for (i, c) in content.char_indices().chain(core::iter::once((content.len(), ' '))) {
         let separator = c == ',' || c.is_whitespace();
         match (start, separator) {
             (None, false) => start = Some(i),
@@ -76,7 +79,8 @@ impl Paratope {
         Paratope::parse(key, text)
     }
 
-    /// A built-in name (D1-D3) or a path to a text file.
+    /// A built-in name (D1-D3) or a path to a text file (std only).
+    #[cfg(feature = "std")]
     pub fn from_name_or_path(name_or_path: &str) -> Result<Self, Error> {
         if BUILTIN_PARATOPES.iter().any(|(k, _)| k.eq_ignore_ascii_case(name_or_path)) {
             return Paratope::builtin(name_or_path);
@@ -91,7 +95,8 @@ impl Paratope {
     }
 
     /// Reads a paratope text file (see [`Paratope::parse`]): a regular file (not a FIFO,
-    /// device or directory) of at most 1 MiB of UTF-8 text.
+    /// device or directory) of at most 1 MiB of UTF-8 text (std only).
+    #[cfg(feature = "std")]
     pub fn load(path: &std::path::Path) -> Result<Self, Error> {
         let shown = path.display().to_string();
         let io = |e: std::io::Error| Error::Io { path: shown.clone(), message: e.to_string() };

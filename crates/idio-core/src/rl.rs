@@ -173,7 +173,7 @@ pub(crate) fn judge(
 
 /// How much farther from its look-back origin the action took the robot, metres.
 fn net_progress(before: &Selected, after: &SensorSummary) -> f64 {
-    let from = |p: [f64; 2]| (p[0] - before.origin[0]).hypot(p[1] - before.origin[1]);
+    let from = |p: [f64; 2]| crate::math::hypot(p[0] - before.origin[0], p[1] - before.origin[1]);
     from(after.position) - from(before.position)
 }
 

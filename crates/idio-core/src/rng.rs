@@ -298,8 +298,8 @@ impl Ziggurat {
             if i == 0 {
                 // The tail beyond R (Marsaglia's method).
                 loop {
-                    let a = (1.0 - unit(rng.next_u64())).ln() / R;
-                    let b = (1.0 - unit(rng.next_u64())).ln();
+                    let a = crate::math::ln(1.0 - unit(rng.next_u64())) / R;
+                    let b = crate::math::ln(1.0 - unit(rng.next_u64()));
                     if -2.0 * b >= a * a {
                         return if u < 0.0 { a - R } else { R - a };
                     }
@@ -307,8 +307,8 @@ impl Ziggurat {
             }
             // The wedge between layer i's rectangle and the curve.
             let x = u * t.x[i];
-            let f0 = (-0.5 * (t.x[i] * t.x[i] - x * x)).exp();
-            let f1 = (-0.5 * (t.x[i + 1] * t.x[i + 1] - x * x)).exp();
+            let f0 = crate::math::exp(-0.5 * (t.x[i] * t.x[i] - x * x));
+            let f1 = crate::math::exp(-0.5 * (t.x[i + 1] * t.x[i + 1] - x * x));
             if f1 + unit(rng.next_u64()) * (f0 - f1) < 1.0 {
                 return x;
             }

@@ -8,6 +8,8 @@
 //! The Python binding implements [`Selector`] by calling a Python object; nothing of the
 //! loop is written twice.
 
+use alloc::string::String;
+
 use crate::antibody::N;
 use crate::antigen::{AntigenSet, SensorSummary};
 // The cause lives with the error that carries it, so the errors need nothing of the selectors.

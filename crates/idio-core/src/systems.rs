@@ -1,8 +1,8 @@
 //! The control systems: the paper's eleven (I_D, the probabilistic R1-R9 of Table 4, and
 //! RL-only) and the extension RM (`crate::memory`), which is outside the paper's protocol.
 
-use std::fmt;
-use std::str::FromStr;
+use core::fmt;
+use core::str::FromStr;
 
 use crate::error::{Error, Names};
 use crate::memory::{MemoryOverrides, MemoryRule};

@@ -4,6 +4,8 @@
 //! one list of them (names, values, defaults, why each alternative is plausible), read by
 //! the Python binding and the `idiorust variants` command.
 
+use alloc::string::ToString;
+
 use crate::error::{Error, Names, check_range};
 
 /// A closed set of named values, serialised (and so keyed) by its name.
@@ -210,7 +212,7 @@ impl Variants {
         check_range("epsilon", self.epsilon, 0.0, 1.0, "must be in [0, 1] (a probability)")?;
         check_range("steer_gain", self.steer_gain, 0.0, MAX_STEER_GAIN, "must be in [0, 1e6] (1/s)")?;
         check_range("progress_k", self.progress_k, 1.0, MAX_PROGRESS_K as f64, "must be an integer in [1, 64]")?;
-        if self.progress_k.fract() != 0.0 {
+        if crate::math::fract(self.progress_k) != 0.0 {
             return Err(Error::InvalidParameter {
                 name: "progress_k",
                 value: self.progress_k,
