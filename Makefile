@@ -85,6 +85,7 @@ lint: $(VENV)/.deps ## Formatting and lints: rustfmt, clippy, ruff, mypy
 	# on an embedded target too when one is installed.
 	cargo build -p idio-core --no-default-features
 	cargo build -p idio-core-nostd-check
+	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps -p idio-core
 	@if rustup target list --installed 2>/dev/null | grep -qx thumbv7em-none-eabihf; then \
 		cargo build -p idio-core --no-default-features --target thumbv7em-none-eabihf; fi
 	$(VENV)/bin/ruff check python tests benchmarks scripts

@@ -50,6 +50,7 @@ pub enum Speed {
 }
 
 impl Speed {
+    /// The speed in m/s.
     pub fn metres_per_second(self) -> f64 {
         match self {
             Speed::Fixed(v) => v,
@@ -61,9 +62,13 @@ impl Speed {
 /// One row of Table 2.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AntibodyInfo {
+    /// The antibody's index, 0-15 (Table 2's number).
     pub index: u8,
+    /// Table 2's name of the behaviour.
     pub name: &'static str,
+    /// How it sets the angular speed.
     pub turn: Turn,
+    /// How it sets the linear speed.
     pub speed: Speed,
 }
 

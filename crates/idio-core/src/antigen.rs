@@ -23,10 +23,13 @@ pub const SECTOR_WIDTH_DEG: f64 = 30.0;
 /// One row of Table 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AntigenInfo {
+    /// The antigen's index, 0-7 (Table 1's number).
     pub index: u8,
+    /// Table 1's name of the situation.
     pub name: &'static str,
     /// 0 is the least urgent, 5 the most.
     pub priority: u8,
+    /// The sensor condition under which it presents, in words.
     pub condition: &'static str,
 }
 
@@ -44,13 +47,21 @@ pub const ANTIGENS: [AntigenInfo; L] = [
     AntigenInfo { index: 7, name: "Door marker seen", priority: 1, condition: "a cyan marker is seen by the camera" },
 ];
 
+/// Antigen 0: an object near on the left.
 pub const OBJECT_LEFT: u8 = 0;
+/// Antigen 1: an object near in the centre.
 pub const OBJECT_CENTRE: u8 = 1;
+/// Antigen 2: an object near on the right.
 pub const OBJECT_RIGHT: u8 = 2;
+/// Antigen 3: open space (Z_av at least the threshold).
 pub const OPEN_SPACE: u8 = 3;
+/// Antigen 4: crowded (Z_av below the threshold).
 pub const CROWDED: u8 = 4;
+/// Antigen 5: stalled ("distance travelled = 0").
 pub const STALLED: u8 = 5;
+/// Antigen 6: stalled and blocked behind (by the rear sonars).
 pub const BLOCKED_BEHIND: u8 = 6;
+/// Antigen 7: a door marker is seen.
 pub const MARKER_SEEN: u8 = 7;
 
 /// A set of presenting antigens, one bit each.
@@ -58,6 +69,7 @@ pub const MARKER_SEEN: u8 = 7;
 pub struct AntigenSet(u8);
 
 impl AntigenSet {
+    /// No antigen.
     pub const EMPTY: AntigenSet = AntigenSet(0);
 
     /// A set from its bit pattern (bit k = antigen k).
@@ -80,6 +92,7 @@ impl AntigenSet {
         Ok(set)
     }
 
+    /// The set as a bit mask: bit `i` for antigen `i`.
     pub const fn bits(self) -> u8 {
         self.0
     }
@@ -90,14 +103,17 @@ impl AntigenSet {
         self.0 |= 1 << (antigen & 7);
     }
 
+    /// Whether antigen `antigen` presents (false outside 0..8).
     pub const fn contains(self, antigen: u8) -> bool {
         antigen < L as u8 && self.0 & (1 << antigen) != 0
     }
 
+    /// Whether no antigen presents.
     pub const fn is_empty(self) -> bool {
         self.0 == 0
     }
 
+    /// The number of presenting antigens.
     pub fn len(self) -> usize {
         self.0.count_ones() as usize
     }
@@ -129,10 +145,13 @@ impl AntigenSet {
 /// The laser metrics of Section 3, in the robot frame (bearings in radians, left positive).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LaserSummary {
+    /// Z_min: the smallest laser reading, metres.
     pub z_min: f64,
     /// Bearing of the minimum reading; its sector is R_min.
     pub z_min_bearing: f64,
+    /// Z_av: the mean laser reading, metres.
     pub z_av: f64,
+    /// Z_max: the largest laser reading, metres.
     pub z_max: f64,
     /// Bearing antibody 11 turns toward: the centre of the widest run of maximal readings,
     /// ties to the run nearest straight ahead.
@@ -238,6 +257,7 @@ pub struct MarkerObservation {
 /// Rust robot can fill in.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensorSummary {
+    /// The laser metrics of this iteration's scan.
     pub laser: LaserSummary,
     /// Mean of the eight rear sonar readings, metres.
     pub e_av: f64,

@@ -34,11 +34,13 @@ pub fn is_stalled(moved: bool, distance_travelled: f64, stall_epsilon: f64) -> b
 /// Everything a controller is built from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControllerConfig {
+    /// The control system (I_D, R1-R9, RL, RM, or an external selector's).
     pub system: System,
     /// The initial paratope (D1-D3 or any other); it learns during the run.
     pub paratope: Paratope,
     /// b, k1, k2 (used by I_D).
     pub network: NetworkParams,
+    /// The reinforcement learning's scheme and open-space rule (Eq. 14).
     pub rl: RlParams,
     /// The control interval, seconds.
     pub interval: f64,
@@ -67,6 +69,7 @@ impl ControllerConfig {
         }
     }
 
+    /// Checks every parameter (and that a selection fits the system).
     pub fn validate(&self) -> Result<(), Error> {
         self.network.validate()?;
         self.rl.validate()?;
@@ -106,12 +109,15 @@ pub fn check_stall_epsilon(stall_epsilon: f64) -> Result<(), Error> {
 /// What happened in one control iteration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IterationRecord {
+    /// The antigens presenting at this iteration.
     pub presenting: AntigenSet,
+    /// The dominant antigen (the most urgent presenting one).
     pub dominant: u8,
     /// Eq. (6)'s S1 of every antibody (the ranking's key).
     pub s1: [f64; N],
     /// Antibodies by S1 (Eq. 6), best first, ties to the lowest index.
     pub ranking: [u8; N],
+    /// Alpha: the antibody with the best S1 (Eq. 6).
     pub alpha: u8,
     /// The antibody executed (beta for I_D, alpha or mu for R1-R9, alpha for RL).
     pub executed: u8,
@@ -127,6 +133,7 @@ pub struct IterationRecord {
     pub network: Option<NetworkStep>,
     /// The RL judgement applied in this iteration to the previous action.
     pub rl: Option<RlOutcome>,
+    /// The executed antibody's motor command.
     pub command: MotorCommand,
 }
 
@@ -180,6 +187,7 @@ impl Controller {
         })
     }
 
+    /// The controller's system.
     pub fn system(&self) -> System {
         self.system
     }

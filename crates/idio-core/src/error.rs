@@ -12,55 +12,150 @@ use core::fmt;
 pub enum Error {
     /// A paratope (or other matrix) has the wrong number of rows or columns.
     #[error("{source_name}: wrong shape: expected {expected}, found {found}")]
-    Shape { source_name: String, expected: String, found: String },
+    Shape {
+        /// What was read (a file, "laser scan").
+        source_name: String,
+        /// The shape expected.
+        expected: String,
+        /// The shape found.
+        found: String,
+    },
     /// A paratope entry is negative, non-finite or outside the RL scheme's range.
     #[error("{source_name}: paratope entry P[{antibody}, {antigen}] = {} is invalid: {reason}", Shown(*value))]
-    ParatopeValue { source_name: String, antibody: usize, antigen: usize, value: f64, reason: &'static str },
+    ParatopeValue {
+        /// The paratope's name or file.
+        source_name: String,
+        /// The row.
+        antibody: usize,
+        /// The column.
+        antigen: usize,
+        /// The entry.
+        value: f64,
+        /// Why it is invalid.
+        reason: &'static str,
+    },
     /// A paratope text file could not be parsed.
     #[error("{source_name}, line {line}: {message}")]
-    Parse { source_name: String, line: usize, message: String },
+    Parse {
+        /// The paratope's name or file.
+        source_name: String,
+        /// The line, from 1.
+        line: usize,
+        /// What is wrong there.
+        message: String,
+    },
     /// A paratope file could not be read.
     #[error("cannot read paratope file {path}: {message}")]
-    Io { path: String, message: String },
+    Io {
+        /// The path.
+        path: String,
+        /// Why it could not be read.
+        message: String,
+    },
     /// A paratope name that is neither built in nor a readable file.
     #[error("unknown paratope {name:?}: expected one of D1, D2, D3 or a path to a 16 x 8 text file")]
-    UnknownParatope { name: String },
+    UnknownParatope {
+        /// The name given.
+        name: String,
+    },
     /// A system name outside ID (I_D), R1..R9, RL.
     #[error("unknown system {name:?}: expected one of {expected}")]
-    UnknownSystem { name: String, expected: Names },
+    UnknownSystem {
+        /// The name given.
+        name: String,
+        /// The names accepted.
+        expected: Names,
+    },
     /// A parameter that is non-finite or out of its range.
     #[error("parameter {name} = {} is invalid: {reason}", Shown(*value))]
-    InvalidParameter { name: &'static str, value: f64, reason: &'static str },
+    InvalidParameter {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// Its range, in words.
+        reason: &'static str,
+    },
     /// A model variant given a value it does not have.
     #[error("variant {name} = {value:?} is unknown: expected one of {accepted}")]
-    InvalidVariant { name: &'static str, value: String, accepted: Names },
+    InvalidVariant {
+        /// The variant.
+        name: &'static str,
+        /// The value given.
+        value: String,
+        /// The values accepted.
+        accepted: Names,
+    },
     /// A concentration that is negative or non-finite.
     #[error("concentration C[{index}] = {} is invalid: {reason}", Shown(*value))]
-    InvalidConcentration { index: usize, value: f64, reason: &'static str },
+    InvalidConcentration {
+        /// The antibody.
+        index: usize,
+        /// Its concentration.
+        value: f64,
+        /// Why it is invalid.
+        reason: &'static str,
+    },
     /// A sensor reading that is non-finite or out of its range.
     #[error("sensor value {field} = {} is invalid: {reason}", Shown(*value))]
-    InvalidSensor { field: String, value: f64, reason: &'static str },
+    InvalidSensor {
+        /// The summary's field (`laser range [3]`, `e_av`).
+        field: String,
+        /// The reading.
+        value: f64,
+        /// Why it is invalid.
+        reason: &'static str,
+    },
     /// An antigen index outside 0..8, or a repeated one.
     #[error("antigen index {index} is invalid: {reason}")]
-    InvalidAntigen { index: i64, reason: &'static str },
+    InvalidAntigen {
+        /// The index given.
+        index: i64,
+        /// Why it is invalid.
+        reason: &'static str,
+    },
     /// The network was asked to iterate with no presenting antigen.
     #[error("no antigen is presenting: the network needs at least one (and a dominant) antigen")]
     NoAntigen,
     /// A parameter given to a system it does not apply to (mu_stall to R1, say).
     #[error("parameter {name} applies to {applies_to} only, not to {system}")]
-    NotApplicable { name: &'static str, applies_to: &'static str, system: &'static str },
+    NotApplicable {
+        /// The parameter.
+        name: &'static str,
+        /// The systems it applies to.
+        applies_to: &'static str,
+        /// The system it was given to.
+        system: &'static str,
+    },
     /// A seed outside [0, 2**63).
     #[error("seed {seed} is out of range: seeds are integers in [0, 2**63)")]
-    InvalidSeed { seed: u64 },
+    InvalidSeed {
+        /// The seed given.
+        seed: u64,
+    },
     /// Inputs so large that a network quantity overflows f64.
     #[error(
         "{quantity}[{index}] overflows: the concentrations (or paratope entries) are too large for f64 \
          (a controller's concentrations stay at most 16)"
     )]
-    Overflow { quantity: &'static str, index: usize },
+    Overflow {
+        /// The quantity (S1, S2, ...).
+        quantity: &'static str,
+        /// The antibody.
+        index: usize,
+    },
     /// An external selector (`crate::selector`) failed or answered what is no antibody.
     #[error("controller {controller}: {message}, at iteration {iteration}")]
-    Selector { controller: String, iteration: usize, message: String, cause: Option<Cause> },
+    Selector {
+        /// The selector's name.
+        controller: String,
+        /// The control iteration, from 0.
+        iteration: usize,
+        /// What went wrong.
+        message: String,
+        /// The selector's own error, if it gave one.
+        cause: Option<Cause>,
+    },
     /// A controller of `System::External` stepped without its selector, or a built-in
     /// system given one.
     #[error("{0}")]

@@ -3,7 +3,7 @@
 use crate::antibody::N;
 use crate::antigen::L;
 
-/// Table 3, I[antibody][antigen].
+/// Table 3, `I[antibody][antigen]`.
 #[rustfmt::skip]
 pub const IDIOTOPE: [[f64; L]; N] = [
     [0.50, 0.00, 0.50, 0.00, 0.00, 0.00, 0.00, 0.00],

@@ -26,7 +26,7 @@ pub struct MemoryRule {
     pub mu_stall: f64,
     /// Percent chance of not executing alpha otherwise.
     pub mu_free: f64,
-    /// The usage memory's decay per iteration, in [0, 1]: m <- decay m + [executed].
+    /// The usage memory's decay per iteration, in [0, 1]: `m <- decay m + [executed]`.
     pub decay: f64,
     /// The weight of the usage memory in the score.
     pub memory_weight: f64,
@@ -40,11 +40,17 @@ pub struct MemoryRule {
 /// `memory_decay`). `None` keeps [`MemoryRule::DEFAULT`]'s value.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct MemoryOverrides {
+    /// Replaces [`MemoryRule::mu_stall`].
     pub mu_stall: Option<f64>,
+    /// Replaces [`MemoryRule::mu_free`].
     pub mu_free: Option<f64>,
+    /// Replaces [`MemoryRule::decay`] (the run parameter `memory_decay`).
     pub decay: Option<f64>,
+    /// Replaces [`MemoryRule::memory_weight`].
     pub memory_weight: Option<f64>,
+    /// Replaces [`MemoryRule::match_weight`].
     pub match_weight: Option<f64>,
+    /// Replaces [`MemoryRule::similarity_weight`].
     pub similarity_weight: Option<f64>,
 }
 
@@ -130,6 +136,7 @@ impl UsageMemory {
         UsageMemory { trace: [0.0; N] }
     }
 
+    /// Each antibody's decayed count of past executions.
     pub fn trace(&self) -> &[f64; N] {
         &self.trace
     }

@@ -82,12 +82,20 @@ impl Variants {
 /// Every intermediate of one network iteration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NetworkStep {
+    /// The dominant antigen the iteration ran on.
     pub dominant: u8,
+    /// Alpha: the best S1 (Eq. 6).
     pub alpha: u8,
+    /// Beta: the antibody of the highest concentration after this iteration (Eq. 12), the
+    /// one I_D executes.
     pub beta: u8,
+    /// S1 of every antibody: its match to the dominant antigen (Eq. 6).
     pub s1: [f64; N],
+    /// S2 of every antibody: Eq. (7)'s suppression.
     pub s2: [f64; N],
+    /// S3 of every antibody: Eq. (8)'s stimulation.
     pub s3: [f64; N],
+    /// Sg of every antibody: S1 - k1 S2 + S3 (Eq. 9).
     pub sg: [f64; N],
     /// The normalised concentrations C_{t+1}, total N.
     pub concentrations: [f64; N],

@@ -38,7 +38,7 @@ fn fields<'a>(line: &str, content: &'a str) -> Vec<(usize, &'a str)> {
     out
 }
 
-/// P[antibody][antigen]; entries are finite and non-negative.
+/// `P[antibody][antigen]`; entries are finite and non-negative.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Paratope {
     values: [[f64; L]; N],
@@ -196,6 +196,7 @@ impl Paratope {
         Ok(())
     }
 
+    /// Its name: D1-D3, or the file or source it was read from.
     pub fn name(&self) -> &str {
         &self.name
     }
@@ -212,6 +213,7 @@ impl Paratope {
         self.values[antibody][antigen]
     }
 
+    /// The matrix, one row per antibody, one column per antigen.
     pub fn rows(&self) -> &[[f64; L]; N] {
         &self.values
     }

@@ -11,10 +11,16 @@ use crate::variant::{OpenSpaceRule, Variants};
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum RlScheme {
     /// tau = +eta (1 - P) on success, -eta P on failure: P stays inside (0, 1).
-    Bounded { eta: f64 },
+    Bounded {
+        /// The learning rate eta, in [0, 1].
+        eta: f64,
+    },
     /// tau = +magnitude on success, -magnitude on failure. Unbounded above: a prototype's
     /// P grew past 100 and one antibody won every situation. Use with care.
-    Fixed { magnitude: f64 },
+    Fixed {
+        /// The score's size, in [0, [`MAX_FIXED_MAGNITUDE`]].
+        magnitude: f64,
+    },
 }
 
 /// The largest score the fixed-magnitude scheme accepts.
@@ -33,6 +39,7 @@ pub const OPEN_SPACE_PROGRESS_FRACTION: f64 = 0.5;
 /// The RL settings of a controller.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct RlParams {
+    /// How big a reward or penalty is.
     pub scheme: RlScheme,
     /// See [`OPEN_SPACE_PROGRESS_FRACTION`].
     pub progress_fraction: f64,
@@ -45,6 +52,7 @@ impl Default for RlParams {
 }
 
 impl RlParams {
+    /// Checks the scheme's number and the progress fraction.
     pub fn validate(&self) -> Result<(), Error> {
         match self.scheme {
             RlScheme::Bounded { eta } => {
@@ -184,6 +192,7 @@ pub struct RlOutcome {
     pub antibody: u8,
     /// The dominant antigen at its selection.
     pub antigen: u8,
+    /// Whether the action was judged a success.
     pub success: bool,
     /// The score tau applied.
     pub tau: f64,
@@ -216,6 +225,7 @@ pub struct Trail {
 }
 
 impl Trail {
+    /// An empty trail, before the first iteration.
     pub const fn new() -> Trail {
         Trail { positions: [[0.0; 2]; crate::variant::MAX_PROGRESS_K + 1], steps: 0 }
     }

@@ -274,6 +274,7 @@ fn layer_and_point<R: Rng + ?Sized>(rng: &mut R) -> (usize, f64) {
 }
 
 impl Ziggurat {
+    /// The ziggurat with its tables.
     pub fn new() -> Ziggurat {
         Ziggurat { t: tables() }
     }

@@ -35,9 +35,13 @@ pub struct Scans<'a> {
 pub struct Observation<'a> {
     /// Control iterations before this one (0 at the first).
     pub iteration: usize,
+    /// The sensor summary the controller was given.
     pub summary: &'a SensorSummary,
+    /// The full laser and sonar scans, for selectors that look beyond the summary.
     pub scans: Scans<'a>,
+    /// The presenting antigens.
     pub presenting: AntigenSet,
+    /// The dominant antigen.
     pub dominant: u8,
     /// Antigen 5 presents now.
     pub stalled: bool,
@@ -52,6 +56,7 @@ pub struct Observation<'a> {
     pub s1: &'a [f64; N],
     /// Antibodies by S1, best first.
     pub ranking: &'a [u8; N],
+    /// Alpha: the best S1.
     pub alpha: u8,
     /// The paratope as learnt so far (after this iteration's RL update).
     pub paratope: &'a Paratope,
@@ -61,11 +66,14 @@ pub struct Observation<'a> {
 /// the selector's name are added by the controller), and optionally the original error.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Failure {
+    /// What went wrong.
     pub message: String,
+    /// The original error, carried untouched (a Python exception, say).
     pub cause: Option<Cause>,
 }
 
 impl Failure {
+    /// A failure with a message and no cause.
     pub fn new(message: impl Into<String>) -> Self {
         Failure { message: message.into(), cause: None }
     }

@@ -13,14 +13,24 @@ use crate::memory::{MemoryOverrides, MemoryRule};
 pub enum System {
     /// The idiotypic network (Eqs. 6-13); executes beta.
     Id,
+    /// R1 (Table 4): alpha 80%, else a uniformly drawn other antibody.
     R1,
+    /// R2 (Table 4): alpha 80%, else another antibody drawn in proportion to P[i, d].
     R2,
+    /// R3 (Table 4): alpha 80%, else the second best (20%).
     R3,
+    /// R4 (Table 4): alpha 80%, else the second or third best (10% each).
     R4,
+    /// R5 (Table 4): alpha 80%, else the second (10%), third or fourth best (5% each).
     R5,
+    /// R6 (Table 4): alpha 86% after a successful action, 72% after an unsuccessful one, the
+    /// rest ranked 2:1:1.
     R6,
+    /// R7 (Table 4): alpha 67% in the stall condition, 85% otherwise, the rest ranked 2:1:1.
     R7,
+    /// R8 (Table 4): alpha 50% in the stall condition, 87% otherwise, the rest ranked 2:1:1.
     R8,
+    /// R9 (Table 4): alpha 25% in the stall condition, 98% otherwise, the rest ranked 2:1:1.
     R9,
     /// Reinforcement learning only: always executes alpha.
     Rl,
@@ -183,6 +193,7 @@ pub enum Alternative {
 pub struct Regime {
     /// Probability of executing alpha, percent.
     pub alpha: f64,
+    /// How the rest (100 - alpha percent) is spent.
     pub alternative: Alternative,
 }
 
@@ -238,9 +249,19 @@ pub enum Selection {
     /// One regime always (R1-R5).
     Always(Regime),
     /// R6: by whether RL judged the previous action a success.
-    PreviousSuccess { unsuccessful: Regime, successful: Regime },
+    PreviousSuccess {
+        /// The regime after an unsuccessful action.
+        unsuccessful: Regime,
+        /// The regime after a successful one (and at the first iteration).
+        successful: Regime,
+    },
     /// R7-R9: by whether antigen 5 or 6 presents now or presented at the previous iteration.
-    Stall { stalled: Regime, otherwise: Regime },
+    Stall {
+        /// The regime in the stall condition.
+        stalled: Regime,
+        /// The regime out of it.
+        otherwise: Regime,
+    },
     /// RM: R7-R9's stall condition switches between its two mu rates, and the alternative is
     /// drawn by [`Alternative::Memory`].
     Memory(MemoryRule),
@@ -331,6 +352,7 @@ impl Selection {
         }
     }
 
+    /// Checks every regime (and the memory rule).
     pub fn validate(&self) -> Result<(), Error> {
         match self {
             Selection::Always(r) => r.validate(),

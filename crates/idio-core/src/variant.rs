@@ -22,6 +22,7 @@ macro_rules! choice {
             /// The accepted names, the default first.
             pub const NAMES: &'static [&'static str] = &[$dtext, $($text),+];
 
+            /// The value's name, as runs and files spell it.
             pub const fn name(self) -> &'static str {
                 match self {
                     $ty::$dvar => $dtext,
@@ -29,6 +30,7 @@ macro_rules! choice {
                 }
             }
 
+            /// The value of a name (`None` for no accepted name).
             pub fn from_name(name: &str) -> Option<Self> {
                 match name {
                     $dtext => Some($ty::$dvar),
@@ -74,7 +76,9 @@ choice!(
 choice!(
     /// A network term switched on or off (an ablation).
     Switch {
+        /// The term as the model has it.
         On = "on",
+        /// The term left out.
         Off = "off",
     }
 );
@@ -159,26 +163,34 @@ pub const DEFAULT_TURN_LIMIT_DEG: f64 = 35.0;
 /// Every variant of a controller; `Variants::default()` is the documented model.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Variants {
+    /// Which antigens the sums of Eqs. (7) and (8) run over.
     pub idiotypic_sums: IdiotypicSums,
+    /// The total Eq. (13) rescales the concentrations to.
     pub concentration_total: ConcentrationTotal,
+    /// Which antibodies compete with alpha (H_i = 1 in Eqs. 7-8).
     pub competitors: Competitors,
     /// S3 of Eq. (8); off is the no-stimulation ablation.
     pub stimulation: Switch,
     /// The concentrations carried between iterations; off resets them every iteration
     /// (beta = argmax Sg), the no-memory ablation.
     pub memory: Switch,
+    /// How the network's argmaxes (alpha, beta) break ties.
     pub ties: Ties,
     /// With this probability I_D executes a uniformly drawn antibody instead of beta.
     pub epsilon: f64,
+    /// How the variable turns of antibodies 11-13 steer toward a target bearing.
     pub steering: Steering,
     /// The gain of proportional steering, 1/s.
     pub steer_gain: f64,
+    /// What antibody 12's "away from Z_min" aims at.
     pub away: Away,
+    /// What counts as progress for the open-space RL rule.
     pub open_space: OpenSpaceRule,
     /// The look-back of the net-progress rules, control intervals (an integer in [1, 64]).
     pub progress_k: f64,
     /// The turn-rate limit of `progress_turn`, deg/s.
     pub turn_limit: f64,
+    /// What a run's sigma (its stalls) counts: a measurement no controller reads.
     pub stall_count: StallCount,
 }
 
@@ -263,9 +275,13 @@ impl Variants {
 /// number), default, what it changes and, per alternative, why it is plausible.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VariantInfo {
+    /// The variant's name (a run parameter).
     pub name: &'static str,
+    /// The accepted values, the default first (empty for a number).
     pub values: &'static [&'static str],
+    /// The default, the documented model's.
     pub default: &'static str,
+    /// What the variant changes.
     pub changes: &'static str,
     /// (alternative, why it is plausible).
     pub alternatives: &'static [(&'static str, &'static str)],
