@@ -86,6 +86,9 @@ lint: $(VENV)/.deps ## Formatting and lints: rustfmt, clippy, ruff, mypy
 	cargo build -p idio-core --no-default-features
 	cargo build -p idio-core-nostd-check
 	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps -p idio-core
+	# idio-core is publishable: the package builds from its own files (--allow-dirty: lint
+	# runs before a commit too; the files packaged are the working tree's).
+	cargo package -p idio-core --allow-dirty
 	@if rustup target list --installed 2>/dev/null | grep -qx thumbv7em-none-eabihf; then \
 		cargo build -p idio-core --no-default-features --target thumbv7em-none-eabihf; fi
 	$(VENV)/bin/ruff check python tests benchmarks scripts
