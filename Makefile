@@ -64,6 +64,9 @@ test: test-rust test-python ## Build everything and run every test (Rust and Pyt
 
 test-rust: ## Rust tests of the core and the simulator
 	cargo test --release
+	# Alone, so that idio-core builds without std: the paper systems' fingerprints then pin
+	# the no_std build to the std build's bits (docs/embedding.md).
+	cargo test --release -p idio-core-nostd-check
 	cargo test --release -p idio-sim --features count-allocations --test allocations
 
 test-python: browser ## Python tests (slow ones excluded; optional dependencies, test hooks and Chromium required)
