@@ -345,6 +345,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     })?;
     println!("doors passed: {}", robot.doors_passed);
+    println!("a controller is {} bytes, its paratope's name aside", std::mem::size_of::<Controller>());
     Ok(())
 }
 
