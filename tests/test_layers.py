@@ -40,7 +40,10 @@ LAYERS: tuple[tuple[Unit, ...], ...] = (
         ("errors", "the exceptions, one base class", ()),
         ("paper", "the paper's published numbers", ()),
     ),
-    (("_utils", "files, progress, Markdown", (("closing", "markdown", "progress", "files"),)),),
+    (
+        ("_utils", "files, progress, Markdown", (("closing", "markdown", "progress", "files"),)),
+        ("build", "what made a result: version, commit, model and key versions", ()),
+    ),
     (
         ("__init__", "the package's face", ()),
         ("systems", "system names from the native module", ()),

@@ -9,6 +9,7 @@ import pandas as pd
 
 from fakes import FakeBackend
 from idiorust import paper
+from idiorust.build import build_line
 from idiorust.experiments import PlanResult, paper_protocol, plan_from_dict, run_plan
 from idiorust.report.reproduction import (
     FINDINGS,
@@ -151,6 +152,7 @@ def test_write_outputs_with_the_fake_backend(tmp_path: Path) -> None:
     assert {r.request.system for r in logged} >= {"ID"} and len(logged) in (3, 4)
     outputs = write_outputs(result, tmp_path / "out", logged=logged, geometries=geometries)
     report = (tmp_path / "out" / "report.md").read_text()
+    assert f"- **Build**: {build_line()}" in report
     for name in ("runs.csv", "runs.parquet", "table5.csv", "table6.csv", "mechanism.csv",
                  "worlds.csv", "tests.csv", "findings.csv", "report.md"):  # fmt: skip
         assert (tmp_path / "out" / name).stat().st_size > 0, name

@@ -11,6 +11,7 @@ import pytest
 
 from fakes import FakeBackend
 from helpers import run_cli
+from idiorust.build import build_line
 from idiorust.experiments import Params, crn_seed
 from idiorust.sweep import (
     SweepError,
@@ -162,6 +163,7 @@ def test_sweep_outputs_and_resume(tmp_path: Path) -> None:
     assert row["mu_pct"] == pytest.approx(100 * group["mu_rate"].mean())
     report = (out / "report.md").read_text()
     assert "Optimal region (b 40..160, k1 0.575..0.65)" in report
+    assert f"- **Build**: {build_line()}" in report
     assert "idiotypic difference rate in the region" in report
     assert "b axis" in report
     assert result.executed == 48 and len(log.read_text().splitlines()) == 48

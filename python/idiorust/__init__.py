@@ -43,6 +43,7 @@ from idiorust._core import (
     run_batch,
     system_name,
 )
+from idiorust.build import build_info, build_line
 from idiorust.errors import (
     ConfigError,
     ControllerError,
@@ -72,6 +73,8 @@ __all__ = [
     "__version__",
     "antibodies",
     "antigens",
+    "build_info",
+    "build_line",
     "builtin_mazes",
     "check_params",
     "defaults",

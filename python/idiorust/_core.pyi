@@ -112,6 +112,7 @@ __all__ = [
     "ablations",
     "antibodies",
     "antigens",
+    "build_info",
     "builtin_mazes",
     "check_params",
     "defaults",
@@ -614,6 +615,20 @@ def query_laser_fan(
     """The laser's fan from the readings ``ranges`` ((n, 361)): its origin at each pose
     ((n, 2)) and the end points of rays 0, every, 2 every, ... ((n, rays, 2));
     ``every`` None is 1."""
+    ...
+
+@type_check_only
+class BuildInfo(TypedDict):
+    """What made the native module (``build_info()``)."""
+
+    version: str
+    commit: str
+    model_version: int
+    key_version: int
+
+def build_info() -> BuildInfo:
+    """What made this module: the package version, the git commit it was built from
+    ("unknown" when the build saw none), the model version and the run-key version."""
     ...
 
 def key_versions(key: str) -> tuple[int, int]:

@@ -24,7 +24,9 @@ mod _core {
     #[pymodule_export]
     use crate::replay::{query_camera, query_doors_closed, query_footprints, query_laser, query_laser_fan};
     #[pymodule_export]
-    use crate::sim::{Maze, RunResult, RunSpec, RunStream, builtin_mazes, key_versions, run, run_batch, run_stream};
+    use crate::sim::{
+        Maze, RunResult, RunSpec, RunStream, build_info, builtin_mazes, key_versions, run, run_batch, run_stream,
+    };
     #[pymodule_export]
     use crate::simulation::Simulation;
     #[pymodule_export]

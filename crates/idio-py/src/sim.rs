@@ -498,6 +498,19 @@ pub fn add_constants(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
+/// What made this module: `version` (the package's), `commit` (the git commit it was built
+/// from, "unknown" when the build saw none), `model_version` and `key_version` (the run
+/// identity's, [`idio_sim::MODEL_VERSION`] and [`idio_sim::KEY_VERSION`]).
+#[pyfunction]
+pub fn build_info(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let info = PyDict::new(py);
+    info.set_item("version", env!("CARGO_PKG_VERSION"))?;
+    info.set_item("commit", env!("IDIORUST_COMMIT"))?;
+    info.set_item("model_version", idio_sim::MODEL_VERSION)?;
+    info.set_item("key_version", idio_sim::KEY_VERSION)?;
+    Ok(info)
+}
+
 /// The (key version, model version) of a stored run key; keys of layout 1 (before model
 /// versions) give model version 0. Text that is no run key is a `ConfigError`.
 #[pyfunction]

@@ -49,6 +49,7 @@ import sys
 from collections.abc import Sequence
 from typing import IO, Any, Final, NoReturn, Protocol
 
+from idiorust.build import build_line
 from idiorust.cli import experiment, mazes, replay, reproduce, run, study, sweep, variants
 from idiorust.cli.common import UsageError, one_line
 from idiorust.engines.backend import Backend, NativeBackend
@@ -87,22 +88,13 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
-def _version() -> str:
-    try:
-        from importlib.metadata import version
-
-        return version("idiorust")
-    except Exception:  # not installed
-        return "unknown"
-
-
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog=PROG,
         description="Idiotypic network robot controllers vs probabilistic systems: "
         "a reproduction of Whitbrook, Aickelin and Garibaldi.",
     )
-    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    parser.add_argument("--version", action="version", version=build_line())
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for module in COMMANDS.values():
         module.add_parser(sub)

@@ -39,6 +39,7 @@ import pandas as pd
 
 from idiorust._utils.files import output_path, safe_name
 from idiorust._utils.markdown import fixed, md_table, published, published_level
+from idiorust.build import build_line
 from idiorust.errors import ConfigError
 from idiorust.paper import (
     ABOUT_TOLERANCE,
@@ -1304,6 +1305,7 @@ def write_outputs(
         f"{result.reused} reused from the store)",
     )
     info.setdefault("Generated", _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"))
+    info.setdefault("Build", build_line())
     report = render_report(
         analysis,
         plots=plot_files,

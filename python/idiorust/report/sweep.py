@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from idiorust._utils.markdown import fixed, md_table
+from idiorust.build import build_line
 from idiorust.paper import (
     ABOUT_TOLERANCE,
     EARLIER_OPTIMAL_B,
@@ -267,6 +268,7 @@ def render_sweep_report(
             if k not in spec.axis_names
         ),
         "phi (whole sweep)": fixed(phi, 3),
+        "Build": build_line(),
         **(meta or {}),
     }
     lines += [f"- **{k}**: {v}" for k, v in header.items()]

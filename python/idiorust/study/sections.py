@@ -39,6 +39,7 @@ from scipy import stats as sps  # type: ignore[import-untyped]
 from idiorust import _core
 from idiorust._utils.files import output_dir, output_path, safe_name
 from idiorust._utils.markdown import cell, interval, md_table, p_value
+from idiorust.build import build_info, build_line
 from idiorust.engines.backend import Backend
 from idiorust.engines.local import LocalEngine
 from idiorust.errors import ConfigError
@@ -452,7 +453,8 @@ class SectionWriter:
 
     def report(self, lines: Iterable[str]) -> None:
         path = output_path(self.directory, "report.md")
-        path.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
+        text = "\n".join(lines).rstrip() + f"\n\nMade by {build_line()}.\n"
+        path.write_text(text, encoding="utf-8")
         self.files["report.md"] = path
 
 
@@ -463,6 +465,7 @@ def section_meta(section: str, params: Params | None, **fields: Any) -> dict[str
         **fields,
         "params": (params or Params()).as_dict(),
         **_versions(),
+        "build": dict(build_info()),
     }
 
 
