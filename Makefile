@@ -6,7 +6,7 @@ THREADS ?= 2
 OUT ?= out/reproduce
 
 .DEFAULT_GOAL := help
-.PHONY: help venv build browser reproduce study test test-rust test-python test-slow lint fmt bench clean
+.PHONY: help venv build browser reproduce study test test-rust test-python test-slow lint citation wheel fmt bench clean
 
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 16
@@ -74,7 +74,7 @@ test-slow: browser ## Python tests marked slow (the SIGKILL resume tests, the do
 	$(MAKE) build FEATURES=test-hooks
 	IDIORUST_REQUIRE_OPTIONAL=1 $(PY) -m pytest -m slow
 
-lint: $(VENV)/.deps ## Formatting and lints: rustfmt, clippy, ruff, mypy
+lint: $(VENV)/.deps citation ## Formatting and lints: rustfmt, clippy, ruff, mypy, CITATION.cff
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets -- -D warnings
 	cargo clippy -p idio-sim --all-targets --features count-allocations -- -D warnings
@@ -84,6 +84,28 @@ lint: $(VENV)/.deps ## Formatting and lints: rustfmt, clippy, ruff, mypy
 	$(VENV)/bin/ruff check python tests benchmarks scripts
 	$(VENV)/bin/ruff format --check python tests benchmarks scripts
 	$(VENV)/bin/mypy
+
+# cffconvert pins a jsonschema older than the one the package's tools use: it gets a
+# virtualenv of its own.
+CFF_VENV ?= .venv-cff
+$(CFF_VENV)/.deps:
+	python3 -m venv $(CFF_VENV)
+	$(CFF_VENV)/bin/python -m pip install --quiet "cffconvert==2.0.0"
+	touch $@
+
+citation: $(CFF_VENV)/.deps ## Validate CITATION.cff against the Citation File Format schema
+	$(CFF_VENV)/bin/cffconvert --validate -i CITATION.cff
+
+DIST ?= dist
+# The commit goes into the sdist (crates/idio-py/COMMIT, read by build.rs where no checkout
+# is); the wheel is stripped of the debug info the release profile keeps for profiling.
+wheel: $(VENV)/.deps ## The abi3 wheel (CPython >= 3.11, manylinux as maturin's check finds) and the sdist, into $(DIST)/
+	rm -rf $(DIST)
+	if git rev-parse HEAD > crates/idio-py/COMMIT.tmp 2>/dev/null; then \
+		mv crates/idio-py/COMMIT.tmp crates/idio-py/COMMIT; else rm -f crates/idio-py/COMMIT.tmp; fi
+	$(PY) -m maturin build --release --strip --out $(DIST)
+	$(PY) -m maturin sdist --out $(DIST)
+	@ls -l $(DIST)
 
 fmt: ## Format Rust and Python sources
 	cargo fmt --all
@@ -96,4 +118,4 @@ bench: build ## Benchmarks (criterion and the Python scripts under benchmarks/)
 
 clean: ## Remove build products
 	cargo clean
-	rm -rf $(VENV) python/idiorust/_core*.so
+	rm -rf $(VENV) $(CFF_VENV) $(DIST) python/idiorust/_core*.so
