@@ -6,7 +6,7 @@ THREADS ?= 2
 OUT ?= out/reproduce
 
 .DEFAULT_GOAL := help
-.PHONY: help venv build browser reproduce study test test-rust test-python test-slow lint fmt bench clean
+.PHONY: help venv build browser reproduce study test test-rust test-python test-slow lint docs fmt bench clean
 
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 16
@@ -18,7 +18,7 @@ $(VENV)/.deps: pyproject.toml
 	# package and its extras install without build isolation.
 	$(PY) -c 'import tomllib; print(*tomllib.load(open("pyproject.toml", "rb"))["build-system"]["requires"], sep="\n")' > $(VENV)/build-requires.txt
 	$(PY) -m pip install --quiet -r $(VENV)/build-requires.txt
-	$(PY) -m pip install --quiet --no-build-isolation -e ".[dev,dask,gym,fit]"
+	$(PY) -m pip install --quiet --no-build-isolation -e ".[dev,dask,gym,fit,docs]"
 	touch $@
 
 venv: $(VENV)/.deps ## Create the virtualenv with every Python dependency
@@ -74,7 +74,7 @@ test-slow: browser ## Python tests marked slow (the SIGKILL resume tests, the do
 	$(MAKE) build FEATURES=test-hooks
 	IDIORUST_REQUIRE_OPTIONAL=1 $(PY) -m pytest -m slow
 
-lint: $(VENV)/.deps ## Formatting and lints: rustfmt, clippy, ruff, mypy
+lint: $(VENV)/.deps ## Formatting and lints: rustfmt, clippy, ruff, mypy, cargo doc, mkdocs --strict
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets -- -D warnings
 	cargo clippy -p idio-sim --all-targets --features count-allocations -- -D warnings
@@ -84,6 +84,14 @@ lint: $(VENV)/.deps ## Formatting and lints: rustfmt, clippy, ruff, mypy
 	$(VENV)/bin/ruff check python tests benchmarks scripts
 	$(VENV)/bin/ruff format --check python tests benchmarks scripts
 	$(VENV)/bin/mypy
+	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --exclude idio-core
+	# Not --quiet: mkdocs counts only the warnings it prints, so --strict would pass them.
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
+
+# The site is built from the sources (python/), so the API reference needs no build of the
+# native module: the stub python/idiorust/_core.pyi describes it.
+docs: $(VENV)/.deps ## Build the documentation site into site/ (mkdocs-material, strict)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
 
 fmt: ## Format Rust and Python sources
 	cargo fmt --all
@@ -96,4 +104,4 @@ bench: build ## Benchmarks (criterion and the Python scripts under benchmarks/)
 
 clean: ## Remove build products
 	cargo clean
-	rm -rf $(VENV) python/idiorust/_core*.so
+	rm -rf $(VENV) python/idiorust/_core*.so site

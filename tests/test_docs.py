@@ -17,6 +17,8 @@ FENCE = re.compile(r"^( *)```python( notest)?\n(.*?)^\1```", re.MULTILINE | re.D
 NOT_RUN = {("sweeps.md", "from dask_jobqueue import SLURMCluster")}
 #: Files whose examples start Dask clusters (several seconds each).
 SLOW = {"sweeps.md"}
+#: Notebooks written as Markdown: tests/test_tutorial.py executes them as notebooks.
+NOTEBOOKS = {"tutorial.md"}
 
 
 def blocks(path: Path) -> list[tuple[str, bool]]:
@@ -46,7 +48,7 @@ def test_every_skipped_block_is_listed() -> None:
     [
         pytest.param(p, id=p.name, marks=[pytest.mark.slow] if p.name in SLOW else [])
         for p in DOCS
-        if any(run for _, run in blocks(p))
+        if any(run for _, run in blocks(p)) and p.name not in NOTEBOOKS
     ],
 )
 def test_examples_run_as_written(
