@@ -84,7 +84,11 @@ lint: $(VENV)/.deps ## Formatting and lints: rustfmt, clippy, ruff, mypy, cargo 
 	$(VENV)/bin/ruff check python tests benchmarks scripts
 	$(VENV)/bin/ruff format --check python tests benchmarks scripts
 	$(VENV)/bin/mypy
+	# The Rust API docs, warnings as errors (idio-sim denies missing docs). idio-core's prose
+	# writes Table 3's entries as I[antibody][antigen], which rustdoc reads as links: it is
+	# documented with that one lint allowed until those brackets are escaped.
 	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --exclude idio-core
+	RUSTDOCFLAGS="-D warnings -A rustdoc::broken_intra_doc_links" cargo doc --no-deps -p idio-core
 	# Not --quiet: mkdocs counts only the warnings it prints, so --strict would pass them.
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
 

@@ -54,6 +54,7 @@ pub struct Camera {
 }
 
 impl Camera {
+    /// A camera of `config`'s geometry, its columns' bearings computed once.
     pub fn new(config: CameraConfig) -> Camera {
         let n = config.columns.max(1);
         let w = config.fov / n as f64;
@@ -70,6 +71,7 @@ impl Camera {
         }
     }
 
+    /// The camera's geometry.
     pub fn config(&self) -> &CameraConfig {
         &self.config
     }

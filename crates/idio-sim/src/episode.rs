@@ -29,16 +29,22 @@ pub struct RunSpec {
     /// The maze, shared between runs.
     #[serde(serialize_with = "maze_content")]
     pub maze: Arc<Maze>,
+    /// The system that selects the antibodies (I_D, R1-R9, RL, RM or an external controller).
     pub system: System,
     /// The initial paratope.
     pub paratope: Paratope,
+    /// The run's seed: every random draw of the run (start jitter, sensor noise, the
+    /// system's choices) derives from it.
     pub seed: u64,
+    /// The idiotypic network's parameters (Eqs. 6-13).
     pub network: NetworkParams,
+    /// The reinforcement-learning rule's parameters (Eq. 14).
     pub rl: RlParams,
     /// Replaces Table 4's selection rule of an R system (parameter sweeps).
     pub selection: Option<Selection>,
     /// The model's variants (`Variants::DEFAULT`: the documented model).
     pub variants: Variants,
+    /// The simulator's parameters.
     pub sim: SimParams,
     /// The selector of a [`System::External`] run: its name and parameters are part of the
     /// run's identity. Absent (and so absent from the serialisation, which keeps every other
@@ -56,6 +62,7 @@ pub struct RunSpec {
 /// Makes the selector of one run of an external controller: a fresh one per run, reset
 /// with the run's seed, so that a run stays a pure function of its spec.
 pub trait SelectorFactory: Send + Sync {
+    /// A fresh selector for one run, reset with the run's `seed`.
     fn make(&self, seed: u64) -> Result<Box<dyn Selector>, SimError>;
 }
 
@@ -70,6 +77,7 @@ pub struct ExternalController {
     /// The version the controller declares (a change of behaviour without a change of name
     /// should change it), if any.
     pub version: Option<String>,
+    /// Makes the selector of each run (not part of the identity).
     #[serde(skip)]
     pub factory: Arc<dyn SelectorFactory>,
 }
@@ -116,6 +124,7 @@ impl RunSpec {
 /// condition); "free" is every iteration not stalled now.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct RunSummary {
+    /// Whether the robot passed every door before `t_max`.
     pub completed: bool,
     /// Seconds to complete the course; `t_max` when incomplete.
     #[serde(rename = "T")]
@@ -124,20 +133,27 @@ pub struct RunSummary {
     /// episodes (maximal runs of consecutive iterations with antigen 5 or 6), else
     /// `stalled_iterations` or `contacts`.
     pub sigma: u32,
+    /// Iterations stalled now (antigen 5 or 6 presenting).
     pub stalled_iterations: u32,
+    /// The longest run of consecutive stalled iterations.
     pub longest_stall: u32,
     /// Contact onsets: maximal runs of consecutive intervals in which a sub-step was blocked
     /// (the robot touched a wall).
     pub contacts: u32,
+    /// Control iterations run.
     pub iterations: u32,
     /// Share of iterations whose executed antibody differs from alpha (for I_D the
     /// idiotypic difference rate).
     #[serde(serialize_with = "nan_as_null")]
     pub mu_rate: f64,
+    /// `mu_rate` over the iterations stalled now.
     #[serde(serialize_with = "nan_as_null")]
     pub mu_rate_stall: f64,
+    /// `mu_rate` over the iterations stalled now or at the previous iteration (R7-R9's
+    /// condition).
     #[serde(serialize_with = "nan_as_null")]
     pub mu_rate_stall_recent: f64,
+    /// `mu_rate` over the iterations not stalled now.
     #[serde(serialize_with = "nan_as_null")]
     pub mu_rate_free: f64,
     /// stalled_iterations / iterations.
@@ -149,17 +165,23 @@ pub struct RunSummary {
     /// RL success rate of the executed antibody when it was not alpha.
     #[serde(serialize_with = "nan_as_null")]
     pub rl_success_alt: f64,
+    /// `rl_success_alt` over the iterations stalled now.
     #[serde(serialize_with = "nan_as_null")]
     pub rl_success_alt_stall: f64,
+    /// `rl_success_alt` over the iterations not stalled now.
     #[serde(serialize_with = "nan_as_null")]
     pub rl_success_alt_free: f64,
+    /// `rl_success_alpha` over the iterations stalled now.
     #[serde(serialize_with = "nan_as_null")]
     pub rl_success_alpha_stall: f64,
+    /// `rl_success_alpha` over the iterations not stalled now.
     #[serde(serialize_with = "nan_as_null")]
     pub rl_success_alpha_free: f64,
     /// Path length of the centre of rotation, metres.
     pub distance: f64,
+    /// Doors passed, in the course's order.
     pub doors_passed: u32,
+    /// The maze's doors.
     pub doors_total: u32,
     /// Share of iterations at which the camera saw a marker.
     #[serde(serialize_with = "nan_as_null")]
@@ -210,13 +232,19 @@ fn nan_as_null<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
 pub struct RunLog {
     /// Simulated time at which the iteration read its sensors, seconds.
     pub time: Vec<f64>,
+    /// The centre of rotation's x when the sensors were read, m.
     pub x: Vec<f64>,
+    /// The centre of rotation's y when the sensors were read, m.
     pub y: Vec<f64>,
+    /// The heading when the sensors were read, rad.
     pub theta: Vec<f64>,
     /// Presenting antigens, bit k = antigen k.
     pub presenting: Vec<u8>,
+    /// The presenting antigen of highest priority (Table 1).
     pub dominant: Vec<u8>,
+    /// The antibody matching the dominant antigen best (Eq. 6's argmax).
     pub alpha: Vec<u8>,
+    /// The antibody executed (Table 2).
     pub executed: Vec<u8>,
     /// The RL score applied at this iteration to the previous action (NaN at the first).
     pub tau: Vec<f64>,
@@ -336,10 +364,12 @@ impl RunLog {
         }
     }
 
+    /// The iterations logged.
     pub fn len(&self) -> usize {
         self.time.len()
     }
 
+    /// Whether no iteration is logged.
     pub fn is_empty(&self) -> bool {
         self.time.is_empty()
     }
@@ -348,7 +378,9 @@ impl RunLog {
 /// What a run returns.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunOutput {
+    /// The run's summary.
     pub summary: RunSummary,
+    /// The per-iteration log, when the spec asked for it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub log: Option<RunLog>,
 }

@@ -18,16 +18,23 @@ pub enum MazeErrorKind {
     Syntax,
     /// Valid TOML, but no `format = "idiorust-maze"`.
     NotAMaze,
+    /// A `version` this build does not read.
     UnsupportedVersion,
+    /// A field the format does not define (a misspelling, say).
     UnknownField,
+    /// A required field is absent.
     MissingField,
     /// A value of the wrong type (a string for a number, three coordinates for two...).
     WrongType,
+    /// A number that is NaN or infinite.
     NonFinite,
+    /// A size, thickness or radius that is zero or negative.
     NonPositive,
     /// A polygon that is not strictly convex or has fewer than three points.
     BadPolygon,
+    /// The start pose is outside the bounds.
     StartOutside,
+    /// The robot's footprint at the start overlaps the geometry.
     StartOverlaps,
     /// Free space connects the start to the outside of the bounds.
     OpenBoundary,
@@ -97,10 +104,15 @@ impl MazeErrorKind {
 /// An invalid maze: the file, the line (when known), the field (when known) and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub struct MazeError {
+    /// What went wrong.
     pub kind: MazeErrorKind,
+    /// The file as named to the loader (or the name a maze from text stands for).
     pub file: String,
+    /// The 1-based line, when the error has one.
     pub line: Option<usize>,
+    /// The field's dotted path (`doors[1].marker.centre`), when the error has one.
     pub field: Option<String>,
+    /// Why, in one line.
     pub message: String,
 }
 
@@ -133,40 +145,100 @@ impl fmt::Display for MazeError {
 /// Errors of the simulator and the episode runner.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
+    /// An invalid maze.
     #[error(transparent)]
     Maze(#[from] MazeError),
     /// An error of the controller's parameters or state (its message names the parameter).
     #[error(transparent)]
     Core(#[from] idio_core::Error),
+    /// A simulator parameter out of its range.
     #[error("invalid simulation parameter `{name}` = {}: {reason}", Shown(*value))]
-    InvalidParam { name: &'static str, value: f64, reason: &'static str },
+    InvalidParam {
+        /// The parameter's name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The rule it breaks.
+        reason: &'static str,
+    },
+    /// A pose (m, m, rad) at which the robot's footprint overlaps the maze's geometry.
     #[error("the pose ({}, {}, {}) overlaps the geometry of the maze", Shown(*x), Shown(*y), Shown(*theta))]
-    PoseBlocked { x: f64, y: f64, theta: f64 },
+    PoseBlocked {
+        /// The centre of rotation's x, m.
+        x: f64,
+        /// The centre of rotation's y, m.
+        y: f64,
+        /// The heading, rad.
+        theta: f64,
+    },
+    /// A pose (m, m, rad) outside the maze's bounds `[xmin, xmax] x [ymin, ymax]` (m).
     #[error("the pose ({}, {}, {}) is outside the maze's bounds [{xmin}, {xmax}] x [{ymin}, {ymax}]", Shown(*x), Shown(*y), Shown(*theta))]
-    PoseOutside { x: f64, y: f64, theta: f64, xmin: f64, ymin: f64, xmax: f64, ymax: f64 },
+    PoseOutside {
+        /// The centre of rotation's x, m.
+        x: f64,
+        /// The centre of rotation's y, m.
+        y: f64,
+        /// The heading, rad.
+        theta: f64,
+        /// The bounds' lower x, m.
+        xmin: f64,
+        /// The bounds' lower y, m.
+        ymin: f64,
+        /// The bounds' upper x, m.
+        xmax: f64,
+        /// The bounds' upper y, m.
+        ymax: f64,
+    },
+    /// An antibody index outside Table 2's 0..16.
     #[error("antibody index {0} is out of range (0..16)")]
     InvalidAntibody(usize),
+    /// A run of more than 1e8 control iterations (`t_max / interval`).
     #[error(
         "t_max / interval = {:.0} control iterations (t_max = {t_max}, interval = {interval}), more than 1e8: \
          raise `interval` or lower `t_max`",
         t_max / interval
     )]
-    TooManyIterations { t_max: f64, interval: f64 },
+    TooManyIterations {
+        /// The run's length, s.
+        t_max: f64,
+        /// The control interval, s.
+        interval: f64,
+    },
+    /// More than 1e6 physics sub-steps per control interval (`interval / substep`).
     #[error(
         "interval / substep = {:.0} physics sub-steps per control interval (interval = {interval}, substep = \
          {substep}), more than 1e6: raise `substep` or lower `interval`",
         interval / substep
     )]
-    TooManySubsteps { interval: f64, substep: f64 },
+    TooManySubsteps {
+        /// The control interval, s.
+        interval: f64,
+        /// The physics sub-step, s.
+        substep: f64,
+    },
     /// A query at given poses ([`crate::query`]) with bad input: the message names it.
     #[error("{0}")]
     InvalidQuery(String),
+    /// A step asked of a simulation whose `t_max` is used up.
     #[error("the run is done: its {iterations} control iterations have used up t_max = {t_max} s; reset to run again")]
-    OutOfTime { t_max: f64, iterations: u64 },
+    OutOfTime {
+        /// The run's length, s.
+        t_max: f64,
+        /// The control iterations stepped.
+        iterations: u64,
+    },
+    /// A vector environment whose robots would need more memory than the process can allocate.
     #[error(
         "num_envs = {robots}: the vector env would need about {} MiB ({} KiB a robot in this maze), more than \
          the {} MiB this process can still allocate; use fewer robots, or several processes",
         need / (1 << 20), need / (*robots).max(1) / 1024, available / (1 << 20)
     )]
-    TooManyRobots { robots: u64, need: u64, available: u64 },
+    TooManyRobots {
+        /// The robots asked for.
+        robots: u64,
+        /// The bytes they would need.
+        need: u64,
+        /// The bytes the process can still allocate.
+        available: u64,
+    },
 }

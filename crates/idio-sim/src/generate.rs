@@ -30,8 +30,9 @@ pub const MARKER_SIZE: f64 = 0.3;
 pub const MIN_DOOR_WIDTH: f64 = 0.75;
 /// A doorway's jambs keep at least this distance from the corners of its wall, metres.
 pub const DOOR_CORNER_MARGIN: f64 = 0.6;
-/// The smallest and largest room side accepted, metres.
+/// The smallest room side accepted, metres.
 pub const MIN_ROOM_SIZE: f64 = 3.0;
+/// The largest room side accepted, metres.
 pub const MAX_ROOM_SIZE: f64 = 20.0;
 /// The most rooms a generated maze may have.
 pub const MAX_ROOMS: usize = 64;
@@ -72,8 +73,10 @@ pub enum Layout {
 }
 
 impl Layout {
+    /// Every layout, in the order their names are listed.
     pub const ALL: [Layout; 3] = [Layout::Chain, Layout::Ring, Layout::Grid];
 
+    /// The layout's name: `chain`, `ring` or `grid`.
     pub const fn name(self) -> &'static str {
         match self {
             Layout::Chain => "chain",
@@ -92,7 +95,9 @@ impl Layout {
 /// it) that obstacles are added toward.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Obstacles {
+    /// This many obstacles.
     Count(usize),
+    /// Obstacles added toward this free-area fraction, in (0, 1).
     FreeFraction(f64),
 }
 
@@ -101,6 +106,7 @@ pub enum Obstacles {
 pub struct GeneratorSpec {
     /// The maze's name (and the file name in error messages).
     pub name: String,
+    /// How the rooms are laid out and the course runs through them.
     pub layout: Layout,
     /// Number of rooms: chain at least 2, ring an even number at least 4, grid rows x cols.
     pub rooms: usize,
@@ -112,9 +118,11 @@ pub struct GeneratorSpec {
     pub room_size: [f64; 2],
     /// Width of every doorway, metres.
     pub door_width: f64,
+    /// How many obstacles the rooms get.
     pub obstacles: Obstacles,
     /// Relative weights of boxes, discs and convex polygons among the obstacles.
     pub kinds: [f64; 3],
+    /// The seed of every random draw: the same spec and seed make the same maze.
     pub seed: u64,
 }
 

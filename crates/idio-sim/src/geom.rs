@@ -12,12 +12,16 @@ use serde::{Deserialize, Serialize};
 /// counter-clockwise from the world's +x axis.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct RobotPose {
+    /// x, metres.
     pub x: f64,
+    /// y, metres.
     pub y: f64,
+    /// Heading, radians.
     pub theta: f64,
 }
 
 impl RobotPose {
+    /// The pose (x, y, theta).
     pub const fn new(x: f64, y: f64, theta: f64) -> Self {
         RobotPose { x, y, theta }
     }
@@ -50,6 +54,7 @@ impl RobotPose {
         Pose::new(vec2(self.x, self.y), self.theta as Real)
     }
 
+    /// Whether x, y and theta are all finite.
     pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
     }
@@ -92,16 +97,23 @@ pub fn projection_parameter(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
 pub enum SolidShape {
     /// A rectangle: centre, half extents along and across `heading` (radians).
     Rect {
+        /// The centre, metres.
         centre: [f64; 2],
+        /// Half the length along `heading` and half the width across it, metres.
         half: [f64; 2],
+        /// The direction of the length, radians.
         heading: f64,
     },
     /// A convex polygon.
     Polygon {
+        /// The vertices, metres.
         points: Vec<[f64; 2]>,
     },
+    /// A disc.
     Disc {
+        /// The centre, metres.
         centre: [f64; 2],
+        /// The radius, metres.
         radius: f64,
     },
 }

@@ -6,24 +6,31 @@ use std::collections::VecDeque;
 /// Cells of side `cell` covering [min, max].
 #[derive(Debug, Clone)]
 pub struct Grid {
+    /// The lower corner of cell 0, metres.
     pub min: [f64; 2],
+    /// A cell's side, metres.
     pub cell: f64,
+    /// Cells along x.
     pub nx: usize,
+    /// Cells along y.
     pub ny: usize,
 }
 
 impl Grid {
+    /// The grid of cells of side `cell` from `min`, enough of them to cover `max`.
     pub fn new(min: [f64; 2], max: [f64; 2], cell: f64) -> Grid {
         let nx = (((max[0] - min[0]) / cell).ceil() as usize).max(1);
         let ny = (((max[1] - min[1]) / cell).ceil() as usize).max(1);
         Grid { min, cell, nx, ny }
     }
 
+    /// The cells: `nx * ny`.
     #[inline]
     pub fn len(&self) -> usize {
         self.nx * self.ny
     }
 
+    /// Whether the grid has no cell (never: each side has at least one).
     #[inline]
     pub fn is_empty(&self) -> bool {
         self.len() == 0

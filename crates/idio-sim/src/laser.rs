@@ -15,6 +15,7 @@ use crate::world::World;
 pub struct LaserConfig {
     /// Mount position ahead of the centre of rotation, metres.
     pub mount_x: f64,
+    /// Samples per scan, evenly spaced over `fov` from right to left.
     pub samples: usize,
     /// Field of view, radians, centred on the heading.
     pub fov: f64,
@@ -53,6 +54,7 @@ pub struct Laser {
 }
 
 impl Laser {
+    /// A laser of `config`'s geometry, its samples' bearings computed once.
     pub fn new(config: LaserConfig) -> Laser {
         let n = config.samples.max(1);
         let step = if n > 1 { config.fov / (n - 1) as f64 } else { 0.0 };
@@ -73,6 +75,7 @@ impl Laser {
         }
     }
 
+    /// The laser's geometry.
     pub fn config(&self) -> &LaserConfig {
         &self.config
     }

@@ -5,6 +5,8 @@
 //! close behind the robot, and an episode runner that puts an `idio-core` controller in the
 //! loop and runs thousands of times faster than real time.
 
+#![deny(missing_docs)]
+
 pub mod batch;
 pub mod builtin;
 pub mod camera;

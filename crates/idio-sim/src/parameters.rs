@@ -31,12 +31,14 @@ pub enum End {
 }
 
 impl End {
+    /// The end's number, open or closed.
     pub const fn value(self) -> f64 {
         match self {
             End::Closed(v) | End::Open(v) => v,
         }
     }
 
+    /// Whether the end itself is refused.
     pub const fn is_open(self) -> bool {
         matches!(self, End::Open(_))
     }
@@ -46,7 +48,14 @@ impl End {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Kind {
     /// A real number from `low` to `high`; `integer`: only whole numbers.
-    Number { low: End, high: End, integer: bool },
+    Number {
+        /// The lower end.
+        low: End,
+        /// The upper end.
+        high: End,
+        /// Whether only whole numbers are accepted.
+        integer: bool,
+    },
     /// True or false.
     Flag,
     /// One of these names.
@@ -56,8 +65,11 @@ pub enum Kind {
 /// A parameter's value when it is not given.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum DefaultValue {
+    /// A number's default.
     Number(f64),
+    /// A flag's default.
     Flag(bool),
+    /// A choice's default name.
     Choice(&'static str),
     /// No one value: what decides it.
     Depends(&'static str),
@@ -79,18 +91,22 @@ pub enum Reader {
 }
 
 impl Reader {
+    /// Whether the idiotypic network reads it.
     pub const fn network(self) -> bool {
         matches!(self, Reader::Network)
     }
 
+    /// Whether the controller reads it (the network's parameters included).
     pub const fn controller(self) -> bool {
         matches!(self, Reader::Network | Reader::Controller | Reader::Both)
     }
 
+    /// Whether the simulator reads it.
     pub const fn simulator(self) -> bool {
         matches!(self, Reader::Both | Reader::Simulator)
     }
 
+    /// The reader's name, as the Python binding's `RunParameter.reads` carries it.
     pub const fn name(self) -> &'static str {
         match self {
             Reader::Network => "network",
@@ -105,11 +121,15 @@ impl Reader {
 /// One run parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunParameter {
+    /// The keyword, as the bindings and the command line take it.
     pub name: &'static str,
+    /// What values it takes.
     pub kind: Kind,
+    /// Its value when it is not given.
     pub default: DefaultValue,
     /// The unit of a number ("" for none).
     pub unit: &'static str,
+    /// Which part of a run reads it.
     pub reads: Reader,
     /// The systems that take it (any other refuses it); empty: every system.
     pub systems: &'static [System],

@@ -113,7 +113,7 @@ pub fn footprints(poses: &[RobotPose]) -> Vec<[[f64; 2]; 4]> {
     poses.iter().map(robot::footprint_corners).collect()
 }
 
-/// The doors closed at each pose of a sequence: the simulator's door rule ([`door_rule`])
+/// The doors closed at each pose of a sequence: the simulator's door rule (`sim::door_rule`)
 /// applied to the moves from each pose to the next, starting with every door open at the
 /// first. A run applies it at every sub-step; between poses a control interval apart a door
 /// the run closed within the interval closes at the next pose that still satisfies it.
@@ -172,6 +172,7 @@ pub struct LaserFan {
     pub origins: Vec<[f64; 2]>,
     /// The rays' end points, `rays` per pose, pose by pose.
     pub ends: Vec<[f64; 2]>,
+    /// The rays drawn per pose.
     pub rays: usize,
 }
 

@@ -52,7 +52,9 @@ pub struct SimParams {
     /// travelled = 0" (antigen 5), metres. The one setting of a run: the episode runner
     /// hands it to the controller, and [`StepOutcome::stalled`] reports it.
     pub stall_epsilon: f64,
+    /// The laser's geometry.
     pub laser: LaserConfig,
+    /// The camera's geometry.
     pub camera: CameraConfig,
 }
 
@@ -347,6 +349,7 @@ impl Simulation {
         self.caster = caster;
     }
 
+    /// How the laser's rays and the camera's columns are cast (see `set_ray_caster`).
     pub fn ray_caster(&self) -> RayCaster {
         self.caster
     }
@@ -359,18 +362,22 @@ impl Simulation {
         self.world.set_cell_grid(grid);
     }
 
+    /// The maze simulated.
     pub fn maze(&self) -> &Arc<Maze> {
         &self.maze
     }
 
+    /// The simulator's parameters.
     pub fn params(&self) -> &SimParams {
         &self.params
     }
 
+    /// The physics world: the maze's colliders and the doors' state.
     pub fn world(&self) -> &World {
         &self.world
     }
 
+    /// The robot's current pose.
     pub fn pose(&self) -> RobotPose {
         self.pose
     }
@@ -380,10 +387,12 @@ impl Simulation {
         self.time
     }
 
+    /// Doors passed since the reset, in the course's order.
     pub fn doors_passed(&self) -> u32 {
         self.doors_passed
     }
 
+    /// The maze's doors.
     pub fn doors_total(&self) -> u32 {
         self.maze.doors.len() as u32
     }
@@ -398,6 +407,7 @@ impl Simulation {
         self.completed_at
     }
 
+    /// Whether the last door has been passed.
     pub fn completed(&self) -> bool {
         self.completed_at.is_some()
     }
@@ -468,10 +478,12 @@ impl Simulation {
         &self.laser
     }
 
+    /// The last rear sonar readings.
     pub fn sonars(&self) -> &RearSonars {
         &self.sonars
     }
 
+    /// The marker camera.
     pub fn camera(&self) -> &Camera {
         &self.camera
     }

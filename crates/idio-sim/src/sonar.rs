@@ -33,6 +33,7 @@ pub struct RearSonars {
     mounts: [[f64; 3]; REAR_SONARS],
     /// The farthest mount from the centre of rotation (the rays' origins lie within it).
     reach: f64,
+    /// The sonars' maximum range, metres (a ray that hits nothing reads it).
     pub range: f64,
     ranges: [f64; REAR_SONARS],
     /// The fan kernel's scratch.
@@ -53,6 +54,7 @@ impl RearSonars {
         &self.mounts
     }
 
+    /// The last readings, metres, in the mounts' order.
     pub fn ranges(&self) -> &[f64; REAR_SONARS] {
         &self.ranges
     }

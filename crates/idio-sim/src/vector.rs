@@ -43,7 +43,10 @@ pub enum Reward {
     Verdict,
     /// Metres gained toward the midpoint of the next door's opening over the interval, plus
     /// `door_bonus` for each door passed in it.
-    Progress { door_bonus: f64 },
+    Progress {
+        /// The reward for each door passed.
+        door_bonus: f64,
+    },
 }
 
 /// One robot's action for one control interval.
@@ -73,7 +76,9 @@ pub fn command_limits() -> ([f64; 2], [f64; 2]) {
 /// Everything an environment is made of beside its maze.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EnvConfig {
+    /// The simulator's parameters.
     pub sim: SimParams,
+    /// What a step rewards.
     pub reward: Reward,
     /// Camera blobs per observation (the largest first; empty slots are zeros).
     pub blob_slots: usize,
@@ -88,6 +93,8 @@ impl Default for EnvConfig {
 }
 
 impl EnvConfig {
+    /// Checks every setting (the simulator's, the blob slots, the door bonus), naming the
+    /// first one out of range.
     pub fn validate(&self) -> Result<(), SimError> {
         self.sim.validate()?;
         if self.blob_slots == 0 || self.blob_slots > MAX_BLOB_SLOTS {
@@ -121,13 +128,18 @@ impl EnvConfig {
 /// Lengths of the parts of an observation's float row, in row order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FloatLayout {
+    /// The laser's ranges: one per sample.
     pub laser: usize,
+    /// The rear sonars' ranges.
     pub sonar: usize,
+    /// The camera's blob slots, their columns each.
     pub blobs: usize,
+    /// The pose (x, y, theta) when the observation holds it, else 0.
     pub pose: usize,
 }
 
 impl FloatLayout {
+    /// The row's length: every part's.
     pub fn width(&self) -> usize {
         self.laser + self.sonar + self.blobs + self.pose
     }
@@ -137,8 +149,11 @@ impl FloatLayout {
 /// antigens (1 or 0 each) and the stall flag.
 #[derive(Debug)]
 pub struct ObsMut<'a> {
+    /// The float row.
     pub floats: &'a mut [f32],
+    /// The eight antigens, 1 presenting, 0 not.
     pub antigens: &'a mut [i8],
+    /// 1 when the robot is stalled now, else 0.
     pub stall: &'a mut i64,
 }
 
@@ -164,12 +179,16 @@ pub const INFO_FIELDS: [(&str, InfoKind); 15] = [
 /// How an info number reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum InfoKind {
+    /// 1 true, 0 false.
     Bool,
+    /// A whole number.
     Int,
+    /// A real number (NaN when a rate has no sample).
     Float,
 }
 
 impl InfoKind {
+    /// The kind's name: `bool`, `int` or `float`.
     pub fn name(self) -> &'static str {
         match self {
             InfoKind::Bool => "bool",
@@ -182,6 +201,7 @@ impl InfoKind {
 /// What a step returns besides the observation.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepResult {
+    /// The step's reward, as [`EnvConfig::reward`] says.
     pub reward: f64,
     /// The last door was passed.
     pub terminated: bool,
@@ -228,10 +248,12 @@ impl Env {
         Ok(env)
     }
 
+    /// The environment's settings.
     pub fn config(&self) -> &EnvConfig {
         &self.config
     }
 
+    /// The simulation it steps.
     pub fn simulation(&self) -> &Simulation {
         &self.sim
     }
@@ -470,9 +492,13 @@ pub struct VectorOut<'a> {
     pub floats: &'a mut [f32],
     /// Rows of 8.
     pub antigens: &'a mut [i8],
+    /// Whether each robot is stalled now (1 or 0).
     pub stall: &'a mut [i64],
+    /// Each robot's reward.
     pub reward: &'a mut [f64],
+    /// Whether each robot passed its last door at this step.
     pub terminated: &'a mut [bool],
+    /// Whether each robot used up `t_max` at this step without completing the course.
     pub truncated: &'a mut [bool],
     /// Rows of [`INFO_FIELDS`]'s length.
     pub info: &'a mut [f64],
@@ -482,16 +508,24 @@ pub struct VectorOut<'a> {
 /// lends its numpy arrays instead): `n` robots' rows for `config`'s layout.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VectorBuffers {
+    /// As [`VectorOut::floats`].
     pub floats: Vec<f32>,
+    /// As [`VectorOut::antigens`].
     pub antigens: Vec<i8>,
+    /// As [`VectorOut::stall`].
     pub stall: Vec<i64>,
+    /// As [`VectorOut::reward`].
     pub reward: Vec<f64>,
+    /// As [`VectorOut::terminated`].
     pub terminated: Vec<bool>,
+    /// As [`VectorOut::truncated`].
     pub truncated: Vec<bool>,
+    /// As [`VectorOut::info`].
     pub info: Vec<f64>,
 }
 
 impl VectorBuffers {
+    /// Zeroed buffers for `n` robots of `config`'s layout.
     pub fn new(n: usize, config: &EnvConfig) -> VectorBuffers {
         VectorBuffers {
             floats: vec![0.0; n * config.layout().width()],
@@ -564,22 +598,27 @@ impl VectorEnv {
         Ok(VectorEnv { needs_reset: vec![false; envs.len()], envs, threads, pool })
     }
 
+    /// The robots.
     pub fn len(&self) -> usize {
         self.envs.len()
     }
 
+    /// Whether there is no robot.
     pub fn is_empty(&self) -> bool {
         self.envs.is_empty()
     }
 
+    /// The threads that step the robots (the calling thread among them).
     pub fn threads(&self) -> usize {
         self.threads
     }
 
+    /// The robots' settings (one for all).
     pub fn config(&self) -> &EnvConfig {
         self.envs[0].config()
     }
 
+    /// Robot `i`'s environment.
     pub fn env(&self, i: usize) -> &Env {
         &self.envs[i]
     }

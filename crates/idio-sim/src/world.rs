@@ -47,8 +47,11 @@ pub const MAX_PLOC_PASSES: usize = 96;
 /// A door's marker as the camera sees it: a square, sensor-only.
 #[derive(Debug, Clone, Copy)]
 pub struct MarkerGeom {
+    /// The marker's sensor collider.
     pub handle: ColliderHandle,
+    /// The square's centre, metres.
     pub centre: [f64; 2],
+    /// Half the square's side, metres.
     pub half_size: f64,
     /// Orientation of the square (along the door's opening).
     pub heading: f64,
@@ -57,8 +60,11 @@ pub struct MarkerGeom {
 /// What the world needs of a door: its closing wall and its marker square.
 #[derive(Debug, Clone, Copy)]
 pub struct DoorParts<'a> {
+    /// The wall that closes the doorway once the robot is through.
     pub closing: &'a SolidShape,
+    /// The marker square's centre, metres.
     pub marker_centre: [f64; 2],
+    /// The marker square's side, metres.
     pub marker_size: f64,
     /// Direction of the opening, radians (the marker square's orientation).
     pub heading: f64,
@@ -254,18 +260,22 @@ impl World {
         }
     }
 
+    /// Every collider: the solids, every door's closing wall (queried once closed) and the markers.
     pub fn colliders(&self) -> &ColliderSet {
         &self.colliders
     }
 
+    /// The doors' markers, in the doors' order.
     pub fn markers(&self) -> &[MarkerGeom] {
         &self.markers
     }
 
+    /// Door `door`'s marker collider (`None` for a door the maze does not have).
     pub fn marker_collider(&self, door: usize) -> Option<&Collider> {
         self.colliders.get(self.markers.get(door)?.handle)
     }
 
+    /// Whether door `door` is closed (false for a door the maze does not have).
     pub fn door_closed(&self, door: usize) -> bool {
         self.closed.get(door).copied().unwrap_or(false)
     }
@@ -456,7 +466,7 @@ impl World {
 
     /// The solid nearest to `p` within `max`, as (its index in build order, distance).
     /// While every door is open the solids in the tree are exactly those given to
-    /// [`World::build`], so the index is the solid's.
+    /// `World::build`, so the index is the solid's.
     pub fn nearest_solid(&self, p: [f64; 2], max: f64) -> Option<(usize, f64)> {
         let q = self.query();
         let point = vec2(p[0], p[1]);

@@ -48,57 +48,80 @@ pub const FORMAT_VERSION: i64 = 1;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MazeFile {
+    /// Always `"idiorust-maze"`.
     pub format: String,
+    /// The format's version, [`FORMAT_VERSION`].
     pub version: i64,
+    /// The maze's name (the file's stem when omitted).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
+    /// A line about the maze, for people.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
+    /// The rectangle the robot must stay in.
     pub bounds: BoundsSpec,
+    /// The robot's start pose.
     pub start: StartSpec,
+    /// Wall segments.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub walls: Vec<WallSpec>,
+    /// Rectangular obstacles.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub boxes: Vec<BoxSpec>,
+    /// Convex polygonal obstacles.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub polygons: Vec<PolygonSpec>,
+    /// Round obstacles.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub discs: Vec<DiscSpec>,
+    /// The doors, in the course's order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub doors: Vec<DoorSpec>,
 }
 
+/// The maze's bounds: an axis-aligned rectangle, metres.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoundsSpec {
+    /// The lower-left corner.
     #[serde(deserialize_with = "point")]
     pub min: [f64; 2],
+    /// The upper-right corner.
     #[serde(deserialize_with = "point")]
     pub max: [f64; 2],
 }
 
+/// The start pose of the robot's centre of rotation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StartSpec {
+    /// x, metres.
     pub x: f64,
+    /// y, metres.
     pub y: f64,
     /// Radians, counter-clockwise from +x.
     pub heading: f64,
 }
 
+/// A wall: a segment with a thickness, square ends.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WallSpec {
+    /// One end of the centre line, metres.
     #[serde(deserialize_with = "point")]
     pub from: [f64; 2],
+    /// The other end of the centre line, metres.
     #[serde(deserialize_with = "point")]
     pub to: [f64; 2],
+    /// The wall's thickness, metres.
     pub thickness: f64,
 }
 
+/// A rectangular obstacle.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoxSpec {
+    /// The centre, metres.
     #[serde(deserialize_with = "point")]
     pub centre: [f64; 2],
     /// Length along the heading, width across it.
@@ -109,27 +132,34 @@ pub struct BoxSpec {
     pub heading: f64,
 }
 
+/// A convex polygonal obstacle.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PolygonSpec {
+    /// The vertices (at least three, strictly convex), metres.
     #[serde(deserialize_with = "points")]
     pub points: Vec<[f64; 2]>,
 }
 
+/// A round obstacle.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DiscSpec {
+    /// The centre, metres.
     #[serde(deserialize_with = "point")]
     pub centre: [f64; 2],
+    /// The radius, metres.
     pub radius: f64,
 }
 
+/// A door: a doorway the robot passes, marked by a cyan square, closed behind it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DoorSpec {
     /// The two jambs of the doorway.
     #[serde(deserialize_with = "segment")]
     pub opening: [[f64; 2]; 2],
+    /// The cyan marker in the doorway.
     pub marker: MarkerSpec,
     /// The wall that closes the doorway once the robot is through; by default the opening
     /// itself, 0.1 m thick.
@@ -137,9 +167,11 @@ pub struct DoorSpec {
     pub closing: Option<WallSpec>,
 }
 
+/// A door's marker: a cyan square the camera sees.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MarkerSpec {
+    /// The square's centre, metres.
     #[serde(deserialize_with = "point")]
     pub centre: [f64; 2],
     /// Side of the cyan square, metres.

@@ -3,7 +3,7 @@
 //! Every error names the file, the line and the field ([`MazeError`]); a file that is not a
 //! maze at all (empty, binary, huge, another TOML file) is rejected before any geometry is
 //! looked at, and nothing in here can panic or loop on bad input. The checks run in the
-//! order of [`validate`]; the course check ([`Maze::check_course`]) is separate.
+//! order of the validation (`validate.rs`); the course check ([`Maze::check_course`]) is separate.
 
 pub mod format;
 mod limits;

@@ -9,9 +9,13 @@ use crate::world::{DoorParts, World};
 /// What a solid was in the file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SolidKind {
+    /// An entry of `walls`.
     Wall,
+    /// An entry of `boxes`.
     Box,
+    /// An entry of `polygons`.
     Polygon,
+    /// An entry of `discs`.
     Disc,
 }
 
@@ -30,7 +34,9 @@ impl SolidKind {
 /// A solid with its origin in the file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solid {
+    /// Its shape in world coordinates.
     pub shape: SolidShape,
+    /// The file's table it came from.
     pub kind: SolidKind,
     /// Its index among the file's entries of its kind.
     pub index: usize,
@@ -46,14 +52,19 @@ impl Solid {
 /// A validated door.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Door {
+    /// The two jambs of the doorway, metres.
     pub opening: [[f64; 2]; 2],
     /// Direction of the opening, jamb 0 to jamb 1, radians.
     pub heading: f64,
     /// +1 when the far side (the next room) is on the left of jamb 0 -> jamb 1, else -1.
     pub far_sign: f64,
+    /// The cyan marker's centre, metres.
     pub marker_centre: [f64; 2],
+    /// The cyan marker's side, metres.
     pub marker_size: f64,
+    /// The wall that closes the doorway once the robot is through.
     pub closing: SolidShape,
+    /// Half the closing wall's thickness, metres.
     pub closing_half_thickness: f64,
 }
 
@@ -64,6 +75,7 @@ impl Door {
         self.far_sign * signed_distance_to_line(self.opening[0], self.opening[1], p)
     }
 
+    /// The doorway's width, jamb to jamb, metres.
     pub fn width(&self) -> f64 {
         let [a, b] = self.opening;
         (b[0] - a[0]).hypot(b[1] - a[1])
@@ -136,13 +148,19 @@ pub fn is_strictly_convex(points: &[[f64; 2]]) -> bool {
 /// A validated maze, with its Rapier world built once and cloned per run.
 #[derive(Debug, Clone)]
 pub struct Maze {
+    /// The maze's name.
     pub name: String,
+    /// The file's description ("" when it has none).
     pub description: String,
     /// The file it came from (or the name given to [`Maze::from_toml_str`]).
     pub file: String,
+    /// The rectangle the robot must stay in.
     pub bounds: BoundsSpec,
+    /// The start pose (before a run's jitter).
     pub start: RobotPose,
+    /// Every solid: walls, boxes, polygons and discs, in the file's order of each.
     pub solids: Vec<Solid>,
+    /// The doors, in the course's order.
     pub doors: Vec<Door>,
     /// The file's content as parsed.
     pub spec: MazeFile,

@@ -51,6 +51,7 @@ pub struct Solvability {
 }
 
 impl Solvability {
+    /// Whether every door can be reached and passed in order.
     pub fn solvable(&self) -> bool {
         self.blocked_at.is_none()
     }
@@ -59,6 +60,7 @@ impl Solvability {
 /// A completable course, as [`course`] found it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Course {
+    /// The doors the course passes, in order: all of the maze's.
     pub doors: usize,
     /// As in [`Solvability::free_area_fraction`].
     pub free_area_fraction: f64,

@@ -19,16 +19,19 @@ pub enum Seg {
 pub struct FieldPath(pub Vec<Seg>);
 
 impl FieldPath {
+    /// The empty path: the document itself.
     pub fn root() -> Self {
         FieldPath(Vec::new())
     }
 
+    /// This path followed by the table key `k`.
     pub fn key(&self, k: &'static str) -> Self {
         let mut p = self.clone();
         p.0.push(Seg::Key(k));
         p
     }
 
+    /// This path followed by the array index `i`.
     pub fn index(&self, i: usize) -> Self {
         let mut p = self.clone();
         p.0.push(Seg::Index(i));

@@ -19,7 +19,9 @@ pub const MAX_BITMAP_BYTES: u64 = 64 * 1024 * 1024;
 /// Which pixels are walls. Row 0 is the top of the image.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Bitmap {
+    /// Columns, pixels.
     pub width: usize,
+    /// Rows, pixels.
     pub height: usize,
     wall: Vec<bool>,
 }
@@ -27,9 +29,13 @@ pub struct Bitmap {
 /// A rectangle of wall pixels: columns `x0..x1`, rows `y0..y1` (row 0 at the top).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PixelRect {
+    /// The first column.
     pub x0: usize,
+    /// The first row.
     pub y0: usize,
+    /// One past the last column.
     pub x1: usize,
+    /// One past the last row.
     pub y1: usize,
 }
 
@@ -89,10 +95,12 @@ impl Bitmap {
         Bitmap { width, height: rows.len(), wall }
     }
 
+    /// Whether pixel (`x`, `y`) is a wall (false outside the image).
     pub fn is_wall(&self, x: usize, y: usize) -> bool {
         x < self.width && self.wall.get(y * self.width + x).copied().unwrap_or(false)
     }
 
+    /// The wall pixels.
     pub fn wall_count(&self) -> usize {
         self.wall.iter().filter(|&&w| w).count()
     }

@@ -78,6 +78,7 @@ pub enum Dialect {
 }
 
 impl Dialect {
+    /// The dialect's name for people: `Stage 2.x` or `Stage 3-4`.
     pub fn label(self) -> &'static str {
         match self {
             Dialect::Stage2 => "Stage 2.x",
@@ -99,11 +100,13 @@ struct Origin {
 /// An imported world: the maze file it is, and what could not be mapped.
 #[derive(Debug, Clone)]
 pub struct Imported {
+    /// The maze file the world maps to.
     pub file: MazeFile,
     /// One line per model that was not imported (or a start placed by the importer).
     pub warnings: Vec<String>,
     /// The world (or PNG) it came from, as given.
     pub source: String,
+    /// The Stage dialect the world was read as (`None` for a PNG floorplan).
     pub dialect: Option<Dialect>,
     origins: Vec<Origin>,
 }

@@ -115,7 +115,9 @@ pub fn is_vocabulary(word: &str) -> bool {
 /// Where something is: an index into [`Doc::files`] and a 1-based line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Loc {
+    /// The file's index in [`Doc::files`].
     pub file: usize,
+    /// The 1-based line.
     pub line: usize,
 }
 
@@ -127,18 +129,25 @@ impl Loc {
     }
 }
 
+/// One value of a property.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Val {
+    /// A number.
     Num(f64),
+    /// A string (quoted or a bare word).
     Str(String),
 }
 
 /// A property: one value, or a tuple's values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Prop {
+    /// The property's name.
     pub name: String,
+    /// Its values, in order.
     pub values: Vec<Val>,
+    /// Whether it was written as a tuple (`[...]`).
     pub tuple: bool,
+    /// Where it was written.
     pub loc: Loc,
 }
 
@@ -190,9 +199,13 @@ pub struct Entity {
     pub kind: String,
     /// The macros it was made through, the instance's first (`floorplan`, then its parents).
     pub macros: Names,
+    /// The index in [`Doc::entities`] of the entity it is nested in (`None` for the world).
     pub parent: Option<usize>,
+    /// The indices in [`Doc::entities`] of the entities nested in it, in order.
     pub children: Vec<usize>,
+    /// Its properties.
     pub props: Props,
+    /// Where it was written.
     pub loc: Loc,
 }
 
@@ -212,18 +225,22 @@ impl Entity {
 /// entities (0 is the world itself, holding the top-level properties).
 #[derive(Debug, Clone)]
 pub struct Doc {
+    /// The files read, as named: the main file first, then includes in reading order.
     pub files: Vec<String>,
+    /// The entities, the world first.
     pub entities: Vec<Entity>,
     /// Every distinct layer of properties read (each once, however many entities share it).
     pub layers: Vec<Arc<[Prop]>>,
 }
 
 impl Doc {
+    /// A maze error of `kind` at `loc`, naming its file and line.
     pub fn err(&self, kind: MazeErrorKind, loc: Loc, message: String) -> MazeError {
         let file = self.files.get(loc.file).map(String::as_str).unwrap_or("?");
         MazeError::new(kind, file, Some(loc.line), None, message)
     }
 
+    /// The name of `loc`'s file (`?` for an index out of range).
     pub fn file_of(&self, loc: Loc) -> &str {
         self.files.get(loc.file).map(String::as_str).unwrap_or("?")
     }
