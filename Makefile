@@ -6,7 +6,7 @@ THREADS ?= 2
 OUT ?= out/reproduce
 
 .DEFAULT_GOAL := help
-.PHONY: help venv build browser reproduce study test test-rust test-python test-slow lint citation wheel fmt bench clean
+.PHONY: help venv build browser reproduce study test test-rust test-python test-slow lint citation docs wheel fmt bench clean
 
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 16
@@ -18,7 +18,7 @@ $(VENV)/.deps: pyproject.toml
 	# package and its extras install without build isolation.
 	$(PY) -c 'import tomllib; print(*tomllib.load(open("pyproject.toml", "rb"))["build-system"]["requires"], sep="\n")' > $(VENV)/build-requires.txt
 	$(PY) -m pip install --quiet -r $(VENV)/build-requires.txt
-	$(PY) -m pip install --quiet --no-build-isolation -e ".[dev,dask,gym,fit]"
+	$(PY) -m pip install --quiet --no-build-isolation -e ".[dev,dask,gym,fit,docs]"
 	touch $@
 
 venv: $(VENV)/.deps ## Create the virtualenv with every Python dependency
@@ -74,7 +74,7 @@ test-slow: browser ## Python tests marked slow (the SIGKILL resume tests, the do
 	$(MAKE) build FEATURES=test-hooks
 	IDIORUST_REQUIRE_OPTIONAL=1 $(PY) -m pytest -m slow
 
-lint: $(VENV)/.deps citation ## Formatting and lints: rustfmt, clippy, ruff, mypy, CITATION.cff
+lint: $(VENV)/.deps citation ## Formatting and lints: rustfmt, clippy, ruff, mypy, cargo doc, mkdocs --strict, CITATION.cff
 	cargo fmt --all --check
 	cargo clippy --workspace --all-targets -- -D warnings
 	cargo clippy -p idio-sim --all-targets --features count-allocations -- -D warnings
@@ -84,6 +84,18 @@ lint: $(VENV)/.deps citation ## Formatting and lints: rustfmt, clippy, ruff, myp
 	$(VENV)/bin/ruff check python tests benchmarks scripts
 	$(VENV)/bin/ruff format --check python tests benchmarks scripts
 	$(VENV)/bin/mypy
+	# The Rust API docs, warnings as errors (idio-sim denies missing docs). idio-core's prose
+	# writes Table 3's entries as I[antibody][antigen], which rustdoc reads as links: it is
+	# documented with that one lint allowed until those brackets are escaped.
+	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --exclude idio-core
+	RUSTDOCFLAGS="-D warnings -A rustdoc::broken_intra_doc_links" cargo doc --no-deps -p idio-core
+	# Not --quiet: mkdocs counts only the warnings it prints, so --strict would pass them.
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
+
+# The site is built from the sources (python/), so the API reference needs no build of the
+# native module: the stub python/idiorust/_core.pyi describes it.
+docs: $(VENV)/.deps ## Build the documentation site into site/ (mkdocs-material, strict)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
 
 # cffconvert pins a jsonschema older than the one the package's tools use: it gets a
 # virtualenv of its own.
@@ -118,4 +130,4 @@ bench: build ## Benchmarks (criterion and the Python scripts under benchmarks/)
 
 clean: ## Remove build products
 	cargo clean
-	rm -rf $(VENV) $(CFF_VENV) $(DIST) python/idiorust/_core*.so
+	rm -rf $(VENV) $(CFF_VENV) $(DIST) python/idiorust/_core*.so site
