@@ -61,6 +61,7 @@ plugins:
 nav:
   - Home: index.md
   - Tutorial: tutorial.md
+  - Installing and citing: install.md
   - The model:
       - model.md
       - sim.md

@@ -4,6 +4,7 @@ commit, the model and run-key versions, in ``--version``, every report and every
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 import sys
@@ -69,3 +70,9 @@ def test_every_section_report_and_meta_carry_the_build(tmp_path: Path) -> None:
     assert section_meta("demo", None)["build"] == dict(idiorust.build_info())
     report = (tmp_path / "report.md").read_text()
     assert report.endswith(f"\n\nMade by {build_line()}.\n") and report.startswith("# Demo\n")
+
+
+def test_the_citation_names_the_package_version() -> None:
+    text = (ROOT / "CITATION.cff").read_text(encoding="utf-8")
+    versions = re.findall(r'^version: "([^"]+)"$', text, re.M)
+    assert versions == [_core.__version__]
