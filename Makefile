@@ -88,7 +88,6 @@ lint: $(VENV)/.deps citation ## Formatting and lints: rustfmt, clippy, ruff, myp
 	# on an embedded target too when one is installed.
 	cargo build -p idio-core --no-default-features
 	cargo build -p idio-core-nostd-check
-	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps -p idio-core
 	# idio-core is publishable: the package builds from its own files (--allow-dirty: lint
 	# runs before a commit too; the files packaged are the working tree's).
 	cargo package -p idio-core --allow-dirty
@@ -97,11 +96,8 @@ lint: $(VENV)/.deps citation ## Formatting and lints: rustfmt, clippy, ruff, myp
 	$(VENV)/bin/ruff check python tests benchmarks scripts
 	$(VENV)/bin/ruff format --check python tests benchmarks scripts
 	$(VENV)/bin/mypy
-	# The Rust API docs, warnings as errors (idio-sim denies missing docs). idio-core's prose
-	# writes Table 3's entries as I[antibody][antigen], which rustdoc reads as links: it is
-	# documented with that one lint allowed until those brackets are escaped.
-	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --exclude idio-core
-	RUSTDOCFLAGS="-D warnings -A rustdoc::broken_intra_doc_links" cargo doc --no-deps -p idio-core
+	# The Rust API docs, warnings as errors (idio-core and idio-sim deny missing docs).
+	RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace
 	# Not --quiet: mkdocs counts only the warnings it prints, so --strict would pass them.
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
 

@@ -79,6 +79,7 @@ nav:
   - Extending:
       - controllers.md
       - gym.md
+      - embedding.md
       - layout.md
   - API reference:
       - api/index.md
