@@ -18,7 +18,7 @@ $(VENV)/.deps: pyproject.toml
 	# package and its extras install without build isolation.
 	$(PY) -c 'import tomllib; print(*tomllib.load(open("pyproject.toml", "rb"))["build-system"]["requires"], sep="\n")' > $(VENV)/build-requires.txt
 	$(PY) -m pip install --quiet -r $(VENV)/build-requires.txt
-	$(PY) -m pip install --quiet --no-build-isolation -e ".[dev,dask,gym,fit]"
+	$(PY) -m pip install --quiet --no-build-isolation -e ".[dev,dask,gym,fit,mcap]"
 	touch $@
 
 venv: $(VENV)/.deps ## Create the virtualenv with every Python dependency

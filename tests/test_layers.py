@@ -69,8 +69,14 @@ LAYERS: tuple[tuple[Unit, ...], ...] = (
     (
         (
             "runs",
-            "the results store, log files and datasets, the runners",
-            (("store", "logfile", "logstore"), ("runner",), ("sweep_runner",)),
+            "the results store, log files (MCAP too) and datasets, the runners",
+            (
+                ("store", "ros2msg"),
+                ("mcaplog",),
+                ("logfile", "logstore"),
+                ("runner",),
+                ("sweep_runner",),
+            ),
         ),
     ),
     (("viz", "the maze's outlines, figures and replays", (("maze",), ("plots",), ("replay",))),),

@@ -38,6 +38,8 @@ FULL: dict[str, tuple[type, bool]] = {
     "stalled": (np.bool_, False),
     "stalled_previous": (np.bool_, False),
     "doors_passed": (np.uint16, False),
+    "linear": (np.float64, False),
+    "angular": (np.float64, False),
 }
 
 

@@ -123,9 +123,11 @@ __all__ = [
     "query_footprints",
     "query_laser",
     "query_laser_fan",
+    "query_sonar",
     "run",
     "run_batch",
     "run_stream",
+    "sensor_models",
     "system_name",
     "systems",
     "table4",
@@ -240,6 +242,10 @@ class RunLog(TypedDict):
     #: full, uint16: the doors passed when the iteration read its sensors (0 in the start
     #: room, k after the k-th door in course order): the course segment the robot is in.
     doors_passed: NotRequired[npt.NDArray[np.uint16]]
+    #: full, float64: the motor command the iteration drove, linear speed (m/s) ...
+    linear: NotRequired[npt.NDArray[np.float64]]
+    #: ... and turn rate (rad/s, positive to the left).
+    angular: NotRequired[npt.NDArray[np.float64]]
 
 # A real number; None takes the native default (`defaults()`).
 _Num = float | None
@@ -591,6 +597,23 @@ def query_laser(
 ) -> npt.NDArray[np.float32]:
     """(n, 361): the laser's noise-free ranges at each pose with the first
     ``doors_closed[i]`` doors closed (the maximum range where nothing is hit)."""
+    ...
+
+def query_sonar(
+    maze: Maze,
+    x: npt.ArrayLike,
+    y: npt.ArrayLike,
+    theta: npt.ArrayLike,
+    doors_closed: npt.ArrayLike,
+) -> npt.NDArray[np.float64]:
+    """(n, 8): the rear sonars' noise-free ranges at each pose with the first
+    ``doors_closed[i]`` doors closed (the maximum range where nothing is hit)."""
+    ...
+
+def sensor_models() -> dict[str, dict[str, Any]]:
+    """The sensors' geometry and limits as a run has them (metres, radians): ``laser``
+    (samples, mount_x, fov, angle_min, angle_max, angle_increment, range_min, range_max) and
+    ``sonar`` (count, mounts as [x, y, heading] each, field_of_view, range_min, range_max)."""
     ...
 
 def query_camera(

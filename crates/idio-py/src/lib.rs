@@ -22,7 +22,9 @@ mod _core {
         system_name, systems, table4, variants,
     };
     #[pymodule_export]
-    use crate::replay::{query_camera, query_doors_closed, query_footprints, query_laser, query_laser_fan};
+    use crate::replay::{
+        query_camera, query_doors_closed, query_footprints, query_laser, query_laser_fan, query_sonar, sensor_models,
+    };
     #[pymodule_export]
     use crate::sim::{Maze, RunResult, RunSpec, RunStream, builtin_mazes, key_versions, run, run_batch, run_stream};
     #[pymodule_export]

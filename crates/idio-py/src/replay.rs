@@ -1,9 +1,11 @@
 //! Bindings of `idio_sim::query`: the simulator's sensors, door rule and footprint at given
 //! poses (a replay's inputs), one batch per call with the GIL released.
 
-use idio_sim::query;
+use idio_sim::laser::{Laser, LaserConfig};
+use idio_sim::{query, sonar};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 use crate::args;
 use crate::convert::float_array;
@@ -93,6 +95,55 @@ pub fn query_laser<'py>(
         let samples = scans.config.samples;
         Ok(PyArray1::from_vec(py, scans.ranges).reshape([poses.len(), samples])?.into_any())
     })
+}
+
+/// The rear sonars' noise-free ranges at each pose with the first `doors_closed[i]` doors
+/// closed: (n, 8) float64.
+#[pyfunction]
+pub fn query_sonar<'py>(
+    py: Python<'py>,
+    maze: &Bound<'py, PyAny>,
+    x: &Bound<'py, PyAny>,
+    y: &Bound<'py, PyAny>,
+    theta: &Bound<'py, PyAny>,
+    doors_closed: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
+    guard(|| {
+        let maze = maze_of(maze)?;
+        let poses = poses(x, y, theta)?;
+        let closed = door_counts(doors_closed)?;
+        let ranges = py.detach(|| query::sonar(&maze, &poses, &closed)).map_err(Error::from)?;
+        Ok(PyArray1::from_vec(py, ranges).reshape([poses.len(), sonar::REAR_SONARS])?.into_any())
+    })
+}
+
+/// The sensors' geometry and limits as a run has them (the one home of these numbers):
+/// `{"laser": {...}, "sonar": {...}}`, lengths in metres, angles in radians.
+#[pyfunction]
+pub fn sensor_models(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let config = LaserConfig::DEFAULT;
+    let bearings = Laser::new(config).bearings().to_vec();
+    let laser = PyDict::new(py);
+    laser.set_item("samples", config.samples)?;
+    laser.set_item("mount_x", config.mount_x)?;
+    laser.set_item("fov", config.fov)?;
+    laser.set_item("angle_min", bearings[0])?;
+    laser.set_item("angle_max", bearings[bearings.len() - 1])?;
+    laser.set_item("angle_increment", config.fov / (config.samples - 1) as f64)?;
+    laser.set_item("range_min", idio_sim::laser::LASER_RANGE_MIN)?;
+    laser.set_item("range_max", config.range)?;
+    let sonars = sonar::RearSonars::default();
+    let mounts: Vec<Vec<f64>> = sonars.mounts().iter().map(|m| m.to_vec()).collect();
+    let sonar_d = PyDict::new(py);
+    sonar_d.set_item("count", sonar::REAR_SONARS)?;
+    sonar_d.set_item("mounts", mounts)?;
+    sonar_d.set_item("field_of_view", sonar::SONAR_CONE_DEG.to_radians())?;
+    sonar_d.set_item("range_min", sonar::SONAR_RANGE_MIN)?;
+    sonar_d.set_item("range_max", sonars.range)?;
+    let d = PyDict::new(py);
+    d.set_item("laser", laser)?;
+    d.set_item("sonar", sonar_d)?;
+    Ok(d)
 }
 
 /// Whether the camera sees each door's marker at each pose with the first

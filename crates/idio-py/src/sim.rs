@@ -560,6 +560,8 @@ fn result(py: Python<'_>, out: RunOutput) -> PyResult<RunResult> {
                 d.set_item("stalled", PyArray1::from_vec(py, f.stalled))?;
                 d.set_item("stalled_previous", PyArray1::from_vec(py, f.stalled_previous))?;
                 d.set_item("doors_passed", PyArray1::from_vec(py, f.doors_passed))?;
+                d.set_item("linear", PyArray1::from_vec(py, f.linear))?;
+                d.set_item("angular", PyArray1::from_vec(py, f.angular))?;
             }
             Some(d.unbind())
         }

@@ -268,6 +268,9 @@ pub struct FullLog {
     /// The doors passed when the iteration read its sensors: 0 in the start room, k after
     /// the k-th door in course order (the course segment the robot is in).
     pub doors_passed: Vec<u16>,
+    /// The motor command the iteration drove: linear speed (m/s) and turn rate (rad/s).
+    pub linear: Vec<f64>,
+    pub angular: Vec<f64>,
 }
 
 impl FullLog {
@@ -285,6 +288,8 @@ impl FullLog {
             stalled: Vec::with_capacity(n),
             stalled_previous: Vec::with_capacity(n),
             doors_passed: Vec::with_capacity(n),
+            linear: Vec::with_capacity(n),
+            angular: Vec::with_capacity(n),
         }
     }
 
@@ -546,6 +551,8 @@ pub fn run_with(spec: &RunSpec, caster: RayCaster) -> Result<RunOutput, SimError
                 // No maze comes near u16::MAX doors; should one, the column saturates
                 // rather than panic.
                 full.push(&rec, controller.paratope(), u16::try_from(doors_passed).unwrap_or(u16::MAX));
+                full.linear.push(command.linear);
+                full.angular.push(command.angular);
             }
         }
         let outcome = sim.step(command)?;

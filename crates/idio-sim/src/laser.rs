@@ -22,6 +22,9 @@ pub struct LaserConfig {
     pub range: f64,
 }
 
+/// Minimum laser reading, metres (noise is clamped to it).
+pub const LASER_RANGE_MIN: f64 = 0.0;
+
 impl LaserConfig {
     /// Stage's SICK defaults, mounted as `docs/model.md` lists.
     pub const DEFAULT: LaserConfig = LaserConfig { mount_x: 0.13, samples: 361, fov: std::f64::consts::PI, range: 8.0 };

@@ -19,6 +19,7 @@ use crate::laser::{Laser, LaserConfig};
 use crate::maze::Maze;
 use crate::robot;
 use crate::sim::door_rule;
+use crate::sonar::{REAR_SONARS, RearSonars};
 use crate::world::World;
 
 /// The most poses one query takes (a run of the default 1,200 s logs 2,400).
@@ -165,6 +166,24 @@ pub fn laser(maze: &Maze, poses: &[RobotPose], doors_closed: &[u32]) -> Result<L
     Ok(LaserScans { config, bearings: laser.bearings().to_vec(), ranges })
 }
 
+/// The rear sonars' ranges at each pose with the first `doors_closed[i]` doors closed, noise
+/// free: [`REAR_SONARS`] per pose, pose by pose (the maximum range where nothing is hit).
+pub fn sonar(maze: &Maze, poses: &[RobotPose], doors_closed: &[u32]) -> Result<Vec<f64>, SimError> {
+    inside(maze, poses)?;
+    check_doors(maze, poses.len(), doors_closed)?;
+    let mut sonars = RearSonars::default();
+    let mut rng = stream_rng(0, Stream::SensorNoise);
+    let mut doors = Doors::new(maze);
+    let mut ranges = Vec::with_capacity(poses.len() * REAR_SONARS);
+    for (pose, &k) in poses.iter().zip(doors_closed) {
+        let world = doors.world(k);
+        let q = world.query();
+        sonars.scan(world, &q, pose, &mut rng, 0.0, RayCaster::Fan);
+        ranges.extend_from_slice(sonars.ranges());
+    }
+    Ok(ranges)
+}
+
 /// The laser's fan at each pose: its origin and where its rays end.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LaserFan {
@@ -255,11 +274,13 @@ mod tests {
         let mut poses = Vec::new();
         let mut sensed = Vec::new();
         let mut seen = Vec::new();
+        let mut sonars = Vec::new();
         for i in 0..40 {
             sim.sense().unwrap();
             poses.push(sim.pose());
             sensed.extend(sim.laser().ranges().iter().map(|&r| r as f32));
             seen.push(!sim.summary().markers.is_empty());
+            sonars.extend_from_slice(sim.sonars().ranges());
             // A full turn on the spot (the marker of door 1 comes into view and leaves it),
             // then a curve away.
             let cmd = if i < 28 {
@@ -271,6 +292,8 @@ mod tests {
         }
         let closed = vec![0; poses.len()];
         assert_eq!(laser(&maze, &poses, &closed).unwrap().ranges, sensed);
+        assert_eq!(sonar(&maze, &poses, &closed).unwrap(), sonars);
+        assert!(sonars.iter().any(|&r| r < crate::sonar::SONAR_RANGE), "some sonar hits a wall");
         let cam = camera(&maze, &poses, &closed).unwrap();
         let any: Vec<bool> = cam.chunks(maze.doors.len()).map(|r| r.iter().any(|&s| s)).collect();
         assert_eq!(any, seen);

@@ -26,6 +26,10 @@ pub const REAR_SONAR_MOUNTS_DEG: [[f64; 3]; REAR_SONARS] = [
 
 /// Maximum sonar range, metres (the reading when nothing is hit).
 pub const SONAR_RANGE: f64 = 5.0;
+/// Minimum sonar reading, metres (noise is clamped to it).
+pub const SONAR_RANGE_MIN: f64 = 0.0;
+/// The transducer's cone, degrees: Stage draws it; the reading is the one ray on its axis.
+pub const SONAR_CONE_DEG: f64 = 15.0;
 
 /// The rear sonar ring and its last readings.
 #[derive(Debug, Clone)]

@@ -43,6 +43,15 @@ fn check_lengths(log: &RunLog, full: &FullLog) {
         assert_eq!(len, N * n);
     }
     assert_eq!(full.paratope_dominant.len(), N * n);
+    assert_eq!((full.linear.len(), full.angular.len()), (n, n));
+    // The command is the executed antibody's: its speed, and its turn rate when fixed.
+    for (i, &a) in log.executed.iter().enumerate() {
+        let info = &idio_core::ANTIBODIES[a as usize];
+        assert_eq!(full.linear[i], info.speed.metres_per_second(), "row {i}");
+        if let idio_core::antibody::Turn::Fixed(deg) = info.turn {
+            assert_eq!(full.angular[i], deg.to_radians(), "row {i}");
+        }
+    }
 }
 
 /// Ranks, the ranking, the RL verdict and the stall flags, for any system.

@@ -92,8 +92,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument(
         "--log-level",
         choices=("basic", "full"),
-        default="basic",
-        help="--log's columns: basic, or full (adds ranks, S1-S3, Sg, P[:, d], RL verdicts)",
+        default=None,
+        help="--log's columns: basic, or full (adds ranks, S1-S3, Sg, P[:, d], RL verdicts, the "
+        "command); default basic, full for .mcap (which needs it; docs/mcap.md)",
     )
     _param_options(p)
 
@@ -140,11 +141,22 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
     if args.replay is not None:
         replay_suffix(args.replay, "--replay")
         replay.check_rates(args.replay_speed, replay.DEFAULT_FPS)  # before the run, not after
+    mcap = args.log is not None and args.log.suffix == ".mcap"
+    if mcap and args.log_level == "basic":
+        raise UsageError("--log-level basic: an .mcap log needs the full log (the command)")
     if args.plot is not None or args.log is not None or args.replay is not None:
-        summary, columns = backend.run_logged(request, full=args.log_level == "full")
+        full = args.log_level == "full" or mcap
+        summary, columns = backend.run_logged(request, full=full)
         log = log_arrays(columns)
         if args.log is not None:
-            write_log(log, args.log)
+            identity = {
+                "maze": args.maze,
+                "system": str(args.system),
+                "paratope": args.paratope,
+                "seed": args.seed,
+            }
+            maze = replay.load_native_maze(args.maze) if mcap else None
+            write_log(log, args.log, maze=maze, identity=identity)
         if args.plot is not None:
             geometry = backend.load_maze(args.maze).geometry
             label = f"{args.system} {args.paratope} seed {args.seed}"

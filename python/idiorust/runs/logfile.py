@@ -4,6 +4,8 @@ that the format has one home.
 
 ``.npz``: the arrays as they are (compressed). ``.csv`` and ``.parquet``: one row per
 iteration, a 2-D array's columns as ``name_0`` ... ``name_{w-1}``, stacked back on reading.
+``.mcap``: ROS 2 messages (:mod:`idiorust.runs.mcaplog`, docs/mcap.md; a full log and the
+run's maze, the ``mcap`` extra).
 A file that is not a readable run log (empty, truncated, corrupt, too large, a column that is
 no column) is a ``ConfigError`` naming it; nothing of it is echoed.
 """
@@ -13,6 +15,7 @@ from __future__ import annotations
 import math
 import zipfile
 import zlib
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -28,11 +31,12 @@ __all__ = [
     "MAX_ROWS",
     "ROW_COLUMNS",
     "read_log",
+    "read_log_identity",
     "write_log",
 ]
 
 #: The log files' formats, by suffix.
-LOG_FORMATS = (".csv", ".npz", ".parquet")
+LOG_FORMATS = (".csv", ".npz", ".parquet", ".mcap")
 #: The largest log file read (its size on disk; an .npz's arrays also count uncompressed).
 MAX_LOG_BYTES = 512 << 20
 #: An .npz log with more arrays than this is not a run log.
@@ -44,9 +48,23 @@ MAX_ROWS: int = _core.MAX_QUERY_POSES
 ROW_COLUMNS = ("t", "x", "y", "theta", "presenting", "dominant", "alpha", "executed")
 
 
-def write_log(log: dict[str, np.ndarray], path: Path) -> None:
-    """Write a per-iteration log as CSV / Parquet (2-D arrays become columns ``name_j``) or
-    as a compressed ``.npz`` of the arrays."""
+def write_log(
+    log: dict[str, np.ndarray],
+    path: Path,
+    *,
+    maze: _core.Maze | None = None,
+    identity: Mapping[str, object] | None = None,
+) -> None:
+    """Write a per-iteration log as CSV / Parquet (2-D arrays become columns ``name_j``), as
+    a compressed ``.npz`` of the arrays, or as MCAP (a full log; ``maze`` the run's, for its
+    sensors at the logged poses; ``identity`` into the file's metadata)."""
+    if path.suffix == ".mcap":
+        if maze is None:
+            raise ConfigError(f"--log {path}: an MCAP log needs the run's maze")
+        from idiorust.runs.mcaplog import write_mcap
+
+        write_mcap(log, path, maze, identity)
+        return
     if path.suffix == ".npz":
         arrays: dict[str, Any] = {k: np.asarray(v) for k, v in log.items()}
         np.savez_compressed(path, **arrays)
@@ -70,13 +88,19 @@ def write_log(log: dict[str, np.ndarray], path: Path) -> None:
 
 def read_log(path: Path) -> dict[str, np.ndarray | None]:
     """The columns of a log file :func:`write_log` wrote (2-D columns stacked back)."""
+    return read_log_identity(path)[0]
+
+
+def read_log_identity(path: Path) -> tuple[dict[str, np.ndarray | None], dict[str, str]]:
+    """:func:`read_log`'s columns and what the file says of its run (an MCAP file's maze,
+    system, paratope and seed; ``{}`` for the other formats)."""
     if not path.is_file():
         raise ConfigError(f"replay: no log file or log dataset at {path}")
     suffix = path.suffix.lower()
     if suffix not in LOG_FORMATS:
         raise ConfigError(
             f"replay: unsupported log format {path.suffix!r} of {path} (.csv, .npz, .parquet, "
-            "or a log dataset's directory)"
+            ".mcap, or a log dataset's directory)"
         )
     size = path.stat().st_size
     if size == 0:
@@ -85,7 +109,11 @@ def read_log(path: Path) -> dict[str, np.ndarray | None]:
         raise ConfigError(
             f"replay: {path} is {size} bytes, more than the {MAX_LOG_BYTES} a log file may have"
         )
-    return _read_npz(path) if suffix == ".npz" else _read_table(path, suffix)
+    if suffix == ".mcap":
+        from idiorust.runs.mcaplog import read_mcap
+
+        return read_mcap(path, limit=MAX_LOG_BYTES, max_rows=MAX_ROWS)
+    return (_read_npz(path) if suffix == ".npz" else _read_table(path, suffix)), {}
 
 
 def _bad_file(path: Path, suffix: str, exc: BaseException) -> ConfigError:

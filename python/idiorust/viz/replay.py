@@ -40,7 +40,7 @@ import numpy as np
 
 from idiorust import _core
 from idiorust.errors import ConfigError, InternalError, StoreError
-from idiorust.runs.logfile import MAX_LOG_BYTES, MAX_ROWS, ROW_COLUMNS, read_log
+from idiorust.runs.logfile import MAX_LOG_BYTES, MAX_ROWS, ROW_COLUMNS, read_log_identity
 from idiorust.runs.logstore import LogDataset
 from idiorust.viz.maze import MazeOutlines, read_geometry
 
@@ -64,6 +64,7 @@ __all__ = [
     "cli_replay",
     "frame_indices",
     "load_log",
+    "load_native_maze",
     "load_replay",
     "page_data",
     "page_html",
@@ -84,7 +85,7 @@ FPS_RANGE = (0.1, 100.0)
 MAX_FRAMES = 20_000
 #: The widths, in pixels, a replay's maze may be drawn at.
 WIDTH_RANGE = (64, 4096)
-REPLAY_FORMATS = (".gif", ".mp4", ".html")
+REPLAY_FORMATS = (".gif", ".mp4", ".html", ".mcap")
 #: Every PAGE_RAY_STEP-th laser ray goes into the page (the fan's outline).
 PAGE_RAY_STEP = 4
 
@@ -106,17 +107,20 @@ def load_log(
     """A logged run's columns and what is known of its identity.
 
     ``source`` is a log file written by ``idiorust run --log`` (``.npz``; ``.csv`` or
-    ``.parquet`` with the ``(n, 16)`` columns as ``name_0`` ... ``name_15``, stacked back) or
+    ``.parquet`` with the ``(n, 16)`` columns as ``name_0`` ... ``name_15``, stacked back;
+    ``.mcap``, whose metadata names the run's maze, system, paratope and seed) or
     a log dataset's directory (``idiorust.runs.logstore.LogDataset``), with ``key`` naming the
     run (optional when it holds one run). The identity is the dataset's ``LOG_IDENTITY``
-    fields, or ``{}`` for a file. A file that is not a readable run log (empty, truncated,
-    corrupt, too large, a column that is no column) is a ``ConfigError`` naming it."""
+    fields, an MCAP file's metadata, or ``{}`` for the other files. A file that is not a
+    readable run log (empty, truncated, corrupt, too large, a column that is no column) is a
+    ``ConfigError`` naming it."""
     path = Path(source)
     if path.is_dir():
         return _dataset_run(path, key)
     if key is not None:
         raise ConfigError(f"replay: key= selects a run of a log dataset, but {path} is a file")
-    return _check_columns(read_log(path), str(path)), {}
+    columns, identity = read_log_identity(path)
+    return _check_columns(columns, str(path)), identity
 
 
 def _dataset_run(
@@ -211,7 +215,9 @@ def _check_integers(
         )
 
 
-def _load_maze(maze: object) -> _core.Maze:
+def load_native_maze(maze: object) -> _core.Maze:
+    """A builtin name, a maze file or a ``Maze`` as the native ``Maze`` (a geometry dict is
+    no maze: the sensors are the simulator's, in the maze's own world)."""
     if isinstance(maze, _core.Maze):
         return maze
     if isinstance(maze, Mapping):
@@ -247,6 +253,8 @@ class Replay:
     seen: np.ndarray = field(repr=False)
     #: (n, 4, 2): the footprint's corners.
     footprints: np.ndarray = field(repr=False)
+    #: What the source says of its run (a dataset's identity, an MCAP file's metadata).
+    identity: dict[str, Any] = field(default_factory=dict)
 
     @property
     def n(self) -> int:
@@ -295,7 +303,7 @@ def load_replay(
         maze = identity.get("maze")
         if maze is None:
             raise ConfigError(f"replay: {where} does not name its maze: pass the maze")
-    native = _load_maze(maze)
+    native = load_native_maze(maze)
     geometry = dict(native.geometry())
     outlines = read_geometry(geometry)
     doors = len(outlines.doors)
@@ -328,6 +336,7 @@ def load_replay(
         laser=_core.query_laser(native, x, y, theta, closed),
         seen=_core.query_camera(native, x, y, theta, closed),
         footprints=_core.query_footprints(x, y, theta),
+        identity=identity,
     )
 
 
@@ -798,11 +807,18 @@ def write_replay(
     speed: float = DEFAULT_SPEED,
     fps: float = DEFAULT_FPS,
 ) -> Path:
-    """``out``'s suffix decides: ``.gif`` / ``.mp4`` (:func:`write_animation`) or ``.html``
-    (:func:`write_page`)."""
+    """``out``'s suffix decides: ``.gif`` / ``.mp4`` (:func:`write_animation`), ``.html``
+    (:func:`write_page`) or ``.mcap`` (the run as ROS 2 messages, docs/mcap.md; a full log
+    with the command)."""
     suffix = Path(out).suffix.lower()
     if suffix == ".html":
         return write_page(replay, out)
+    if suffix == ".mcap":
+        from idiorust.runs.mcaplog import write_mcap
+
+        columns = {k: v for k, v in replay.columns.items() if v is not None}
+        write_mcap(columns, Path(out), replay.maze, replay.identity)
+        return Path(out)
     if suffix in (".gif", ".mp4"):
         return write_animation(replay, out, speed=speed, fps=fps)
     raise ConfigError(
