@@ -305,6 +305,10 @@ def test_native_queries_refuse_bad_input() -> None:
         _core.query_laser(maze, one, one, one, [4])
     with pytest.raises(ConfigError, match=r"doors_closed\[0\] = 0\.5 is not a count"):
         _core.query_camera(maze, one, one, one, [0.5])
+    with pytest.raises(ConfigError, match=r"outside the maze \"m1\"'s bounds"):
+        _core.query_sonar(maze, [100.0], one, one, [0])
+    with pytest.raises(ConfigError, match=r"doors_closed has 2 values for 1 poses"):
+        _core.query_sonar(maze, one, one, one, [0, 0])
     with pytest.raises(ConfigError, match=r"expected shape \(1, 361\)"):
         _core.query_laser_fan(one, one, one, np.ones((1, 3)))
     with pytest.raises(ConfigError, match=r"every.*an integer in \[1, 361\]"):

@@ -1,4 +1,4 @@
-"""``idiorust replay``: a logged run replayed from its log (GIF, MP4, HTML)."""
+"""``idiorust replay``: a logged run replayed from its log (GIF, MP4, HTML; MCAP export)."""
 
 from __future__ import annotations
 
@@ -17,10 +17,13 @@ def add_parser(sub: Any) -> None:
     """``idiorust replay``."""
     p = sub.add_parser(
         "replay",
-        help="replay a logged run as a GIF, an MP4 or an interactive HTML page",
+        help="replay a logged run as a GIF, an MP4 or an interactive HTML page (or export it "
+        "as MCAP)",
         description="Replay a logged run from its log alone (nothing is simulated again): a "
-        "log file written by `idiorust run --log` (.npz, .parquet, .csv; give --maze) or a run "
-        "of a log dataset directory (--key; its maze is in the dataset). See docs/replay.md.",
+        "log file written by `idiorust run --log` (.npz, .parquet, .csv: give --maze; .mcap "
+        "names its maze) or a run of a log dataset directory (--key; its maze is in the "
+        "dataset). --out run.mcap writes the run as ROS 2 messages (a full log). See "
+        "docs/replay.md and docs/mcap.md.",
     )
     p.add_argument("log", type=Path, help="a log file or a log dataset directory")
     p.add_argument(

@@ -87,7 +87,10 @@ def add_parser(sub: Any) -> None:
         help=f"simulated seconds per replay second ({replay.DEFAULT_SPEED:g})",
     )
     p.add_argument(
-        "--log", type=Path, help=f"write the per-iteration log ({', '.join(LOG_FORMATS)})"
+        "--log",
+        type=Path,
+        help=f"write the per-iteration log ({', '.join(LOG_FORMATS)}; .mcap: ROS 2 messages "
+        "with idiorust[mcap], docs/mcap.md)",
     )
     p.add_argument(
         "--log-level",

@@ -12,6 +12,7 @@ draws them), their geometry and limits from ``_core.sensor_models()``.
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any, Final
@@ -65,7 +66,7 @@ MCAP_COLUMNS: Final = (
 #: The name of the metadata record holding the run's identity (maze, system, paratope, seed).
 METADATA: Final = "idiorust.run"
 _PROFILE: Final = "ros2"
-_ANTIGENS: Final = 8
+_ANTIGENS: Final = len(_core.antigens())
 _NS: Final = 1_000_000_000
 
 
@@ -267,7 +268,7 @@ def read_mcap(
     MCAP file :func:`write_mcap` wrote. A file that is not one (not MCAP, truncated, another
     profile, schema or encoding) is a ``ConfigError`` naming it."""
     try:
-        from mcap.exceptions import McapError
+        from mcap.exceptions import EndOfFile, InvalidMagic, McapError
         from mcap.records import Channel, Header, Message, Metadata, Schema
     except ImportError:
         raise ConfigError(
@@ -280,8 +281,11 @@ def read_mcap(
     known = mcap_topics(int(_core.sensor_models()["sonar"]["count"]))
     schemas: dict[int, str] = {}
     topics: dict[int, str] = {}
-    rows: dict[str, list[dict[str, Any]]] = {topic: [] for topic in known}
-    times: dict[str, list[int]] = {topic: [] for topic in known}
+    # The replay's columns are on these; the sensors' topics are the native queries' answers
+    # (a replay asks the native module again) and are not decoded.
+    read = ("/odom", "/cmd_vel", "/network_state")
+    rows: dict[str, list[dict[str, Any]]] = {topic: [] for topic in read}
+    times: dict[str, list[int]] = {topic: [] for topic in read}
     identity: dict[str, str] = {}
     try:
         for record in _records(path, limit):
@@ -304,6 +308,8 @@ def read_mcap(
                 topic = topics.get(record.channel_id)
                 if topic is None:
                     raise bad(f"a message on channel {record.channel_id} before its channel")
+                if topic not in rows:
+                    continue
                 if len(rows[topic]) >= max_rows:
                     raise bad(f"more than the {max_rows} rows a replay takes")
                 rows[topic].append(ros2msg.decode(known[topic], record.data))
@@ -314,10 +320,15 @@ def read_mcap(
         if str(exc).startswith("replay:"):
             raise
         raise bad(str(exc)) from None
-    except (McapError, ValueError, EOFError, OSError, KeyError, UnicodeDecodeError) as exc:
-        reason = " ".join(str(exc).split()) or type(exc).__name__
-        raise bad(f"{type(exc).__name__}: {reason}") from None
-    for topic in ("/odom", "/cmd_vel", "/network_state"):
+    except (EndOfFile, EOFError, struct.error):
+        raise bad("it ends early: truncated, or no MCAP file") from None
+    except InvalidMagic:
+        raise bad("no MCAP magic: not an MCAP file") from None
+    except (McapError, ValueError, OSError, KeyError, UnicodeDecodeError) as exc:
+        reason = " ".join(str(exc).split())
+        name = type(exc).__name__
+        raise bad(f"{name}: {reason}" if reason and reason != name else name) from None
+    for topic in read:
         if len(rows[topic]) != len(rows["/odom"]) or times[topic] != times["/odom"]:
             raise bad(f"{topic} does not have one message per iteration")
     if not rows["/odom"]:

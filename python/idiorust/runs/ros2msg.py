@@ -21,6 +21,7 @@ from typing import Any, Final
 
 import numpy as np
 
+from idiorust import _core
 from idiorust.errors import ConfigError
 
 __all__ = ["CDR_HEADER", "MESSAGES", "NETWORK_STATE", "decode", "definition", "encode"]
@@ -147,7 +148,7 @@ MESSAGES: Final[dict[str, tuple[Fields, tuple[str, ...]]]] = {
     NETWORK_STATE: (
         (
             ("std_msgs/msg/Header", "header"),
-            ("bool[8]", "presenting"),
+            (f"bool[{len(_core.antigens())}]", "presenting"),
             ("uint8", "dominant"),
             ("uint8", "alpha"),
             ("uint8", "executed"),

@@ -115,6 +115,8 @@ def load_log(
     readable run log (empty, truncated, corrupt, too large, a column that is no column) is a
     ``ConfigError`` naming it."""
     path = Path(source)
+    if path.is_dir() and path.suffix.lower() == ".mcap":
+        raise ConfigError(f"replay: {path} is a directory, not an .mcap log file")
     if path.is_dir():
         return _dataset_run(path, key)
     if key is not None:
