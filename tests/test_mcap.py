@@ -280,6 +280,26 @@ def test_cli_writes_and_replays_mcap(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert "R8 D1 seed 2" in page.read_text()
     code, _, err = run_cli([*argv, "--log", str(log), "--log-level", "basic"], capsys)
     assert code == 2 and "needs the full log" in err
+    code, _, err = run_cli([*argv, "--replay", str(tmp_path / "x.mcap")], capsys)
+    assert code == 2 and "write it with --log run.mcap" in err
+
+
+def test_sensor_models_match_the_queries(
+    native: dict[str, np.ndarray], maze: idiorust.Maze
+) -> None:
+    """The constants the messages carry describe what the queries return."""
+    models = _core.sensor_models()
+    laser, sonar = models["laser"], models["sonar"]
+    x, y, theta, closed = (native[c] for c in ("x", "y", "theta", "doors_passed"))
+    scans = _core.query_laser(maze, x, y, theta, closed)
+    ranges = _core.query_sonar(maze, x, y, theta, closed)
+    assert scans.shape == (len(x), laser["samples"]) and ranges.shape == (len(x), sonar["count"])
+    step = laser["angle_increment"] * (laser["samples"] - 1)
+    assert math.isclose(laser["angle_min"] + step, laser["angle_max"], abs_tol=1e-12)
+    assert math.isclose(laser["angle_max"] - laser["angle_min"], laser["fov"], abs_tol=1e-12)
+    assert laser["range_min"] <= scans.min() < scans.max() == np.float32(laser["range_max"])
+    assert sonar["range_min"] <= ranges.min() < ranges.max() <= sonar["range_max"]
+    assert len(sonar["mounts"]) == sonar["count"]
 
 
 def test_a_log_dataset_run_exports_to_mcap(

@@ -142,6 +142,8 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         params=params,
     )
     if args.replay is not None:
+        if args.replay.suffix.lower() == ".mcap":
+            raise UsageError("--replay: an .mcap file is a log: write it with --log run.mcap")
         replay_suffix(args.replay, "--replay")
         replay.check_rates(args.replay_speed, replay.DEFAULT_FPS)  # before the run, not after
     mcap = args.log is not None and args.log.suffix == ".mcap"

@@ -120,7 +120,7 @@ def write_mcap(
         from mcap.writer import Writer
     except ImportError:
         raise ConfigError(
-            f"--log {path}: an MCAP log needs the mcap package: pip install idiorust[mcap]"
+            f"{path}: an MCAP log needs the mcap package: pip install idiorust[mcap]"
         ) from None
     missing = [c for c in MCAP_COLUMNS if log.get(c) is None]
     if missing:
@@ -144,7 +144,8 @@ def write_mcap(
         writer.start(profile=_PROFILE, library=f"idiorust {_core.__version__}")
         schemas: dict[str, int] = {}
         channels: dict[str, int] = {}
-        for topic, type_ in mcap_topics(int(sonar["count"])).items():
+        types = mcap_topics(int(sonar["count"]))
+        for topic, type_ in types.items():
             if type_ not in schemas:
                 schemas[type_] = writer.register_schema(
                     name=type_, encoding="ros2msg", data=ros2msg.definition(type_).encode()
@@ -156,7 +157,7 @@ def write_mcap(
         writer.add_metadata(METADATA, {**meta, "rows": str(len(stamps))})
 
         def put(topic: str, ns: int, row: int, message: Mapping[str, Any]) -> None:
-            data = ros2msg.encode(mcap_topics(0).get(topic, SONAR_TYPE), message)
+            data = ros2msg.encode(types[topic], message)
             writer.add_message(
                 channels[topic], log_time=ns, data=data, publish_time=ns, sequence=row
             )
