@@ -26,7 +26,9 @@ mod _core {
         query_camera, query_doors_closed, query_footprints, query_laser, query_laser_fan, query_sonar, sensor_models,
     };
     #[pymodule_export]
-    use crate::sim::{Maze, RunResult, RunSpec, RunStream, builtin_mazes, key_versions, run, run_batch, run_stream};
+    use crate::sim::{
+        Maze, RunResult, RunSpec, RunStream, build_info, builtin_mazes, key_versions, run, run_batch, run_stream,
+    };
     #[pymodule_export]
     use crate::simulation::Simulation;
     #[pymodule_export]
