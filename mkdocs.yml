@@ -76,6 +76,7 @@ nav:
       - analysis.md
       - optimum.md
       - replay.md
+      - mcap.md
   - Extending:
       - controllers.md
       - gym.md

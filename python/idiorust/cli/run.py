@@ -87,13 +87,17 @@ def add_parser(sub: Any) -> None:
         help=f"simulated seconds per replay second ({replay.DEFAULT_SPEED:g})",
     )
     p.add_argument(
-        "--log", type=Path, help=f"write the per-iteration log ({', '.join(LOG_FORMATS)})"
+        "--log",
+        type=Path,
+        help=f"write the per-iteration log ({', '.join(LOG_FORMATS)}; .mcap: ROS 2 messages "
+        "with idiorust[mcap], docs/mcap.md)",
     )
     p.add_argument(
         "--log-level",
         choices=("basic", "full"),
-        default="basic",
-        help="--log's columns: basic, or full (adds ranks, S1-S3, Sg, P[:, d], RL verdicts)",
+        default=None,
+        help="--log's columns: basic, or full (adds ranks, S1-S3, Sg, P[:, d], RL verdicts, the "
+        "command); default basic, full for .mcap (which needs it; docs/mcap.md)",
     )
     _param_options(p)
 
@@ -138,13 +142,26 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         params=params,
     )
     if args.replay is not None:
+        if args.replay.suffix.lower() == ".mcap":
+            raise UsageError("--replay: an .mcap file is a log: write it with --log run.mcap")
         replay_suffix(args.replay, "--replay")
         replay.check_rates(args.replay_speed, replay.DEFAULT_FPS)  # before the run, not after
+    mcap = args.log is not None and args.log.suffix == ".mcap"
+    if mcap and args.log_level == "basic":
+        raise UsageError("--log-level basic: an .mcap log needs the full log (the command)")
     if args.plot is not None or args.log is not None or args.replay is not None:
-        summary, columns = backend.run_logged(request, full=args.log_level == "full")
+        full = args.log_level == "full" or mcap
+        summary, columns = backend.run_logged(request, full=full)
         log = log_arrays(columns)
         if args.log is not None:
-            write_log(log, args.log)
+            identity = {
+                "maze": args.maze,
+                "system": str(args.system),
+                "paratope": args.paratope,
+                "seed": args.seed,
+            }
+            maze = replay.load_native_maze(args.maze) if mcap else None
+            write_log(log, args.log, maze=maze, identity=identity)
         if args.plot is not None:
             geometry = backend.load_maze(args.maze).geometry
             label = f"{args.system} {args.paratope} seed {args.seed}"
