@@ -184,7 +184,7 @@ class FakeBackend:
     def maze_names(self) -> list[str]:
         return list(self.mazes)
 
-    def load_maze(self, maze: str) -> MazeInfo:
+    def load_maze(self, maze: str, start: tuple[float, float, float] | None = None) -> MazeInfo:
         if maze in self.mazes:
             return MazeInfo(name=maze, geometry=fake_geometry(maze))
         raise PlanError(f"unknown maze {maze!r} (the fake backend knows {', '.join(self.mazes)})")

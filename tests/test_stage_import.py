@@ -234,3 +234,149 @@ def test_the_bundled_cave_is_stages(tmp_path: Path) -> None:
             for side in box["size"]:
                 assert side / pixel == pytest.approx(round(side / pixel), abs=1e-6)
         assert all(-8.0 <= c <= 8.0 for corner in box["corners"] for c in corner)
+
+
+#: A 10 m room (its boundary strips only) with devices Stage worlds place on their own: each
+#: is skipped with a warning naming its file and line.
+DEVICES = """\
+model ( size [10 10 1] boundary 1 noblocks 1 )
+energy ( pose [1 1 0 0] )
+blobfinder ( )
+position ( name "r0" pose [-3 -3 0 0] )
+"""
+
+#: The robot stands on a 2 m box: the world imports without a start pose.
+OVERLAPPING = """\
+model ( size [10 10 1] boundary 1 noblocks 1 )
+model ( pose [2 2 0 0] size [2 2 1] )
+position ( name "r0" pose [2 2 0 0] )
+"""
+
+
+def test_devices_without_geometry_are_skipped_with_a_warning(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    world = _world(tmp_path, DEVICES, "devices.world")
+    maze, _, warnings = _core.Maze.import_world(world)
+    assert maze is not None and maze.obstacles == 4
+    assert any(w.startswith(f"{world}:2: energy not imported: ") for w in warnings), warnings
+    assert any(w.startswith(f"{world}:3: blobfinder not imported: ") for w in warnings), warnings
+    code, _, err = run_cli(
+        ["mazes", "import", str(world), "--out", str(tmp_path / "d.toml")], capsys
+    )
+    assert code == 0, err
+    assert f"warning: {world}:2: energy not imported: " in err
+    assert f"warning: {world}:3: blobfinder not imported: " in err
+
+
+def test_a_robot_on_the_geometry_imports_without_a_start(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    world = _world(tmp_path, OVERLAPPING, "tight.world")
+    maze, text, warnings = _core.Maze.import_world(world)
+    assert maze is None
+    assert any(
+        w.startswith(f"{world}:3: the pose (2, 2, heading 0.0000) of position") and "--start" in w
+        for w in warnings
+    ), warnings
+    assert "# The world has no start pose" in text
+    out = tmp_path / "tight.toml"
+    code, _, err = run_cli(["mazes", "import", str(world), "--out", str(out)], capsys)
+    assert code == 0, err
+    assert "no start pose" in err and "pass --start X Y HEADING" in err
+    # Used without a start: one line saying to pass one.
+    with pytest.raises(MazeError) as info:
+        _core.Maze.load(world)
+    assert (info.value.kind, info.value.line) == ("start_overlaps", 3)
+    assert "pass --start X Y HEADING" in str(info.value)
+    args = ["run", "--system", "ID", "--maze", str(world), "--t-max", "5"]
+    code, out_text, err = run_cli(args, capsys)
+    assert code != 0 and out_text == ""
+    assert err.count("\n") == 1 and "pass --start X Y HEADING" in err and "Traceback" not in err
+    # With a start it runs.
+    code, out_text, err = run_cli([*args, "--start", "-3", "-3", "0.5"], capsys)
+    assert code == 0, err
+    assert json.loads(out_text)["T"] == 5.0
+    started = _core.Maze.load(world, start=(-3.0, -3.0, 0.5))
+    assert started.geometry()["start"][:2] == [-3.0, -3.0]
+    maze, text, _ = _core.Maze.import_world(world, start=(-3.0, -3.0, 0.5))
+    assert maze is not None and "# The start is the one given on import" in text
+
+
+@pytest.mark.parametrize(
+    ("start", "message"),
+    [
+        (["nan", "0", "0"], "field `start.x`: must be a finite number, found NaN"),
+        (["0", "0", "inf"], "field `start.heading`: must be a finite number"),
+        (["40", "0", "0"], "is outside the bounds"),
+        (["2", "2", "0"], "puts the robot's footprint inside boxes[4]"),
+        (["4.9", "0", "0"], "puts the robot's footprint overlapping boxes[3]"),
+    ],
+)
+def test_a_bad_start_is_refused_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], start: list[str], message: str
+) -> None:
+    world = _world(tmp_path, OVERLAPPING, "tight.world")
+    for args in (
+        ["run", "--system", "ID", "--maze", str(world), "--t-max", "5", "--start", *start],
+        ["mazes", "validate", str(world), "--start", *start],
+    ):
+        code, out, err = run_cli(args, capsys)
+        assert code != 0, out + err
+        shown = err if args[0] == "run" else out
+        assert shown.count("\n") == 1 and message in shown, shown
+        assert "(the start given)" in shown and "Traceback" not in out + err
+    with pytest.raises(MazeError, match="the start given"):
+        _core.Maze.load(world, start=tuple(float(v) for v in start))
+    with pytest.raises(MazeError, match=r"m1\.toml: field `start`: .* outside the bounds"):
+        _core.Maze.load("m1", start=(-5.0, 1.5, 0.0))
+    with pytest.raises(ValueError, match="argument `start`"):
+        _core.Maze.load(world, start=(1.0, 2.0))
+
+
+def test_a_kilometre_world_imports_and_an_open_one_is_refused(tmp_path: Path) -> None:
+    # 1000 m x 700 m with a few walls: the closed-world check costs what the walls cost.
+    text = (
+        "model ( size [1000 700 1] boundary 1 noblocks 1 )\n"
+        "model ( pose [-200 0 0 0] size [0.2 300 1] )\n"
+        "model ( pose [100 100 0 30] size [400 0.5 1] )\n"
+        "position ( pose [-450 -300 0 0] )\n"
+    )
+    maze = _core.Maze.load(_world(tmp_path, text, "large.world"))
+    assert maze.geometry()["bounds"] == [-500.0, -350.0, 500.0, 350.0]
+    # The same hall with its east side open: the robot could leave.
+    open_text = text.replace("boundary 1 noblocks 1", "noblocks 1") + (
+        "model ( pose [0 349.9 0 0] size [1000 0.1 1] )\n"
+        "model ( pose [0 -349.9 0 0] size [1000 0.1 1] )\n"
+        "model ( pose [-499.9 0 0 0] size [0.1 700 1] )\n"
+    )
+    with pytest.raises(MazeError) as info:
+        _core.Maze.load(_world(tmp_path, open_text, "open.world"))
+    assert info.value.kind == "open_boundary" and "could leave" in str(info.value)
+
+
+def test_the_stage_worlds_script_tabulates_a_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import importlib.util
+    import sys
+
+    script = Path(__file__).resolve().parent.parent / "scripts/stage_worlds.py"
+    spec = importlib.util.spec_from_file_location("stage_worlds", script)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclass looks itself up there
+    spec.loader.exec_module(module)
+    (tmp_path / "sub").mkdir()
+    _world(tmp_path, DEVICES, "devices.world")
+    _world(tmp_path, OVERLAPPING, "sub/tight.world")
+    _world(tmp_path, "florplan ( )\n", "typo.world")
+    assert module.main([str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[:2] == ["| world | result | seconds |", "|---|---|---:|"]
+    assert lines[2].startswith("| devices.world | ok (2 models not imported) | ")
+    assert lines[3].startswith("| sub/tight.world | warning: sub/tight.world:3: the pose ")
+    assert lines[4].startswith(
+        "| typo.world | error: typo.world:1: unknown model type or macro `florplan`"
+    )
+    assert lines[-1] == "3 worlds: 1 ok, 1 imported without a start pose, 1 refused"

@@ -268,21 +268,33 @@ class Controller:
 @final
 class Maze:
     @staticmethod
-    def load(name_or_path: str | PathLike[str], *, allow_outside: bool = False) -> Maze:
+    def load(
+        name_or_path: str | PathLike[str],
+        *,
+        allow_outside: bool = False,
+        start: tuple[float, float, float] | Sequence[float] | None = None,
+    ) -> Maze:
         """A builtin maze by name, a maze file, or a Stage world (``.world``, imported as
         ``import_world`` does, ``allow_outside`` with it). A ``.png`` needs a scale:
-        ``import_png``."""
+        ``import_png``. ``start`` (x, y, heading in radians) replaces the maze's start pose,
+        validated as the file's is (``MazeError`` otherwise); a Stage world without a start
+        pose of its own needs it."""
         ...
     @staticmethod
     def import_world(
-        path: str | PathLike[str], *, allow_outside: bool = False
-    ) -> tuple[Maze, str, list[str]]:
+        path: str | PathLike[str],
+        *,
+        allow_outside: bool = False,
+        start: tuple[float, float, float] | Sequence[float] | None = None,
+    ) -> tuple[Maze | None, str, list[str]]:
         """Import a Stage world (2.x or 3-4; includes and bitmaps read relative to it): the
         validated maze, the equivalent maze file's TOML text (it reloads to the same maze) and
         one warning line per model not imported. A malformed world raises ``MazeError`` naming
         the file and line. Includes and bitmaps must lie inside the world's folder (an
         absolute path, a ``..`` out of it or a symbolic link out of it raises ``MazeError``
-        of kind ``outside_folder``) unless ``allow_outside``."""
+        of kind ``outside_folder``) unless ``allow_outside``. A world whose robot's pose
+        overlaps the geometry (or lies outside it) has no start pose: a warning says so and
+        the maze is ``None`` unless ``start`` (x, y, heading in radians) is given."""
         ...
     @staticmethod
     def import_png(

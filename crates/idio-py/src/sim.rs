@@ -12,6 +12,19 @@ use pyo3::types::{PyDict, PyList};
 use crate::args::{self, Given, Seed};
 use crate::errors::{Error, Kind, guard};
 
+/// A start pose given from Python: `None`, or a sequence (x, y, heading) of three numbers
+/// (their values are the maze validation's to check).
+fn start_pose(start: Option<&Bound<'_, PyAny>>) -> PyResult<Option<[f64; 3]>> {
+    let Some(v) = start.filter(|v| !v.is_none()) else { return Ok(None) };
+    let expected = || -> PyErr { Error::config("argument `start`: expected (x, y, heading), three numbers").into() };
+    if v.is_instance_of::<pyo3::types::PyString>() {
+        return Err(expected());
+    }
+    let items: Vec<Bound<'_, PyAny>> = v.try_iter().map_err(|_| expected())?.collect::<PyResult<_>>()?;
+    let [x, y, h] = items.as_slice() else { return Err(expected()) };
+    Ok(Some([args::float(x, "start")?, args::float(y, "start")?, args::float(h, "start")?]))
+}
+
 /// A validated maze world.
 #[pyclass(module = "idiorust._core", frozen)]
 #[derive(Debug, Clone)]
@@ -22,13 +35,22 @@ pub struct Maze {
 #[pymethods]
 impl Maze {
     /// A built-in maze by name (`builtin_mazes()`) or a path to a maze file. A Stage world's
-    /// includes and bitmaps must lie inside its folder unless `allow_outside`.
+    /// includes and bitmaps must lie inside its folder unless `allow_outside`. `start`
+    /// (x, y, heading in radians) replaces the maze's start pose, validated as the file's is;
+    /// a Stage world without a start pose of its own needs it.
     #[staticmethod]
-    #[pyo3(signature = (name_or_path, *, allow_outside = false))]
-    fn load(py: Python<'_>, name_or_path: std::path::PathBuf, allow_outside: bool) -> PyResult<Maze> {
+    #[pyo3(signature = (name_or_path, *, allow_outside = false, start = None))]
+    fn load(
+        py: Python<'_>,
+        name_or_path: std::path::PathBuf,
+        allow_outside: bool,
+        start: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<Maze> {
         guard(|| {
             let options = idio_sim::maze::stage::ImportOptions { allow_outside };
-            let maze = py.detach(|| idio_sim::builtin::load_with(&name_or_path, options)).map_err(Error::from)?;
+            let start = start_pose(start.as_ref())?;
+            let maze =
+                py.detach(|| idio_sim::builtin::load_with_start(&name_or_path, options, start)).map_err(Error::from)?;
             Ok(Maze { inner: Arc::new(maze) })
         })
     }
@@ -146,23 +168,31 @@ impl Maze {
     /// equivalent maze file (it reloads to the same maze) and one line per model not
     /// imported. A malformed world is a `MazeError` naming the file and line. Includes and
     /// bitmaps outside the world's folder are refused (`outside_folder`) unless
-    /// `allow_outside`.
+    /// `allow_outside`. `start` (x, y, heading in radians) replaces the robot's pose as the
+    /// start; a world whose robot's pose overlaps the geometry has no start pose (a warning
+    /// says so) and gives `None` for the maze unless `start` is given.
     #[staticmethod]
-    #[pyo3(signature = (path, *, allow_outside = false))]
+    #[pyo3(signature = (path, *, allow_outside = false, start = None))]
     fn import_world(
         py: Python<'_>,
         path: std::path::PathBuf,
         allow_outside: bool,
-    ) -> PyResult<(Maze, String, Vec<String>)> {
+        start: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<(Option<Maze>, String, Vec<String>)> {
         guard(|| {
             let options = idio_sim::maze::stage::ImportOptions { allow_outside };
+            let start = start_pose(start.as_ref())?;
             let (maze, text, warnings) = py
                 .detach(|| {
-                    let imported = idio_sim::maze::stage::import_world_with(&path, options)?;
-                    Ok::<_, idio_sim::MazeError>((imported.to_maze()?, imported.to_toml(), imported.warnings))
+                    let mut imported = idio_sim::maze::stage::import_world_with(&path, options)?;
+                    if let Some(start) = start {
+                        imported.set_start(start);
+                    }
+                    let maze = if imported.no_start.is_some() { None } else { Some(imported.to_maze()?) };
+                    Ok::<_, idio_sim::MazeError>((maze, imported.to_toml(), imported.warnings))
                 })
                 .map_err(Error::from)?;
-            Ok((Maze { inner: Arc::new(maze) }, text, warnings))
+            Ok((maze.map(|m| Maze { inner: Arc::new(m) }), text, warnings))
         })
     }
 

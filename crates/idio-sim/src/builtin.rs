@@ -33,9 +33,22 @@ pub fn load(name_or_path: impl AsRef<Path>) -> Result<Maze, MazeError> {
 
 /// [`load`], a Stage world read with `options` (files outside its folder).
 pub fn load_with(name_or_path: impl AsRef<Path>, options: ImportOptions) -> Result<Maze, MazeError> {
+    load_with_start(name_or_path, options, None)
+}
+
+/// [`load_with`] with the start pose `start` (x, y, heading in radians) instead of the
+/// maze's ([`Maze::load_with_start`]).
+pub fn load_with_start(
+    name_or_path: impl AsRef<Path>,
+    options: ImportOptions,
+    start: Option<[f64; 3]>,
+) -> Result<Maze, MazeError> {
     let path = name_or_path.as_ref();
     if let Some(maze) = path.to_str().and_then(builtin) {
-        return maze;
+        return match start {
+            Some(start) => maze?.with_start(start),
+            None => maze,
+        };
     }
     if std::fs::symlink_metadata(path).is_err() {
         let names: Vec<&str> = builtin_names().collect();
@@ -47,7 +60,7 @@ pub fn load_with(name_or_path: impl AsRef<Path>, options: ImportOptions) -> Resu
             format!("no such maze: not a built-in maze ({}) and no file of that name", names.join(", ")),
         ));
     }
-    Maze::load_with(path, options)
+    Maze::load_with_start(path, options, start)
 }
 
 #[cfg(test)]

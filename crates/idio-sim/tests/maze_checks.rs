@@ -117,15 +117,54 @@ fn huge_coordinates_and_sizes_are_refused_before_the_physics_sees_them() {
 // ---- the grid work -----------------------------------------------------------------------
 
 #[test]
-fn worlds_too_large_for_the_grid_checks_are_refused() {
+fn worlds_beyond_the_f32_range_are_refused() {
     for max in ["[1e6, 1e6]", "[14000.0, 10000.0]"] {
         let text = m1_text().replace("max = [14.0, 10.0]", &format!("max = {max}"));
         let e = refused(&text, MazeErrorKind::OutOfRange);
         assert_eq!(e.field.as_deref(), Some("bounds.max[0]"), "{e}");
     }
-    // 1 km x 1 km at the origin: within f32's range, too many cells for the checks.
-    let text = room(990.0, (1.0, 1.0, 0.0), "");
-    let e = refused(&text, MazeErrorKind::TooComplex);
+}
+
+/// A 1000 m x 700 m room centred on the origin (beyond the old 5 cm grid of 2^22 cells over
+/// the bounds), with `extra` TOML.
+fn kilometre_room(extra: &str) -> String {
+    format!(
+        "format = \"idiorust-maze\"\nversion = 1\n[bounds]\nmin = [-500.0, -350.0]\nmax = [500.0, 350.0]\n\
+         [start]\nx = -499.0\ny = -349.0\nheading = 0.0\n\
+         [[walls]]\nfrom = [-500.05, -350.05]\nto = [500.05, -350.05]\nthickness = 0.1\n\
+         [[walls]]\nfrom = [-500.05, 350.05]\nto = [500.05, 350.05]\nthickness = 0.1\n\
+         [[walls]]\nfrom = [-500.05, -350.05]\nto = [-500.05, 350.05]\nthickness = 0.1\n\
+         [[walls]]\nfrom = [500.05, -350.05]\nto = [500.05, 350.05]\nthickness = 0.1\n{extra}"
+    )
+}
+
+#[test]
+fn a_kilometre_world_is_checked_at_the_cost_of_its_walls() {
+    // A few walls and a box inside: the closed-world check costs what they cost.
+    let walls = "[[walls]]\nfrom = [-490.0, -350.0]\nto = [-490.0, 0.0]\nthickness = 0.1\n\
+                 [[walls]]\nfrom = [0.0, -150.0]\nto = [400.0, 300.0]\nthickness = 0.5\n\
+                 [[boxes]]\ncentre = [-200.0, -50.0]\nsize = [120.0, 80.0]\n";
+    let text = kilometre_room(walls);
+    let m = parse(&text).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(m.bounds.max, [500.0, 350.0]);
+    // An open world: its free area is measured on a coarser grid.
+    let course = m.check_course().unwrap();
+    assert!(course.open_world() && course.free_area_fraction > 0.9, "{}", course.free_area_fraction);
+    // A 0.5 m gap in the far east wall is still a way out.
+    let east = "[[walls]]\nfrom = [500.05, -350.05]\nto = [500.05, 350.05]\nthickness = 0.1\n";
+    assert!(text.contains(east));
+    let gap = "[[walls]]\nfrom = [500.05, -350.05]\nto = [500.05, 100.0]\nthickness = 0.1\n\
+               [[walls]]\nfrom = [500.05, 100.5]\nto = [500.05, 350.05]\nthickness = 0.1\n";
+    let e = refused(&text.replace(east, gap), MazeErrorKind::OpenBoundary);
+    assert!(e.message.contains("could leave"), "{e}");
+    // A 0.2 m slit is not (the robot is 0.33 m wide).
+    let slit = gap.replace("100.5", "100.2");
+    parse(&text.replace(east, &slit)).unwrap_or_else(|e| panic!("{e}"));
+    // With doors, the course check's grid still caps the bounds.
+    let door = "[[walls]]\nfrom = [20.0, -350.0]\nto = [20.0, 10.0]\nthickness = 0.1\n\
+                [[walls]]\nfrom = [20.0, 11.1]\nto = [20.0, 350.0]\nthickness = 0.1\n\
+                [[doors]]\nopening = [[20.0, 10.05], [20.0, 11.05]]\nmarker = { centre = [20.0, 10.55], size = 0.3 }\n";
+    let e = refused(&kilometre_room(door), MazeErrorKind::TooComplex);
     assert_eq!(e.field.as_deref(), Some("bounds"), "{e}");
     assert!(e.message.contains(&MAX_GRID_CELLS.to_string()), "{e}");
 }

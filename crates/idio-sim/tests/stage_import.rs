@@ -208,11 +208,104 @@ fn the_pixel_rule_is_stages_first_sample_and_the_bitmap_box_fills_the_size() {
 fn validation_errors_point_at_the_stage_model() {
     let d = dir("place");
     let world = write(&d, "tight.world", "model ( size [10 10 1] boundary 1 )\n\nposition ( pose [0 0 0 0] )\n");
-    // The robot stands inside the 10 m default body of the first model.
-    let e = stage::import_world(&world).unwrap().to_maze().err().unwrap();
+    // The robot stands inside the 10 m default body of the first model: the world imports
+    // with a warning and no start pose, and needs one given.
+    let imported = stage::import_world(&world).unwrap();
+    let shown = world.display().to_string();
+    assert!(imported.no_start.is_some());
+    let warning = imported.warnings.iter().find(|w| w.contains("no start pose")).unwrap();
+    assert!(warning.starts_with(&format!("{shown}:3: the pose (0, 0, heading 0.0000) of position ")), "{warning}");
+    assert!(warning.contains("on the geometry (boxes[0], from model at ") && warning.contains("--start"), "{warning}");
+    let e = imported.to_maze().err().unwrap();
     assert_eq!(e.kind, MazeErrorKind::StartOverlaps);
-    assert_eq!((e.file.as_str(), e.line), (world.display().to_string().as_str(), Some(3)), "{e}");
+    assert_eq!((e.file.as_str(), e.line, e.field.as_deref()), (shown.as_str(), Some(3), Some("start")), "{e}");
+    assert!(e.message.contains("the world has no start pose") && e.message.contains("pass --start X Y HEADING"), "{e}");
+    assert!(!e.to_string().contains('\n'));
+    // The exported file says so.
+    assert!(imported.to_toml().contains("# The world has no start pose"));
     let world = write(&d, "open.world", "model ( pose [0 0 0 0] size [1 1 1] )\nposition ( pose [3 0 0 0] )\n");
     let e = Maze::load(&world).err().unwrap();
     assert_eq!(e.kind, MazeErrorKind::StartOutside, "{e}");
+    assert!(e.message.contains("outside the imported geometry's bounds") && e.message.contains("--start"), "{e}");
+}
+
+#[test]
+fn a_given_start_is_validated_and_used() {
+    let d = dir("given_start");
+    let world =
+        write(&d, "tight.world", "model ( size [10 10 1] boundary 1 noblocks 1 )\n\nposition ( pose [9 0 0 0] )\n");
+    let shown = world.display().to_string();
+    // The robot is outside the 10 m room; a start inside it is used instead.
+    assert!(Maze::load(&world).is_err());
+    let options = stage::ImportOptions::default();
+    let maze = Maze::load_with_start(&world, options, Some([1.0, -2.0, 0.5])).unwrap();
+    assert_eq!((maze.start.x, maze.start.y, maze.start.theta), (1.0, -2.0, 0.5));
+    let mut imported = stage::import_world(&world).unwrap();
+    imported.set_start([1.0, -2.0, 0.5]);
+    let reloaded = Maze::from_toml_str(&imported.to_toml(), "again.toml").unwrap();
+    assert_eq!((reloaded.start.x, reloaded.start.y), (1.0, -2.0));
+    // Bad starts: one line each, naming the world and the start given.
+    for (start, kind, what) in [
+        ([f64::NAN, 0.0, 0.0], MazeErrorKind::NonFinite, "start.x"),
+        ([0.0, 0.0, f64::INFINITY], MazeErrorKind::NonFinite, "start.heading"),
+        ([7.0, 0.0, 0.0], MazeErrorKind::StartOutside, "start"),
+        ([4.9, 0.0, 0.0], MazeErrorKind::StartOverlaps, "start"),
+    ] {
+        let e = Maze::load_with_start(&world, options, Some(start)).err().unwrap();
+        assert_eq!((e.kind, e.field.as_deref(), e.file.as_str()), (kind, Some(what), shown.as_str()), "{e}");
+        assert!(e.message.ends_with("(the start given)") && !e.to_string().contains('\n'), "{e}");
+    }
+    // A maze file's start is replaced the same way.
+    let m1 = idio_sim::builtin::load_with_start("m1", options, Some([1.5, 1.5, 0.0])).unwrap();
+    assert_eq!((m1.start.x, m1.start.y), (1.5, 1.5));
+    let e = idio_sim::builtin::load_with_start("m1", options, Some([-5.0, 1.5, 0.0])).err().unwrap();
+    assert_eq!(e.kind, MazeErrorKind::StartOutside, "{e}");
+}
+
+#[test]
+fn devices_without_geometry_are_skipped_with_a_warning() {
+    let d = dir("devices");
+    let text = "model ( size [10 10 1] boundary 1 noblocks 1 )\n\
+                energy ( pose [1 1 0 0] )\n\
+                blobfinder ( )\n\
+                fiducial ( )\n\
+                position ( pose [0 0 0 0] )\n";
+    let world = write(&d, "devices.world", text);
+    let shown = world.display().to_string();
+    let imported = stage::import_world(&world).unwrap();
+    for (line, kind) in [(2, "energy"), (3, "blobfinder"), (4, "fiducial")] {
+        let prefix = format!("{shown}:{line}: {kind} not imported: ");
+        assert!(imported.warnings.iter().any(|w| w.starts_with(&prefix)), "{prefix} in {:?}", imported.warnings);
+    }
+    assert_eq!(imported.file.boxes.len(), 4);
+    imported.to_maze().unwrap();
+    // A word that is no Stage type is still an error.
+    let world = write(&d, "puck.world", "model ( size [10 10 1] boundary 1 noblocks 1 )\npuck ( )\n");
+    let e = stage::import_world(&world).err().unwrap();
+    assert_eq!((e.kind, e.line), (MazeErrorKind::UnknownModel, Some(2)), "{e}");
+    assert!(e.message.contains("unknown model type or macro `puck`"), "{e}");
+}
+
+#[test]
+fn a_kilometre_floorplan_imports() {
+    let d = dir("kilometre");
+    // 1000 m x 700 m with a few walls inside (blocks), as Stage's SFU.world and large.world.
+    let text = "model ( size [1000 700 1] boundary 1 noblocks 1 )\n\
+                model ( pose [-200 0 0 0] size [0.2 300 1] )\n\
+                model ( pose [100 100 0 30] size [400 0.5 1] )\n\
+                model ( pose [300 -200 0 0] size [50 50 1] )\n\
+                position ( pose [-450 -300 0 0] )\n";
+    let world = write(&d, "large.world", text);
+    let maze = Maze::load(&world).unwrap();
+    assert_eq!(maze.bounds.max, [500.0, 350.0]);
+    assert_eq!(maze.solids.len(), 7);
+    // Without its east strip, the robot could leave.
+    let open = text.replace("boundary 1 noblocks 1", "noblocks 1");
+    let open = format!(
+        "{open}model ( pose [0 349.9 0 0] size [1000 0.1 1] )\nmodel ( pose [0 -349.9 0 0] size [1000 0.1 1] )\nmodel ( pose [-499.9 0 0 0] size [0.1 700 1] )\n"
+    );
+    let world = write(&d, "open.world", &open);
+    let e = Maze::load(&world).err().unwrap();
+    assert_eq!(e.kind, MazeErrorKind::OpenBoundary, "{e}");
+    assert!(e.message.contains("could leave"), "{e}");
 }

@@ -43,6 +43,7 @@ __all__ = [
     "seed_type",
     "set_option",
     "shown",
+    "start_option",
     "system_type",
     "variant_option",
     "variant_overrides",
@@ -82,6 +83,20 @@ def allow_current_directory() -> None:
     (``--allow-python``), never for a plan that is only read."""
     if os.getcwd() not in sys.path and "" not in sys.path:
         sys.path.append(os.getcwd())
+
+
+def start_option(p: argparse.ArgumentParser) -> None:
+    """``--start X Y HEADING``: the start pose instead of the maze's (a Stage world without
+    one needs it); the native loader validates it."""
+    p.add_argument(
+        "--start",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "HEADING"),
+        default=None,
+        help="start pose instead of the maze's: x, y (m) and heading (radians), in the maze's "
+        "frame; a Stage world whose robot overlaps the geometry has none and needs it",
+    )
 
 
 def system_type(text: str) -> str:

@@ -12,7 +12,7 @@ from typing import IO, Any
 
 from idiorust import _core
 from idiorust._utils.files import safe_name
-from idiorust.cli.common import UsageError, one_line, seed_type
+from idiorust.cli.common import UsageError, one_line, seed_type, start_option
 from idiorust.engines.backend import Backend
 from idiorust.viz.plots import plot_maze
 
@@ -51,6 +51,7 @@ def add_parser(sub: Any) -> None:
         help="skip the search for a path through the doors (the file and geometry are checked)",
     )
     _allow_outside_option(q)
+    start_option(q)
     q = msub.add_parser(
         "import",
         help="import a Stage world (.world) or a PNG floorplan as a maze file",
@@ -76,6 +77,7 @@ def add_parser(sub: Any) -> None:
     )
     q.add_argument("--out", type=Path, default=None, help="write the maze here (default: stdout)")
     _allow_outside_option(q)
+    start_option(q)
     q = msub.add_parser(
         "render",
         help="draw a maze (PNG / SVG)",
@@ -197,7 +199,7 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         failed = 0
         for maze in args.mazes:
             try:
-                loaded = _core.Maze.load(maze, allow_outside=args.allow_outside)
+                loaded = _core.Maze.load(maze, allow_outside=args.allow_outside, start=args.start)
                 course = (
                     "course not checked"
                     if args.no_course_check
@@ -227,11 +229,16 @@ def _mazes_import(args: argparse.Namespace, err: IO[str]) -> int:
     if source.suffix.lower() == ".png":
         if args.scale is None:
             raise UsageError("a PNG floorplan needs --scale M_PER_PX (and --origin X Y)")
-        maze, text, warnings = _core.Maze.import_png(source, args.scale, args.origin)
+        if args.start is not None:
+            raise UsageError("--start is for Stage worlds (a PNG's start is placed for it)")
+        png, text, warnings = _core.Maze.import_png(source, args.scale, args.origin)
+        maze: _core.Maze | None = png
     else:
         if args.scale is not None or args.origin is not None:
             raise UsageError("--scale and --origin are for PNG floorplans only")
-        maze, text, warnings = _core.Maze.import_world(source, allow_outside=args.allow_outside)
+        maze, text, warnings = _core.Maze.import_world(
+            source, allow_outside=args.allow_outside, start=args.start
+        )
     for warning in warnings:
         print(f"warning: {warning}", file=err)
     if args.out is None:
@@ -239,5 +246,12 @@ def _mazes_import(args: argparse.Namespace, err: IO[str]) -> int:
     else:
         args.out.write_text(text, encoding="utf-8")
     where = f"; wrote {args.out}" if args.out is not None else ""
+    if maze is None:
+        print(
+            f"{source.stem}: imported without a start pose{where}; "
+            "pass --start X Y HEADING to use it",
+            file=err,
+        )
+        return 0
     print(f"{maze.name}: imported {maze.obstacles} obstacles, {maze.doors} doors{where}", file=err)
     return 0

@@ -17,6 +17,7 @@ from idiorust.cli.common import (
     log_arrays,
     replay_suffix,
     seed_type,
+    start_option,
     system_type,
     variant_option,
     variant_overrides,
@@ -70,6 +71,7 @@ def add_parser(sub: Any) -> None:
         "Python, module:Class or module:Class(key=value, ...)",
     )
     p.add_argument("--maze", required=True, help="builtin maze name or maze file")
+    start_option(p)
     p.add_argument(
         "--paratope", default="D1", help=f"{', '.join(PARATOPES)} or a paratope file (D1)"
     )
@@ -136,6 +138,7 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         replicate=0,
         seed=args.seed,
         params=params,
+        start=None if args.start is None else (args.start[0], args.start[1], args.start[2]),
     )
     if args.replay is not None:
         replay_suffix(args.replay, "--replay")
@@ -146,7 +149,7 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         if args.log is not None:
             write_log(log, args.log)
         if args.plot is not None:
-            geometry = backend.load_maze(args.maze).geometry
+            geometry = backend.load_maze(args.maze, request.start).geometry
             label = f"{args.system} {args.paratope} seed {args.seed}"
             plot_maze(geometry, args.plot, [(label, log["x"], log["y"])], title=label)
         if args.replay is not None:

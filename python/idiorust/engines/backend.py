@@ -75,8 +75,9 @@ class Backend(Protocol):
 
     def maze_names(self) -> list[str]: ...
 
-    def load_maze(self, maze: str) -> MazeInfo:
-        """Load (and so validate) a builtin maze or a maze file."""
+    def load_maze(self, maze: str, start: tuple[float, float, float] | None = None) -> MazeInfo:
+        """Load (and so validate) a builtin maze or a maze file (started at ``start``, x, y
+        and heading, when given)."""
         ...
 
 
@@ -98,7 +99,7 @@ class NativeBackend:
 
     def _open(self) -> None:
         self._core = _core
-        self._mazes: dict[str, _core.Maze] = {}
+        self._mazes: dict[tuple[str, tuple[float, float, float] | None], _core.Maze] = {}
         self._specs: dict[RunRequest, _core.RunSpec] = {}
 
     # Pickled as nothing: the native handles (the module, loaded mazes) are re-created on the
@@ -109,10 +110,10 @@ class NativeBackend:
     def __setstate__(self, state: dict[str, object]) -> None:
         self._open()
 
-    def _maze(self, maze: str) -> _core.Maze:
-        if maze not in self._mazes:
-            self._mazes[maze] = self._core.Maze.load(maze)
-        return self._mazes[maze]
+    def _maze(self, maze: str, start: tuple[float, float, float] | None = None) -> _core.Maze:
+        if (maze, start) not in self._mazes:
+            self._mazes[maze, start] = self._core.Maze.load(maze, start=start)
+        return self._mazes[maze, start]
 
     def spec(self, request: RunRequest, log: bool | Literal["full"] = False) -> _core.RunSpec:
         """The native ``RunSpec`` of a request (built, and so validated, once)."""
@@ -120,7 +121,7 @@ class NativeBackend:
             return cached
         params: dict[str, Any] = dict(request.params.as_dict())
         spec = self._core.RunSpec(
-            self._maze(request.maze),
+            self._maze(request.maze, request.start),
             request.system,
             request.paratope,
             request.seed,
@@ -171,6 +172,6 @@ class NativeBackend:
     def maze_names(self) -> list[str]:
         return list(self._core.builtin_mazes())
 
-    def load_maze(self, maze: str) -> MazeInfo:
-        m = self._maze(maze)
+    def load_maze(self, maze: str, start: tuple[float, float, float] | None = None) -> MazeInfo:
+        m = self._maze(maze, start)
         return MazeInfo(name=m.name, geometry=dict(m.geometry()))

@@ -251,14 +251,18 @@ class RunRequest:
     seed: int
     params: Params = field(default_factory=Params)
     baseline: bool = False
+    #: The start pose (x, y, heading in radians) instead of the maze's (``run --start``).
+    start: tuple[float, float, float] | None = None
 
     def spec_dict(self) -> dict[str, object]:
         """The run's spec without its place in the plan (what the store key is made of)."""
+        start: dict[str, object] = {} if self.start is None else {"start": list(self.start)}
         return {
             "maze": self.maze,
             "system": self.system,
             "paratope": self.paratope,
             "seed": self.seed,
+            **start,
             **self.params.as_dict(),
         }
 

@@ -22,9 +22,14 @@ pub const MAX_COORDINATE: f64 = 1000.0;
 /// The smallest size (thickness, box side, radius, marker size) accepted, metres: below it
 /// f32 physics cannot tell the shape from nothing.
 pub const MIN_SIZE: f64 = 1e-4;
-/// The most grid cells the closed-world and course checks may take (each costs a distance
-/// query): about 100 m x 100 m at 5 cm, a few seconds of checking at most.
+/// The most grid cells the course check of a maze with doors may take (each costs a distance
+/// query): about 100 m x 100 m at 5 cm, a few seconds of checking at most. An open world's
+/// free-area fraction is measured on a coarser grid of at most as many cells.
 pub const MAX_GRID_CELLS: usize = 1 << 22;
+/// The most distance queries the closed-world check may make (its flood refines blocks of
+/// cells only along the free space's edge, [`super::closure`]): eight times the grid above,
+/// about 10 s. Stage's largest floorplan (`SFU.world`, 1200 m x 600 m) takes about 2.3 million.
+pub const MAX_CLOSURE_QUERIES: usize = 8 * MAX_GRID_CELLS;
 /// The most doors a maze may have.
 pub const MAX_DOORS: usize = 256;
 /// The most solids (walls, boxes, polygons, discs) a maze may have, checked before anything

@@ -5,6 +5,7 @@
 //! looked at, and nothing in here can panic or loop on bad input. The checks run in the
 //! order of [`validate`]; the course check ([`Maze::check_course`]) is separate.
 
+mod closure;
 pub mod format;
 mod limits;
 mod parts;
@@ -19,8 +20,8 @@ use std::path::Path;
 
 pub use format::*;
 pub use limits::{
-    BOUNDARY_GRID, BOUNDARY_PROBE_RADIUS, JAMB_TOLERANCE, MARKER_MAX_OFFSET, MAX_COORDINATE, MAX_DOORS, MAX_GRID_CELLS,
-    MAX_MAZE_BYTES, MAX_SOLIDS, MIN_SIZE,
+    BOUNDARY_GRID, BOUNDARY_PROBE_RADIUS, JAMB_TOLERANCE, MARKER_MAX_OFFSET, MAX_CLOSURE_QUERIES, MAX_COORDINATE,
+    MAX_DOORS, MAX_GRID_CELLS, MAX_MAZE_BYTES, MAX_SOLIDS, MIN_SIZE,
 };
 pub use parts::{Door, Maze, Solid, SolidKind, is_strictly_convex};
 use solvability::Course;
@@ -44,10 +45,21 @@ impl Maze {
 
     /// [`Maze::load`], a Stage world read with `options` (files outside its folder).
     pub fn load_with(path: impl AsRef<Path>, options: stage::ImportOptions) -> Result<Maze, MazeError> {
+        Maze::load_with_start(path, options, None)
+    }
+
+    /// [`Maze::load_with`] with the start pose `start` (x, y, heading in radians) instead of
+    /// the file's: validated as a maze file's start is (finite, inside the bounds, clear of
+    /// the geometry). A Stage world without a start pose of its own needs one.
+    pub fn load_with_start(
+        path: impl AsRef<Path>,
+        options: stage::ImportOptions,
+        start: Option<[f64; 3]>,
+    ) -> Result<Maze, MazeError> {
         let path = path.as_ref();
         let name = path.display().to_string();
         match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-            Some("world") => return stage::import_world_with(path, options)?.to_maze(),
+            Some("world") => return stage::import_world_with(path, options)?.to_maze_with(start),
             Some("png") => {
                 return Err(MazeError::new(
                     MazeErrorKind::NotAMaze,
@@ -86,7 +98,24 @@ impl Maze {
         if bytes.len() as u64 > MAX_MAZE_BYTES {
             return Err(too_large(&name, bytes.len() as u64));
         }
-        Maze::from_bytes(&bytes, &name)
+        let maze = Maze::from_bytes(&bytes, &name)?;
+        match start {
+            Some(start) => maze.with_start(start),
+            None => Ok(maze),
+        }
+    }
+
+    /// The same maze started at `start` (x, y, heading in radians), validated again: an error
+    /// names the file and says the start was the one given.
+    pub fn with_start(&self, start: [f64; 3]) -> Result<Maze, MazeError> {
+        let mut spec = self.spec.clone();
+        spec.start = StartSpec { x: start[0], y: start[1], heading: start[2] };
+        Maze::from_spec(spec, &self.file).map_err(|mut e| {
+            // The start given has no line in the file.
+            e.line = None;
+            e.message = format!("{} (the start given)", e.message);
+            e
+        })
     }
 
     /// Validates a maze held in memory; `name` stands for the file in error messages.

@@ -25,6 +25,20 @@ pub const SOLVABILITY_GRID: f64 = 0.05;
 /// accepted size (a few seconds on one core). M1 and M2 take well under one grid.
 pub const MAX_COURSE_VISITS: usize = 6 * MAX_GRID_CELLS;
 
+/// The search's cell: [`SOLVABILITY_GRID`], or for an open world whose bounds would need
+/// more than [`MAX_GRID_CELLS`] of them (its search only measures the free area: there is no
+/// door to reach) the smallest multiple of it that keeps within that many. A maze with doors
+/// is never that large (its validation refuses it).
+fn course_cell(maze: &Maze) -> f64 {
+    let b = maze.bounds;
+    let cells = |cell: f64| ((b.max[0] - b.min[0]) / cell).ceil() * ((b.max[1] - b.min[1]) / cell).ceil();
+    let mut k = 1.0;
+    while maze.doors.is_empty() && cells(k * SOLVABILITY_GRID) > MAX_GRID_CELLS as f64 {
+        k += 1.0;
+    }
+    k * SOLVABILITY_GRID
+}
+
 /// Why a door stops the search.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Blocked {
@@ -86,7 +100,7 @@ impl Course {
 /// a [`MazeErrorKind::TooComplex`] error.
 pub fn check(maze: &Maze) -> Result<Solvability, MazeError> {
     let b = maze.bounds;
-    let grid = Grid::new(b.min, b.max, SOLVABILITY_GRID);
+    let grid = Grid::new(b.min, b.max, course_cell(maze));
     let world = maze.world();
     let r = CIRCUMSCRIBED_RADIUS;
     let base: Vec<bool> = (0..grid.len()).map(|i| world.distance_to_solids(grid.centre(i), r).is_none()).collect();

@@ -16,9 +16,10 @@
 use idio_core::error::Shown;
 use std::path::Path;
 
+use super::closure;
 use super::format::{DEFAULT_CLOSING_THICKNESS, MazeFile, WallSpec};
 use super::limits::{
-    BOUNDARY_GRID, BOUNDARY_PROBE_RADIUS, JAMB_TOLERANCE, MARKER_MAX_OFFSET, MAX_COORDINATE, MAX_DOORS, MAX_GRID_CELLS,
+    BOUNDARY_GRID, JAMB_TOLERANCE, MARKER_MAX_OFFSET, MAX_CLOSURE_QUERIES, MAX_COORDINATE, MAX_DOORS, MAX_GRID_CELLS,
     MAX_SOLIDS, MIN_SIZE,
 };
 use super::parts::{Door, Maze, Solid, SolidKind, is_strictly_convex};
@@ -319,20 +320,19 @@ impl Validator<'_> {
         for s in &f.solids {
             self.reach(&root.key(s.kind.table()).index(s.index), &s.shape)?;
         }
-        // The grids of the closed-world and course checks.
+        // The course check's grid, for a maze with doors (the closed-world check costs what
+        // the walls cost, and an open world's course check coarsens its grid).
         let (w, h) = (f.max[0] - f.min[0], f.max[1] - f.min[1]);
-        let margin = 4.0 * BOUNDARY_GRID;
-        let cells = ((w + 2.0 * margin) / BOUNDARY_GRID).ceil() * ((h + 2.0 * margin) / BOUNDARY_GRID).ceil();
         let course_cells = (w / SOLVABILITY_GRID).ceil() * (h / SOLVABILITY_GRID).ceil();
-        if cells.max(course_cells) > MAX_GRID_CELLS as f64 {
-            let side = (MAX_GRID_CELLS as f64).sqrt() * BOUNDARY_GRID;
+        if !f.doors.is_empty() && course_cells > MAX_GRID_CELLS as f64 {
+            let side = (MAX_GRID_CELLS as f64).sqrt() * SOLVABILITY_GRID;
             return Err(self.err(
                 MazeErrorKind::TooComplex,
                 &root.key("bounds"),
                 format!(
-                    "the bounds are {w} m x {h} m: checking that the world is closed needs {:.3e} grid cells of {BOUNDARY_GRID} m, \
-                     more than the {MAX_GRID_CELLS} allowed (about {side:.0} m x {side:.0} m)",
-                    cells.max(course_cells)
+                    "the bounds are {w} m x {h} m: the course check through the doors needs {course_cells:.3e} grid cells \
+                     of {SOLVABILITY_GRID} m, more than the {MAX_GRID_CELLS} allowed (about {side:.0} m x {side:.0} m); \
+                     a world without doors may be larger"
                 ),
             ));
         }
@@ -541,11 +541,19 @@ impl Validator<'_> {
         let margin = 4.0 * BOUNDARY_GRID;
         let grid = Grid::new([min[0] - margin, min[1] - margin], [max[0] + margin, max[1] + margin], BOUNDARY_GRID);
         let Some(seed) = grid.cell_of([start.x, start.y]) else { return Ok(()) };
-        let leak = grid.flood_until(
-            &[seed],
-            |c| world.distance_to_solids(c, BOUNDARY_PROBE_RADIUS).is_none(),
-            |c| c[0] < min[0] || c[0] > max[0] || c[1] < min[1] || c[1] > max[1],
-        );
+        let outside = |c: [f64; 2]| c[0] < min[0] || c[0] > max[0] || c[1] < min[1] || c[1] > max[1];
+        let leak = closure::leak(world, grid.min, [grid.nx, grid.ny], [seed % grid.nx, seed / grid.nx], outside)
+            .map_err(|e| {
+                self.err(
+                    MazeErrorKind::TooComplex,
+                    &FieldPath::root().key("bounds"),
+                    format!(
+                        "checking that the world is closed takes more than {MAX_CLOSURE_QUERIES} distance queries \
+                         (stopped at {}): the free space has too much edge at {BOUNDARY_GRID} m; simplify the walls",
+                        e.queries
+                    ),
+                )
+            })?;
         match leak {
             None => Ok(()),
             Some(c) => Err(self.err(

@@ -106,14 +106,68 @@ pub struct Imported {
     pub source: String,
     pub dialect: Option<Dialect>,
     origins: Vec<Origin>,
+    /// Why the world has no start pose (its robot's pose overlaps the geometry or lies
+    /// outside it): the maze then needs a start given ([`Imported::to_maze_with`]).
+    pub no_start: Option<NoStart>,
+    /// The start is one given ([`Imported::set_start`]), not the robot's.
+    start_given: bool,
+}
+
+/// A world without a start pose: where its robot is and why its pose is not one.
+#[derive(Debug, Clone)]
+pub struct NoStart {
+    pub file: String,
+    pub line: usize,
+    pub why: String,
+    /// `StartOverlaps` or `StartOutside`, as the validation would say of the pose.
+    pub kind: MazeErrorKind,
+}
+
+impl NoStart {
+    fn error(&self) -> MazeError {
+        MazeError::new(
+            self.kind,
+            &self.file,
+            Some(self.line),
+            Some("start".into()),
+            format!(
+                "the world has no start pose ({}): pass --start X Y HEADING (Python: start=(x, y, heading))",
+                self.why
+            ),
+        )
+    }
 }
 
 impl Imported {
     /// Validates the maze, as [`Maze::load`] would a maze file; an error names the world's
     /// file and the line of the model it comes from.
     pub fn to_maze(&self) -> Result<Maze, MazeError> {
-        self.reach().map_err(|e| self.remap(e))?;
-        Maze::from_spec(self.file.clone(), &self.source).map_err(|e| self.remap(e))
+        self.to_maze_with(None)
+    }
+
+    /// [`Imported::to_maze`] started at `start` (x, y, heading in radians) when given,
+    /// validated as a maze file's start is; a world without a start pose of its own
+    /// ([`Imported::no_start`]) needs one.
+    pub fn to_maze_with(&self, start: Option<[f64; 3]>) -> Result<Maze, MazeError> {
+        if let Some(start) = start {
+            let mut started = self.clone();
+            started.set_start(start);
+            return started.to_maze();
+        }
+        self.reach().map_err(|e| self.remap(e, false))?;
+        if let Some(no_start) = &self.no_start {
+            return Err(no_start.error());
+        }
+        Maze::from_spec(self.file.clone(), &self.source).map_err(|e| self.remap(e, self.start_given))
+    }
+
+    /// Makes `start` (x, y, heading in radians) the start pose instead of the robot's (or of
+    /// none), for [`Imported::to_maze`] to validate and [`Imported::to_toml`] to write.
+    pub fn set_start(&mut self, start: [f64; 3]) {
+        self.file.start = StartSpec { x: start[0], y: start[1], heading: start[2] };
+        self.no_start = None;
+        self.start_given = true;
+        self.origins.retain(|o| o.table != "start");
     }
 
     /// Every solid within the f32 range ([`MAX_COORDINATE`]), checked before the bounds the
@@ -141,9 +195,16 @@ impl Imported {
         Ok(())
     }
 
-    fn remap(&self, mut e: MazeError) -> MazeError {
+    /// The error of the imported maze at the world's line it comes from; `given_start`: the
+    /// start is the one given, not the robot's.
+    fn remap(&self, mut e: MazeError, given_start: bool) -> MazeError {
         e.line = None;
         let field = e.field.clone().unwrap_or_default();
+        if given_start && (field == "start" || field.starts_with("start.")) {
+            e.file = self.source.clone();
+            e.message = format!("{} (the start given)", e.message);
+            return e;
+        }
         let found = self.origins.iter().find(|o| {
             o.range.clone().any(|i| {
                 let prefix = if o.table == "start" { "start".to_string() } else { format!("{}[{i}]", o.table) };
@@ -174,6 +235,15 @@ impl Imported {
         );
         for w in &self.warnings {
             text.push_str(&format!("# warning: {}\n", comment(w)));
+        }
+        if self.start_given {
+            text.push_str("# The start is the one given on import, not the world's robot's.\n");
+        }
+        if self.no_start.is_some() {
+            text.push_str(
+                "# The world has no start pose: the [start] below is its robot's, which cannot be used;\n\
+                 # set it (or pass --start X Y HEADING) before running.\n",
+            );
         }
         // `toml::to_string` of the format's own structs cannot fail (no maps with non-string
         // keys, no unsupported values); an empty body would fail to load and be reported.
@@ -340,7 +410,7 @@ pub fn import_png(path: impl AsRef<Path>, scale: f64, origin: [f64; 2]) -> Resul
     }];
     let mut warnings = Vec::new();
     auto_start(&mut file, &mut warnings, "a PNG floorplan has no robot");
-    Ok(Imported { file, warnings, source: shown, dialect: None, origins })
+    Ok(Imported { file, warnings, source: shown, dialect: None, origins, no_start: None, start_given: false })
 }
 
 fn read_bitmap_file(path: &Path, shown: &str) -> Result<Vec<u8>, String> {
@@ -441,16 +511,53 @@ fn shapes<'a>(boxes: &'a [BoxSpec], polygons: &'a [PolygonSpec]) -> impl Iterato
         .chain(polygons.iter().map(|p| SolidShape::Polygon { points: p.points.clone() }))
 }
 
+/// Whether the file's solids are numbers the f32 physics holds (the validation that follows
+/// refuses the others by name; nothing of that kind may reach a world built before it).
+fn sane(file: &MazeFile) -> bool {
+    let fits = |v: f64| v.is_finite() && v.abs() <= MAX_COORDINATE;
+    file.boxes.iter().all(|b| b.centre.iter().chain(&b.size).all(|&v| fits(v)) && fits(b.heading))
+        && file.polygons.iter().all(|p| p.points.iter().flatten().all(|&v| fits(v)))
+        && file.bounds.min.iter().chain(&file.bounds.max).all(|&v| fits(v))
+}
+
+/// Why the robot's pose cannot be the start, by the validation's own rules: outside the
+/// bounds of the imported solids, or its footprint within 1 mm of one (named with the
+/// model it comes from). `None` when it can (or when the solids are left to the
+/// validation's range check).
+fn start_problem(file: &MazeFile, origins: &[Origin]) -> Option<(MazeErrorKind, String)> {
+    if !sane(file) {
+        return None;
+    }
+    let (s, lo, hi) = (&file.start, file.bounds.min, file.bounds.max);
+    if !(s.x > lo[0] && s.x < hi[0] && s.y > lo[1] && s.y < hi[1]) {
+        return Some((MazeErrorKind::StartOutside, "lies outside the imported geometry's bounds".into()));
+    }
+    let solids: Vec<SolidShape> = shapes(&file.boxes, &file.polygons).collect();
+    let world = World::build(&solids, &[])?;
+    let pose = crate::geom::RobotPose::new(s.x, s.y, s.heading);
+    if world.footprint_clear(&pose) {
+        return None;
+    }
+    let named = world.nearest_solid([s.x, s.y], crate::robot::CIRCUMSCRIBED_RADIUS + 0.01).map(|(i, _)| {
+        let nb = file.boxes.len();
+        let (table, k) = if i < nb { ("boxes", i) } else { ("polygons", i - nb) };
+        let from = origins
+            .iter()
+            .find(|o| o.table == table && o.range.contains(&k))
+            .map(|o| format!(", from {}", o.what))
+            .unwrap_or_default();
+        format!(" ({table}[{k}]{from})")
+    });
+    Some((
+        MazeErrorKind::StartOverlaps,
+        format!("puts the robot's footprint on the geometry{}", named.unwrap_or_default()),
+    ))
+}
+
 /// Puts the start at the free point farthest from any solid (on a grid of at most about
 /// 250,000 points over the bounds), heading 0, and says so.
 fn auto_start(file: &mut MazeFile, warnings: &mut Vec<String>, why: &str) {
-    // The validation that follows refuses numbers the f32 physics cannot hold; nothing of
-    // that kind may reach the world built here first.
-    let fits = |v: f64| v.is_finite() && v.abs() <= MAX_COORDINATE;
-    let sane = file.boxes.iter().all(|b| b.centre.iter().chain(&b.size).all(|&v| fits(v)) && fits(b.heading))
-        && file.polygons.iter().all(|p| p.points.iter().flatten().all(|&v| fits(v)))
-        && file.bounds.min.iter().chain(&file.bounds.max).all(|&v| fits(v));
-    if !sane {
+    if !sane(file) {
         return;
     }
     let solids: Vec<SolidShape> = shapes(&file.boxes, &file.polygons).collect();
@@ -945,19 +1052,40 @@ impl<'d> Builder<'d> {
         let mut warnings = self.warnings;
         let mut origins = self.origins;
         origins.retain(|o| !o.range.is_empty());
+        let mut no_start = None;
         match self.start {
             Some((pose, loc, label)) => {
                 file.start = StartSpec { x: pose.x, y: pose.y, heading: normalize_angle(pose.a) };
-                origins.push(Origin {
-                    table: "start",
-                    range: 0..1,
-                    file: doc.file_of(loc).to_string(),
-                    line: loc.line,
-                    what: format!("the pose of {label}"),
-                });
+                let (robot_file, line) = (doc.file_of(loc).to_string(), loc.line);
+                match start_problem(&file, &origins) {
+                    None => origins.push(Origin {
+                        table: "start",
+                        range: 0..1,
+                        file: robot_file,
+                        line,
+                        what: format!("the pose of {label}"),
+                    }),
+                    Some((kind, why)) => {
+                        let s = &file.start;
+                        let why = format!("the pose ({}, {}, heading {:.4}) of {label} {why}", s.x, s.y, s.heading);
+                        warnings.push(format!(
+                            "{robot_file}:{line}: {why}: the world has no start pose; pass --start X Y HEADING \
+                             to use it (Python: start=(x, y, heading))"
+                        ));
+                        no_start = Some(NoStart { file: robot_file, line, why, kind });
+                    }
+                }
             }
             None => auto_start(&mut file, &mut warnings, "the world has no robot (position model)"),
         }
-        Ok(Imported { file, warnings, source: shown, dialect: Some(self.dialect), origins })
+        Ok(Imported {
+            file,
+            warnings,
+            source: shown,
+            dialect: Some(self.dialect),
+            origins,
+            no_start,
+            start_given: false,
+        })
     }
 }

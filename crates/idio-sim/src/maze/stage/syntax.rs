@@ -45,8 +45,11 @@ pub const MAX_ENTITIES: usize = 100_000;
 /// most [`MAX_MAZE_BYTES`]).
 pub const MAX_PARSE_STEPS: usize = 20_000_000;
 
-/// Model types the importer knows are devices (sensors, actuators), not obstacles or robots.
-pub const DEVICES: [&str; 16] = [
+/// Model types the importer knows are devices (sensors, actuators, power), not obstacles or
+/// robots: every built-in type of Stage 2.0.3 (`src/typetable.c`, with its `energy` model)
+/// and of Stage 3 and 4 (`libstage/typetable.cc`) without geometry of its own, and the
+/// sensor macros its worlds use (`sonar`, `sensor`).
+pub const DEVICES: [&str; 17] = [
     "ranger",
     "sensor",
     "laser",
@@ -63,6 +66,7 @@ pub const DEVICES: [&str; 16] = [
     "wifi",
     "speech",
     "bumper",
+    "energy",
 ];
 
 /// The model types of Stage 2.x and 3-4 besides the devices (and the GUI's `window`).
