@@ -170,6 +170,27 @@ fn a_kilometre_world_is_checked_at_the_cost_of_its_walls() {
 }
 
 #[test]
+fn a_closed_world_check_with_too_much_edge_stops_with_one_line() {
+    // A 1900 m hall combed by 950 walls 1 m apart, each 1800 m long: about 680 km of edge
+    // for the flood, far past the cap, refused in a few seconds.
+    let mut walls = String::new();
+    for k in 0..950 {
+        let x = -950.0 + 2.0 * k as f64;
+        walls.push_str(&format!("[[walls]]\nfrom = [{x}, -900.0]\nto = [{x}, 900.0]\nthickness = 0.1\n"));
+    }
+    let text = format!(
+        "format = \"idiorust-maze\"\nversion = 1\n[bounds]\nmin = [-951.0, -951.0]\nmax = [951.0, 951.0]\n\
+         [start]\nx = -949.0\ny = 0.0\nheading = 0.0\n\
+         [[boxes]]\ncentre = [0.0, -951.0]\nsize = [1902.0, 0.1]\n[[boxes]]\ncentre = [0.0, 951.0]\nsize = [1902.0, 0.1]\n\
+         [[boxes]]\ncentre = [-951.0, 0.0]\nsize = [0.1, 1902.0]\n[[boxes]]\ncentre = [951.0, 0.0]\nsize = [0.1, 1902.0]\n{walls}"
+    );
+    let e = refused(&text, MazeErrorKind::TooComplex);
+    assert_eq!(e.field.as_deref(), Some("bounds"), "{e}");
+    assert!(e.message.contains(&idio_sim::maze::MAX_CLOSURE_QUERIES.to_string()), "{e}");
+    assert!(!e.to_string().contains('\n'));
+}
+
+#[test]
 fn bench_open240_validates_as_an_open_world() {
     // Its load and course-check times are measured by `cargo bench -p idio-sim --bench maze`.
     let text = std::fs::read_to_string(mazes_dir().join("bench-open240.toml")).unwrap();

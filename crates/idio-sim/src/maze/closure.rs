@@ -70,7 +70,7 @@ impl Tree<'_> {
     fn classify(&mut self, i: usize) -> Result<(), TooComplex> {
         let n = self.nodes[i];
         self.queries += 1;
-        if self.queries > MAX_CLOSURE_QUERIES {
+        if self.queries > MAX_CLOSURE_QUERIES || self.nodes.len() > 2 * MAX_CLOSURE_QUERIES {
             return Err(TooComplex { queries: self.queries });
         }
         let (x0, x1, y0, y1) = self.cells(&n);

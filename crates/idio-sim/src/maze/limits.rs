@@ -26,10 +26,13 @@ pub const MIN_SIZE: f64 = 1e-4;
 /// query): about 100 m x 100 m at 5 cm, a few seconds of checking at most. An open world's
 /// free-area fraction is measured on a coarser grid of at most as many cells.
 pub const MAX_GRID_CELLS: usize = 1 << 22;
-/// The most distance queries the closed-world check may make (its flood refines blocks of
-/// cells only along the free space's edge, [`super::closure`]): eight times the grid above,
-/// about 10 s. Stage's largest floorplan (`SFU.world`, 1200 m x 600 m) takes about 2.3 million.
-pub const MAX_CLOSURE_QUERIES: usize = 8 * MAX_GRID_CELLS;
+/// The most distance queries the closed-world check may make, one per block of its quadtree
+/// (it refines blocks of cells only along the edge of the free space it floods,
+/// [`super::closure`]), and it may hold at most twice as many blocks (20 bytes each): a few
+/// seconds and a few hundred MB at most. Stage's largest floorplan (`SFU.world`, 1200 m x
+/// 600 m, 3,870 boxes) takes 1.0 million queries and 1.2 million blocks, `hospital.world`
+/// 0.13 million.
+pub const MAX_CLOSURE_QUERIES: usize = 1 << 23;
 /// The most doors a maze may have.
 pub const MAX_DOORS: usize = 256;
 /// The most solids (walls, boxes, polygons, discs) a maze may have, checked before anything

@@ -9,7 +9,9 @@
 //!   the model's blocks fills its `size`), moved by its `origin` and its pose (children
 //!   relative to their parent), plus `boundary 1`'s strips. Bitmap pixels become boxes, one
 //!   per merged rectangle of wall pixels, with exact pixel edges;
-//! - the first robot (`position` model): its pose is the start;
+//! - the first robot (`position` model): its pose is the start, unless its footprint is on
+//!   the geometry or outside it: then the world has no start pose ([`Imported::no_start`], a
+//!   warning) and needs one given ([`Imported::set_start`]);
 //! - nothing else: other robots, sensors outside a robot, lights, models transparent to
 //!   range sensors are listed in [`Imported::warnings`].
 //!
