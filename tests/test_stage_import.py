@@ -356,7 +356,7 @@ def test_a_kilometre_world_imports_and_an_open_one_is_refused(tmp_path: Path) ->
 
 
 def test_the_stage_worlds_script_tabulates_a_folder(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     import importlib.util
     import sys
@@ -365,7 +365,7 @@ def test_the_stage_worlds_script_tabulates_a_folder(
     spec = importlib.util.spec_from_file_location("stage_worlds", script)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # its dataclass looks itself up there
+    monkeypatch.setitem(sys.modules, spec.name, module)  # its dataclass looks itself up there
     spec.loader.exec_module(module)
     (tmp_path / "sub").mkdir()
     _world(tmp_path, DEVICES, "devices.world")
