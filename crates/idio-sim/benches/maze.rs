@@ -5,7 +5,9 @@
 //! - `maze/course/largest-room`: a room just inside the grid cap with one door, a few
 //!   seconds at most;
 //! - `maze/course/ring-100m-128-doors`: a course that floods big rooms door after door, cut
-//!   at the search's budget (`MAX_COURSE_VISITS`), a few seconds at most.
+//!   at the search's budget (`MAX_COURSE_VISITS`), a few seconds at most;
+//! - `maze/load/kilometre-room`: a 1000 m x 700 m room with a few walls (an open world the
+//!   size of Stage's largest floorplans), whose closed-world check costs what its walls cost.
 //!
 //! `cargo bench -p idio-sim --bench maze`
 
@@ -33,6 +35,8 @@ fn benches(c: &mut Criterion) {
     g.sample_size(10).measurement_time(Duration::from_secs(5));
     let open240 = text("bench-open240");
     g.bench_function("load/bench-open240", |b| b.iter(|| black_box(parse(&open240))));
+    let kilometre = common::kilometre_room(common::KILOMETRE_WALLS);
+    g.bench_function("load/kilometre-room", |b| b.iter(|| black_box(parse(&kilometre))));
     for name in ["bench-open240", "m2"] {
         let m = parse(&text(name));
         g.bench_function(format!("course/{name}"), |b| b.iter(|| black_box(m.check_course().unwrap())));

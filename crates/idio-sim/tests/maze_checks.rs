@@ -8,7 +8,7 @@ mod common;
 
 use std::sync::Arc;
 
-use common::{largest_room, maze, mazes_dir, ring, room};
+use common::{kilometre_room, largest_room, maze, mazes_dir, ring, room};
 use idio_sim::builtin::{self, BUILTIN_MAZES};
 use idio_sim::maze::solvability::MAX_COURSE_VISITS;
 use idio_sim::maze::{MAX_COORDINATE, MAX_GRID_CELLS};
@@ -125,26 +125,10 @@ fn worlds_beyond_the_f32_range_are_refused() {
     }
 }
 
-/// A 1000 m x 700 m room centred on the origin (beyond the old 5 cm grid of 2^22 cells over
-/// the bounds), with `extra` TOML.
-fn kilometre_room(extra: &str) -> String {
-    format!(
-        "format = \"idiorust-maze\"\nversion = 1\n[bounds]\nmin = [-500.0, -350.0]\nmax = [500.0, 350.0]\n\
-         [start]\nx = -499.0\ny = -349.0\nheading = 0.0\n\
-         [[walls]]\nfrom = [-500.05, -350.05]\nto = [500.05, -350.05]\nthickness = 0.1\n\
-         [[walls]]\nfrom = [-500.05, 350.05]\nto = [500.05, 350.05]\nthickness = 0.1\n\
-         [[walls]]\nfrom = [-500.05, -350.05]\nto = [-500.05, 350.05]\nthickness = 0.1\n\
-         [[walls]]\nfrom = [500.05, -350.05]\nto = [500.05, 350.05]\nthickness = 0.1\n{extra}"
-    )
-}
-
 #[test]
 fn a_kilometre_world_is_checked_at_the_cost_of_its_walls() {
     // A few walls and a box inside: the closed-world check costs what they cost.
-    let walls = "[[walls]]\nfrom = [-490.0, -350.0]\nto = [-490.0, 0.0]\nthickness = 0.1\n\
-                 [[walls]]\nfrom = [0.0, -150.0]\nto = [400.0, 300.0]\nthickness = 0.5\n\
-                 [[boxes]]\ncentre = [-200.0, -50.0]\nsize = [120.0, 80.0]\n";
-    let text = kilometre_room(walls);
+    let text = kilometre_room(common::KILOMETRE_WALLS);
     let m = parse(&text).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(m.bounds.max, [500.0, 350.0]);
     // An open world: its free area is measured on a coarser grid.

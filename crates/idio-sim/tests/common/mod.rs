@@ -117,3 +117,21 @@ pub fn largest_room() -> String {
     );
     room(side, (1.0, 1.0, 0.0), &extra)
 }
+
+/// A 1000 m x 700 m room centred on the origin (beyond the old 5 cm grid of 2^22 cells over
+/// the bounds), with `extra` TOML.
+pub fn kilometre_room(extra: &str) -> String {
+    format!(
+        "format = \"idiorust-maze\"\nversion = 1\n[bounds]\nmin = [-500.0, -350.0]\nmax = [500.0, 350.0]\n\
+         [start]\nx = -499.0\ny = -349.0\nheading = 0.0\n\
+         [[walls]]\nfrom = [-500.05, -350.05]\nto = [500.05, -350.05]\nthickness = 0.1\n\
+         [[walls]]\nfrom = [-500.05, 350.05]\nto = [500.05, 350.05]\nthickness = 0.1\n\
+         [[walls]]\nfrom = [-500.05, -350.05]\nto = [-500.05, 350.05]\nthickness = 0.1\n\
+         [[walls]]\nfrom = [500.05, -350.05]\nto = [500.05, 350.05]\nthickness = 0.1\n{extra}"
+    )
+}
+
+/// A few walls and a box for [`kilometre_room`].
+pub const KILOMETRE_WALLS: &str = "[[walls]]\nfrom = [-490.0, -350.0]\nto = [-490.0, 0.0]\nthickness = 0.1\n\
+     [[walls]]\nfrom = [0.0, -150.0]\nto = [400.0, 300.0]\nthickness = 0.5\n\
+     [[boxes]]\ncentre = [-200.0, -50.0]\nsize = [120.0, 80.0]\n";
