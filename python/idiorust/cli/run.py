@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
+from idiorust import _core
 from idiorust.cli.common import (
     UsageError,
     escape_help,
@@ -154,7 +155,13 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
             plot_maze(geometry, args.plot, [(label, log["x"], log["y"])], title=label)
         if args.replay is not None:
             label = f"{args.system} {args.paratope} seed {args.seed}"
-            replay.run_replay(log, args.maze, args.replay, title=label, speed=args.replay_speed)
+            # the maze the run had (a start given included)
+            maze = (
+                args.maze
+                if request.start is None
+                else _core.Maze.load(args.maze, start=request.start)
+            )
+            replay.run_replay(log, maze, args.replay, title=label, speed=args.replay_speed)
             print(f"replay: {args.replay}", file=err)
     else:
         ((_, summary),) = list(backend.run_batch([request], threads=1))
