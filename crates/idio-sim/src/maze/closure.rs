@@ -9,10 +9,10 @@
 //! small one whose centre is so near a solid that every cell centre is within the probe
 //! radius is blocked as a whole; any other block is cut in four, down to single cells, which
 //! take the cell rule itself. Blocks are looked at only when the flood reaches them or their
-//! edge (a wall's inside is never visited). A free block's cells are all free and connected to each other, so the flood over
-//! blocks reaches a cell outside the bounds exactly when the flood over cells does. Its cost
-//! is the free space's edge (cells along the walls the flood reaches), so a 1 km floorplan
-//! costs what its walls cost.
+//! edge (a wall's inside is never visited). A free block's cells are all free and connected
+//! to each other, so the flood over blocks reaches a cell outside the bounds exactly when the
+//! flood over cells does. Its cost is the free space's edge (cells along the walls the flood
+//! reaches), so a 1 km floorplan costs what its walls cost.
 
 use super::limits::{BOUNDARY_GRID, BOUNDARY_PROBE_RADIUS, MAX_CLOSURE_QUERIES};
 use crate::world::World;
@@ -167,7 +167,7 @@ fn flood(
         if let Some(p) = [lo, [hi[0], lo[1]], [lo[0], hi[1]], hi].into_iter().find(|&p| outside(p)) {
             return Ok((Some(p), [cells, tree.queries]));
         }
-        cells += ((x1 - x0) * (y1 - y0)) as usize;
+        cells += (x1 - x0) as usize * (y1 - y0) as usize;
         // The ring of cells about the block: its 8-neighbours.
         let mut ring: Vec<usize> = Vec::new();
         let (rx0, rx1) = (x0.saturating_sub(1), (x1 + 1).min(nx));
