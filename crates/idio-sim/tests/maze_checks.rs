@@ -8,7 +8,7 @@ mod common;
 
 use std::sync::Arc;
 
-use common::{largest_room, maze, mazes_dir, ring, room};
+use common::{kilometre_room, largest_room, maze, mazes_dir, ring, room};
 use idio_sim::builtin::{self, BUILTIN_MAZES};
 use idio_sim::maze::solvability::MAX_COURSE_VISITS;
 use idio_sim::maze::{MAX_COORDINATE, MAX_GRID_CELLS};
@@ -117,17 +117,61 @@ fn huge_coordinates_and_sizes_are_refused_before_the_physics_sees_them() {
 // ---- the grid work -----------------------------------------------------------------------
 
 #[test]
-fn worlds_too_large_for_the_grid_checks_are_refused() {
+fn worlds_beyond_the_f32_range_are_refused() {
     for max in ["[1e6, 1e6]", "[14000.0, 10000.0]"] {
         let text = m1_text().replace("max = [14.0, 10.0]", &format!("max = {max}"));
         let e = refused(&text, MazeErrorKind::OutOfRange);
         assert_eq!(e.field.as_deref(), Some("bounds.max[0]"), "{e}");
     }
-    // 1 km x 1 km at the origin: within f32's range, too many cells for the checks.
-    let text = room(990.0, (1.0, 1.0, 0.0), "");
-    let e = refused(&text, MazeErrorKind::TooComplex);
+}
+
+#[test]
+fn a_kilometre_world_is_checked_at_the_cost_of_its_walls() {
+    // A few walls and a box inside: the closed-world check costs what they cost.
+    let text = kilometre_room(common::KILOMETRE_WALLS);
+    let m = parse(&text).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(m.bounds.max, [500.0, 350.0]);
+    // An open world: its free area is measured on a coarser grid.
+    let course = m.check_course().unwrap();
+    assert!(course.open_world() && course.free_area_fraction > 0.9, "{}", course.free_area_fraction);
+    // A 0.5 m gap in the far east wall is still a way out.
+    let east = "[[walls]]\nfrom = [500.05, -350.05]\nto = [500.05, 350.05]\nthickness = 0.1\n";
+    assert!(text.contains(east));
+    let gap = "[[walls]]\nfrom = [500.05, -350.05]\nto = [500.05, 100.0]\nthickness = 0.1\n\
+               [[walls]]\nfrom = [500.05, 100.5]\nto = [500.05, 350.05]\nthickness = 0.1\n";
+    let e = refused(&text.replace(east, gap), MazeErrorKind::OpenBoundary);
+    assert!(e.message.contains("could leave"), "{e}");
+    // A 0.2 m slit is not (the robot is 0.33 m wide).
+    let slit = gap.replace("100.5", "100.2");
+    parse(&text.replace(east, &slit)).unwrap_or_else(|e| panic!("{e}"));
+    // With doors, the course check's grid still caps the bounds.
+    let door = "[[walls]]\nfrom = [20.0, -350.0]\nto = [20.0, 10.0]\nthickness = 0.1\n\
+                [[walls]]\nfrom = [20.0, 11.1]\nto = [20.0, 350.0]\nthickness = 0.1\n\
+                [[doors]]\nopening = [[20.0, 10.05], [20.0, 11.05]]\nmarker = { centre = [20.0, 10.55], size = 0.3 }\n";
+    let e = refused(&kilometre_room(door), MazeErrorKind::TooComplex);
     assert_eq!(e.field.as_deref(), Some("bounds"), "{e}");
     assert!(e.message.contains(&MAX_GRID_CELLS.to_string()), "{e}");
+}
+
+#[test]
+fn a_closed_world_check_with_too_much_edge_stops_with_one_line() {
+    // A 1900 m hall combed by 950 walls 1 m apart, each 1800 m long: about 680 km of edge
+    // for the flood, far past the cap, refused in a few seconds.
+    let mut walls = String::new();
+    for k in 0..950 {
+        let x = -950.0 + 2.0 * k as f64;
+        walls.push_str(&format!("[[walls]]\nfrom = [{x}, -900.0]\nto = [{x}, 900.0]\nthickness = 0.1\n"));
+    }
+    let text = format!(
+        "format = \"idiorust-maze\"\nversion = 1\n[bounds]\nmin = [-951.0, -951.0]\nmax = [951.0, 951.0]\n\
+         [start]\nx = -949.0\ny = 0.0\nheading = 0.0\n\
+         [[boxes]]\ncentre = [0.0, -951.0]\nsize = [1902.0, 0.1]\n[[boxes]]\ncentre = [0.0, 951.0]\nsize = [1902.0, 0.1]\n\
+         [[boxes]]\ncentre = [-951.0, 0.0]\nsize = [0.1, 1902.0]\n[[boxes]]\ncentre = [951.0, 0.0]\nsize = [0.1, 1902.0]\n{walls}"
+    );
+    let e = refused(&text, MazeErrorKind::TooComplex);
+    assert_eq!(e.field.as_deref(), Some("bounds"), "{e}");
+    assert!(e.message.contains(&idio_sim::maze::MAX_CLOSURE_QUERIES.to_string()), "{e}");
+    assert!(!e.to_string().contains('\n'));
 }
 
 #[test]

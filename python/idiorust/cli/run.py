@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
+from idiorust import _core
 from idiorust.cli.common import (
     UsageError,
     escape_help,
@@ -17,6 +18,7 @@ from idiorust.cli.common import (
     log_arrays,
     replay_suffix,
     seed_type,
+    start_option,
     system_type,
     variant_option,
     variant_overrides,
@@ -70,6 +72,7 @@ def add_parser(sub: Any) -> None:
         "Python, module:Class or module:Class(key=value, ...)",
     )
     p.add_argument("--maze", required=True, help="builtin maze name or maze file")
+    start_option(p)
     p.add_argument(
         "--paratope", default="D1", help=f"{', '.join(PARATOPES)} or a paratope file (D1)"
     )
@@ -140,6 +143,7 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         replicate=0,
         seed=args.seed,
         params=params,
+        start=None if args.start is None else (args.start[0], args.start[1], args.start[2]),
     )
     if args.replay is not None:
         if args.replay.suffix.lower() == ".mcap":
@@ -163,12 +167,18 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
             maze = replay.load_native_maze(args.maze) if mcap else None
             write_log(log, args.log, maze=maze, identity=identity)
         if args.plot is not None:
-            geometry = backend.load_maze(args.maze).geometry
+            geometry = backend.load_maze(args.maze, request.start).geometry
             label = f"{args.system} {args.paratope} seed {args.seed}"
             plot_maze(geometry, args.plot, [(label, log["x"], log["y"])], title=label)
         if args.replay is not None:
             label = f"{args.system} {args.paratope} seed {args.seed}"
-            replay.run_replay(log, args.maze, args.replay, title=label, speed=args.replay_speed)
+            # the maze the run had (a start given included)
+            maze = (
+                args.maze
+                if request.start is None
+                else _core.Maze.load(args.maze, start=request.start)
+            )
+            replay.run_replay(log, maze, args.replay, title=label, speed=args.replay_speed)
             print(f"replay: {args.replay}", file=err)
     else:
         ((_, summary),) = list(backend.run_batch([request], threads=1))
