@@ -121,8 +121,11 @@ pub struct Imported {
 /// A world without a start pose: where its robot is and why its pose is not one.
 #[derive(Debug, Clone)]
 pub struct NoStart {
+    /// The world file that places the robot (the world or one of its includes).
     pub file: String,
+    /// The line of the robot's model in that file.
     pub line: usize,
+    /// What the pose overlaps, or where it lies outside, in the warning's words.
     pub why: String,
     /// `StartOverlaps` or `StartOutside`, as the validation would say of the pose.
     pub kind: MazeErrorKind,
