@@ -28,7 +28,7 @@ pub const MIN_SIZE: f64 = 1e-4;
 pub const MAX_GRID_CELLS: usize = 1 << 22;
 /// The most distance queries the closed-world check may make, one per block of its quadtree
 /// (it refines blocks of cells only along the edge of the free space it floods,
-/// [`super::closure`]), and it may hold at most twice as many blocks (20 bytes each): a few
+/// `maze::closure`), and it may hold at most twice as many blocks (20 bytes each): a few
 /// seconds and a few hundred MB at most. Stage's largest floorplan (`SFU.world`, 1200 m x
 /// 600 m, 3,870 boxes) takes 1.0 million queries and 1.2 million blocks, `hospital.world`
 /// 0.13 million.
