@@ -89,11 +89,13 @@ def _study_argument(q: argparse.ArgumentParser, section: Section, argument: Argu
 
 
 #: The command line's spelling and reading of each study option a section may read beyond
-#: the common ones (``StudyOptions.seed``, the bootstrap seed, has none: the default is fixed).
+#: the common ones (``StudyOptions.seed``, the bootstrap seed, has none: the default is fixed);
+#: an option read as ``None`` is a flag (given: ``True``).
 _STUDY_OPTIONS: Final[dict[str, tuple[str, Any, str]]] = {
     "paratopes": ("--paratopes", str, "NAMES"),
     "seed_salt": ("--seed-salt", int, "N"),
     "n_resamples": ("--resamples", positive_int, "N"),
+    "mcap": ("--mcap", None, ""),
 }
 
 
@@ -116,6 +118,15 @@ def add_parser(sub: Any) -> None:
             if name not in _STUDY_OPTIONS:
                 continue
             flag, kind, metavar = _STUDY_OPTIONS[name]
+            if kind is None:
+                q.add_argument(
+                    flag,
+                    dest=f"option_{name}",
+                    action="store_true",
+                    default=None,
+                    help=escape_help(OPTION_HELP[name]),
+                )
+                continue
             q.add_argument(
                 flag,
                 dest=f"option_{name}",

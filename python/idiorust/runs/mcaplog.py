@@ -31,6 +31,7 @@ __all__ = [
     "TOPICS",
     "mcap_topics",
     "read_mcap",
+    "require_mcap",
     "write_mcap",
 ]
 
@@ -108,6 +109,18 @@ def _nanoseconds(t: np.ndarray) -> list[int]:
     return [round(float(s) * _NS) for s in t]
 
 
+def require_mcap(where: object) -> None:
+    """A ``ConfigError`` naming ``where`` unless the mcap package (the ``mcap`` extra) that
+    :func:`write_mcap` writes with can be imported: callers that write many logs ask before
+    their runs start."""
+    try:
+        import mcap.writer  # noqa: F401
+    except ImportError:
+        raise ConfigError(
+            f"{where}: an MCAP log needs the mcap package: pip install idiorust[mcap]"
+        ) from None
+
+
 def write_mcap(
     log: Mapping[str, np.ndarray],
     path: Path,
@@ -116,12 +129,9 @@ def write_mcap(
 ) -> None:
     """Write a full log of a run on ``maze`` as MCAP (ROS 2 profile, CDR messages).
     ``identity`` (maze, system, paratope, seed) goes into the file's metadata."""
-    try:
-        from mcap.writer import Writer
-    except ImportError:
-        raise ConfigError(
-            f"{path}: an MCAP log needs the mcap package: pip install idiorust[mcap]"
-        ) from None
+    require_mcap(path)
+    from mcap.writer import Writer
+
     missing = [c for c in MCAP_COLUMNS if log.get(c) is None]
     if missing:
         raise ConfigError(

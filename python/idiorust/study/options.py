@@ -50,8 +50,9 @@ class StudyOptions:
     ``paratopes`` and ``seed_salt`` draw the runs (``crn_seed``); ``threads`` (default: every
     core), ``engine`` (default: this machine's) and ``progress`` run them; ``make_plots``
     draws the pictures; ``n_resamples`` bootstrap resamples seeded by ``seed`` give the
-    intervals. A section that does not read an option refuses a value other than the default
-    (:meth:`check`), so nothing given is silently ignored."""
+    intervals; ``mcap`` also writes each logged run as an MCAP file (docs/mcap.md). A section
+    that does not read an option refuses a value other than the default (:meth:`check`), so
+    nothing given is silently ignored."""
 
     params: Params | None = None
     paratopes: tuple[str, ...] = STUDY_PARATOPES
@@ -62,6 +63,7 @@ class StudyOptions:
     make_plots: bool = True
     n_resamples: int = STUDY_RESAMPLES
     seed: int = 0
+    mcap: bool = False
 
     def __post_init__(self) -> None:
         if self.params is not None and not isinstance(self.params, Params):
@@ -94,7 +96,7 @@ class StudyOptions:
             isinstance(self.threads, bool) or not isinstance(self.threads, int) or self.threads < 1
         ):
             raise ConfigError(f"study options: threads must be an int >= 1, got {self.threads!r}")
-        for name in ("progress", "make_plots"):
+        for name in ("progress", "make_plots", "mcap"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(
                     f"study options: {name} must be True or False, got {getattr(self, name)!r}"
@@ -111,9 +113,16 @@ class StudyOptions:
         reads, why = SECTION_OPTIONS[section]
         defaults = {f.name: f.default for f in fields(StudyOptions)}
         changed = [n for n in _OPTIONAL if n not in reads and getattr(self, n) != defaults[n]]
-        if changed:
+        reasons: dict[str, list[str]] = {}
+        for name in changed:
+            reasons.setdefault(_WHY_NOT.get(name, why), []).append(name)
+        if reasons:
             raise ConfigError(
-                f"study {section}: option(s) {', '.join(changed)} do not apply ({why})"
+                f"study {section}: "
+                + "; ".join(
+                    f"option(s) {', '.join(names)} do not apply ({reason})"
+                    for reason, names in reasons.items()
+                )
             )
         return self
 
@@ -131,13 +140,18 @@ DEFAULT_OPTIONS: Final = StudyOptions()
 
 #: The options every section reads.
 COMMON_OPTIONS: Final = ("params", "threads", "engine", "progress", "make_plots")
-_OPTIONAL: Final = ("paratopes", "seed_salt", "n_resamples", "seed")
-_EVERY: Final = (_OPTIONAL, "")
+#: The options that draw the runs and bootstrap the intervals (sections with every one of
+#: them read all but ``mcap``).
+_DRAWING: Final = ("paratopes", "seed_salt", "n_resamples", "seed")
+_OPTIONAL: Final = (*_DRAWING, "mcap")
+_EVERY: Final = (_DRAWING, "")
+#: Why a section does not read an option, where that is the option's and not the section's.
+_WHY_NOT: Final = {"mcap": "only the mechanisms section logs its runs"}
 #: Per section, the options beyond :data:`COMMON_OPTIONS` it reads (it refuses the others
 #: when not at their defaults) and why it does not read the rest.
 SECTION_OPTIONS: Final[dict[str, tuple[tuple[str, ...], str]]] = {
     "robustness": (("n_resamples", "seed"), "the protocol fixes its paratopes and seeds"),
-    "mechanisms": (("paratopes", "seed_salt"), "the section bootstraps no interval"),
+    "mechanisms": (("paratopes", "seed_salt", "mcap"), "the section bootstraps no interval"),
     "mazes": _EVERY,
     "mu": _EVERY,
     "rm": _EVERY,
@@ -151,4 +165,6 @@ OPTION_HELP: Final = {
     "paratopes": "paratopes the runs are split over",
     "seed_salt": "seed salt of the runs' seeds",
     "n_resamples": "bootstrap resamples",
+    "mcap": "also write each logged run as an MCAP file (ROS 2 messages, idiorust[mcap]) "
+    "in logs-mcap/",
 }

@@ -25,6 +25,7 @@ paper: the sizes, levels and seeds are the arguments, and the report states them
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -46,6 +47,7 @@ from idiorust.errors import ConfigError
 from idiorust.plan.plans import PAPER_RUNS, Params, Plan, World
 from idiorust.report.reproduction import classify_findings
 from idiorust.runs.logstore import LogDataset, stream_logged_runs
+from idiorust.runs.mcaplog import require_mcap, write_mcap
 from idiorust.runs.runner import execute_requests, run_plan
 from idiorust.runs.store import ResultStore
 from idiorust.stats import analysis, inference
@@ -76,6 +78,7 @@ __all__ = [
     "CLAIMS",
     "CLAIM_COLUMNS",
     "DEFAULT_FAMILY",
+    "MCAP_LOGS",
     "SECTIONS",
     "Claim",
     "MazeFamily",
@@ -84,6 +87,7 @@ __all__ = [
     "claim_effects",
     "claim_labels",
     "mazes_study",
+    "mcap_name",
     "mechanisms_study",
     "robustness_mismatch",
     "robustness_study",
@@ -727,6 +731,19 @@ def _group_means(frame: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
     return out.reset_index()
 
 
+#: The folder of a mechanisms study's MCAP logs (``--mcap``), beside ``logs``.
+MCAP_LOGS: Final = "logs-mcap"
+
+
+def mcap_name(identity: Mapping[str, object]) -> str:
+    """The MCAP file name of a logged run (its log dataset identity): system, paratope,
+    replicate and the first 12 hex digits of the SHA-256 of its key, so two runs never share
+    a name (and one name is one component, :func:`safe_name`)."""
+    digest = hashlib.sha256(str(identity["key"]).encode()).hexdigest()[:12]
+    stem = f"{identity['system']}_{identity['paratope']}_r{identity['replicate']}_{digest}"
+    return f"{safe_name(stem)}.mcap"
+
+
 def mechanisms_study(
     backend: Backend,
     out: str | Path,
@@ -754,15 +771,21 @@ def mechanisms_study(
     ``rooms.csv`` (time and stalls per course segment), ``concentration_use.csv`` (I_D),
     the pictures and ``report.md``. ``options`` give the runs' parameters, paratopes and seed
     salt; their engine (default: this machine's cores) runs the logged runs, a chunk of
-    ``chunk`` at a time; the logs come back to this process and are written here."""
+    ``chunk`` at a time; the logs come back to this process and are written here. With
+    ``options.mcap`` every run read from the logs (run now or before) is also written as
+    one MCAP file in ``logs-mcap`` (:func:`mcap_name`; docs/mcap.md)."""
     o = study_options(options, "mechanisms")
     params, paratopes, seed_salt = o.params, o.paratopes, o.seed_salt
     threads, engine = o.threads, o.engine
+    if o.mcap:
+        require_mcap("study mechanisms --mcap")  # before any run, not after them all
     backend.load_maze(maze)
     check_count("runs", runs, MAX_RUNS)
     plan = _mechanism_plan(world, maze, runs, systems, baselines, paratopes, params, seed_salt)
     directory = section_dir(out, "mechanisms")
     dataset = LogDataset(output_path(directory, "logs"))
+    mcap_dir = output_dir(output_path(directory, MCAP_LOGS)) if o.mcap else None
+    native_maze = _core.Maze.load(maze) if o.mcap else None  # the sensors at the logged poses
     requests = plan.requests(plan.worlds[0])
     with ResultStore(output_path(out, "results.sqlite")) as store:
 
@@ -805,6 +828,9 @@ def mechanisms_study(
         request = keys[key]
         summary = summaries[key]
         tag = {"system": request.system, "paratope": request.paratope, "key": key}
+        if mcap_dir is not None and native_maze is not None:
+            given = {k: v for k, v in log.items() if v is not None}
+            write_mcap(given, output_path(mcap_dir, mcap_name(identity)), native_maze, identity)
         mech = analysis.run_mechanisms(log, cycle_k=cycle_k, lock_k=lock_k)
         per_run.append(
             {
@@ -884,6 +910,7 @@ def mechanisms_study(
         decay=decay,
         runs=len(run_table),
         logs=str(dataset.path),
+        **({"mcap_logs": str(mcap_dir)} if mcap_dir is not None else {}),
     )
     write.json("meta", meta)
     pictures: list[tuple[str, str]] = []
@@ -1035,7 +1062,12 @@ def _mechanisms_report(
         "there (s), stall onsets and alternatives.",
         "",
         "Files: `runs.csv`, `systems.csv`, `paratopes.csv`, `alternative_ranks.csv`, "
-        "`rooms.csv`, `concentration_use.csv`, `meta.json`; the logs: `logs/` (Parquet).",
+        "`rooms.csv`, `concentration_use.csv`, `meta.json`; the logs: `logs/` (Parquet)"
+        + (
+            f", `{MCAP_LOGS}/` (one MCAP file per run, ROS 2 messages)."
+            if "mcap_logs" in meta
+            else "."
+        ),
     ]
     return lines
 
