@@ -32,7 +32,9 @@ def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
     return code, out, err
 
 
-def test_a_resumed_study_writes_every_logged_run_as_mcap(tmp_path: Path) -> None:
+def test_a_resumed_study_writes_every_logged_run_as_mcap(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     require("mcap")
     from idiorust.runs.mcaplog import MCAP_COLUMNS
 
@@ -67,6 +69,13 @@ def test_a_resumed_study_writes_every_logged_run_as_mcap(tmp_path: Path) -> None
             np.testing.assert_array_equal(columns["concentrations"], log["concentrations"])
         else:
             assert columns["concentrations"] is None and log["concentrations"] is None
+    # one writer: the file of a run is the bytes its export from the dataset writes
+    identity = runs[0][0]
+    export = tmp_path / "export.mcap"
+    argv = ["replay", str(again.directory / "logs"), "--key", str(identity["key"])]
+    code, _, err = run(capsys, *argv, "--out", str(export))
+    assert code == 0, err
+    assert export.read_bytes() == (folder / study.mcap_name(identity)).read_bytes()
 
 
 def test_mcap_names_are_safe_and_unique() -> None:
