@@ -41,8 +41,8 @@ fn macro_instances_share_their_macros_properties() {
     // 12,000 values in a macro, 1,500 instances: 18,000,000 values in the world (within the
     // parser's budget), 430 MB as copies, from 33 KB of text.
     let text = format!("define m model ( big [{}] )\n{}", "1 ".repeat(12_000), "m ( )\n".repeat(1500));
-    let dir = std::env::temp_dir().join(format!("idiorust-alloc-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::Builder::new().prefix("idiorust-alloc-").tempdir().unwrap();
+    let dir = tmp.path();
     let path = dir.join("shared.world");
     std::fs::write(&path, &text).unwrap();
     let mut values = 0;

@@ -17,12 +17,9 @@ use idio_sim::{Maze, MazeError, MazeErrorKind};
 /// Text that must never appear in an error.
 const SECRET: &str = "SECRETTOKEN12345";
 
-/// A fresh directory for one test's files.
-fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("idiorust-hostile-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh directory for one test's files, removed when the test ends.
+fn dir(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("idiorust-hostile-{name}-")).tempdir().unwrap()
 }
 
 fn write(d: &Path, name: &str, text: &str) -> PathBuf {
@@ -54,8 +51,9 @@ fn outside(e: &MazeError, why: &str) {
 
 #[test]
 fn includes_outside_the_folder_are_refused_by_name() {
-    let d = dir("includes");
-    let secret = write(&d, "secret.txt", &format!("api_key = \"{SECRET}\"\n"));
+    let tmp = dir("includes");
+    let d = tmp.path();
+    let secret = write(d, "secret.txt", &format!("api_key = \"{SECRET}\"\n"));
     let w = d.join("world");
     std::fs::create_dir_all(w.join("sub")).unwrap();
     // An absolute path, named in the main file: quoted, so the user sees what to fix.
@@ -100,12 +98,13 @@ fn includes_outside_the_folder_are_refused_by_name() {
 
 #[test]
 fn includes_inside_the_folder_still_work() {
-    let d = dir("inside");
+    let tmp = dir("inside");
+    let d = tmp.path();
     std::fs::create_dir_all(d.join("sub")).unwrap();
-    write(&d, "common.inc", "define wall model ( color \"black\" )\n");
+    write(d, "common.inc", "define wall model ( color \"black\" )\n");
     // Down into a subfolder and back up to the world's folder, `.`, and a symbolic link to a
     // file in the folder.
-    write(&d, "sub/a.inc", "include \"../common.inc\"\n");
+    write(d, "sub/a.inc", "include \"../common.inc\"\n");
     #[cfg(unix)]
     std::os::unix::fs::symlink(d.join("common.inc"), d.join("link.inc")).unwrap();
     #[cfg(unix)]
@@ -113,7 +112,7 @@ fn includes_inside_the_folder_still_work() {
     #[cfg(not(unix))]
     let link = "";
     let world = write(
-        &d,
+        d,
         "w.world",
         &format!("include \"./sub/a.inc\"\n{link}{ROOM}wall ( pose [1 1 0 0] size [0.5 0.5 1] )\n"),
     );
@@ -124,7 +123,8 @@ fn includes_inside_the_folder_still_work() {
 
 #[test]
 fn bitmaps_outside_the_folder_are_refused_by_name() {
-    let d = dir("bitmaps");
+    let tmp = dir("bitmaps");
+    let d = tmp.path();
     let w = d.join("world");
     std::fs::create_dir_all(&w).unwrap();
     let far = d.join("far.png");
@@ -156,40 +156,41 @@ fn bitmaps_outside_the_folder_are_refused_by_name() {
 
 #[test]
 fn errors_quote_only_the_named_file_and_never_what_a_syntax_error_found() {
-    let d = dir("quotes");
+    let tmp = dir("quotes");
+    let d = tmp.path();
     // An included world file: its names and values are pointed at, not shown.
-    write(&d, "names.inc", &format!("\n  {SECRET} ( )\n"));
-    let e = stage::import_world(write(&d, "a.world", "include \"names.inc\"\n")).unwrap_err();
+    write(d, "names.inc", &format!("\n  {SECRET} ( )\n"));
+    let e = stage::import_world(write(d, "a.world", "include \"names.inc\"\n")).unwrap_err();
     assert_eq!((e.kind, e.line), (MazeErrorKind::UnknownModel, Some(2)), "{e}");
     assert!(e.file.ends_with("names.inc") && e.message.contains("at column 3"), "{e}");
-    write(&d, "values.inc", &format!("define box model ( size [1 0 1] name \"{SECRET}\" )\n"));
-    let e = stage::import_world(write(&d, "b.world", &format!("include \"values.inc\"\n{ROOM}box ( )\n"))).unwrap_err();
+    write(d, "values.inc", &format!("define box model ( size [1 0 1] name \"{SECRET}\" )\n"));
+    let e = stage::import_world(write(d, "b.world", &format!("include \"values.inc\"\n{ROOM}box ( )\n"))).unwrap_err();
     assert_eq!((e.kind, e.line), (MazeErrorKind::NonPositive, Some(1)), "{e}");
     assert!(e.message == "`size` must be positive", "{e}");
-    write(&d, "number.inc", "define box model ( ranger_return 1.2.3 )\n");
-    let e = stage::import_world(write(&d, "c.world", "include \"number.inc\"\nbox ( )\n")).unwrap_err();
+    write(d, "number.inc", "define box model ( ranger_return 1.2.3 )\n");
+    let e = stage::import_world(write(d, "c.world", "include \"number.inc\"\nbox ( )\n")).unwrap_err();
     assert_eq!(e.kind, MazeErrorKind::WrongType);
     assert!(e.message.contains("the value at column 34 is not a number") && !e.message.contains("1.2.3"), "{e}");
-    write(&d, "parent.inc", &format!("define box {SECRET} ( )\n"));
-    let e = stage::import_world(write(&d, "d.world", "include \"parent.inc\"\nbox ( )\n")).unwrap_err();
+    write(d, "parent.inc", &format!("define box {SECRET} ( )\n"));
+    let e = stage::import_world(write(d, "d.world", "include \"parent.inc\"\nbox ( )\n")).unwrap_err();
     assert!(e.file.ends_with("parent.inc") && e.message.contains("unknown parent of the macro"), "{e}");
     // A model named in an include is not named in its warning either.
-    write(&d, "cam.inc", &format!("define eye camera ( name \"{SECRET}\" )\neye ( )\n"));
-    let imported = stage::import_world(write(&d, "e.world", &format!("{ROOM}include \"cam.inc\"\n"))).unwrap();
+    write(d, "cam.inc", &format!("define eye camera ( name \"{SECRET}\" )\neye ( )\n"));
+    let imported = stage::import_world(write(d, "e.world", &format!("{ROOM}include \"cam.inc\"\n"))).unwrap();
     assert!(imported.warnings.iter().any(|w| w.contains("cam.inc:2: camera not imported")), "{:?}", imported.warnings);
     assert!(!imported.to_toml().contains(SECRET));
     // The file the user named may be quoted where that helps...
-    let e = stage::import_world(write(&d, "f.world", "\nflorplan ( )\n")).unwrap_err();
+    let e = stage::import_world(write(d, "f.world", "\nflorplan ( )\n")).unwrap_err();
     assert!(e.message.contains("unknown model type or macro `florplan` at column 1"), "{e}");
     // ...but not in a syntax error, where it may be no world at all: line, column, what was
     // expected and what kind of token was found.
-    let e = stage::import_world(write(&d, "g.world", &format!("api_key {SECRET}\n"))).unwrap_err();
+    let e = stage::import_world(write(d, "g.world", &format!("api_key {SECRET}\n"))).unwrap_err();
     assert_eq!((e.kind, e.line), (MazeErrorKind::Syntax, Some(1)), "{e}");
     assert_eq!(
         e.message,
         "syntax error: the name at column 1 must be followed by a value, a [tuple] or `(`, found a word at column 9"
     );
-    let e = stage::import_world(write(&d, "h.world", &format!("model ( pose [1 2 {SECRET}] )\n"))).unwrap_err();
+    let e = stage::import_world(write(d, "h.world", &format!("model ( pose [1 2 {SECRET}] )\n"))).unwrap_err();
     assert!(e.message.contains("bad tuple `pose`: expected numbers or strings, found a word at column 19"), "{e}");
     // The maze format: a TOML file of some other kind shows none of its values.
     let e = Maze::from_toml_str(&format!("format = \"{SECRET}\"\n"), "other.toml").unwrap_err();
@@ -207,14 +208,15 @@ fn amplifier(values: usize, instances: usize) -> String {
 
 #[test]
 fn macro_copies_are_shared_and_counted() {
-    let d = dir("macros");
+    let tmp = dir("macros");
+    let d = tmp.path();
     // 5,000 values, 5,000 instances: 25,000,000 values to instantiate from 40 KB of text (600
     // MB when each instance had its own copy, and one step each for the budget), past the
     // budget: refused, at once.
     let text = amplifier(5000, 5000);
     assert!(5000 * 5000 > MAX_PARSE_STEPS && text.len() < 50_000);
     let t = Instant::now();
-    let e = stage::import_world(write(&d, "bomb.world", &text)).unwrap_err();
+    let e = stage::import_world(write(d, "bomb.world", &text)).unwrap_err();
     assert_eq!(e.kind, MazeErrorKind::TooComplex, "{e}");
     assert!(e.message.contains(&format!("more than {MAX_PARSE_STEPS} steps")), "{e}");
     assert!(t.elapsed() < Duration::from_secs(10), "{:?}", t.elapsed());
@@ -223,10 +225,10 @@ fn macro_copies_are_shared_and_counted() {
     let text = amplifier(110_000, 1000);
     assert!((220_000..240_000).contains(&text.len()));
     let t = Instant::now();
-    assert_eq!(stage::import_world(write(&d, "reported.world", &text)).unwrap_err().kind, MazeErrorKind::TooComplex);
+    assert_eq!(stage::import_world(write(d, "reported.world", &text)).unwrap_err().kind, MazeErrorKind::TooComplex);
     assert!(t.elapsed() < Duration::from_secs(10), "{:?}", t.elapsed());
     // Within the budget, every instance holds the macro's one copy of its properties.
-    let path = write(&d, "shared.world", &amplifier(4000, 1000));
+    let path = write(d, "shared.world", &amplifier(4000, 1000));
     let doc = syntax::parse(&mut Disk, &path, &std::fs::read(&path).unwrap()).unwrap();
     assert_eq!(doc.entities.len(), 1001);
     assert_eq!(doc.layers.len(), 1, "one layer of properties read, the macro's");
@@ -237,7 +239,8 @@ fn macro_copies_are_shared_and_counted() {
 
 #[test]
 fn a_bitmap_is_decoded_once_however_many_models_use_it() {
-    let d = dir("decode");
+    let tmp = dir("decode");
+    let d = tmp.path();
     // 2048 x 2048 pixels (16 KB of PNG): decoding it for each of 300 models took most of a
     // minute, and the fifth decode passes the pixels all of a world's bitmaps may have
     // together (16,777,216).
@@ -247,7 +250,7 @@ fn a_bitmap_is_decoded_once_however_many_models_use_it() {
         text.push_str(&format!("m ( pose [{} {} 0 0] )\n", 0.1 * (i % 15) as f64, 0.1 * (i / 15) as f64 - 1.0));
     }
     let t = Instant::now();
-    let imported = stage::import_world(write(&d, "many.world", &text)).unwrap();
+    let imported = stage::import_world(write(d, "many.world", &text)).unwrap();
     assert_eq!(imported.file.boxes.len(), 304, "one box per model and the four strips");
     assert!(t.elapsed() < Duration::from_secs(10), "{:?}", t.elapsed());
     // Two different files of 9 Mpx each: past the 16 Mpx of one world's bitmaps.
@@ -255,7 +258,7 @@ fn a_bitmap_is_decoded_once_however_many_models_use_it() {
     let text =
         format!("{ROOM}model ( bitmap \"b.png\" size [0.1 0.1 1] )\nmodel ( bitmap \"c.png\" size [0.1 0.1 1] )\n");
     png(&d.join("b.png"), 3000, 3000, |x, y| x < 8 && y < 8);
-    let e = stage::import_world(write(&d, "two.world", &text)).unwrap_err();
+    let e = stage::import_world(write(d, "two.world", &text)).unwrap_err();
     assert_eq!((e.kind, e.line), (MazeErrorKind::TooLarge, Some(4)), "{e}");
     assert!(e.message.contains("the bitmaps of one world may have together"), "{e}");
 }
@@ -313,13 +316,14 @@ fn coincident_solids_up_to_the_limit_validate_quickly_and_one_more_is_refused() 
 
 #[test]
 fn imports_count_their_solids_before_making_them() {
-    let d = dir("count");
+    let tmp = dir("count");
+    let d = tmp.path();
     assert_eq!(MAX_IMPORTED_SOLIDS, MAX_SOLIDS);
     // A checkerboard of 320 x 320 pixels: 51,200 boxes, one per wall pixel.
     png(&d.join("checks.png"), 320, 320, |x, y| (x + y) % 2 == 0);
     let e = stage::import_png(d.join("checks.png"), 0.01, [0.0, 0.0]).unwrap_err();
     assert_eq!(e.kind, MazeErrorKind::TooComplex, "{e}");
-    let world = write(&d, "checks.world", &format!("{ROOM}model ( size [3 3 1] bitmap \"checks.png\" )\n"));
+    let world = write(d, "checks.world", &format!("{ROOM}model ( size [3 3 1] bitmap \"checks.png\" )\n"));
     let e = stage::import_world(&world).unwrap_err();
     assert_eq!((e.kind, e.line), (MazeErrorKind::TooComplex, Some(3)), "{e}");
     assert!(e.message.contains(&format!("more than the {MAX_IMPORTED_SOLIDS} an import may have")), "{e}");
@@ -327,11 +331,12 @@ fn imports_count_their_solids_before_making_them() {
 
 #[test]
 fn a_line_break_in_a_file_name_stays_inside_toml_strings() {
-    let d = dir("newline");
+    let tmp = dir("newline");
+    let d = tmp.path();
     let name = "two\nlines";
     // A camera: a warning naming the world's file, line break and all.
     let text = format!("{ROOM}model ( pose [1 1 0 0] size [0.5 0.5 1] )\ncamera ( )\n");
-    let world = write(&d, &format!("{name}.world"), &text);
+    let world = write(d, &format!("{name}.world"), &text);
     let imported = stage::import_world(&world).unwrap();
     assert_eq!(imported.warnings.len(), 1, "{:?}", imported.warnings);
     let text = imported.to_toml();
@@ -348,7 +353,8 @@ fn a_line_break_in_a_file_name_stays_inside_toml_strings() {
 
 #[test]
 fn worlds_far_from_the_origin_are_refused_by_the_f32_rule() {
-    let d = dir("far");
+    let tmp = dir("far");
+    let d = tmp.path();
     let p = d.join("room.png");
     png(&p, 40, 40, |x, y| x == 0 || y == 0 || x == 39 || y == 39);
     for (origin, shown) in [([1e17, 0.0], "(1e17, 0)"), ([0.0, -2e3], "(0, -2000)")] {
@@ -365,19 +371,20 @@ fn worlds_far_from_the_origin_are_refused_by_the_f32_rule() {
     stage::import_png(&p, 0.05, [-1.0, -1.0]).unwrap().to_maze().unwrap();
     // A model moved far away: named, not lost as "no walls".
     // (Stage's numbers have no exponent.)
-    let world = write(&d, "far.world", "model ( pose [100000000000000000 0 0 0] size [1 1 1] )\n");
+    let world = write(d, "far.world", "model ( pose [100000000000000000 0 0 0] size [1 1 1] )\n");
     let e = stage::import_world(&world).unwrap().to_maze().unwrap_err();
     assert_eq!((e.kind, e.line), (MazeErrorKind::OutOfRange, Some(1)), "{e}");
     assert!(e.message.contains("beyond 1000 m") && e.message.contains("from model at"), "{e}");
     // A room whose east wall reaches 999.5 m is within the rule (the check is the validation's
     // own, on each solid's bounding box).
     let text = "model ( size [4 4 1] pose [997.5 0 0 0] noblocks 1 boundary 1 )\nposition ( pose [997.5 0 0 0] )\n";
-    stage::import_world(write(&d, "edge.world", text)).unwrap().to_maze().unwrap();
+    stage::import_world(write(d, "edge.world", text)).unwrap().to_maze().unwrap();
 }
 
 #[test]
 fn cutting_polygons_stays_within_its_budget() {
-    let d = dir("polygons");
+    let tmp = dir("polygons");
+    let d = tmp.path();
     // A triangle drawn with 1,000 points, 997 of them on its base: simplifying it costs about
     // half a million point tests, at every one of 500 instances (250 million).
     let points: String = (0..999)
@@ -389,12 +396,12 @@ fn cutting_polygons_stays_within_its_budget() {
         text.push_str(&format!("tri ( pose [{} {} 0 0] )\n", 0.07 * (i % 25) as f64, 0.07 * (i / 25) as f64 - 0.5));
     }
     let t = Instant::now();
-    let e = stage::import_world(write(&d, "tri.world", &text)).unwrap_err();
+    let e = stage::import_world(write(d, "tri.world", &text)).unwrap_err();
     assert_eq!(e.kind, MazeErrorKind::TooComplex, "{e}");
     assert!(e.message.contains(&format!("more than {} point tests", stage::MAX_POLYGON_WORK)), "{e}");
     assert!(t.elapsed() < Duration::from_secs(20), "{:?}", t.elapsed());
     // A tenth of them is within it.
     let few: String = text.lines().take(3 + 50).map(|l| format!("{l}\n")).collect();
-    let imported = stage::import_world(write(&d, "few.world", &few)).unwrap();
+    let imported = stage::import_world(write(d, "few.world", &few)).unwrap();
     assert_eq!(imported.file.polygons.len(), 50);
 }

@@ -11,12 +11,9 @@ use idio_sim::maze::stage::{self, Dialect};
 use idio_sim::maze::{BoxSpec, SolidShape};
 use idio_sim::{Maze, MazeErrorKind};
 
-/// A fresh directory for one test's files.
-fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("idiorust-stage-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh directory for one test's files, removed when the test ends.
+fn dir(name: &str) -> tempfile::TempDir {
+    tempfile::Builder::new().prefix(&format!("idiorust-stage-{name}-")).tempdir().unwrap()
 }
 
 fn write(d: &Path, name: &str, text: &str) -> PathBuf {
@@ -58,10 +55,11 @@ position ( pose [1.5 1.5 45] )
 
 #[test]
 fn stage_2_worlds_use_their_poses_sizes_and_polygons() {
-    let d = dir("s2");
+    let tmp = dir("s2");
+    let d = tmp.path();
     // An all-white bitmap: no wall pixels, so the map is its boundary alone.
     rgb_png(&d.join("white.png"), 10, 6, |_, _| [255, 255, 255]);
-    let imported = stage::import_world(write(&d, "room.world", ROOM2)).unwrap();
+    let imported = stage::import_world(write(d, "room.world", ROOM2)).unwrap();
     assert_eq!(imported.dialect, Some(Dialect::Stage2));
     assert_eq!(imported.warnings.len(), 1);
     assert!(imported.warnings[0].contains(":3: map (model): its bitmap \"white.png\" has no wall pixels"));
@@ -88,7 +86,8 @@ fn stage_2_worlds_use_their_poses_sizes_and_polygons() {
 
 #[test]
 fn units_macros_blocks_and_child_poses() {
-    let d = dir("s4");
+    let tmp = dir("s4");
+    let d = tmp.path();
     let text = "\
 unit_length \"cm\"
 unit_angle \"radians\"
@@ -106,7 +105,7 @@ position ( pose [600 300 0 3] ranger ( ) )
 model ( pose [700 500 0 0] size [20 20 10] ranger_return -1 )
 camera ( pose [700 100 0 0] )
 ";
-    let imported = stage::import_world(write(&d, "units.world", text)).unwrap();
+    let imported = stage::import_world(write(d, "units.world", text)).unwrap();
     assert_eq!(imported.dialect, Some(Dialect::Stage34));
     let f = &imported.file;
     // The floor: 8 x 6 m with Stage 3-4's strips just inside its edge.
@@ -135,13 +134,14 @@ camera ( pose [700 100 0 0] )
 
 #[test]
 fn a_world_without_a_robot_gets_a_start_and_says_so() {
-    let d = dir("norobot");
+    let tmp = dir("norobot");
+    let d = tmp.path();
     let imported =
-        stage::import_world(write(&d, "empty.world", "model ( size [4 4 1] boundary 1 bitmap \"none.png\" )\n"));
+        stage::import_world(write(d, "empty.world", "model ( size [4 4 1] boundary 1 bitmap \"none.png\" )\n"));
     let e = imported.err().unwrap();
     assert_eq!((e.kind, e.line), (MazeErrorKind::BadBitmap, Some(1)));
     let world = write(
-        &d,
+        d,
         "box.world",
         "define floorplan model ( boundary 1 )\nfloorplan ( size [4 4 1] noblocks 1 )\nmodel ( pose [1 0 0 0] size [0.5 0.5 1] )\n",
     );
@@ -169,7 +169,8 @@ fn rgb_png(path: &Path, w: u32, h: u32, px: impl Fn(u32, u32) -> [u8; 3]) {
 
 #[test]
 fn the_pixel_rule_is_stages_first_sample_and_the_bitmap_box_fills_the_size() {
-    let d = dir("rgb");
+    let tmp = dir("rgb");
+    let d = tmp.path();
     // A 40 x 40 image: a red pixel (first sample 255: free for Stage though dark in grey), a
     // 127-grey pixel (a wall), a blue pixel (first sample 0: a wall), white elsewhere.
     rgb_png(&d.join("rgb.png"), 40, 40, |x, y| match (x, y) {
@@ -179,7 +180,7 @@ fn the_pixel_rule_is_stages_first_sample_and_the_bitmap_box_fills_the_size() {
         _ => [255, 255, 255],
     });
     let world = write(
-        &d,
+        d,
         "rgb.world",
         "model ( pose [0 0 0 0] size [4 3 1] bitmap \"rgb.png\" boundary 1 )\nposition ( pose [0 0.2 0 0] )\n",
     );
@@ -206,8 +207,9 @@ fn the_pixel_rule_is_stages_first_sample_and_the_bitmap_box_fills_the_size() {
 
 #[test]
 fn validation_errors_point_at_the_stage_model() {
-    let d = dir("place");
-    let world = write(&d, "tight.world", "model ( size [10 10 1] boundary 1 )\n\nposition ( pose [0 0 0 0] )\n");
+    let tmp = dir("place");
+    let d = tmp.path();
+    let world = write(d, "tight.world", "model ( size [10 10 1] boundary 1 )\n\nposition ( pose [0 0 0 0] )\n");
     // The robot stands inside the 10 m default body of the first model: the world imports
     // with a warning and no start pose, and needs one given.
     let imported = stage::import_world(&world).unwrap();
@@ -223,7 +225,7 @@ fn validation_errors_point_at_the_stage_model() {
     assert!(!e.to_string().contains('\n'));
     // The exported file says so.
     assert!(imported.to_toml().contains("# The world has no start pose"));
-    let world = write(&d, "open.world", "model ( pose [0 0 0 0] size [1 1 1] )\nposition ( pose [3 0 0 0] )\n");
+    let world = write(d, "open.world", "model ( pose [0 0 0 0] size [1 1 1] )\nposition ( pose [3 0 0 0] )\n");
     let e = Maze::load(&world).err().unwrap();
     assert_eq!(e.kind, MazeErrorKind::StartOutside, "{e}");
     assert!(e.message.contains("outside the imported geometry's bounds") && e.message.contains("--start"), "{e}");
@@ -231,9 +233,10 @@ fn validation_errors_point_at_the_stage_model() {
 
 #[test]
 fn a_given_start_is_validated_and_used() {
-    let d = dir("given_start");
+    let tmp = dir("given_start");
+    let d = tmp.path();
     let world =
-        write(&d, "tight.world", "model ( size [10 10 1] boundary 1 noblocks 1 )\n\nposition ( pose [9 0 0 0] )\n");
+        write(d, "tight.world", "model ( size [10 10 1] boundary 1 noblocks 1 )\n\nposition ( pose [9 0 0 0] )\n");
     let shown = world.display().to_string();
     // The robot is outside the 10 m room; a start inside it is used instead.
     assert!(Maze::load(&world).is_err());
@@ -264,13 +267,14 @@ fn a_given_start_is_validated_and_used() {
 
 #[test]
 fn devices_without_geometry_are_skipped_with_a_warning() {
-    let d = dir("devices");
+    let tmp = dir("devices");
+    let d = tmp.path();
     let text = "model ( size [10 10 1] boundary 1 noblocks 1 )\n\
                 energy ( pose [1 1 0 0] )\n\
                 blobfinder ( )\n\
                 fiducial ( )\n\
                 position ( pose [0 0 0 0] )\n";
-    let world = write(&d, "devices.world", text);
+    let world = write(d, "devices.world", text);
     let shown = world.display().to_string();
     let imported = stage::import_world(&world).unwrap();
     for (line, kind) in [(2, "energy"), (3, "blobfinder"), (4, "fiducial")] {
@@ -280,7 +284,7 @@ fn devices_without_geometry_are_skipped_with_a_warning() {
     assert_eq!(imported.file.boxes.len(), 4);
     imported.to_maze().unwrap();
     // A word that is no Stage type is still an error.
-    let world = write(&d, "puck.world", "model ( size [10 10 1] boundary 1 noblocks 1 )\npuck ( )\n");
+    let world = write(d, "puck.world", "model ( size [10 10 1] boundary 1 noblocks 1 )\npuck ( )\n");
     let e = stage::import_world(&world).err().unwrap();
     assert_eq!((e.kind, e.line), (MazeErrorKind::UnknownModel, Some(2)), "{e}");
     assert!(e.message.contains("unknown model type or macro `puck`"), "{e}");
@@ -288,14 +292,15 @@ fn devices_without_geometry_are_skipped_with_a_warning() {
 
 #[test]
 fn a_kilometre_floorplan_imports() {
-    let d = dir("kilometre");
+    let tmp = dir("kilometre");
+    let d = tmp.path();
     // 1000 m x 700 m with a few walls inside (blocks), as Stage's SFU.world and large.world.
     let text = "model ( size [1000 700 1] boundary 1 noblocks 1 )\n\
                 model ( pose [-200 0 0 0] size [0.2 300 1] )\n\
                 model ( pose [100 100 0 30] size [400 0.5 1] )\n\
                 model ( pose [300 -200 0 0] size [50 50 1] )\n\
                 position ( pose [-450 -300 0 0] )\n";
-    let world = write(&d, "large.world", text);
+    let world = write(d, "large.world", text);
     let maze = Maze::load(&world).unwrap();
     assert_eq!(maze.bounds.max, [500.0, 350.0]);
     assert_eq!(maze.solids.len(), 7);
@@ -304,7 +309,7 @@ fn a_kilometre_floorplan_imports() {
     let open = format!(
         "{open}model ( pose [0 349.9 0 0] size [1000 0.1 1] )\nmodel ( pose [0 -349.9 0 0] size [1000 0.1 1] )\nmodel ( pose [-499.9 0 0 0] size [0.1 700 1] )\n"
     );
-    let world = write(&d, "open.world", &open);
+    let world = write(d, "open.world", &open);
     let e = Maze::load(&world).err().unwrap();
     assert_eq!(e.kind, MazeErrorKind::OpenBoundary, "{e}");
     assert!(e.message.contains("could leave"), "{e}");
