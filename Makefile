@@ -73,7 +73,7 @@ test-python: browser ## Python tests (slow ones excluded; optional dependencies,
 	$(MAKE) build FEATURES=test-hooks
 	IDIORUST_REQUIRE_OPTIONAL=1 $(PY) -m pytest
 
-test-slow: browser ## Python tests marked slow (the SIGKILL resume tests, the docs' examples on Dask)
+test-slow: browser ## Python tests marked slow (SIGKILL resumes, the docs' Dask examples, the wheel and the sdist installed)
 	$(MAKE) build FEATURES=test-hooks
 	IDIORUST_REQUIRE_OPTIONAL=1 $(PY) -m pytest -m slow
 
