@@ -13,31 +13,13 @@ from __future__ import annotations
 import argparse
 import json
 import tempfile
-import time
 from pathlib import Path
 from typing import Any
 
+from replay_speed import long_log, timed  # the same long run and timer (a sibling script)
+
 from idiorust import _core
 from idiorust.runs.logfile import LOG_FORMATS, read_log, write_log
-
-T_MAX = 1200.0
-
-
-def long_log(maze: _core.Maze, first_seed: int) -> tuple[int, dict[str, Any]]:
-    for seed in range(first_seed, first_seed + 50):
-        result = _core.run(_core.RunSpec(maze, "ID", "D1", seed, log="full", t_max=T_MAX))
-        if not result.summary["completed"] and result.log is not None:
-            return seed, {k: v for k, v in dict(result.log).items() if v is not None}
-    raise SystemExit(f"no incomplete 1,200 s run among seeds {first_seed}-{first_seed + 49}")
-
-
-def timed(repeats: int, call: Any) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        call()
-        best = min(best, time.perf_counter() - start)
-    return best
 
 
 def main() -> None:
@@ -47,7 +29,7 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=None, help="unused (make bench passes it)")
     args = parser.parse_args()
     maze = _core.Maze.load("m1")
-    seed, log = long_log(maze, args.seed)
+    seed, log = long_log(args.seed)
     out: dict[str, Any] = {"seed": seed, "rows": len(log["t"])}
     with tempfile.TemporaryDirectory() as tmp:
         for suffix in LOG_FORMATS:
