@@ -284,6 +284,50 @@ def test_cli_writes_and_replays_mcap(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert code == 2 and "write it with --log run.mcap" in err
 
 
+def test_a_run_from_a_start_given_logs_and_replays_from_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A Stage world whose robot overlaps the geometry has no start: the run's ``--start``
+    goes into the MCAP's identity, and the replay (and an export of it) reads it back."""
+    from test_stage_import import OVERLAPPING
+
+    world = tmp_path / "tight.world"
+    world.write_text(OVERLAPPING)
+    log, page, again = tmp_path / "run.mcap", tmp_path / "run.html", tmp_path / "again.mcap"
+    argv = ["run", "--system", "R8", "--maze", str(world), "--t-max", "5", "--start", "-3", "-3"]
+    code, _, err = run_cli([*argv, "0.5", "--log", str(log)], capsys)
+    assert code == 0, err
+    _, identity = logfile.read_log_identity(log)
+    assert identity["start"] == "-3.0 -3.0 0.5" and identity["maze"] == str(world)
+    code, _, err = run_cli(["replay", str(log), "--out", str(page)], capsys)
+    assert code == 0, err
+    # Without the start a replay of that maze is refused in one line; --start gives one.
+    npz = tmp_path / "run.npz"
+    assert run_cli([*argv, "0.5", "--log", str(npz), "--log-level", "full"], capsys)[0] == 0
+    bare = ["replay", str(npz), "--maze", str(world), "--out", str(again)]
+    code, _, err = run_cli(bare, capsys)
+    assert code == 1 and "pass --start X Y HEADING" in err and err.count("\n") == 1
+    code, _, err = run_cli([*bare, "--start", "-3", "-3", "0.5"], capsys)
+    assert code == 0, err
+    # The export names the maze and the start it was drawn with, so it replays alone.
+    _, exported = logfile.read_log_identity(again)
+    assert (exported["maze"], exported["start"]) == (str(world), "-3.0 -3.0 0.5")
+    assert run_cli(["replay", str(again), "--out", str(page)], capsys)[0] == 0
+
+
+def test_an_export_names_the_maze_it_was_given(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    npz, out = tmp_path / "run.npz", tmp_path / "run.mcap"
+    argv = ["run", "--system", "R8", "--maze", "m1", "--t-max", "10", "--log", str(npz)]
+    assert run_cli([*argv, "--log-level", "full"], capsys)[0] == 0
+    code, _, err = run_cli(["replay", str(npz), "--maze", "m1", "--out", str(out)], capsys)
+    assert code == 0, err
+    assert logfile.read_log_identity(out)[1]["maze"] == "m1"
+    code, _, err = run_cli(["replay", str(out), "--out", str(tmp_path / "r.html")], capsys)
+    assert code == 0, err
+
+
 def test_sensor_models_match_the_queries(
     native: dict[str, np.ndarray], maze: idiorust.Maze
 ) -> None:
@@ -359,6 +403,26 @@ def bad_files(good: bytes) -> dict[str, tuple[Callable[[Path], object], str]]:
     def cut(size: int) -> Callable[[Path], object]:
         return lambda p: p.write_bytes(good[:size])
 
+    def chunk_declared(size: int, corrupt: bool = False) -> Callable[[Path], object]:
+        """The file with its first chunk's declared uncompressed size set to ``size`` (its
+        zstd frame, which names its own size, then holds more than declared), or with the
+        frame's header byte flipped (``corrupt``)."""
+
+        def make(path: Path) -> None:
+            data = bytearray(good)
+            at = 8  # past the magic: records are opcode (1), length (8), body
+            while data[at] != 0x06:  # the first Chunk record
+                at += 9 + int.from_bytes(data[at + 1 : at + 9], "little")
+            body = at + 9
+            if corrupt:
+                frame = data.index(b"\x28\xb5\x2f\xfd", body)
+                data[frame + 4] ^= 0xFF
+            else:
+                data[body + 16 : body + 24] = size.to_bytes(8, "little")
+            path.write_bytes(bytes(data))
+
+        return make
+
     ends = "it ends early"
     return {
         "truncated": (cut(len(good) // 2), ends),
@@ -368,7 +432,9 @@ def bad_files(good: bytes) -> dict[str, tuple[Callable[[Path], object], str]]:
         "not mcap": (lambda p: p.write_text("stamp,x,y\n0,1,2\n"), "not an MCAP file"),
         "empty": (cut(0), "is empty"),
         "a directory": (lambda p: p.mkdir(), "is a directory"),
-        "another profile": (other_profile, "profile ''"),
+        "another profile": (other_profile, "not the 'ros2' profile"),
+        "a chunk larger than it declares": (chunk_declared(10), "bytes it declares"),
+        "a chunk that does not decompress": (chunk_declared(0, corrupt=True), "not decompress"),
         "a changed byte": (flipped, "crc validation failed"),
     }
 

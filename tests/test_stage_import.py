@@ -4,6 +4,7 @@ and one-line errors naming the file and line for malformed worlds."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import shutil
@@ -330,8 +331,10 @@ def test_a_bad_start_is_refused_in_one_line(
         _core.Maze.load(world, start=tuple(float(v) for v in start))
     with pytest.raises(MazeError, match=r"m1\.toml: field `start`: .* outside the bounds"):
         _core.Maze.load("m1", start=(-5.0, 1.5, 0.0))
-    with pytest.raises(ValueError, match="argument `start`"):
-        _core.Maze.load(world, start=(1.0, 2.0))
+    # Not three numbers: too few, endless (refused, not drained), text or bytes.
+    for bad in [(1.0, 2.0), itertools.count(), b"abc", "1 2 3", (1.0, 2.0, 3.0, 4.0)]:
+        with pytest.raises(ValueError, match="argument `start`"):
+            _core.Maze.load(world, start=bad)
 
 
 def test_a_kilometre_world_imports_and_an_open_one_is_refused(tmp_path: Path) -> None:

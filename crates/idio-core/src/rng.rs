@@ -370,6 +370,9 @@ mod tests {
         assert!((beyond3 as f64 / nf - 0.0027).abs() < 0.0004);
     }
 
+    /// Against the host's `exp`, `ln` and `sqrt` (the constants were recorded with glibc's):
+    /// a C library whose `exp` or `ln` rounds differently in the last bit fails this without
+    /// the constants being wrong.
     #[test]
     fn the_constant_edges_are_the_recurrence_bit_for_bit() {
         let computed = computed_edges();

@@ -17,12 +17,16 @@ use crate::errors::{Error, Kind, guard};
 fn start_pose(start: Option<&Bound<'_, PyAny>>) -> PyResult<Option<[f64; 3]>> {
     let Some(v) = start.filter(|v| !v.is_none()) else { return Ok(None) };
     let expected = || -> PyErr { Error::config("argument `start`: expected (x, y, heading), three numbers").into() };
-    if v.is_instance_of::<pyo3::types::PyString>() {
+    if v.is_instance_of::<pyo3::types::PyString>()
+        || v.is_instance_of::<pyo3::types::PyBytes>()
+        || v.is_instance_of::<pyo3::types::PyByteArray>()
+    {
         return Err(expected());
     }
-    let items: Vec<Bound<'_, PyAny>> = v.try_iter().map_err(|_| expected())?.collect::<PyResult<_>>()?;
+    // At most one item past the three: an endless iterator is refused, not drained.
+    let items: Vec<Bound<'_, PyAny>> = v.try_iter().map_err(|_| expected())?.take(4).collect::<PyResult<_>>()?;
     let [x, y, h] = items.as_slice() else { return Err(expected()) };
-    Ok(Some([args::float(x, "start")?, args::float(y, "start")?, args::float(h, "start")?]))
+    Ok(Some([args::float(x, "start[0]")?, args::float(y, "start[1]")?, args::float(h, "start[2]")?]))
 }
 
 /// A validated maze world.

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import IO, Any
 
-from idiorust.cli.common import replay_suffix
+from idiorust.cli.common import replay_suffix, start_option
 from idiorust.engines.backend import Backend
 from idiorust.viz import replay
 
@@ -31,6 +31,7 @@ def add_parser(sub: Any) -> None:
     )
     p.add_argument("--maze", default=None, help="the run's maze (builtin name or maze file)")
     p.add_argument("--key", default=None, help="the run's key in a log dataset")
+    start_option(p)
     p.add_argument(
         "--speed",
         type=float,
@@ -48,7 +49,13 @@ def add_parser(sub: Any) -> None:
 def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
     replay_suffix(args.out, "--out")
     path = replay.cli_replay(
-        args.log, args.out, maze=args.maze, key=args.key, speed=args.speed, fps=args.fps
+        args.log,
+        args.out,
+        maze=args.maze,
+        key=args.key,
+        speed=args.speed,
+        fps=args.fps,
+        start=args.start,
     )
     print(path)
     return 0

@@ -26,6 +26,7 @@ from idiorust.cli.common import (
 from idiorust.engines.backend import Backend
 from idiorust.plan.plans import RUN_PARAMETERS, Params, PlanError, RunRequest, parameter_help
 from idiorust.runs.logfile import LOG_FORMATS, write_log
+from idiorust.runs.mcaplog import require_mcap
 from idiorust.systems import PARATOPES, SYSTEMS
 from idiorust.viz import replay
 from idiorust.viz.plots import plot_maze
@@ -153,6 +154,12 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
     mcap = args.log is not None and args.log.suffix == ".mcap"
     if mcap and args.log_level == "basic":
         raise UsageError("--log-level basic: an .mcap log needs the full log (the command)")
+    if mcap:
+        require_mcap("--log")  # before the run, not after it
+    # The maze the run had (a start given included), for the MCAP log and the replay.
+    run_maze = (
+        args.maze if request.start is None else _core.Maze.load(args.maze, start=request.start)
+    )
     if args.plot is not None or args.log is not None or args.replay is not None:
         full = args.log_level == "full" or mcap
         summary, columns = backend.run_logged(request, full=full)
@@ -164,7 +171,9 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
                 "paratope": args.paratope,
                 "seed": args.seed,
             }
-            maze = replay.load_native_maze(args.maze) if mcap else None
+            if request.start is not None:
+                identity["start"] = replay.start_text(request.start)
+            maze = replay.load_native_maze(run_maze) if mcap else None
             write_log(log, args.log, maze=maze, identity=identity)
         if args.plot is not None:
             geometry = backend.load_maze(args.maze, request.start).geometry
@@ -172,13 +181,7 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
             plot_maze(geometry, args.plot, [(label, log["x"], log["y"])], title=label)
         if args.replay is not None:
             label = f"{args.system} {args.paratope} seed {args.seed}"
-            # the maze the run had (a start given included)
-            maze = (
-                args.maze
-                if request.start is None
-                else _core.Maze.load(args.maze, start=request.start)
-            )
-            replay.run_replay(log, maze, args.replay, title=label, speed=args.replay_speed)
+            replay.run_replay(log, run_maze, args.replay, title=label, speed=args.replay_speed)
             print(f"replay: {args.replay}", file=err)
     else:
         ((_, summary),) = list(backend.run_batch([request], threads=1))

@@ -11,6 +11,8 @@ draws them), their geometry and limits from ``_core.sensor_models()``.
 
 from __future__ import annotations
 
+import dataclasses
+import io
 import math
 import struct
 from collections.abc import Callable, Iterator, Mapping
@@ -254,8 +256,40 @@ def write_mcap(
         writer.finish()  # type: ignore[no-untyped-call]
 
 
+class _ChunkError(ValueError):
+    """A chunk that does not open into the bytes it declares."""
+
+
+def _unpacked(compression: str, data: bytes, size: int) -> bytes:
+    """A chunk's records, decompressed to at most one byte past its declared ``size``: a
+    frame that says it holds more (or a stream with no size of its own) is never inflated
+    past that, and one that does not decompress is refused."""
+    try:
+        if compression == "":
+            out = data
+        elif compression == "zstd":
+            import zstandard
+
+            with zstandard.ZstdDecompressor().stream_reader(io.BytesIO(data)) as stream:
+                out = stream.read(size + 1)
+        elif compression == "lz4":
+            import lz4.frame  # type: ignore[import-untyped]
+
+            out = lz4.frame.LZ4FrameDecompressor().decompress(data, max_length=size + 1)
+        else:
+            raise _ChunkError("a chunk of an unknown compression")
+    except _ChunkError:
+        raise
+    except Exception:  # zstandard.ZstdError, lz4's RuntimeError: a corrupt stream
+        raise _ChunkError("a chunk does not decompress") from None
+    if len(out) != size:
+        raise _ChunkError("a chunk does not hold the bytes it declares")
+    return bytes(out)
+
+
 def _records(path: Path, limit: int) -> Iterator[Any]:
-    """The file's records in order, chunks opened (each checked against ``limit`` first)."""
+    """The file's records in order, chunks opened (their declared sizes checked against
+    ``limit`` together first, then each decompressed no further than it declares)."""
     from mcap.records import Chunk
     from mcap.stream_reader import StreamReader, breakup_chunk
 
@@ -267,7 +301,9 @@ def _records(path: Path, limit: int) -> Iterator[Any]:
                 total += record.uncompressed_size
                 if total > limit:
                     raise ValueError(f"its chunks hold more than {limit} bytes")
-                yield from breakup_chunk(record, validate_crc=True)
+                data = _unpacked(record.compression, record.data, record.uncompressed_size)
+                plain = dataclasses.replace(record, compression="", data=data)
+                yield from breakup_chunk(plain, validate_crc=True)
             else:
                 yield record
 
@@ -301,17 +337,17 @@ def read_mcap(
     try:
         for record in _records(path, limit):
             if isinstance(record, Header) and record.profile != _PROFILE:
-                raise bad(f"profile {record.profile!r}, not {_PROFILE!r}")
+                raise bad(f"not the {_PROFILE!r} profile")
             elif isinstance(record, Schema):
                 if record.name not in ros2msg.MESSAGES or record.encoding != "ros2msg":
-                    raise bad(f"an unknown schema {record.name!r:.60}")
+                    raise bad("a schema that is not one of idiorust's messages")
                 if record.data.decode() != ros2msg.definition(record.name):
                     raise bad(f"the schema {record.name} is not idiorust's")
                 schemas[record.id] = record.name
             elif isinstance(record, Channel):
                 type_ = known.get(record.topic)
                 if type_ is None or schemas.get(record.schema_id) != type_:
-                    raise bad(f"an unknown topic {record.topic!r:.60}")
+                    raise bad("a topic that is not one of idiorust's")
                 if record.message_encoding != "cdr":
                     raise bad(f"topic {record.topic} is not CDR")
                 topics[record.id] = record.topic
@@ -330,6 +366,8 @@ def read_mcap(
     except ConfigError as exc:
         if str(exc).startswith("replay:"):
             raise
+        raise bad(str(exc)) from None
+    except _ChunkError as exc:
         raise bad(str(exc)) from None
     except (EndOfFile, EOFError, struct.error):
         raise bad("it ends early: truncated, or no MCAP file") from None

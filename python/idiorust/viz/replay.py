@@ -30,7 +30,7 @@ import json
 import math
 import os
 import string
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -217,10 +217,13 @@ def _check_integers(
         )
 
 
-def load_native_maze(maze: object) -> _core.Maze:
+def load_native_maze(maze: object, start: Sequence[float] | None = None) -> _core.Maze:
     """A builtin name, a maze file or a ``Maze`` as the native ``Maze`` (a geometry dict is
-    no maze: the sensors are the simulator's, in the maze's own world)."""
+    no maze: the sensors are the simulator's, in the maze's own world); ``start`` (x, y,
+    heading) replaces a named maze's start pose, as ``Maze.load`` validates it."""
     if isinstance(maze, _core.Maze):
+        if start is not None:
+            raise ConfigError("replay: a start pose goes with a maze name or file, not a Maze")
         return maze
     if isinstance(maze, Mapping):
         raise ConfigError(
@@ -231,7 +234,7 @@ def load_native_maze(maze: object) -> _core.Maze:
         raise ConfigError(
             f"replay: the maze is a builtin name, a maze file or a Maze, not {maze!r:.80}"
         )
-    return _core.Maze.load(os.fspath(maze))
+    return _core.Maze.load(os.fspath(maze), start=None if start is None else tuple(start))
 
 
 @dataclass
@@ -282,12 +285,30 @@ class Replay:
         return origins, ends
 
 
+def start_text(start: Sequence[float]) -> str:
+    """A start pose as a log's identity keeps it: ``"x y heading"``, each exactly (repr)."""
+    return " ".join(repr(float(v)) for v in start)
+
+
+def start_of(text: object, where: str) -> tuple[float, float, float]:
+    """The start pose a log's identity names (:func:`start_text`'s form)."""
+    parts = str(text).split()
+    try:
+        x, y, heading = (float(v) for v in parts)
+    except ValueError:
+        raise ConfigError(
+            f"replay: {where} names a start pose that is not three numbers x y heading"
+        ) from None
+    return x, y, heading
+
+
 def load_replay(
     source: str | os.PathLike[str] | Mapping[str, np.ndarray | None],
     *,
     maze: str | os.PathLike[str] | _core.Maze | None = None,
     key: str | None = None,
     title: str | None = None,
+    start: Sequence[float] | None = None,
 ) -> Replay:
     """A :class:`Replay` of a logged run: ``source`` a log file, a log dataset's directory
     (with ``key``) or a log mapping (``RunResult.log``, ``Backend.run_logged``'s columns).
@@ -305,7 +326,14 @@ def load_replay(
         maze = identity.get("maze")
         if maze is None:
             raise ConfigError(f"replay: {where} does not name its maze: pass the maze")
-    native = load_native_maze(maze)
+        if start is None and identity.get("start") is not None:
+            start = start_of(identity["start"], where)
+    native = load_native_maze(maze, start)
+    if isinstance(maze, str | os.PathLike):
+        # An export (``--out run.mcap``) names the maze it was drawn in, and its start.
+        identity = {**identity, "maze": os.fspath(maze)}
+        if start is not None:
+            identity["start"] = start_text(start)
     geometry = dict(native.geometry())
     outlines = read_geometry(geometry)
     doors = len(outlines.doors)
@@ -836,11 +864,13 @@ def cli_replay(
     key: str | None = None,
     speed: float = DEFAULT_SPEED,
     fps: float = DEFAULT_FPS,
+    start: Sequence[float] | None = None,
 ) -> Path:
-    """``idiorust replay LOG --out FILE [--maze NAME] [--key KEY] [--speed S] [--fps F]``:
-    a replay of a log file or a log dataset's run, from the log alone."""
+    """``idiorust replay LOG --out FILE [--maze NAME] [--key KEY] [--start X Y H] [--speed S]
+    [--fps F]``: a replay of a log file or a log dataset's run, from the log alone."""
     check_rates(speed, fps)
-    return write_replay(load_replay(log, maze=maze, key=key), out, speed=speed, fps=fps)
+    replay = load_replay(log, maze=maze, key=key, start=start)
+    return write_replay(replay, out, speed=speed, fps=fps)
 
 
 def run_replay(

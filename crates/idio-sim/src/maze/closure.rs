@@ -25,6 +25,7 @@ const SLACK: f64 = 1e-3;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TooComplex {
     pub queries: usize,
+    pub blocks: usize,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -57,6 +58,10 @@ struct Tree<'w> {
 }
 
 impl Tree<'_> {
+    fn too_complex(&self) -> TooComplex {
+        TooComplex { queries: self.queries, blocks: self.nodes.len() }
+    }
+
     /// The centre of cell (ix, iy), exactly as the uniform grid computes it.
     fn centre(&self, ix: u32, iy: u32) -> [f64; 2] {
         [self.min[0] + (ix as f64 + 0.5) * BOUNDARY_GRID, self.min[1] + (iy as f64 + 0.5) * BOUNDARY_GRID]
@@ -70,8 +75,8 @@ impl Tree<'_> {
     fn classify(&mut self, i: usize) -> Result<(), TooComplex> {
         let n = self.nodes[i];
         self.queries += 1;
-        if self.queries > MAX_CLOSURE_QUERIES || self.nodes.len() > 2 * MAX_CLOSURE_QUERIES {
-            return Err(TooComplex { queries: self.queries });
+        if self.queries > MAX_CLOSURE_QUERIES {
+            return Err(self.too_complex());
         }
         let (x0, x1, y0, y1) = self.cells(&n);
         let state = if x0 + 1 == x1 && y0 + 1 == y1 {
@@ -90,6 +95,11 @@ impl Tree<'_> {
                 // Every cell centre within `half` of `c` has a solid within the probe too.
                 Some(d) if d + half + SLACK <= BOUNDARY_PROBE_RADIUS => State::Blocked,
                 Some(_) => {
+                    // The block cap holds before the push, and the list never grows past it:
+                    // a failed allocation would abort the process, not refuse the world.
+                    if self.nodes.len() + 4 > 2 * MAX_CLOSURE_QUERIES || self.nodes.try_reserve(4).is_err() {
+                        return Err(self.too_complex());
+                    }
                     let first = self.nodes.len() as u32;
                     let s = n.side / 2;
                     for (dx, dy) in [(0, 0), (s, 0), (0, s), (s, s)] {
@@ -234,7 +244,9 @@ mod tests {
     }
 
     /// A 12 m x 8 m room with `n` boxes of a seeded draw, its edge in pieces with gaps of
-    /// 0.1 m to 0.6 m (some narrower than the probe, some wider).
+    /// 0.1 m to 0.6 m (some narrower than the probe, some wider: the room leaks) for even
+    /// seeds, and of 0.1 m to 0.2 m (all narrower than the probe's 0.24 m: it is closed) for
+    /// odd ones.
     fn drawn(seed: u64, n: usize) -> Vec<SolidShape> {
         let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         let mut next = move || {
@@ -252,7 +264,7 @@ mod tests {
             let to = (x + 0.5 + 3.0 * next()).min(12.1);
             solids.push(rect([(x + to) / 2.0, -0.05], [to - x, 0.1], 0.0));
             solids.push(rect([(x + to) / 2.0, 8.05], [to - x, 0.1], 0.0));
-            x = to + 0.1 + 0.5 * next();
+            x = to + 0.1 + if seed % 2 == 0 { 0.5 } else { 0.1 } * next();
         }
         for _ in 0..n {
             let (cx, cy) = (1.0 + 10.0 * next(), 1.0 + 6.0 * next());
@@ -273,7 +285,7 @@ mod tests {
             assert!(q < u, "{name}: {q} queries for {u} cells");
             tested += 1;
         }
-        let mut leaks = 0;
+        let (mut leaks, mut drawn_worlds) = (0, 0);
         for seed in 0..40 {
             let world = World::build(&drawn(seed, 12), &[]).unwrap();
             let m = 4.0 * BOUNDARY_GRID;
@@ -296,10 +308,11 @@ mod tests {
             let blocks = leak_of(&world, &grid, start, outside);
             assert_eq!(fine.is_some(), blocks.is_some(), "seed {seed}");
             leaks += usize::from(fine.is_some());
+            drawn_worlds += 1;
             tested += 1;
         }
-        // Both kinds of world were drawn.
-        assert!(leaks > 0 && leaks < tested, "{leaks} of {tested}");
+        // Both kinds of world were drawn: some leak, some are closed.
+        assert!(leaks > 0 && leaks < drawn_worlds, "{leaks} of {drawn_worlds}");
         assert!(tested > 20, "{tested}");
     }
 }

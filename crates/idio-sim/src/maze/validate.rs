@@ -549,8 +549,11 @@ impl Validator<'_> {
                     &FieldPath::root().key("bounds"),
                     format!(
                         "checking that the world is closed takes more than {MAX_CLOSURE_QUERIES} distance queries \
-                         (stopped at {}): the free space has too much edge at {BOUNDARY_GRID} m; simplify the walls",
-                        e.queries
+                         or {} blocks (stopped at {} queries, {} blocks): the free space has too much edge at \
+                         {BOUNDARY_GRID} m; simplify the walls",
+                        2 * MAX_CLOSURE_QUERIES,
+                        e.queries,
+                        e.blocks
                     ),
                 )
             })?;

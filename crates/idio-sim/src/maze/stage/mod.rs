@@ -530,13 +530,13 @@ fn sane(file: &MazeFile) -> bool {
 
 /// Why the robot's pose cannot be the start, by the validation's own rules: outside the
 /// bounds of the imported solids, or its footprint within 1 mm of one (named with the
-/// model it comes from). `None` when it can (or when the solids are left to the
-/// validation's range check).
+/// model it comes from). `None` when it can (or when the solids, or a pose that is not
+/// finite, are left to the validation's range checks, which name them).
 fn start_problem(file: &MazeFile, origins: &[Origin]) -> Option<(MazeErrorKind, String)> {
-    if !sane(file) {
+    let (s, lo, hi) = (&file.start, file.bounds.min, file.bounds.max);
+    if !sane(file) || ![s.x, s.y, s.heading].iter().all(|v| v.is_finite()) {
         return None;
     }
-    let (s, lo, hi) = (&file.start, file.bounds.min, file.bounds.max);
     if !(s.x > lo[0] && s.x < hi[0] && s.y > lo[1] && s.y < hi[1]) {
         return Some((MazeErrorKind::StartOutside, "lies outside the imported geometry's bounds".into()));
     }
