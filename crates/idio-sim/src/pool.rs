@@ -96,6 +96,11 @@ pub(crate) fn pool(threads: usize) -> Option<Arc<rayon::ThreadPool>> {
 }
 
 fn build(threads: usize) -> Option<Arc<rayon::ThreadPool>> {
+    // rayon's workers reclaim their deques through crossbeam-epoch's collector, which is made
+    // on first use: a fork while a new worker made it would leave a child's workers waiting
+    // for ever. Made here, by the caller, before any worker of this process exists, no fork
+    // can catch it half made (the same rule as idio-core's constant ziggurat tables).
+    drop(crossbeam_epoch::pin());
     let built = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .thread_name(|i| format!("idio-sim-run-{i}"))
