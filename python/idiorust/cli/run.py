@@ -156,14 +156,14 @@ def command(args: argparse.Namespace, backend: Backend, err: IO[str]) -> int:
         raise UsageError("--log-level basic: an .mcap log needs the full log (the command)")
     if mcap:
         require_mcap("--log")  # before the run, not after it
-    # The maze the run had (a start given included), for the MCAP log and the replay.
-    run_maze = (
-        args.maze if request.start is None else _core.Maze.load(args.maze, start=request.start)
-    )
     if args.plot is not None or args.log is not None or args.replay is not None:
         full = args.log_level == "full" or mcap
         summary, columns = backend.run_logged(request, full=full)
         log = log_arrays(columns)
+        # The maze the run had (a start given included), for the MCAP log and the replay.
+        run_maze = (
+            args.maze if request.start is None else _core.Maze.load(args.maze, start=request.start)
+        )
         if args.log is not None:
             identity = {
                 "maze": args.maze,

@@ -169,6 +169,8 @@ fn flood(
     let mut seen = vec![false; tree.nodes.len()];
     seen[start] = true;
     let mut queue = std::collections::VecDeque::from([start]);
+    // The ring of cells about the block taken: its 8-neighbours (one buffer for every block).
+    let mut ring: Vec<usize> = Vec::new();
     while let Some(i) = queue.pop_front() {
         let n = tree.nodes[i];
         let (x0, x1, y0, y1) = tree.cells(&n);
@@ -178,8 +180,7 @@ fn flood(
             return Ok((Some(p), [cells, tree.queries]));
         }
         cells += (x1 - x0) as usize * (y1 - y0) as usize;
-        // The ring of cells about the block: its 8-neighbours.
-        let mut ring: Vec<usize> = Vec::new();
+        ring.clear();
         let (rx0, rx1) = (x0.saturating_sub(1), (x1 + 1).min(nx));
         for y in [y0.checked_sub(1), (y1 < ny).then_some(y1)].into_iter().flatten() {
             let mut x = rx0;
@@ -202,7 +203,7 @@ fn flood(
         if seen.len() < tree.nodes.len() {
             seen.resize(tree.nodes.len(), false);
         }
-        for j in ring {
+        for &j in &ring {
             if !seen[j] && tree.nodes[j].state == State::Free {
                 seen[j] = true;
                 queue.push_back(j);
